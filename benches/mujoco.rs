@@ -1,0 +1,2 @@
+// Skeleton: replaced by the owner of this area.
+fn main() {}

@@ -1,0 +1,2 @@
+// Skeleton: the foundation work replaces this with bindgen on Debian's libmujoco-dev headers.
+fn main() {}

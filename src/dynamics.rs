@@ -1,0 +1,23 @@
+//! The one-step model of the arm that action selection and planning act on ([Paper] Eq. 1).
+//!
+//! `dS = F(S, A)`: given the state `S = [q, qdot]` (length `state_dim`) and the action `A`
+//! (length `action_dim`), predict the change of state over one control period. The learned
+//! [`crate::model::ForwardModel`] implements it; tests implement it with closed-form systems.
+//!
+//! All methods write into caller-provided slices so the hot loops of action selection and RRT*
+//! allocate nothing.
+
+/// A one-step dynamics model `dS = F(S, A)` with a predictive variance.
+pub trait Dynamics: Sync {
+    /// Length of the state `S` (and of the output `dS`).
+    fn state_dim(&self) -> usize;
+    /// Length of the action `A`.
+    fn action_dim(&self) -> usize;
+    /// Predicted mean of `dS` at `(s, a)`; `mean.len() == state_dim()`.
+    fn predict_mean(&self, s: &[f64], a: &[f64], mean: &mut [f64]);
+    /// Predicted mean of `dS` and its Jacobian with respect to the action, row-major
+    /// `state_dim x action_dim`: `jac[i * action_dim + j] = dF_i / da_j`.
+    fn predict_mean_action_jacobian(&self, s: &[f64], a: &[f64], mean: &mut [f64], jac: &mut [f64]);
+    /// Predicted mean of `dS` and the predictive variance of each output (`var[i] >= 0`).
+    fn predict_mean_var(&self, s: &[f64], a: &[f64], mean: &mut [f64], var: &mut [f64]);
+}
