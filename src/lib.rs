@@ -31,6 +31,7 @@
 //! - **[KF2011]** S. Karaman, E. Frazzoli. Sampling-based algorithms for optimal motion planning.
 //!   IJRR 30(7), 2011.
 
+pub mod agent;
 pub mod control;
 pub mod data;
 pub mod dynamics;
@@ -42,6 +43,7 @@ pub mod model;
 pub mod mujoco;
 pub mod optim;
 pub mod plan;
+pub mod studies;
 pub mod util;
 
 pub use error::{Error, Result};

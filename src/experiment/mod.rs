@@ -10,3 +10,5 @@ pub enum ExperimentError {
     #[error("{0}")]
     Other(String),
 }
+
+pub mod study;

@@ -1,0 +1,1 @@
+//! The closed loop of [Paper] Algorithm 1. (Skeleton: filled by the integration work.)
