@@ -32,6 +32,9 @@ pub enum Error {
     /// A data table was malformed.
     #[error(transparent)]
     Data(#[from] crate::data::DataError),
+    /// A study's parameters do not fit the run.
+    #[error("{0}")]
+    Study(String),
     /// File I/O failed.
     #[error("{context}: {source}")]
     Io {

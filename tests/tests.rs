@@ -12,3 +12,5 @@ mod gp;
 mod control;
 /// The experiment harness: specs, runs, sweeps, checks, plots.
 mod experiment;
+/// The closed loop of Algorithm 1 on the PR2 model.
+mod agent;

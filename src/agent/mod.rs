@@ -1,1 +1,508 @@
-//! The closed loop of [Paper] Algorithm 1. (Skeleton: filled by the integration work.)
+//! The closed loop of [Paper] Algorithm 1: babble, fit, then for each target optionally plan,
+//! steer step by step, execute in the simulator, evaluate the prediction and update the model
+//! (Algorithm 2), replanning when the arm leaves the path.
+//!
+//! ```text
+//! S, A, dS <- MotorBabbling()                       Agent::start
+//! TrainForwardModel(S, A, dS)                       Agent::start
+//! while S_t != S*:                                  Agent::go_to
+//!     P <- PlanPathToGoal(S_t, S*)                  (planned mode) Agent::plan_to
+//!     for each waypoint S*_{t+1} in P:
+//!         A_t <- SteerToState(S_t, S*_{t+1})        control::select_action
+//!         ExecuteAction(A_t); S_{t+1} <- state      env::Arm::step
+//!         S^_{t+1} <- F(S_t, A_t)                   the selection's prediction
+//!         if prediction poor: UpdateForwardModel    model::ForwardModel::update (Algorithm 2)
+//! ```
+//!
+//! Every iteration yields a [`Record`]: robot time, phase, per joint `q`, `qd`, `tau`, target,
+//! predicted next `q` and `qd`, the prediction error, model size, samples added and replaced so
+//! far, inputs kept per output, and the wall time of the decision split into update, refit,
+//! selection and planning.
+
+use std::time::Instant;
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::control::{select_action, SelectConfig};
+use crate::dynamics::Dynamics;
+use crate::env::Arm;
+use crate::model::{ForwardModel, ForwardModelConfig};
+use crate::plan::{plan, Constraint, JointRanges, NoOvershoot, Plan, RrtStarConfig, VelocityLimit};
+
+/// Settings of the loop. Defaults are the paper's (Sec. IV-A).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct AgentConfig {
+    /// Motor-babbling samples before the first fit (default: 20, [Paper] Sec. IV-B).
+    pub babble_samples: usize,
+    /// The forward model (GPs, relevance determination, Algorithm 2).
+    pub model: ForwardModelConfig,
+    /// Action selection (SteerToState).
+    pub select: SelectConfig,
+    /// The RRT* planner (PlanPathToGoal), used by planned moves.
+    pub planner: RrtStarConfig,
+    /// The arm has left the planned path when a joint is further than this from the waypoint it
+    /// was steered to (rad or m; default: 0.05). Then the loop replans from where the arm is.
+    pub replan_tolerance: f64,
+    /// Replans allowed per target before the loop falls back to greedy steering (default: 5).
+    pub max_replans: usize,
+    /// Overshoot tolerance of the planner's no-overshoot constraint (rad or m; default: 0.0).
+    pub overshoot_tolerance: f64,
+}
+
+impl Default for AgentConfig {
+    fn default() -> Self {
+        Self {
+            babble_samples: 20,
+            model: ForwardModelConfig::default(),
+            select: SelectConfig::default(),
+            planner: RrtStarConfig::default(),
+            replan_tolerance: 0.05,
+            max_replans: 5,
+            overshoot_tolerance: 0.0,
+        }
+    }
+}
+
+/// What the loop was doing in an iteration.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Phase {
+    /// Motor babbling (random actions, no target).
+    Babble,
+    /// Greedy one-step control toward the target.
+    Control,
+    /// Following an RRT* plan.
+    Plan,
+}
+
+impl Phase {
+    /// The name written in `trajectory.csv`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Phase::Babble => "babble",
+            Phase::Control => "control",
+            Phase::Plan => "plan",
+        }
+    }
+}
+
+/// One iteration of the loop.
+#[derive(Debug, Clone)]
+pub struct Record {
+    /// Robot (simulated) time at the end of the iteration, s.
+    pub time: f64,
+    /// What the loop was doing.
+    pub phase: Phase,
+    /// Joint positions after the action, per controlled joint.
+    pub q: Vec<f64>,
+    /// Joint velocities after the action.
+    pub qd: Vec<f64>,
+    /// The commanded action (torque) held over the period.
+    pub tau: Vec<f64>,
+    /// Target position per joint (NaN while babbling).
+    pub target: Vec<f64>,
+    /// The model's predicted `q` after the action (NaN while babbling).
+    pub pred_q: Vec<f64>,
+    /// The model's predicted `qd` after the action.
+    pub pred_qd: Vec<f64>,
+    /// Prediction error: the largest absolute error over the state components (NaN while
+    /// babbling).
+    pub pred_err: f64,
+    /// Training samples, summed over the output GPs divided by the number of outputs.
+    pub model_size: f64,
+    /// Samples added so far (summed over outputs).
+    pub added: usize,
+    /// Samples replaced so far (summed over outputs).
+    pub replaced: usize,
+    /// Inputs kept per output by relevance determination.
+    pub kept: Vec<usize>,
+    /// Payload in the gripper during the iteration, kg.
+    pub payload_kg: f64,
+    /// Wall time of Algorithm 2's sample update, s.
+    pub update_s: f64,
+    /// Wall time of the hyperparameter refit, s.
+    pub refit_s: f64,
+    /// Wall time of action selection, s.
+    pub select_s: f64,
+    /// Wall time of planning in this iteration, s (0 when it did not plan).
+    pub plan_s: f64,
+}
+
+impl Record {
+    /// The decision time of the real-time claim: update + refit + selection, s.
+    pub fn decide_s(&self) -> f64 {
+        self.update_s + self.refit_s + self.select_s
+    }
+}
+
+/// What happened while moving to one target.
+#[derive(Debug, Clone)]
+pub struct MoveOutcome {
+    /// Index of the first record of this move in [`Agent::records`].
+    pub first_record: usize,
+    /// Number of iterations spent.
+    pub iterations: usize,
+    /// Iterations until every joint was within `tolerance` of the target and stayed there until
+    /// the end of the move (None: never settled).
+    pub settled_after: Option<usize>,
+    /// Largest overshoot past the target over joints and iterations, in the direction of travel
+    /// (rad or m; 0 when no joint passed its target).
+    pub overshoot: f64,
+    /// Plans made (0 for greedy moves).
+    pub plans: usize,
+    /// The first plan of the move, for the paper's Fig. 8.
+    pub first_plan: Option<Plan>,
+}
+
+/// The learning agent wrapped around a simulated arm.
+pub struct Agent {
+    /// The simulated arm.
+    pub arm: Arm,
+    /// The learned forward model.
+    pub model: ForwardModel,
+    /// Settings.
+    pub cfg: AgentConfig,
+    /// Every iteration so far, babbling included.
+    pub records: Vec<Record>,
+    /// Robot time of the babbling, s.
+    pub babble_robot_s: f64,
+    /// Wall time of the first fit, s.
+    pub first_fit_s: f64,
+    rng: ChaCha8Rng,
+    schedule: Vec<(f64, f64)>,
+    bounds: Vec<(f64, f64)>,
+    iterations: usize,
+}
+
+/// Input names of the forward model: `q.<j>`, `qd.<j>`, `tau.<j>`.
+pub fn input_names(joints: &[String]) -> Vec<String> {
+    let mut v: Vec<String> = joints.iter().map(|j| format!("q.{j}")).collect();
+    v.extend(joints.iter().map(|j| format!("qd.{j}")));
+    v.extend(joints.iter().map(|j| format!("tau.{j}")));
+    v
+}
+
+/// Output names of the forward model: `dq.<j>`, `dqd.<j>`.
+pub fn output_names(joints: &[String]) -> Vec<String> {
+    let mut v: Vec<String> = joints.iter().map(|j| format!("dq.{j}")).collect();
+    v.extend(joints.iter().map(|j| format!("dqd.{j}")));
+    v
+}
+
+impl Agent {
+    /// Babbles `cfg.babble_samples` samples from the arm's current state (seeded) and fits the
+    /// forward model ([Paper] Algorithm 1, lines 1–2).
+    pub fn start(mut arm: Arm, cfg: AgentConfig, seed: u64) -> crate::Result<Agent> {
+        let t0 = arm.time();
+        let samples = arm.babble(cfg.babble_samples, seed)?;
+        let babble_robot_s = arm.time() - t0;
+        let joints: Vec<String> = arm.joints().iter().map(|j| j.name.clone()).collect();
+        let n = joints.len();
+        let x: Vec<Vec<f64>> = samples
+            .s
+            .iter()
+            .zip(&samples.a)
+            .map(|(s, a)| s.iter().chain(a.iter()).copied().collect())
+            .collect();
+        let start = Instant::now();
+        let model = ForwardModel::fit(
+            &x,
+            &samples.ds,
+            input_names(&joints),
+            output_names(&joints),
+            cfg.model.clone(),
+        )?;
+        let first_fit_s = start.elapsed().as_secs_f64();
+        let bounds: Vec<(f64, f64)> = arm.joints().iter().map(|j| j.action_bounds).collect();
+        let mut records = Vec::with_capacity(samples.s.len());
+        let mut time = t0;
+        let dt = arm.control_period();
+        for k in 0..samples.s.len() {
+            time += dt;
+            let s1: Vec<f64> = samples.s[k].iter().zip(&samples.ds[k]).map(|(s, d)| s + d).collect();
+            records.push(Record {
+                time,
+                phase: Phase::Babble,
+                q: s1[..n].to_vec(),
+                qd: s1[n..].to_vec(),
+                tau: samples.a[k].clone(),
+                target: vec![f64::NAN; n],
+                pred_q: vec![f64::NAN; n],
+                pred_qd: vec![f64::NAN; n],
+                pred_err: f64::NAN,
+                model_size: 0.0,
+                added: 0,
+                replaced: 0,
+                kept: vec![0; 2 * n],
+                payload_kg: arm.payload(),
+                update_s: 0.0,
+                refit_s: 0.0,
+                select_s: 0.0,
+                plan_s: 0.0,
+            });
+        }
+        Ok(Agent {
+            arm,
+            model,
+            cfg,
+            records,
+            babble_robot_s,
+            first_fit_s,
+            // A stream of its own for the action search, split from the run's seed.
+            rng: ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_a9e7_0000_0001),
+            schedule: Vec::new(),
+            bounds,
+            iterations: 0,
+        })
+    }
+
+    /// Schedules a payload change: from robot time `at_s` on, the gripper holds `kg`.
+    pub fn schedule_payload(&mut self, at_s: f64, kg: f64) {
+        self.schedule.push((at_s, kg));
+        self.schedule.sort_by(|a, b| a.0.total_cmp(&b.0));
+    }
+
+    /// Control iterations so far (babbling excluded).
+    pub fn iterations(&self) -> usize {
+        self.iterations
+    }
+
+    /// Number of controlled joints.
+    pub fn n_joints(&self) -> usize {
+        self.arm.n_joints()
+    }
+
+    fn apply_schedule(&mut self) -> crate::Result<()> {
+        let now = self.arm.time();
+        while let Some(&(at, kg)) = self.schedule.first() {
+            if at <= now + 1e-9 {
+                self.arm.set_payload(kg)?;
+                self.schedule.remove(0);
+            } else {
+                break;
+            }
+        }
+        Ok(())
+    }
+
+    /// One iteration: steer from the current state toward `steer_to` (a full state), execute,
+    /// evaluate the prediction and update the model. `target` is the move's final target
+    /// position (recorded).
+    fn iterate(
+        &mut self,
+        steer_to: &[f64],
+        target: &[f64],
+        phase: Phase,
+        plan_s: f64,
+    ) -> crate::Result<()> {
+        self.apply_schedule()?;
+        let n = self.arm.n_joints();
+        let s = self.arm.state();
+        let t_sel = Instant::now();
+        let sel = select_action(&self.model, &s, steer_to, &self.bounds, &self.cfg.select, &mut self.rng);
+        let select_s = t_sel.elapsed().as_secs_f64();
+        let payload_kg = self.arm.payload();
+        let s1 = self.arm.step(&sel.action)?;
+        let tau = sel.action.clone();
+        // EvaluatePrediction: the selection's predicted next state against the observed one.
+        let pred_err = sel
+            .predicted_state
+            .iter()
+            .zip(&s1)
+            .map(|(p, o)| (p - o).abs())
+            .fold(0.0, f64::max);
+        let x: Vec<f64> = s.iter().chain(sel.action.iter()).copied().collect();
+        let ds: Vec<f64> = s1.iter().zip(&s).map(|(a, b)| a - b).collect();
+        let rep = self.model.update(&x, &ds)?;
+        self.iterations += 1;
+        let n_out = self.model.n_outputs();
+        let model_size =
+            (0..n_out).map(|i| self.model.n_samples(i)).sum::<usize>() as f64 / n_out as f64;
+        self.records.push(Record {
+            time: self.arm.time(),
+            phase,
+            q: s1[..n].to_vec(),
+            qd: s1[n..].to_vec(),
+            tau,
+            target: target.to_vec(),
+            pred_q: sel.predicted_state[..n].to_vec(),
+            pred_qd: sel.predicted_state[n..].to_vec(),
+            pred_err,
+            model_size,
+            added: self.model.total_added(),
+            replaced: self.model.total_replaced(),
+            kept: (0..n_out).map(|i| self.model.kept_inputs(i).len()).collect(),
+            payload_kg,
+            update_s: rep.update_s,
+            refit_s: rep.refit_s,
+            select_s,
+            plan_s,
+        });
+        Ok(())
+    }
+
+    /// Greedy steering ([Paper] Sec. IV-B): `iterations` one-step decisions toward the target
+    /// position `target_q` at rest.
+    pub fn go_to(&mut self, target_q: &[f64], iterations: usize, tolerance: f64) -> crate::Result<MoveOutcome> {
+        let first = self.records.len();
+        let start_q = self.arm.state()[..self.n_joints()].to_vec();
+        let goal = goal_state(target_q);
+        for _ in 0..iterations {
+            self.iterate(&goal, target_q, Phase::Control, 0.0)?;
+        }
+        Ok(self.outcome(first, &start_q, target_q, tolerance, 0, None))
+    }
+
+    /// Plans with RRT* from the current state to the target at rest.
+    pub fn plan_to(&mut self, target_q: &[f64]) -> crate::Result<Plan> {
+        let s = self.arm.state();
+        let goal = goal_state(target_q);
+        let constraints = self.constraints();
+        Ok(plan(&self.model, &s, &goal, &self.bounds, &constraints, &self.cfg.planner, &mut self.rng)?)
+    }
+
+    fn constraints(&self) -> Vec<Box<dyn Constraint>> {
+        let mut c: Vec<Box<dyn Constraint>> = vec![
+            Box::new(NoOvershoot { tolerance: self.cfg.overshoot_tolerance }),
+            Box::new(JointRanges { ranges: self.arm.joints().iter().map(|j| j.range).collect() }),
+        ];
+        if let Some(v) = self.arm.config().velocity_limit_rad_s {
+            c.push(Box::new(VelocityLimit { limit: v }));
+        }
+        c
+    }
+
+    /// Planned move ([Paper] Sec. IV-F): plan with RRT*, steer along the waypoints, replan when
+    /// the arm leaves the path, then hold the target greedily for the remaining iterations.
+    pub fn go_to_planned(
+        &mut self,
+        target_q: &[f64],
+        iterations: usize,
+        tolerance: f64,
+    ) -> crate::Result<MoveOutcome> {
+        let n = self.n_joints();
+        let first = self.records.len();
+        let start_q = self.arm.state()[..n].to_vec();
+        let goal = goal_state(target_q);
+        let mut done = 0usize;
+        let mut plans = 0usize;
+        let mut first_plan = None;
+        let mut following = true;
+        while done < iterations {
+            if following && plans <= self.cfg.max_replans {
+                let t = Instant::now();
+                let p = self.plan_to(target_q)?;
+                let plan_s = t.elapsed().as_secs_f64();
+                plans += 1;
+                let waypoints = p.waypoints();
+                if first_plan.is_none() {
+                    first_plan = Some(p);
+                }
+                let mut left_path = false;
+                let mut plan_cost = plan_s;
+                for w in waypoints.iter().skip(1) {
+                    if done >= iterations {
+                        break;
+                    }
+                    self.iterate(w, target_q, Phase::Plan, plan_cost)?;
+                    plan_cost = 0.0;
+                    done += 1;
+                    let q = &self.arm.state()[..n];
+                    if q.iter().zip(&w[..n]).any(|(a, b)| (a - b).abs() > self.cfg.replan_tolerance) {
+                        left_path = true;
+                        break;
+                    }
+                }
+                if !left_path {
+                    following = false;
+                }
+            } else {
+                self.iterate(&goal, target_q, Phase::Control, 0.0)?;
+                done += 1;
+            }
+        }
+        Ok(self.outcome(first, &start_q, target_q, tolerance, plans, first_plan))
+    }
+
+    fn outcome(
+        &self,
+        first: usize,
+        start_q: &[f64],
+        target_q: &[f64],
+        tolerance: f64,
+        plans: usize,
+        first_plan: Option<Plan>,
+    ) -> MoveOutcome {
+        let recs = &self.records[first..];
+        let (settled_after, overshoot) = settle_and_overshoot(recs, start_q, target_q, tolerance);
+        MoveOutcome {
+            first_record: first,
+            iterations: recs.len(),
+            settled_after,
+            overshoot,
+            plans,
+            first_plan,
+        }
+    }
+
+    /// Mean commanded torque over the last `k` records, per joint.
+    pub fn mean_recent_torque(&self, k: usize) -> Vec<f64> {
+        let n = self.n_joints();
+        let recs = &self.records[self.records.len().saturating_sub(k)..];
+        let mut m = vec![0.0; n];
+        for r in recs {
+            for j in 0..n {
+                m[j] += r.tau[j] / recs.len() as f64;
+            }
+        }
+        m
+    }
+
+    /// The model's prediction at the current state for an action (for diagnostics).
+    pub fn predict(&self, a: &[f64]) -> (Vec<f64>, Vec<f64>) {
+        let s = self.arm.state();
+        let mut mean = vec![0.0; s.len()];
+        let mut var = vec![0.0; s.len()];
+        self.model.predict_mean_var(&s, a, &mut mean, &mut var);
+        (mean, var)
+    }
+}
+
+/// The goal state of a move: the target positions at rest.
+pub fn goal_state(target_q: &[f64]) -> Vec<f64> {
+    let mut g = target_q.to_vec();
+    g.extend(std::iter::repeat(0.0).take(target_q.len()));
+    g
+}
+
+/// Iterations until all joints are within `tolerance` of the target and stay there, and the
+/// largest overshoot past the target in the direction of travel.
+pub fn settle_and_overshoot(
+    recs: &[Record],
+    start_q: &[f64],
+    target_q: &[f64],
+    tolerance: f64,
+) -> (Option<usize>, f64) {
+    let within = |r: &Record| r.q.iter().zip(target_q).all(|(q, t)| (q - t).abs() <= tolerance);
+    let mut settled = None;
+    for k in (0..recs.len()).rev() {
+        if within(&recs[k]) {
+            settled = Some(k + 1);
+        } else {
+            break;
+        }
+    }
+    let mut overshoot = 0.0f64;
+    for r in recs {
+        for j in 0..target_q.len() {
+            let dir = (target_q[j] - start_q[j]).signum();
+            if dir != 0.0 {
+                overshoot = overshoot.max(dir * (r.q[j] - target_q[j]));
+            }
+        }
+    }
+    (settled, overshoot)
+}

@@ -1,0 +1,273 @@
+//! What the studies share: the arm set-up from `[params]`, targets, and the tables they write.
+
+use std::path::{Path, PathBuf};
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::agent::{Agent, AgentConfig, Record};
+use crate::env::{Arm, ArmConfig};
+use crate::experiment::study::{Cell, StudyInput, Table};
+
+/// The arm a study runs on.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ArmSetup {
+    /// MJCF file, relative to the crate root (default: `models/pr2_right_arm.xml`).
+    pub model: String,
+    /// Controlled joints: a subset of the joints that motor actuators drive (default: empty =
+    /// all of them). The others are held at their initial pose.
+    pub joints: Vec<String>,
+    /// Initial pose of the controlled joints (empty: the model's reference pose clamped into
+    /// range, see [`initial_pose`]).
+    pub initial_q: Vec<f64>,
+    /// The simulated arm: control period, velocity limit, counterbalance.
+    pub env: ArmConfig,
+}
+
+impl Default for ArmSetup {
+    fn default() -> Self {
+        Self {
+            model: "models/pr2_right_arm.xml".into(),
+            joints: Vec::new(),
+            initial_q: Vec::new(),
+            env: ArmConfig::default(),
+        }
+    }
+}
+
+/// How targets are chosen.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TargetsConfig {
+    /// Explicit target positions, one list per target (rad or m, one value per controlled
+    /// joint). When empty, `count` seeded targets are drawn.
+    pub explicit: Vec<Vec<f64>>,
+    /// Number of seeded targets when `explicit` is empty (default: 4).
+    pub count: usize,
+    /// Size of each seeded step from the previous target, per joint (rad; default: 0.5, the
+    /// step of the reaching test). The sign is random; a step that would leave the
+    /// joint's range (less `margin`) goes the other way. Continuous joints have no range.
+    pub step: f64,
+    /// Distance kept from the joint limits when drawing targets (rad; default: 0.15).
+    pub margin: f64,
+    /// Control iterations spent on each target (default: 15 = 3 s at 0.2 s).
+    pub iterations: usize,
+    /// A joint has reached its target when within this distance and staying there (rad;
+    /// default: 0.05, the reaching test).
+    pub tolerance: f64,
+}
+
+impl Default for TargetsConfig {
+    fn default() -> Self {
+        Self { explicit: Vec::new(), count: 4, step: 0.5, margin: 0.15, iterations: 15, tolerance: 0.05 }
+    }
+}
+
+/// Resolves the model path of a study (the `--model` override wins).
+pub fn model_path(input: &StudyInput, setup: &ArmSetup) -> PathBuf {
+    match &input.model_override {
+        Some(p) => p.clone(),
+        None => {
+            let p = Path::new(&setup.model);
+            if p.is_absolute() {
+                p.to_path_buf()
+            } else {
+                input.base_dir.join(p)
+            }
+        }
+    }
+}
+
+/// Loads the arm of a study and puts it at its initial pose.
+pub fn load_arm(input: &StudyInput, setup: &ArmSetup) -> crate::Result<Arm> {
+    let path = model_path(input, setup);
+    let mut cfg = setup.env.clone();
+    // With --model on another arm, the spec's joint subset (PR2 names) does not apply.
+    if input.model_override.is_none() && !setup.joints.is_empty() {
+        cfg.joints = setup.joints.clone();
+    }
+    let mut arm = Arm::from_file(&path, cfg)?;
+    let q0 = if setup.initial_q.is_empty() || input.model_override.is_some() {
+        initial_pose(&arm)
+    } else {
+        setup.initial_q.clone()
+    };
+    arm.reset(&q0)?;
+    Ok(arm)
+}
+
+/// The default initial pose: 0 clamped into each joint's range, moved to the middle of the
+/// range when 0 is within 0.3 rad of a limit (so steps of 0.5 rad fit both ways).
+pub fn initial_pose(arm: &Arm) -> Vec<f64> {
+    arm.joints()
+        .iter()
+        .map(|j| match j.range {
+            None => 0.0,
+            Some((lo, hi)) => {
+                if lo + 0.3 <= 0.0 && 0.0 <= hi - 0.3 {
+                    0.0
+                } else {
+                    0.5 * (lo + hi)
+                }
+            }
+        })
+        .collect()
+}
+
+/// The study's targets: explicit, or seeded steps from the current pose.
+pub fn make_targets(arm: &Arm, cfg: &TargetsConfig, seed: u64) -> Vec<Vec<f64>> {
+    if !cfg.explicit.is_empty() {
+        return cfg.explicit.clone();
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x7a29_e7_0000_0003);
+    let n = arm.n_joints();
+    let mut prev = arm.state()[..n].to_vec();
+    let mut out = Vec::with_capacity(cfg.count);
+    for _ in 0..cfg.count {
+        let mut t = prev.clone();
+        for (j, info) in arm.joints().iter().enumerate() {
+            let sign = if rng.gen::<bool>() { 1.0 } else { -1.0 };
+            let mut v = prev[j] + sign * cfg.step;
+            if let Some((lo, hi)) = info.range {
+                let (lo, hi) = (lo + cfg.margin, hi - cfg.margin);
+                if v < lo || v > hi {
+                    v = prev[j] - sign * cfg.step;
+                }
+                v = v.clamp(lo.min(hi), hi.max(lo));
+            }
+            t[j] = v;
+        }
+        out.push(t.clone());
+        prev = t;
+    }
+    out
+}
+
+/// Names of the controlled joints.
+pub fn joint_names(arm: &Arm) -> Vec<String> {
+    arm.joints().iter().map(|j| j.name.clone()).collect()
+}
+
+/// The agent's records as `trajectory.csv` (format in `docs/FORMATS.md`).
+pub fn trajectory_table(joints: &[String], outputs: &[String], recs: &[Record]) -> Table {
+    let mut columns = vec!["time".to_string(), "phase".to_string()];
+    for j in joints {
+        for p in ["q", "qd", "tau", "target", "pred_q", "pred_qd"] {
+            columns.push(format!("{p}.{j}"));
+        }
+    }
+    for c in [
+        "pred_err", "model_size", "added", "replaced", "payload_kg", "decide_s", "update_s", "refit_s",
+        "select_s", "plan_s",
+    ] {
+        columns.push(c.to_string());
+    }
+    for o in outputs {
+        columns.push(format!("kept.{o}"));
+    }
+    let rows = recs
+        .iter()
+        .map(|r| {
+            let mut row = vec![Cell::F(r.time), Cell::S(r.phase.as_str().to_string())];
+            for j in 0..joints.len() {
+                row.push(Cell::F(r.q[j]));
+                row.push(Cell::F(r.qd[j]));
+                row.push(Cell::F(r.tau[j]));
+                row.push(Cell::F(r.target[j]));
+                row.push(Cell::F(r.pred_q[j]));
+                row.push(Cell::F(r.pred_qd[j]));
+            }
+            row.push(Cell::F(r.pred_err));
+            row.push(Cell::F(r.model_size));
+            row.push(Cell::I(r.added as i64));
+            row.push(Cell::I(r.replaced as i64));
+            row.push(Cell::F(r.payload_kg));
+            row.push(Cell::F(r.decide_s()));
+            row.push(Cell::F(r.update_s));
+            row.push(Cell::F(r.refit_s));
+            row.push(Cell::F(r.select_s));
+            row.push(Cell::F(r.plan_s));
+            for k in &r.kept {
+                row.push(Cell::I(*k as i64));
+            }
+            row
+        })
+        .collect();
+    Table { columns, rows }
+}
+
+/// The forward model's normalised relevance weights as rows of `ard.csv`.
+pub fn ard_rows(agent: &Agent, iteration: usize, table: &mut Table) {
+    if table.columns.is_empty() {
+        table.columns = ["iteration", "output", "input", "weight"].map(String::from).to_vec();
+    }
+    let joints = joint_names(&agent.arm);
+    let ins = crate::agent::input_names(&joints);
+    let outs = crate::agent::output_names(&joints);
+    for (i, o) in outs.iter().enumerate() {
+        let w = agent.model.relevance_weights(i);
+        for (j, name) in ins.iter().enumerate() {
+            table.rows.push(vec![
+                Cell::I(iteration as i64),
+                Cell::S(o.clone()),
+                Cell::S(name.clone()),
+                Cell::F(w.get(j).copied().unwrap_or(0.0)),
+            ]);
+        }
+    }
+}
+
+/// Percentile (nearest rank) of a slice; NaN for an empty one.
+pub fn percentile(v: &[f64], p: f64) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    let rank = ((p / 100.0) * s.len() as f64).ceil().max(1.0) as usize;
+    s[rank.min(s.len()) - 1]
+}
+
+/// Parses a study's typed params from the resolved `[params]` value, naming the bad key.
+pub fn parse_params<T: serde::de::DeserializeOwned>(params: &toml::Value) -> Result<T, String> {
+    let s = toml::to_string(params).map_err(|e| format!("params: {e}"))?;
+    toml::from_str::<T>(&s).map_err(|e| format!("params: {}", e.message().trim()))
+}
+
+/// Serialises a study's default params.
+pub fn to_value<T: Serialize>(p: &T) -> toml::Value {
+    toml::Value::try_from(p).expect("study params serialise to TOML")
+}
+
+/// The common check of the agent settings.
+pub fn validate_agent(a: &AgentConfig) -> Result<(), String> {
+    if a.babble_samples < 2 {
+        return Err(format!("params.agent.babble_samples = {}: must be at least 2", a.babble_samples));
+    }
+    if a.select.starts == 0 {
+        return Err("params.agent.select.starts = 0: must be at least 1".into());
+    }
+    if !(a.replan_tolerance > 0.0) {
+        return Err("params.agent.replan_tolerance must be > 0".into());
+    }
+    Ok(())
+}
+
+/// The common check of targets.
+pub fn validate_targets(t: &TargetsConfig) -> Result<(), String> {
+    if t.explicit.is_empty() && t.count == 0 {
+        return Err("params.targets.count = 0 with no explicit targets: give at least one".into());
+    }
+    if t.iterations == 0 {
+        return Err("params.targets.iterations must be at least 1".into());
+    }
+    if !(t.tolerance > 0.0) {
+        return Err("params.targets.tolerance must be > 0".into());
+    }
+    if !(t.step > 0.0) {
+        return Err("params.targets.step must be > 0".into());
+    }
+    Ok(())
+}

@@ -1,0 +1,104 @@
+//! The closed loop of Algorithm 1 on the simulated PR2 arm (issue 4, item 5).
+
+use sensorimotor::agent::{Agent, AgentConfig, Phase};
+use sensorimotor::env::{Arm, ArmConfig};
+
+use crate::common;
+
+/// Iteration budget of "a few iterations" (at the default 0.2 s control period: 3 s).
+const FEW_ITERATIONS: usize = 15;
+const TOLERANCE: f64 = 0.05;
+
+fn pr2(joints: &[&str]) -> Arm {
+    let cfg = ArmConfig { joints: joints.iter().map(|s| s.to_string()).collect(), ..ArmConfig::default() };
+    let mut arm = Arm::from_file(common::pr2(), cfg).expect("PR2 model loads");
+    let q0 = sensorimotor::studies::common::initial_pose(&arm);
+    arm.reset(&q0).unwrap();
+    arm
+}
+
+/// A 0.5 rad step per joint, toward the side with room.
+fn step_target(arm: &Arm, step: f64) -> Vec<f64> {
+    let n = arm.n_joints();
+    let q = arm.state()[..n].to_vec();
+    arm.joints()
+        .iter()
+        .zip(&q)
+        .map(|(j, &q)| match j.range {
+            Some((_, hi)) if q + step > hi - 0.1 => q - step,
+            _ => q + step,
+        })
+        .collect()
+}
+
+#[test]
+fn greedy_loop_reaches_half_radian_steps_on_all_five_pr2_joints() {
+    let arm = pr2(&[]);
+    assert_eq!(arm.n_joints(), 5);
+    let mut agent = Agent::start(arm, AgentConfig::default(), 1).unwrap();
+    for k in 0..2 {
+        let sign = if k == 0 { 1.0 } else { -1.0 };
+        let t = step_target(&agent.arm, sign * 0.5);
+        let m = agent.go_to(&t, FEW_ITERATIONS + 5, TOLERANCE).unwrap();
+        let settled = m.settled_after.unwrap_or(usize::MAX);
+        assert!(
+            settled <= FEW_ITERATIONS,
+            "target {k}: settled after {:?} iterations (budget {FEW_ITERATIONS}), overshoot {:.3}",
+            m.settled_after,
+            m.overshoot
+        );
+    }
+}
+
+#[test]
+fn planned_control_reaches_the_target_without_overshoot() {
+    let joints = ["r_shoulder_pan_joint", "r_shoulder_lift_joint"];
+    let mut agent = Agent::start(pr2(&joints), AgentConfig::default(), 2).unwrap();
+    // Warm up the model with one greedy move, then the planned move.
+    let t0 = step_target(&agent.arm, 0.5);
+    agent.go_to(&t0, FEW_ITERATIONS, TOLERANCE).unwrap();
+    let t1 = step_target(&agent.arm, -0.5);
+    let m = agent.go_to_planned(&t1, 25, TOLERANCE).unwrap();
+    assert!(m.plans >= 1);
+    assert!(m.overshoot <= 0.01, "planned overshoot {:.4} rad > 0.01", m.overshoot);
+    assert!(m.settled_after.is_some(), "planned move did not settle");
+}
+
+#[test]
+fn payload_added_mid_run_is_detected_and_the_target_reacquired() {
+    let joints = ["r_shoulder_pan_joint", "r_shoulder_lift_joint"];
+    let mut agent = Agent::start(pr2(&joints), AgentConfig::default(), 3).unwrap();
+    let t = step_target(&agent.arm, 0.5);
+    agent.go_to(&t, FEW_ITERATIONS, TOLERANCE).unwrap();
+    let replaced_before = agent.model.total_replaced();
+    agent.schedule_payload(agent.arm.time(), 0.3);
+    let m = agent.go_to(&t, FEW_ITERATIONS + 5, TOLERANCE).unwrap();
+    assert!((agent.arm.payload() - 0.3).abs() < 1e-12);
+    assert!(agent.model.total_replaced() > replaced_before, "no sample replaced after loading");
+    assert!(
+        m.settled_after.map_or(false, |k| k <= FEW_ITERATIONS),
+        "target not re-acquired within {FEW_ITERATIONS} iterations: {:?}",
+        m.settled_after
+    );
+}
+
+#[test]
+fn same_seed_gives_the_same_records() {
+    let run = |seed| {
+        let joints = ["r_shoulder_pan_joint", "r_shoulder_lift_joint"];
+        let mut agent = Agent::start(pr2(&joints), AgentConfig::default(), seed).unwrap();
+        let t = step_target(&agent.arm, 0.5);
+        agent.go_to(&t, 6, TOLERANCE).unwrap();
+        agent
+            .records
+            .iter()
+            .map(|r| (r.phase, r.q.clone(), r.qd.clone(), r.tau.clone(), r.pred_q.clone(), r.added, r.replaced))
+            .collect::<Vec<_>>()
+    };
+    let a = run(7);
+    let b = run(7);
+    assert_eq!(format!("{a:?}"), format!("{b:?}"));
+    assert!(a.iter().any(|r| r.0 == Phase::Babble) && a.iter().any(|r| r.0 == Phase::Control));
+    let c = run(8);
+    assert_ne!(format!("{a:?}"), format!("{c:?}"), "a different seed should differ");
+}
