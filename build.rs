@@ -1,2 +1,123 @@
-// Skeleton: the foundation work replaces this with bindgen on Debian's libmujoco-dev headers.
-fn main() {}
+//! Build script: bindgen on Debian's MuJoCo 2.2.2 headers (`libmujoco-dev`) and link `libmujoco`.
+//!
+//! The generated bindings land in `$OUT_DIR/mujoco_sys.rs` and are `include!`d by
+//! `src/mujoco/sys.rs`. Every `mj*` function is imported as `extern "C-unwind"`
+//! (`override_abi`), so that the Rust error handler installed in `mju_user_error` may panic and
+//! unwind back through MuJoCo's frames to a `catch_unwind` in the wrapper (see
+//! `../shared/mujoco-2.2.md`, "Errors and warnings").
+//!
+//! Missing headers or a missing libclang end the build with a message naming the Debian packages.
+
+use std::env;
+use std::path::{Path, PathBuf};
+
+const INSTALL_HINT: &str =
+    "install them with `sudo apt-get install -y libmujoco-dev libclang-dev` \
+     (Debian/Ubuntu; MuJoCo 2.2.2 headers in /usr/include/mujoco, libclang for bindgen)";
+
+fn fail(msg: &str) -> ! {
+    // cargo shows build-script stderr on failure; a panic would add a backtrace hint, so print
+    // the message plainly and exit non-zero.
+    eprintln!("error: {msg}");
+    println!("cargo::error={msg}");
+    std::process::exit(1);
+}
+
+fn main() {
+    println!("cargo:rerun-if-changed=build.rs");
+    println!("cargo:rerun-if-env-changed=MUJOCO_INCLUDE_DIR");
+    println!("cargo:rerun-if-env-changed=MUJOCO_LIB_DIR");
+
+    let include_dir = env::var_os("MUJOCO_INCLUDE_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from("/usr/include"));
+    let header = include_dir.join("mujoco/mujoco.h");
+    if !header.is_file() {
+        fail(&format!(
+            "MuJoCo headers not found at {} (set MUJOCO_INCLUDE_DIR to the directory that holds \
+             mujoco/mujoco.h, or {INSTALL_HINT})",
+            header.display()
+        ));
+    }
+    println!("cargo:rerun-if-changed={}", header.display());
+
+    if let Some(lib_dir) = env::var_os("MUJOCO_LIB_DIR") {
+        println!(
+            "cargo:rustc-link-search=native={}",
+            Path::new(&lib_dir).display()
+        );
+    }
+    println!("cargo:rustc-link-lib=dylib=mujoco");
+
+    if let Err(e) = clang_sys_present() {
+        fail(&format!(
+            "libclang is needed by bindgen but was not found ({e}); {INSTALL_HINT}"
+        ));
+    }
+
+    let bindings = bindgen::Builder::default()
+        .header(header.to_string_lossy())
+        .clang_arg(format!("-I{}", include_dir.display()))
+        .allowlist_function("mj.*")
+        .allowlist_type("mj.*")
+        .allowlist_var("mj.*")
+        .override_abi(bindgen::Abi::CUnwind, "mj.*")
+        .derive_default(true)
+        .layout_tests(true)
+        .generate_comments(false)
+        .parse_callbacks(Box::new(bindgen::CargoCallbacks::new()))
+        .generate();
+    let bindings = match bindings {
+        Ok(b) => b,
+        Err(e) => fail(&format!(
+            "bindgen could not process {}: {e}; check that libmujoco-dev (2.2.2) and libclang-dev \
+             are installed: {INSTALL_HINT}",
+            header.display()
+        )),
+    };
+    let out = PathBuf::from(env::var("OUT_DIR").expect("cargo sets OUT_DIR")).join("mujoco_sys.rs");
+    if let Err(e) = bindings.write_to_file(&out) {
+        fail(&format!("cannot write {}: {e}", out.display()));
+    }
+}
+
+/// bindgen (default `runtime` feature) loads libclang when `generate` runs and panics without a
+/// useful hint if it is missing, so look for it first in the usual Debian places.
+fn clang_sys_present() -> Result<(), String> {
+    if env::var_os("LIBCLANG_PATH").is_some() {
+        return Ok(());
+    }
+    let mut dirs: Vec<PathBuf> = [
+        "/usr/lib/x86_64-linux-gnu",
+        "/usr/lib/aarch64-linux-gnu",
+        "/usr/lib",
+        "/usr/lib64",
+        "/usr/local/lib",
+    ]
+    .iter()
+    .map(PathBuf::from)
+    .collect();
+    if let Ok(rd) = std::fs::read_dir("/usr/lib") {
+        for e in rd.flatten() {
+            if e.file_name().to_string_lossy().starts_with("llvm-") {
+                dirs.push(e.path().join("lib"));
+            }
+        }
+    }
+    let has_libclang = |d: &Path| {
+        std::fs::read_dir(d)
+            .map(|rd| {
+                rd.flatten().any(|e| {
+                    let n = e.file_name();
+                    let n = n.to_string_lossy();
+                    n.starts_with("libclang") && n.contains(".so")
+                })
+            })
+            .unwrap_or(false)
+    };
+    if dirs.iter().any(|d| has_libclang(d)) {
+        Ok(())
+    } else {
+        Err("no libclang*.so in the usual library directories and LIBCLANG_PATH is unset".into())
+    }
+}

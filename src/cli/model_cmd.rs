@@ -1,9 +1,12 @@
-//! `sensorimotor model info` and `sensorimotor babble`. (Skeleton: owned by the foundation work.)
+//! `sensorimotor model info` and `sensorimotor babble`.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use anyhow::Context;
 use clap::{Args, Subcommand};
+
+use sensorimotor::env::{Arm, ArmConfig, JointKind};
 
 #[derive(Debug, Subcommand)]
 pub enum ModelCommand {
@@ -19,21 +22,110 @@ pub struct BabbleArgs {
     /// Path to the MJCF file.
     #[arg(long)]
     pub model: PathBuf,
-    /// Number of (S, A, dS) samples.
+    /// Number of (S, A, dS) samples (one per control period).
     #[arg(long)]
     pub samples: usize,
-    /// Seed of the random actions.
+    /// Seed of the random actions (same seed, same CSV, bit for bit).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Output CSV.
+    /// Output CSV (columns q.<joint>, qd.<joint>, tau.<joint>, dq.<joint>, dqd.<joint>).
     #[arg(long)]
     pub out: PathBuf,
+    /// Payload in the gripper (kg, 0..=2; needs a body named "payload").
+    #[arg(long, default_value_t = 0.0)]
+    pub payload_kg: f64,
+    /// Control period (s); default 0.2.
+    #[arg(long)]
+    pub control_period_s: Option<f64>,
 }
 
-pub fn run_model(_c: ModelCommand) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("`model info` is not built yet")
+fn load(path: &std::path::Path, cfg: ArmConfig) -> anyhow::Result<Arm> {
+    let arm = Arm::from_file(path, cfg).map_err(anyhow::Error::from)?;
+    for w in arm.load_warnings() {
+        eprintln!("warning: MuJoCo, loading {}: {w}", path.display());
+    }
+    Ok(arm)
 }
 
-pub fn run_babble(_a: BabbleArgs) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("`babble` is not built yet")
+fn fmt_range(r: Option<(f64, f64)>) -> String {
+    match r {
+        Some((lo, hi)) => format!("[{lo:.4}, {hi:.4}]"),
+        None => "continuous".to_string(),
+    }
+}
+
+pub fn run_model(c: ModelCommand) -> anyhow::Result<ExitCode> {
+    match c {
+        ModelCommand::Info { mjcf } => {
+            let arm = load(&mjcf, ArmConfig::default())?;
+            let mut out = String::new();
+            out.push_str(&format!("model: {}\n", mjcf.display()));
+            out.push_str(&format!(
+                "mujoco: {}\n",
+                sensorimotor::mujoco::version_string().unwrap_or_else(|_| "?".into())
+            ));
+            out.push_str(&format!("timestep: {} s\n", arm.timestep()));
+            out.push_str(&format!(
+                "control period: {} s ({} steps)\n",
+                arm.control_period(),
+                arm.substeps()
+            ));
+            out.push_str(&format!("payload: {} kg\n", arm.payload()));
+            out.push_str(&format!("controlled joints: {}\n", arm.n_joints()));
+            let w = arm
+                .joints()
+                .iter()
+                .map(|j| j.name.len())
+                .max()
+                .unwrap_or(4)
+                .max(4);
+            out.push_str(&format!(
+                "  {:<w$}  {:<5}  {:<20}  {:<18}  actuator\n",
+                "name", "kind", "range", "action bounds"
+            ));
+            for j in arm.joints() {
+                let kind = match j.kind {
+                    JointKind::Hinge => "hinge",
+                    JointKind::Slide => "slide",
+                };
+                let (lo, hi) = j.action_bounds;
+                out.push_str(&format!(
+                    "  {:<w$}  {:<5}  {:<20}  {:<18}  {}\n",
+                    j.name,
+                    kind,
+                    fmt_range(j.range),
+                    format!("[{lo}, {hi}]"),
+                    j.actuator_name
+                ));
+            }
+            print!("{out}");
+            Ok(ExitCode::SUCCESS)
+        }
+    }
+}
+
+pub fn run_babble(a: BabbleArgs) -> anyhow::Result<ExitCode> {
+    if a.samples == 0 {
+        anyhow::bail!("--samples must be at least 1");
+    }
+    let mut cfg = ArmConfig::default();
+    if let Some(p) = a.control_period_s {
+        cfg.control_period_s = p;
+    }
+    let mut arm = load(&a.model, cfg)?;
+    if a.payload_kg != 0.0 {
+        arm.set_payload(a.payload_kg)?;
+    }
+    let samples = arm.babble(a.samples, a.seed)?;
+    samples
+        .write_csv(&a.out)
+        .with_context(|| "writing the babbling samples".to_string())?;
+    eprintln!(
+        "wrote {} samples ({} joints, {:.3} s of simulated time) to {}",
+        samples.len(),
+        arm.n_joints(),
+        arm.time(),
+        a.out.display()
+    );
+    Ok(ExitCode::SUCCESS)
 }

@@ -1,12 +1,106 @@
-//! The simulated arm: controlled joints, control period, counterbalance, payload, babbling.
+//! The simulated arm: controlled joints, control period, counterbalance, velocity limit, payload,
+//! motor babbling. General over MJCF: nothing here assumes the PR2.
 //!
-//! (Skeleton: the owner of this module replaces this file.)
+//! - [`Arm`] ([`arm`]): the environment. Its controlled joints are the hinge/slide joints driven by
+//!   the model's motor actuators; the state is `[q, qd]` of those joints, the action their
+//!   actuators' controls, bounded by the control ranges.
+//! - [`ArmConfig`]: control period, velocity limit, gravity compensation, payload body.
+//! - [`Samples`] ([`babble`]): `(S, A, dS)` records of motor babbling, written as CSV.
 
-/// Errors of this module.
+mod arm;
+mod babble;
+
+pub use arm::{Arm, ArmConfig, JointInfo, JointKind, PAYLOAD_MAX_KG};
+pub use babble::Samples;
+
+use crate::mujoco::MjError;
+
+/// Errors of the arm environment.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum EnvError {
-    /// Placeholder until the module lands.
-    #[error("{0}")]
-    Other(String),
+    /// MuJoCo failed (loading, an engine error, a simulation fault).
+    #[error(transparent)]
+    Mujoco(#[from] MjError),
+    /// The model has no motor actuator on a hinge or slide joint, so there is nothing to control.
+    #[error(
+        "the model has no motor actuators on hinge or slide joints, so it has no controlled joints; \
+         add e.g. <actuator><motor joint=\"...\" ctrlrange=\"-1 1\"/></actuator>"
+    )]
+    NoMotorActuators,
+    /// A motor actuator is not usable as a controlled joint's actuator.
+    #[error("actuator '{actuator}': {reason}")]
+    BadActuator {
+        /// Actuator name.
+        actuator: String,
+        /// What is wrong and how to fix it.
+        reason: String,
+    },
+    /// A configuration value is invalid.
+    #[error("invalid arm config `{key}`: {reason}")]
+    Config {
+        /// The `ArmConfig` field.
+        key: &'static str,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A vector had the wrong length.
+    #[error("{what} has {got} values, expected {expected} (one per controlled joint: {joints})")]
+    Length {
+        /// What was passed (action, pose).
+        what: &'static str,
+        /// Expected length.
+        expected: usize,
+        /// Given length.
+        got: usize,
+        /// The controlled joints, in order.
+        joints: String,
+    },
+    /// A value was NaN or infinite.
+    #[error("{what}[{index}] is not finite ({value})")]
+    NonFinite {
+        /// What was passed.
+        what: &'static str,
+        /// Index of the value.
+        index: usize,
+        /// The value.
+        value: f64,
+    },
+    /// A reset pose puts a joint outside its range.
+    #[error("reset pose: joint '{joint}' at {q} is outside its range [{lo}, {hi}]")]
+    OutOfRange {
+        /// Joint name.
+        joint: String,
+        /// Requested position.
+        q: f64,
+        /// Lower limit.
+        lo: f64,
+        /// Upper limit.
+        hi: f64,
+    },
+    /// The payload mass is outside 0 ..= 2 kg.
+    #[error("payload {kg} kg is outside 0 ..= {max} kg")]
+    PayloadRange {
+        /// Requested mass (kg).
+        kg: f64,
+        /// Maximum (kg).
+        max: f64,
+    },
+    /// The model has no payload body.
+    #[error(
+        "the model has no body named '{name}' to carry a payload; add one (welded to the gripper) \
+         or set `payload_body` in the arm config"
+    )]
+    NoPayloadBody {
+        /// The configured body name.
+        name: String,
+    },
+    /// Writing a file failed.
+    #[error("cannot write {path}: {reason}")]
+    Io {
+        /// The path.
+        path: String,
+        /// What went wrong.
+        reason: String,
+    },
 }

@@ -1,0 +1,672 @@
+//! [`Arm`]: the simulated arm environment over any MJCF model with motor actuators.
+
+use std::path::Path;
+use std::sync::Arc;
+
+use serde::{Deserialize, Serialize};
+
+use super::EnvError;
+use crate::mujoco::{Data, DataState, JointType, Model, ObjType};
+
+/// Largest payload [`Arm::set_payload`] accepts (kg). The PR2's gripper grasps up to 1.7 kg
+/// (Servo Magazine, Sept. 2010); 2 kg leaves headroom for stress tests.
+pub const PAYLOAD_MAX_KG: f64 = 2.0;
+
+/// Radius (m) of the solid sphere whose inertia the payload is given: `I = 2/5 m r^2`.
+const PAYLOAD_RADIUS_M: f64 = 0.03;
+
+/// Settings of the arm environment. Embedded in experiment specs: omitted keys take the
+/// defaults below, unknown keys are errors.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ArmConfig {
+    /// How long each action is held (s); rounded to a whole number of physics timesteps.
+    ///
+    /// Default 0.2 s. The paper babbles 20 random samples in a phase of about 12 s of robot time
+    /// ([Paper] Sec. IV-A, Fig. 3); at 0.2 s the 20 samples take 4 s, leaving most of the 12 s
+    /// for the first model fit (claim C1). 0.2 s is also long enough for a ±3..7 N·m torque to
+    /// produce a change of state well above numerical noise on the heavy shoulder joints (their
+    /// damping time constant is a few tenths of a second), and short enough that a light wrist
+    /// joint at the 3 rad/s limit moves at most 0.6 rad per period, so one action cannot sweep a
+    /// joint across its range; every decision of the loop (claim C2) must fit in it.
+    pub control_period_s: f64,
+    /// Joint speed limit (rad/s for hinges, m/s for slides), enforced as the PR2's safety
+    /// controller does (see `velocity_gain`); `None` switches it off. Default `Some(3.0)`
+    /// ([Paper] Sec. IV-A: velocities within ±3 rad/s).
+    pub velocity_limit_rad_s: Option<f64>,
+    /// `k_vel` of the shrinking effort bounds (N·m·s/rad): per joint and physics substep the
+    /// effort is clamped to `[max(lo, -k_vel (qd + v_max)), min(hi, -k_vel (qd - v_max))]`
+    /// (each bound itself kept inside `[lo, hi]`, the actuator's effort range), as in the PR2's
+    /// `pr2_mechanism` safety controller. Default 10, the PR2's `k_velocity` for the shoulder
+    /// pan and lift joints: the ±7 N·m bounds then shrink only above 2.3 rad/s and the ±3 N·m
+    /// bounds above 2.7 rad/s, so below that the action is untouched. The clamp is explicit in
+    /// time: keep `k_vel · timestep / I` below 1 (I = the joint's smallest effective inertia) to
+    /// avoid ringing; for the PR2 model (I ≈ 0.011 kg·m² on wrist roll, 1 ms timestep) it is 0.9.
+    pub velocity_gain: f64,
+    /// Cancel the weight of the arm's own bodies (every body except the payload body and its
+    /// subtree) each physics substep, as the PR2's spring counterbalance does (and Gazebo's
+    /// `turnGravityOff`): `qfrc_applied = -sum_b J_com(b)^T m_b g`. A payload still feels gravity.
+    /// Default `true`.
+    pub gravity_compensation: bool,
+    /// Name of the body whose mass [`Arm::set_payload`] sets. Default `"payload"`. A model
+    /// without this body works; `set_payload` then fails clearly.
+    pub payload_body: String,
+    /// Name of the keyframe giving the initial pose and the held pose of joints without an
+    /// actuator. Default `"home"`; if the model has no such keyframe, `qpos0` is used.
+    pub home_keyframe: String,
+    /// Babbling keeps each ranged joint at least this far inside its range (rad or m). Default
+    /// 0.05 rad (about 3°), so a babbling sample never leans on a joint limit.
+    pub babble_range_margin_rad: f64,
+    /// Babbling: redraws of a random action that would take a joint out of its range before the
+    /// sample falls back to a braking action. Default 8.
+    pub babble_max_redraws: usize,
+}
+
+impl Default for ArmConfig {
+    fn default() -> Self {
+        ArmConfig {
+            control_period_s: 0.2,
+            velocity_limit_rad_s: Some(3.0),
+            velocity_gain: 10.0,
+            gravity_compensation: true,
+            payload_body: "payload".to_string(),
+            home_keyframe: "home".to_string(),
+            babble_range_margin_rad: 0.05,
+            babble_max_redraws: 8,
+        }
+    }
+}
+
+impl ArmConfig {
+    /// Checks every field; names the key to fix.
+    pub fn validate(&self) -> Result<(), EnvError> {
+        let bad = |key, reason: String| Err(EnvError::Config { key, reason });
+        if !(self.control_period_s.is_finite() && self.control_period_s > 0.0) {
+            return bad(
+                "control_period_s",
+                format!(
+                    "must be a positive number of seconds, got {}",
+                    self.control_period_s
+                ),
+            );
+        }
+        if let Some(v) = self.velocity_limit_rad_s {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(
+                    "velocity_limit_rad_s",
+                    format!("must be positive (or absent to switch it off), got {v}"),
+                );
+            }
+        }
+        if !(self.velocity_gain.is_finite() && self.velocity_gain > 0.0) {
+            return bad(
+                "velocity_gain",
+                format!("must be positive (N·m·s/rad), got {}", self.velocity_gain),
+            );
+        }
+        if !(self.babble_range_margin_rad.is_finite() && self.babble_range_margin_rad >= 0.0) {
+            return bad(
+                "babble_range_margin_rad",
+                format!("must be >= 0, got {}", self.babble_range_margin_rad),
+            );
+        }
+        Ok(())
+    }
+}
+
+/// Kind of a controlled joint.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum JointKind {
+    /// Revolute (rad, rad/s, N·m).
+    Hinge,
+    /// Prismatic (m, m/s, N).
+    Slide,
+}
+
+/// One controlled joint: a hinge or slide joint driven by a motor actuator.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointInfo {
+    /// Joint name (`joint#<id>` if unnamed).
+    pub name: String,
+    /// Joint range if limited (rad or m); `None` for a continuous joint.
+    pub range: Option<(f64, f64)>,
+    /// The actuator's control range: the bounds of this joint's action.
+    pub action_bounds: (f64, f64),
+    /// Hinge or slide.
+    pub kind: JointKind,
+    /// MuJoCo joint id.
+    pub joint_id: usize,
+    /// MuJoCo id of the motor actuator driving it.
+    pub actuator_id: usize,
+    /// Actuator name (`actuator#<id>` if unnamed).
+    pub actuator_name: String,
+    /// Address in `qpos`.
+    pub qpos_adr: usize,
+    /// Address in `qvel` (dof).
+    pub dof_adr: usize,
+    /// Joint effort per unit of control (`gainprm[0] * gear[0]`; 1 for a plain `<motor>`).
+    pub effort_per_ctrl: f64,
+}
+
+/// The simulated arm. `Send`: move it to a worker thread; each arm owns its model copy and data.
+pub struct Arm {
+    cfg: ArmConfig,
+    /// The model as loaded (payload mass as in the file).
+    base_model: Arc<Model>,
+    data: Data<Arc<Model>>,
+    joints: Vec<JointInfo>,
+    /// Full qpos of the home pose (held pose of uncontrolled joints).
+    home_qpos: Vec<f64>,
+    /// Bodies whose weight the counterbalance cancels (mass > 0, moved by some dof, not payload).
+    comp_bodies: Vec<usize>,
+    payload_body: Option<usize>,
+    payload_kg: f64,
+    substeps: usize,
+    last_torque: Vec<f64>,
+    jac: Vec<f64>,
+    qfrc: Vec<f64>,
+}
+
+impl std::fmt::Debug for Arm {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Arm")
+            .field(
+                "joints",
+                &self.joints.iter().map(|j| &j.name).collect::<Vec<_>>(),
+            )
+            .field("time", &self.time())
+            .field("payload_kg", &self.payload_kg)
+            .finish()
+    }
+}
+
+/// What happened during one control period.
+pub(crate) enum PeriodOutcome {
+    /// The period ran to its end.
+    Done,
+    /// A watched joint left its allowed interval (the state is mid-period).
+    LeftRange,
+}
+
+impl Arm {
+    /// Loads an MJCF file and builds the environment.
+    pub fn from_file(path: impl AsRef<Path>, cfg: ArmConfig) -> Result<Arm, EnvError> {
+        let model = Model::from_file(path)?;
+        Arm::from_model(model, cfg)
+    }
+
+    /// Builds the environment from an MJCF document in a string.
+    pub fn from_xml(xml: &str, cfg: ArmConfig) -> Result<Arm, EnvError> {
+        let model = Model::from_xml_str(xml)?;
+        Arm::from_model(model, cfg)
+    }
+
+    /// Builds the environment from a loaded model.
+    pub fn from_model(model: Model, cfg: ArmConfig) -> Result<Arm, EnvError> {
+        cfg.validate()?;
+        let joints = controlled_joints(&model)?;
+        let dt = model.timestep();
+        let ratio = cfg.control_period_s / dt;
+        let substeps = ratio.round();
+        if substeps < 1.0 || (substeps - ratio).abs() > 1e-6 * ratio.max(1.0) {
+            return Err(EnvError::Config {
+                key: "control_period_s",
+                reason: format!(
+                    "{} s is not a whole number (>= 1) of the model's timestep {dt} s",
+                    cfg.control_period_s
+                ),
+            });
+        }
+        let home_qpos = match model.id(ObjType::Key, &cfg.home_keyframe) {
+            Some(k) => model
+                .key_qpos(k)
+                .map(<[f64]>::to_vec)
+                .unwrap_or_else(|| model.qpos0().to_vec()),
+            None => model.qpos0().to_vec(),
+        };
+        let payload_body = model
+            .id(ObjType::Body, &cfg.payload_body)
+            .filter(|&b| b > 0);
+        let comp_bodies = (1..model.nbody())
+            .filter(|&b| model.body_mass(b) > 0.0 && model.body_weldid(b) != 0)
+            .filter(|&b| payload_body.is_none_or(|p| !model.body_in_subtree(b, p)))
+            .collect();
+        let payload_kg = payload_body.map_or(0.0, |b| model.body_mass(b));
+        let nv = model.nv();
+        let n = joints.len();
+        let base_model = Arc::new(model);
+        let data = Data::new(Arc::clone(&base_model))?;
+        let mut arm = Arm {
+            cfg,
+            base_model,
+            data,
+            joints,
+            home_qpos,
+            comp_bodies,
+            payload_body,
+            payload_kg,
+            substeps: substeps as usize,
+            last_torque: vec![0.0; n],
+            jac: vec![0.0; 3 * nv],
+            qfrc: vec![0.0; nv],
+        };
+        arm.reset_home();
+        Ok(arm)
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &ArmConfig {
+        &self.cfg
+    }
+    /// The current model (with the current payload mass).
+    pub fn model(&self) -> &Model {
+        self.data.model()
+    }
+    /// MuJoCo's warnings from loading the model.
+    pub fn load_warnings(&self) -> &[String] {
+        self.base_model.load_warnings()
+    }
+    /// The controlled joints, in state/action order.
+    pub fn joints(&self) -> &[JointInfo] {
+        &self.joints
+    }
+    /// Number of controlled joints.
+    pub fn n_joints(&self) -> usize {
+        self.joints.len()
+    }
+    /// Names of the controlled joints.
+    pub fn joint_names(&self) -> Vec<String> {
+        self.joints.iter().map(|j| j.name.clone()).collect()
+    }
+    /// Action bounds per joint (the actuators' control ranges).
+    pub fn action_bounds(&self) -> Vec<(f64, f64)> {
+        self.joints.iter().map(|j| j.action_bounds).collect()
+    }
+    /// `[q_1..q_n, qd_1..qd_n]` of the controlled joints.
+    pub fn state(&self) -> Vec<f64> {
+        let (qpos, qvel) = (self.data.qpos(), self.data.qvel());
+        let mut s = Vec::with_capacity(2 * self.joints.len());
+        s.extend(self.joints.iter().map(|j| qpos[j.qpos_adr]));
+        s.extend(self.joints.iter().map(|j| qvel[j.dof_adr]));
+        s
+    }
+    /// Simulated seconds since the last reset.
+    pub fn time(&self) -> f64 {
+        self.data.time()
+    }
+    /// Physics timestep (s).
+    pub fn timestep(&self) -> f64 {
+        self.data.model().timestep()
+    }
+    /// The control period actually used: a whole number of timesteps (s).
+    pub fn control_period(&self) -> f64 {
+        self.substeps as f64 * self.timestep()
+    }
+    /// Physics steps per control period.
+    pub fn substeps(&self) -> usize {
+        self.substeps
+    }
+    /// Mean joint effort actually applied during the last [`Arm::step`], after the velocity-limit
+    /// clamp (N·m or N; equals the action's units when `effort_per_ctrl` is 1, as in the PR2 model).
+    pub fn last_applied_torque(&self) -> Vec<f64> {
+        self.last_torque.clone()
+    }
+    /// The current payload mass (kg).
+    pub fn payload(&self) -> f64 {
+        self.payload_kg
+    }
+    /// The simulation data, read-only (for diagnostics: body positions, forces).
+    pub fn data(&self) -> &Data<Arc<Model>> {
+        &self.data
+    }
+
+    fn check_vec(&self, what: &'static str, v: &[f64]) -> Result<(), EnvError> {
+        if v.len() != self.joints.len() {
+            return Err(EnvError::Length {
+                what,
+                expected: self.joints.len(),
+                got: v.len(),
+                joints: self.joint_names().join(", "),
+            });
+        }
+        if let Some((index, &value)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+            return Err(EnvError::NonFinite { what, index, value });
+        }
+        Ok(())
+    }
+
+    /// Clips an action to the bounds.
+    pub fn clip_action(&self, action: &[f64]) -> Vec<f64> {
+        action
+            .iter()
+            .zip(&self.joints)
+            .map(|(a, j)| a.clamp(j.action_bounds.0, j.action_bounds.1))
+            .collect()
+    }
+
+    /// Clips `action` to the action bounds, holds it for one control period and returns the new
+    /// state. On an error (a MuJoCo error or a simulation fault) the arm is put back in its home
+    /// pose at time 0 and the error returned; the process carries on.
+    pub fn step(&mut self, action: &[f64]) -> Result<Vec<f64>, EnvError> {
+        self.check_vec("action", action)?;
+        let a = self.clip_action(action);
+        self.run_period(&a, None)?;
+        Ok(self.state())
+    }
+
+    /// Runs one control period with action `a` (already clipped). With `watch`, stops early and
+    /// reports `LeftRange` as soon as joint `i` leaves `watch[i]` (a `None` entry is unwatched).
+    pub(crate) fn run_period(
+        &mut self,
+        a: &[f64],
+        watch: Option<&[Option<(f64, f64)>]>,
+    ) -> Result<PeriodOutcome, EnvError> {
+        let r = self.run_period_inner(a, watch);
+        if r.is_err() {
+            self.reset_home();
+        }
+        r
+    }
+
+    fn run_period_inner(
+        &mut self,
+        a: &[f64],
+        watch: Option<&[Option<(f64, f64)>]>,
+    ) -> Result<PeriodOutcome, EnvError> {
+        let n = self.joints.len();
+        let mut sum_tau = vec![0.0; n];
+        let rk4 = self.data.model().is_rk4();
+        for _ in 0..self.substeps {
+            if rk4 {
+                // mj_step1/mj_step2 do not support RK4: compute the positions ourselves, then a
+                // full mj_step (which recomputes them).
+                self.data.kinematics()?;
+                self.data.com_pos()?;
+            } else {
+                // Positions, com_pos and velocities for this substep; actuation comes in step2.
+                self.data.step1()?;
+            }
+            if self.cfg.gravity_compensation {
+                self.compute_gravity_compensation()?;
+            }
+            let qvel: Vec<f64> = self
+                .joints
+                .iter()
+                .map(|j| self.data.qvel()[j.dof_adr])
+                .collect();
+            let ctrl = self.data.ctrl_mut();
+            for (i, j) in self.joints.iter().enumerate() {
+                let tau = clamp_effort(
+                    j,
+                    a[i],
+                    qvel[i],
+                    self.cfg.velocity_limit_rad_s,
+                    self.cfg.velocity_gain,
+                );
+                sum_tau[i] += tau;
+                ctrl[j.actuator_id] = tau / j.effort_per_ctrl;
+            }
+            if rk4 {
+                self.data.step()?;
+            } else {
+                self.data.step2()?;
+            }
+            if let Some(w) = watch {
+                let qpos = self.data.qpos();
+                let out = self.joints.iter().zip(w).any(|(j, r)| {
+                    r.is_some_and(|(lo, hi)| {
+                        let q = qpos[j.qpos_adr];
+                        q < lo || q > hi
+                    })
+                });
+                if out {
+                    return Ok(PeriodOutcome::LeftRange);
+                }
+            }
+        }
+        let k = self.substeps as f64;
+        self.last_torque = sum_tau.into_iter().map(|t| t / k).collect();
+        Ok(PeriodOutcome::Done)
+    }
+
+    /// `qfrc_applied = -sum_b J_com(b)^T m_b g` over the arm's own bodies (payload excluded).
+    /// Needs current kinematics and `subtree_com` (after `mj_step1` or kinematics + comPos).
+    fn compute_gravity_compensation(&mut self) -> Result<(), EnvError> {
+        let g = self.data.model().gravity();
+        let nv = self.qfrc.len();
+        self.qfrc.iter_mut().for_each(|x| *x = 0.0);
+        for &b in &self.comp_bodies {
+            let m = self.data.model().body_mass(b);
+            self.data.jac_body_com(b, &mut self.jac, None)?;
+            let (r0, rest) = self.jac.split_at(nv);
+            let (r1, r2) = rest.split_at(nv);
+            for k in 0..nv {
+                self.qfrc[k] -= m * (r0[k] * g[0] + r1[k] * g[1] + r2[k] * g[2]);
+            }
+        }
+        self.data.qfrc_applied_mut().copy_from_slice(&self.qfrc);
+        Ok(())
+    }
+
+    /// Puts the arm in its home pose (keyframe or qpos0), at rest, time 0.
+    fn reset_home(&mut self) {
+        self.data.reset();
+        let home = self.home_qpos.clone();
+        self.data.qpos_mut().copy_from_slice(&home);
+        self.last_torque.iter_mut().for_each(|x| *x = 0.0);
+    }
+
+    /// The home pose of the controlled joints.
+    pub fn home(&self) -> Vec<f64> {
+        self.joints
+            .iter()
+            .map(|j| self.home_qpos[j.qpos_adr])
+            .collect()
+    }
+
+    /// Controlled joints to `q`, all velocities 0, time 0; joints without an actuator to their
+    /// held (home) pose. Fails if `q` has the wrong length, is not finite, or puts a joint outside
+    /// its range.
+    pub fn reset(&mut self, q: &[f64]) -> Result<(), EnvError> {
+        self.check_vec("reset pose", q)?;
+        for (j, &x) in self.joints.iter().zip(q) {
+            if let Some((lo, hi)) = j.range {
+                if x < lo - 1e-9 || x > hi + 1e-9 {
+                    return Err(EnvError::OutOfRange {
+                        joint: j.name.clone(),
+                        q: x,
+                        lo,
+                        hi,
+                    });
+                }
+            }
+        }
+        self.reset_home();
+        let adrs: Vec<usize> = self.joints.iter().map(|j| j.qpos_adr).collect();
+        let qpos = self.data.qpos_mut();
+        for (adr, &x) in adrs.into_iter().zip(q) {
+            qpos[adr] = x;
+        }
+        Ok(())
+    }
+
+    /// Sets the payload mass (kg, 0 ..= 2), modelled as a solid sphere of radius 3 cm on the
+    /// payload body. The state is kept; the simulation continues with the new mass. The model is
+    /// copied first, so no other arm sharing nothing with this one is affected.
+    pub fn set_payload(&mut self, kg: f64) -> Result<(), EnvError> {
+        if !(kg.is_finite() && (0.0..=PAYLOAD_MAX_KG).contains(&kg)) {
+            return Err(EnvError::PayloadRange {
+                kg,
+                max: PAYLOAD_MAX_KG,
+            });
+        }
+        let b = self.payload_body.ok_or_else(|| EnvError::NoPayloadBody {
+            name: self.cfg.payload_body.clone(),
+        })?;
+        let mut m = self.base_model.try_clone()?;
+        let i = 0.4 * kg * PAYLOAD_RADIUS_M * PAYLOAD_RADIUS_M;
+        m.set_body_mass(b, kg, [i, i, i])?;
+        let mut data = Data::new(Arc::new(m))?;
+        data.copy_state_from(&self.data)?;
+        self.data = data;
+        self.payload_kg = kg;
+        Ok(())
+    }
+
+    /// Saves the full simulation state (for trying an action and rolling it back).
+    pub(crate) fn save(&self) -> (DataState, Vec<f64>) {
+        (self.data.save_state(), self.last_torque.clone())
+    }
+
+    /// Restores a state from [`Arm::save`].
+    pub(crate) fn restore(&mut self, s: &(DataState, Vec<f64>)) -> Result<(), EnvError> {
+        self.data.restore_state(&s.0)?;
+        self.last_torque.clone_from(&s.1);
+        Ok(())
+    }
+}
+
+/// The effort (joint units) applied for action `a` at velocity `qd`: the action in effort units,
+/// clipped to the actuator's effort range and, with a velocity limit, to the PR2 safety
+/// controller's shrinking bounds.
+fn clamp_effort(j: &JointInfo, a: f64, qd: f64, vmax: Option<f64>, k: f64) -> f64 {
+    let s = j.effort_per_ctrl;
+    let (e0, e1) = (s * j.action_bounds.0, s * j.action_bounds.1);
+    let (lo, hi) = (e0.min(e1), e0.max(e1));
+    let tau = (s * a).clamp(lo, hi);
+    match vmax {
+        None => tau,
+        Some(v) => {
+            let upper = (-k * (qd - v)).clamp(lo, hi);
+            let lower = (-k * (qd + v)).clamp(lo, hi);
+            tau.clamp(lower, upper)
+        }
+    }
+}
+
+/// The controlled joints: hinge/slide joints driven by motor actuators, in actuator order.
+fn controlled_joints(m: &Model) -> Result<Vec<JointInfo>, EnvError> {
+    let mut out: Vec<JointInfo> = Vec::new();
+    for a in 0..m.nu() {
+        let Some(jid) = m.actuator_motor_joint(a) else {
+            continue;
+        };
+        let actuator_name = m.name_or_id(ObjType::Actuator, a);
+        let name = m.name_or_id(ObjType::Joint, jid);
+        let kind = match m.jnt_type(jid) {
+            JointType::Hinge => JointKind::Hinge,
+            JointType::Slide => JointKind::Slide,
+            other => {
+                return Err(EnvError::BadActuator {
+                    actuator: actuator_name,
+                    reason: format!(
+                        "drives joint '{name}' of type {other:?}; controlled joints must be hinge or slide joints"
+                    ),
+                })
+            }
+        };
+        if let Some(prev) = out.iter().find(|j| j.joint_id == jid) {
+            return Err(EnvError::BadActuator {
+                actuator: actuator_name,
+                reason: format!(
+                    "joint '{name}' is already driven by actuator '{}'; use one motor per controlled joint",
+                    prev.actuator_name
+                ),
+            });
+        }
+        let Some(action_bounds) = m.actuator_ctrlrange(a) else {
+            return Err(EnvError::BadActuator {
+                actuator: actuator_name,
+                reason: "has no control range; add ctrllimited=\"true\" ctrlrange=\"lo hi\" (the action bounds)".into(),
+            });
+        };
+        if !(action_bounds.0 < action_bounds.1) {
+            return Err(EnvError::BadActuator {
+                actuator: actuator_name,
+                reason: format!("empty control range {action_bounds:?}"),
+            });
+        }
+        let effort_per_ctrl = m.actuator_effort_per_ctrl(a);
+        if effort_per_ctrl == 0.0 || !effort_per_ctrl.is_finite() {
+            return Err(EnvError::BadActuator {
+                actuator: actuator_name,
+                reason: "has zero gain or gear, so it applies no effort".into(),
+            });
+        }
+        out.push(JointInfo {
+            name,
+            range: m.jnt_range(jid),
+            action_bounds,
+            kind,
+            joint_id: jid,
+            actuator_id: a,
+            actuator_name,
+            qpos_adr: m.jnt_qposadr(jid),
+            dof_adr: m.jnt_dofadr(jid),
+            effort_per_ctrl,
+        });
+    }
+    if out.is_empty() {
+        return Err(EnvError::NoMotorActuators);
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn joint() -> JointInfo {
+        JointInfo {
+            name: "j".into(),
+            range: None,
+            action_bounds: (-3.0, 3.0),
+            kind: JointKind::Hinge,
+            joint_id: 0,
+            actuator_id: 0,
+            actuator_name: "a".into(),
+            qpos_adr: 0,
+            dof_adr: 0,
+            effort_per_ctrl: 1.0,
+        }
+    }
+
+    #[test]
+    fn effort_bounds_shrink_near_the_velocity_limit() {
+        let j = joint();
+        // Far below the limit: untouched.
+        assert_eq!(clamp_effort(&j, 3.0, 0.0, Some(3.0), 10.0), 3.0);
+        // 2.8 rad/s: upper bound -10 (2.8 - 3) = 2.
+        assert!((clamp_effort(&j, 3.0, 2.8, Some(3.0), 10.0) - 2.0).abs() < 1e-12);
+        // Above the limit: the effort brakes even for a positive action.
+        assert!(clamp_effort(&j, 3.0, 3.1, Some(3.0), 10.0) < 0.0);
+        // Negative side symmetric.
+        assert!((clamp_effort(&j, -3.0, -2.8, Some(3.0), 10.0) + 2.0).abs() < 1e-12);
+        // Off: only the action bounds.
+        assert_eq!(clamp_effort(&j, 5.0, 10.0, None, 10.0), 3.0);
+    }
+
+    #[test]
+    fn config_defaults_and_validation() {
+        let c = ArmConfig::default();
+        assert_eq!(c.control_period_s, 0.2);
+        assert_eq!(c.velocity_limit_rad_s, Some(3.0));
+        c.validate().unwrap();
+        let bad = ArmConfig {
+            control_period_s: 0.0,
+            ..ArmConfig::default()
+        };
+        assert!(matches!(
+            bad.validate(),
+            Err(EnvError::Config {
+                key: "control_period_s",
+                ..
+            })
+        ));
+        let t: Result<ArmConfig, _> = toml::from_str("control_period_s = 0.1\nbogus = 1\n");
+        assert!(t.is_err());
+        let t: ArmConfig = toml::from_str("control_period_s = 0.1\n").unwrap();
+        assert_eq!(t.control_period_s, 0.1);
+        assert!(t.gravity_compensation);
+    }
+}

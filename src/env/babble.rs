@@ -1,0 +1,188 @@
+//! Motor babbling ([Paper] Algorithm 1, `MotorBabbling()`) and its samples.
+
+use std::path::Path;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::arm::{Arm, PeriodOutcome};
+use super::EnvError;
+
+/// `(S, A, dS)` records: `s[i]` the state `[q, qd]` before sample `i`, `a[i]` the action held
+/// for one control period, `ds[i] = S_{t+1} - S_t`.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Samples {
+    /// Controlled joints, in state/action order.
+    pub joint_names: Vec<String>,
+    /// States before each action (`2n` values each).
+    pub s: Vec<Vec<f64>>,
+    /// Actions (`n` values each).
+    pub a: Vec<Vec<f64>>,
+    /// State changes over the control period (`2n` values each).
+    pub ds: Vec<Vec<f64>>,
+}
+
+impl Samples {
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.s.len()
+    }
+    /// Whether there are no samples.
+    pub fn is_empty(&self) -> bool {
+        self.s.is_empty()
+    }
+
+    /// CSV column names: `q.<j>`, `qd.<j>`, `tau.<j>`, `dq.<j>`, `dqd.<j>`, each over the joints.
+    pub fn header(&self) -> Vec<String> {
+        ["q", "qd", "tau", "dq", "dqd"]
+            .iter()
+            .flat_map(|p| self.joint_names.iter().map(move |j| format!("{p}.{j}")))
+            .collect()
+    }
+
+    /// One CSV row per sample: `S, A, dS` in the order of [`Samples::header`].
+    pub fn rows(&self) -> impl Iterator<Item = Vec<f64>> + '_ {
+        (0..self.len()).map(|i| {
+            let mut r = Vec::with_capacity(self.s[i].len() + self.a[i].len() + self.ds[i].len());
+            r.extend_from_slice(&self.s[i]);
+            r.extend_from_slice(&self.a[i]);
+            r.extend_from_slice(&self.ds[i]);
+            r
+        })
+    }
+
+    /// The samples as CSV text (numbers in Rust's shortest round-trip form, so reading them back
+    /// gives the same bits).
+    pub fn to_csv_string(&self) -> String {
+        let mut out = self.header().join(",");
+        out.push('\n');
+        for r in self.rows() {
+            let cells: Vec<String> = r.iter().map(|x| format!("{x:?}")).collect();
+            out.push_str(&cells.join(","));
+            out.push('\n');
+        }
+        out
+    }
+
+    /// Writes the CSV atomically (temporary file + rename).
+    pub fn write_csv(&self, path: &Path) -> Result<(), EnvError> {
+        crate::util::write_atomic(path, self.to_csv_string().as_bytes()).map_err(|e| EnvError::Io {
+            path: path.display().to_string(),
+            reason: e.to_string(),
+        })
+    }
+}
+
+impl Arm {
+    /// Motor babbling from the current state: `n` control periods of seeded random actions,
+    /// recorded as `(S, A, dS)`. Each action is drawn uniformly within the action bounds; if it
+    /// would take a ranged joint closer than `babble_range_margin_rad` to a limit (checked at every
+    /// physics substep), the state is restored and the action redrawn, alternately opposite and
+    /// halved in size, up to `babble_max_redraws` times; then a braking action (full effort against
+    /// each joint's velocity) is used. A joint that starts a period inside the margin only has to
+    /// stay where it is or move inward. Same seed and state, same samples, bit for bit.
+    pub fn babble(&mut self, n: usize, seed: u64) -> Result<Samples, EnvError> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let nj = self.n_joints();
+        let bounds = self.action_bounds();
+        let margin = self.config().babble_range_margin_rad;
+        let redraws = self.config().babble_max_redraws;
+        let mut out = Samples {
+            joint_names: self.joint_names(),
+            ..Samples::default()
+        };
+        for _ in 0..n {
+            let s0 = self.state();
+            let watch: Vec<Option<(f64, f64)>> = self
+                .joints()
+                .iter()
+                .enumerate()
+                .map(|(i, j)| {
+                    j.range.map(|(lo, hi)| {
+                        let q = s0[i];
+                        ((lo + margin).min(q), (hi - margin).max(q))
+                    })
+                })
+                .collect();
+            let saved = self.save();
+            // Uniform draw in the bounds, one number per joint per sample (fixed RNG use).
+            let u: Vec<f64> = bounds
+                .iter()
+                .map(|&(lo, hi)| lo + rng.gen::<f64>() * (hi - lo))
+                .collect();
+            let mut accepted = None;
+            for attempt in 0..=redraws {
+                let scale = 0.5f64.powi((attempt / 2) as i32);
+                let sign = if attempt % 2 == 1 { -1.0 } else { 1.0 };
+                let a: Vec<f64> = u.iter().map(|x| sign * scale * x).collect();
+                let a = self.clip_action(&a);
+                match self.run_period(&a, Some(&watch))? {
+                    PeriodOutcome::Done => {
+                        accepted = Some(a);
+                        break;
+                    }
+                    PeriodOutcome::LeftRange => self.restore(&saved)?,
+                }
+            }
+            let a = match accepted {
+                Some(a) => a,
+                None => {
+                    // Brake: full effort against each joint's motion (zero if at rest).
+                    let qd = &s0[nj..];
+                    let a: Vec<f64> = bounds
+                        .iter()
+                        .zip(qd)
+                        .map(|(&(lo, hi), &v)| {
+                            if v > 0.0 {
+                                lo.min(0.0)
+                            } else if v < 0.0 {
+                                hi.max(0.0)
+                            } else {
+                                0.0
+                            }
+                        })
+                        .collect();
+                    self.run_period(&a, None)?;
+                    a
+                }
+            };
+            let s1 = self.state();
+            out.ds
+                .push(s1.iter().zip(&s0).map(|(x, y)| x - y).collect());
+            out.s.push(s0);
+            out.a.push(a);
+        }
+        Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn header_names_columns_by_joint() {
+        let s = Samples {
+            joint_names: vec!["a".into(), "b".into()],
+            ..Samples::default()
+        };
+        assert_eq!(
+            s.header(),
+            ["q.a", "q.b", "qd.a", "qd.b", "tau.a", "tau.b", "dq.a", "dq.b", "dqd.a", "dqd.b"]
+        );
+    }
+
+    #[test]
+    fn csv_round_trips_floats() {
+        let s = Samples {
+            joint_names: vec!["j".into()],
+            s: vec![vec![0.1, -1e-300]],
+            a: vec![vec![1.0 / 3.0]],
+            ds: vec![vec![2.5, f64::MIN_POSITIVE]],
+        };
+        let text = s.to_csv_string();
+        let line = text.lines().nth(1).unwrap();
+        let back: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+        assert_eq!(back, vec![0.1, -1e-300, 1.0 / 3.0, 2.5, f64::MIN_POSITIVE]);
+    }
+}
