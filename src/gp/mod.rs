@@ -1,12 +1,84 @@
-//! Exact Gaussian process with the paper's squared-exponential ARD kernel.
+//! Exact Gaussian process with the paper's squared-exponential ARD kernel ([Paper] Sec. III-A.1).
 //!
-//! (Skeleton: the owner of this module replaces this file.)
+//! - [`SqExpArd`]: `k(x, x') = sf exp(-sum_j lambda_j (x_j - x'_j)^2 / 2)` ([Paper] Eq. 4; `sf`
+//!   not squared, `lambda_j` inverse squared length scales; `sn^2` added on the diagonal).
+//! - [`ExactGp`]: Cholesky posterior mean and variance (Eqs. 2-3), the mean's gradient with
+//!   respect to the query (Eq. 5), batched prediction, training by Rprop on the log marginal
+//!   likelihood in log-hyperparameters from the data's own scales, and O(N^2) add/remove of one
+//!   sample with fixed hyperparameters.
+//! - [`LmlWorkspace`]: the log marginal likelihood and its analytic gradient ([RW2006] Eq. 5.9).
+//!
+//! Numerics: a `K` that does not factorise gets jitter from a ladder (`1e-10 .. 1e-3` of its mean
+//! diagonal); the amount used is [`ExactGp::jitter`]. Non-finite inputs and targets are rejected
+//! with [`GpError::NonFinite`] naming the row and column. Hyperparameters stay inside
+//! [`HyperBounds`] (relative to the data's scales) during training.
+
+mod exact;
+mod hyper;
+mod kernel;
+mod likelihood;
+pub mod linalg;
+
+pub use exact::{ExactGp, GpFitConfig};
+pub use hyper::{DataScales, HyperBounds, Hyperparams};
+pub use kernel::SqExpArd;
+pub use likelihood::LmlWorkspace;
 
 /// Errors of this module.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum GpError {
-    /// Placeholder until the module lands.
-    #[error("{0}")]
-    Other(String),
+    /// No training samples.
+    #[error("the GP has no training samples: give it at least one (x, y) pair")]
+    Empty,
+    /// A length does not match.
+    #[error("{what}: expected length {expected}, got {got}")]
+    DimensionMismatch {
+        /// What was checked.
+        what: &'static str,
+        /// Expected length.
+        expected: usize,
+        /// Actual length.
+        got: usize,
+    },
+    /// A NaN or infinite value in the data.
+    #[error("{what} row {row}, column {col} is {value}: remove or repair non-finite samples before fitting")]
+    NonFinite {
+        /// Which data.
+        what: &'static str,
+        /// Row (0-based sample index).
+        row: usize,
+        /// Column (0-based input index).
+        col: usize,
+        /// The value.
+        value: f64,
+    },
+    /// `K` did not factorise even with the largest jitter.
+    #[error("the covariance matrix is not positive definite even with jitter {jitter:e}: raise the noise floor (`bounds.noise_var_rel_min`) or remove duplicate inputs")]
+    NotPositiveDefinite {
+        /// The largest jitter tried.
+        jitter: f64,
+    },
+    /// Hyperparameters out of range.
+    #[error("invalid hyperparameters: {reason}")]
+    InvalidHyperparams {
+        /// What is wrong.
+        reason: String,
+    },
+    /// A configuration value out of range.
+    #[error("invalid GP setting `{key}`: {reason}")]
+    InvalidConfig {
+        /// The config field.
+        key: &'static str,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A sample index out of range.
+    #[error("sample index {index} out of range (the GP has {len} samples)")]
+    IndexOutOfRange {
+        /// The index.
+        index: usize,
+        /// Number of samples.
+        len: usize,
+    },
 }

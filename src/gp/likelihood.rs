@@ -1,0 +1,223 @@
+//! Log marginal likelihood and its analytic gradient in log-hyperparameters ([RW2006] Eq. 5.8-5.9).
+//!
+//! `log p(y | X, Theta) = -y^T alpha / 2 - sum_i ln L_ii - n ln(2 pi) / 2`, `alpha = K^-1 y`
+//! ([RW2006] Alg. 2.1), and `d log p / d theta = tr((alpha alpha^T - K^-1) dK/dtheta) / 2`
+//! ([RW2006] Eq. 5.9). For `theta = (ln sf, ln sn, ln lambda_j)`:
+//! - `dK/d ln sf = Kf` (the noise-free part),
+//! - `dK/d ln sn = 2 sn^2 I`,
+//! - `dK_ab/d ln lambda_j = -lambda_j (x_aj - x_bj)^2 Kf_ab / 2`.
+//!
+//! The data are used in their own units (zero-mean prior, no standardisation), so the value is
+//! directly comparable with any other GP library on the same data.
+
+use super::linalg::{
+    cholesky_in_place, inverse_from_cholesky, solve_lower_in_place, solve_upper_t_in_place,
+};
+use crate::optim::Objective;
+
+const LN_2PI: f64 = 1.837_877_066_409_345_5;
+
+/// Reusable buffers for repeated evaluations on one training set: the pairwise squared
+/// differences are computed once.
+#[derive(Debug, Clone)]
+pub struct LmlWorkspace {
+    n: usize,
+    d: usize,
+    /// `(x_aj - x_bj)^2` for every pair `a > b`, `d` entries per pair.
+    sqd: Vec<f64>,
+    kf: Vec<f64>,
+    l: Vec<f64>,
+    u: Vec<f64>,
+    kinv: Vec<f64>,
+    alpha: Vec<f64>,
+}
+
+impl LmlWorkspace {
+    /// Workspace for the rows of `x` (row-major `n x d`).
+    pub fn new(x: &[f64], n: usize, d: usize) -> Self {
+        let pairs = n * n.saturating_sub(1) / 2;
+        let mut sqd = Vec::with_capacity(pairs * d);
+        for a in 0..n {
+            for b in 0..a {
+                for j in 0..d {
+                    let t = x[a * d + j] - x[b * d + j];
+                    sqd.push(t * t);
+                }
+            }
+        }
+        LmlWorkspace {
+            n,
+            d,
+            sqd,
+            kf: vec![0.0; pairs],
+            l: vec![0.0; n * n],
+            u: vec![0.0; n * n],
+            kinv: vec![0.0; n * n],
+            alpha: vec![0.0; n],
+        }
+    }
+
+    /// The log marginal likelihood at log-hyperparameters `theta = [ln sf, ln sn, ln lambda..]`,
+    /// and, if `grad` is given, its gradient with respect to `theta`. Returns `-inf` if `K` is not
+    /// numerically positive definite.
+    pub fn lml(&mut self, y: &[f64], theta: &[f64], grad: Option<&mut [f64]>) -> f64 {
+        let (n, d) = (self.n, self.d);
+        debug_assert_eq!(theta.len(), d + 2);
+        let sf = theta[0].exp();
+        let sn2 = (2.0 * theta[1]).exp();
+        let lam: Vec<f64> = theta[2..].iter().map(|t| t.exp()).collect();
+        // K = Kf + sn^2 I, lower triangle, row-major
+        let mut p = 0;
+        for a in 0..n {
+            for b in 0..a {
+                let r = super::linalg::dot(&self.sqd[p * d..(p + 1) * d], &lam);
+                let k = sf * (-0.5 * r).exp();
+                self.kf[p] = k;
+                self.l[a * n + b] = k;
+                p += 1;
+            }
+            self.l[a * n + a] = sf + sn2;
+        }
+        // [RW2006] Alg. 2.1 line 2: L = chol(K)
+        if !cholesky_in_place(&mut self.l, n) {
+            return f64::NEG_INFINITY;
+        }
+        // line 3: alpha = L^T \ (L \ y)
+        self.alpha.copy_from_slice(y);
+        solve_lower_in_place(&self.l, n, &mut self.alpha);
+        solve_upper_t_in_place(&self.l, n, &mut self.alpha);
+        let mut logdet_half = 0.0;
+        for i in 0..n {
+            logdet_half += self.l[i * n + i].ln();
+        }
+        let lml = -0.5 * super::linalg::dot(y, &self.alpha) - logdet_half - 0.5 * n as f64 * LN_2PI;
+        if !lml.is_finite() {
+            return f64::NEG_INFINITY;
+        }
+        if let Some(g) = grad {
+            inverse_from_cholesky(&self.l, n, &mut self.u, &mut self.kinv);
+            let al = &self.alpha;
+            let mut tr_w = 0.0;
+            for i in 0..n {
+                tr_w += al[i] * al[i] - self.kinv[i * n + i];
+            }
+            let mut g_sf_off = 0.0;
+            let mut g_lam = vec![0.0; d];
+            let mut p = 0;
+            for a in 0..n {
+                for b in 0..a {
+                    let w = (al[a] * al[b] - self.kinv[a * n + b]) * self.kf[p];
+                    g_sf_off += w;
+                    let s = &self.sqd[p * d..(p + 1) * d];
+                    for j in 0..d {
+                        g_lam[j] += w * s[j];
+                    }
+                    p += 1;
+                }
+            }
+            g[0] = 0.5 * tr_w * sf + g_sf_off;
+            g[1] = sn2 * tr_w;
+            for j in 0..d {
+                g[2 + j] = -0.5 * lam[j] * g_lam[j];
+            }
+        }
+        lml
+    }
+}
+
+/// The training objective: `-log p(y | X, theta)` on log-hyperparameters clamped into bounds.
+pub(crate) struct NegLml<'a> {
+    pub ws: LmlWorkspace,
+    pub y: &'a [f64],
+    pub lo: Vec<f64>,
+    pub hi: Vec<f64>,
+    buf: Vec<f64>,
+}
+
+impl<'a> NegLml<'a> {
+    pub fn new(ws: LmlWorkspace, y: &'a [f64], lo: Vec<f64>, hi: Vec<f64>) -> Self {
+        let buf = vec![0.0; lo.len()];
+        NegLml { ws, y, lo, hi, buf }
+    }
+
+    /// `theta` clamped into the bounds.
+    pub fn clamp(&self, theta: &[f64]) -> Vec<f64> {
+        theta
+            .iter()
+            .zip(self.lo.iter().zip(&self.hi))
+            .map(|(t, (l, h))| t.clamp(*l, *h))
+            .collect()
+    }
+}
+
+impl Objective for NegLml<'_> {
+    fn dim(&self) -> usize {
+        self.lo.len()
+    }
+    fn value_grad(&mut self, x: &[f64], grad: &mut [f64]) -> f64 {
+        for i in 0..x.len() {
+            self.buf[i] = x[i].clamp(self.lo[i], self.hi[i]);
+        }
+        let theta = std::mem::take(&mut self.buf);
+        let v = self.ws.lml(self.y, &theta, Some(grad));
+        self.buf = theta;
+        if !v.is_finite() {
+            return f64::INFINITY;
+        }
+        for i in 0..x.len() {
+            grad[i] = -grad[i];
+            // at a bound with the descent direction pointing out: stop moving
+            if (x[i] <= self.lo[i] && grad[i] > 0.0) || (x[i] >= self.hi[i] && grad[i] < 0.0) {
+                grad[i] = 0.0;
+            }
+        }
+        -v
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn lml_grad_matches_central_diff() {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let (n, d) = (12, 3);
+        let x: Vec<f64> = (0..n * d).map(|_| rng.gen_range(-2.0..2.0)).collect();
+        let y: Vec<f64> = (0..n)
+            .map(|i| (x[i * d]).sin() + 0.3 * x[i * d + 1])
+            .collect();
+        let mut ws = LmlWorkspace::new(&x, n, d);
+        for _ in 0..5 {
+            let theta: Vec<f64> = (0..d + 2).map(|_| rng.gen_range(-1.5..1.0)).collect();
+            let mut g = vec![0.0; d + 2];
+            ws.lml(&y, &theta, Some(&mut g));
+            for k in 0..d + 2 {
+                let h = 1e-5;
+                let (mut tp, mut tm) = (theta.clone(), theta.clone());
+                tp[k] += h;
+                tm[k] -= h;
+                let fd = (ws.lml(&y, &tp, None) - ws.lml(&y, &tm, None)) / (2.0 * h);
+                approx::assert_relative_eq!(g[k], fd, epsilon = 1e-5, max_relative = 1e-5);
+            }
+        }
+    }
+
+    #[test]
+    fn lml_equals_dense_formula() {
+        // -y^T K^-1 y / 2 - ln|K| / 2 - n ln(2 pi) / 2 on a 2-point set computed by hand
+        let x = [0.0, 1.0];
+        let y = [1.0, -0.5];
+        let (sf, sn2, lam) = (1.3f64, 0.2f64, 0.8f64);
+        let k12 = sf * (-0.5 * lam).exp();
+        let (a, b, c) = (sf + sn2, k12, sf + sn2);
+        let det = a * c - b * b;
+        let quad = (c * y[0] * y[0] - 2.0 * b * y[0] * y[1] + a * y[1] * y[1]) / det;
+        let want = -0.5 * quad - 0.5 * det.ln() - LN_2PI;
+        let mut ws = LmlWorkspace::new(&x, 2, 1);
+        let got = ws.lml(&y, &[sf.ln(), 0.5 * sn2.ln(), lam.ln()], None);
+        assert!((got - want).abs() < 1e-12, "{got} vs {want}");
+    }
+}
