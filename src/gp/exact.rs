@@ -27,7 +27,8 @@ pub struct GpFitConfig {
     /// targets' RMS). Used only for a cold start.
     pub start_noise_frac: f64,
     /// The optimiser of `-log p(y | X)` in log-hyperparameters (default: iRprop+ with 100
-    /// iterations, `step_init` 0.1, `tol_grad` 1e-4 nats per log-unit).
+    /// iterations, `step_init` 0.5 log-units, `tol_grad` 1e-4 nats per log-unit, `tol_value`
+    /// 1e-3 nats; the other step parameters as [`RpropConfig::default`]).
     pub rprop: RpropConfig,
 }
 
