@@ -1,12 +1,63 @@
-//! Multi-output forward model: relevance determination and Algorithm 2.
+//! Multi-output forward model `dS = F(S, A)` ([Paper] Eq. 1): one [`crate::gp::ExactGp`] per
+//! output, relevance determination (Sec. III-A.2) and incremental learning and adaptation
+//! (Algorithm 2).
 //!
-//! (Skeleton: the owner of this module replaces this file.)
+//! - [`ForwardModel::fit`] trains every output's GP in parallel (rayon; each output is
+//!   independent, so the result does not depend on the thread count) from the data's own scales,
+//!   then keeps, per output, the inputs that matter ([`relevance`]).
+//! - [`ForwardModel::update`] runs Algorithm 2 for one new sample on every output, then refits
+//!   (warm-started) the outputs whose training set changed.
+//! - [`ForwardModel`] implements [`crate::dynamics::Dynamics`] for action selection and planning.
+
+mod forward;
+pub mod relevance;
+
+pub use forward::{ForwardModel, ForwardModelConfig, UpdateReport};
 
 /// Errors of this module.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum ModelError {
-    /// Placeholder until the module lands.
-    #[error("{0}")]
-    Other(String),
+    /// A GP computation failed for one output.
+    #[error("output `{output}`: {source}")]
+    Gp {
+        /// The output's name.
+        output: String,
+        /// What failed.
+        #[source]
+        source: crate::gp::GpError,
+    },
+    /// No samples to fit.
+    #[error("no training samples: the forward model needs at least one (x, y) row")]
+    Empty,
+    /// A length does not match.
+    #[error("{what}: expected length {expected}, got {got}")]
+    DimensionMismatch {
+        /// What was checked.
+        what: String,
+        /// Expected length.
+        expected: usize,
+        /// Actual length.
+        got: usize,
+    },
+    /// A NaN or infinite value.
+    #[error("{what} row {row}, column `{column}` is {value}: remove or repair non-finite samples")]
+    NonFinite {
+        /// Which data.
+        what: &'static str,
+        /// Row (0-based sample index).
+        row: usize,
+        /// Column name.
+        column: String,
+        /// The value.
+        value: f64,
+    },
+    /// A configuration value out of range.
+    #[error("invalid forward-model setting `{key}`: {reason}")]
+    InvalidConfig {
+        /// The config field.
+        key: &'static str,
+        /// What is allowed.
+        reason: String,
+    },
 }
