@@ -1,12 +1,56 @@
-//! Action selection (SteerToState) and the closed loop of Algorithm 1.
+//! Action selection (SteerToState, [Paper] Sec. III-B, Eqs. 6–8).
 //!
-//! (Skeleton: the owner of this module replaces this file.)
+//! - [`cost`]: the cost of Eq. (6) and its exact action gradient;
+//! - [`squash`]: the bounded-action reparametrisation of Eq. (7) (generalised to any box);
+//! - [`select`]: the multi-start search ([`select_action`], [`action_cost`]).
+//!
+//! The model is any [`crate::dynamics::Dynamics`]; with the learned
+//! [`crate::model::ForwardModel`] only the inputs that relevance kept are computed (the model's
+//! Jacobian does that), so nothing here depends on the number of inputs.
+
+pub mod cost;
+mod optim_shim;
+pub mod select;
+pub mod squash;
+
+use optim_shim as optim;
+
+pub use select::{
+    action_cost, select_action, try_select_action, try_select_action_from, ActionObjective, OptimizerKind,
+    Selection, SelectConfig, StartReport,
+};
+pub use squash::Squash;
 
 /// Errors of this module.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum ControlError {
-    /// Placeholder until the module lands.
-    #[error("{0}")]
-    Other(String),
+    /// A vector's length disagrees with the model.
+    #[error("{what} has length {got}, the model expects {expected}: pass one entry per model {what} dimension")]
+    DimensionMismatch {
+        /// Which vector.
+        what: String,
+        /// The model's dimension.
+        expected: usize,
+        /// The length given.
+        got: usize,
+    },
+    /// An action bound is not a finite interval.
+    #[error("action bound {dim} is [{lo}, {hi}]: bounds must be finite with lo <= hi")]
+    InvalidBounds {
+        /// Action dimension.
+        dim: usize,
+        /// Lower bound.
+        lo: f64,
+        /// Upper bound.
+        hi: f64,
+    },
+    /// A configuration value is out of range.
+    #[error("invalid `{key}`: {reason}")]
+    InvalidConfig {
+        /// The config key.
+        key: String,
+        /// What is wrong.
+        reason: String,
+    },
 }

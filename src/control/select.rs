@@ -1,0 +1,322 @@
+//! SteerToState: the action that minimises the predicted cost of [Paper] Eq. (6), through the
+//! squash of Eq. (7), by Rprop from several random starts ([Paper] Sec. III-B, IV-C).
+
+use rand::Rng;
+use serde::{Deserialize, Serialize};
+
+use super::cost::{cost, cost_grad_action, state_weights};
+use super::optim::{
+    GradientDescent, GradientDescentConfig, Minimizer, Objective, Report, Rprop, RpropConfig,
+};
+use super::squash::Squash;
+use super::ControlError;
+use crate::dynamics::Dynamics;
+
+/// Which optimiser minimises the action cost.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum OptimizerKind {
+    /// Rprop ([RB1993]), the paper's choice (default).
+    #[default]
+    Rprop,
+    /// Plain gradient descent, the baseline of claim C4 ([Paper] Sec. IV-C).
+    GradientDescent,
+}
+
+/// Parameters of action selection (SteerToState).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SelectConfig {
+    /// Weight of each joint position in `W` (default: 1.0, [Paper] Sec. IV-A).
+    pub position_weight: f64,
+    /// Weight of each joint velocity in `W` (default: 0.1, [Paper] Sec. IV-A).
+    pub velocity_weight: f64,
+    /// Random starts of the search; the deepest minimum wins (default: 3, [Paper] Sec. IV-C).
+    /// `0` is treated as 1.
+    pub starts: usize,
+    /// Iterations per start (overrides `rprop.max_iters` / `gd.max_iters`; default: 20,
+    /// [Paper] Sec. IV-C).
+    pub max_iters: usize,
+    /// The optimiser (default: Rprop, [Paper]; GradientDescent for the C4 comparison).
+    pub optimizer: OptimizerKind,
+    /// Rprop's step parameters (its `max_iters` and `record_path` are set from this struct).
+    pub rprop: RpropConfig,
+    /// Gradient descent's parameters (its `max_iters` and `record_path` are set from this struct).
+    pub gd: GradientDescentConfig,
+    /// Keep each start's path of `(action, cost)` in the [`Selection`] (Fig. 4; default: false).
+    pub record_paths: bool,
+}
+
+impl Default for SelectConfig {
+    fn default() -> Self {
+        Self {
+            position_weight: 1.0,
+            velocity_weight: 0.1,
+            starts: 3,
+            max_iters: 20,
+            optimizer: OptimizerKind::Rprop,
+            rprop: RpropConfig::default(),
+            gd: GradientDescentConfig::default(),
+            record_paths: false,
+        }
+    }
+}
+
+impl SelectConfig {
+    /// Rejects weights that are negative or not finite.
+    pub fn validate(&self) -> Result<(), ControlError> {
+        for (key, v) in [("position_weight", self.position_weight), ("velocity_weight", self.velocity_weight)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(ControlError::InvalidConfig {
+                    key: key.into(),
+                    reason: format!("{v} must be finite and >= 0"),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// The diagonal of `W` for a state of length `state_dim`.
+    pub fn weights(&self, state_dim: usize) -> Vec<f64> {
+        state_weights(state_dim, self.position_weight, self.velocity_weight)
+    }
+}
+
+/// One start of the search.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct StartReport {
+    /// The action the start began at.
+    pub initial_action: Vec<f64>,
+    /// The best action it found.
+    pub final_action: Vec<f64>,
+    /// Cost at `final_action`.
+    pub cost: f64,
+    /// Iterations it used.
+    pub iters: usize,
+    /// `(action, cost)` at each iterate, if `record_paths` (else empty).
+    pub path: Vec<(Vec<f64>, f64)>,
+}
+
+/// The selected action and what the model predicts for it.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Selection {
+    /// The action (inside the bounds).
+    pub action: Vec<f64>,
+    /// `S + mean dS`: the predicted next state.
+    pub predicted_state: Vec<f64>,
+    /// Predictive variance of each component of `dS`.
+    pub predicted_var: Vec<f64>,
+    /// The cost of Eq. (6) at `action`.
+    pub cost: f64,
+    /// Iterations, summed over the starts.
+    pub iterations: usize,
+    /// Per-start reports, in start order.
+    pub starts: Vec<StartReport>,
+}
+
+/// The objective the optimiser sees: `C(a(s))` with gradient `dC/ds` ([Paper] Eq. 8, corrected:
+/// `dC/ds_j = sum_i 2 w_i (S_hat_i - S*_i) dF_i/da_j * da_j/ds_j`). Scratch buffers are owned, so an
+/// evaluation allocates nothing.
+pub struct ActionObjective<'a, D: Dynamics + ?Sized> {
+    model: &'a D,
+    s: &'a [f64],
+    target: &'a [f64],
+    w: Vec<f64>,
+    squash: Vec<Squash>,
+    a: Vec<f64>,
+    mean: Vec<f64>,
+    jac: Vec<f64>,
+    grad_a: Vec<f64>,
+    /// Evaluations so far.
+    pub evals: usize,
+}
+
+impl<'a, D: Dynamics + ?Sized> ActionObjective<'a, D> {
+    /// The objective for steering from `s` to `target` with actions in `bounds` and weights `w`.
+    pub fn new(model: &'a D, s: &'a [f64], target: &'a [f64], bounds: &[(f64, f64)], w: Vec<f64>) -> Self {
+        let (ns, na) = (model.state_dim(), model.action_dim());
+        Self {
+            model,
+            s,
+            target,
+            w,
+            squash: bounds.iter().map(|&(lo, hi)| Squash::new(lo, hi)).collect(),
+            a: vec![0.0; na],
+            mean: vec![0.0; ns],
+            jac: vec![0.0; ns * na],
+            grad_a: vec![0.0; na],
+            evals: 0,
+        }
+    }
+
+    /// The squashes of the action dimensions.
+    pub fn squashes(&self) -> &[Squash] {
+        &self.squash
+    }
+
+    /// The action of parameter `x`.
+    pub fn action_of(&self, x: &[f64]) -> Vec<f64> {
+        x.iter().zip(&self.squash).map(|(&s, q)| q.apply(s)).collect()
+    }
+}
+
+impl<D: Dynamics + ?Sized> Objective for ActionObjective<'_, D> {
+    fn dim(&self) -> usize {
+        self.squash.len()
+    }
+
+    fn value_grad(&mut self, x: &[f64], grad: &mut [f64]) -> f64 {
+        self.evals += 1;
+        // [Paper] Eq. (7): a_j = c_j + h_j (1 - e^-s_j) / (1 + e^-s_j).
+        for (a, (&s, q)) in self.a.iter_mut().zip(x.iter().zip(&self.squash)) {
+            *a = q.apply(s);
+        }
+        self.model.predict_mean_action_jacobian(self.s, &self.a, &mut self.mean, &mut self.jac);
+        // [Paper] Eq. (6) and the exact dC/da.
+        let c = cost_grad_action(self.s, &self.mean, &self.jac, self.target, &self.w, &mut self.grad_a);
+        // Chain rule through the squash (last factor of Eq. 8).
+        for j in 0..grad.len() {
+            grad[j] = self.grad_a[j] * self.squash[j].derivative(x[j]);
+        }
+        if c.is_finite() {
+            c
+        } else {
+            f64::INFINITY
+        }
+    }
+}
+
+fn check_dims<D: Dynamics + ?Sized>(model: &D, s: &[f64], target: &[f64], bounds: &[(f64, f64)]) -> Result<(), ControlError> {
+    let (ns, na) = (model.state_dim(), model.action_dim());
+    for (what, expected, got) in [("state", ns, s.len()), ("target", ns, target.len()), ("bounds", na, bounds.len())] {
+        if expected != got {
+            return Err(ControlError::DimensionMismatch { what: what.into(), expected, got });
+        }
+    }
+    for (j, &(lo, hi)) in bounds.iter().enumerate() {
+        if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+            return Err(ControlError::InvalidBounds { dim: j, lo, hi });
+        }
+    }
+    Ok(())
+}
+
+/// The cost of Eq. (6) of action `a` when steering from `s` to `target` (for Fig. 4's cost grid).
+///
+/// # Panics
+/// If the lengths disagree with the model's dimensions (a caller bug).
+pub fn action_cost<D: Dynamics + ?Sized>(model: &D, s: &[f64], target: &[f64], a: &[f64], cfg: &SelectConfig) -> f64 {
+    assert_eq!(a.len(), model.action_dim(), "action_cost: action length");
+    assert_eq!(s.len(), model.state_dim(), "action_cost: state length");
+    assert_eq!(target.len(), model.state_dim(), "action_cost: target length");
+    let mut mean = vec![0.0; model.state_dim()];
+    model.predict_mean(s, a, &mut mean);
+    cost(s, &mean, target, &cfg.weights(s.len()))
+}
+
+/// SteerToState ([Paper] Sec. III-B): the action in `bounds` minimising the predicted cost of
+/// steering from `s` to `target`, by `cfg.optimizer` from `cfg.starts` random starts of at most
+/// `cfg.max_iters` iterations each; the deepest minimum wins (ties: the earliest start).
+///
+/// Starts are drawn uniformly in the action box (the parameter is the squash's inverse of that
+/// action, clamped to `|s| <= S_MAX`), so they cover the box, not a bell around its centre.
+/// Deterministic for a given `rng` state.
+///
+/// # Panics
+/// On dimension mismatch or invalid bounds (caller bugs); use [`try_select_action`] to get a
+/// [`ControlError`] instead.
+pub fn select_action<D: Dynamics + ?Sized>(
+    model: &D,
+    s: &[f64],
+    target: &[f64],
+    bounds: &[(f64, f64)],
+    cfg: &SelectConfig,
+    rng: &mut impl Rng,
+) -> Selection {
+    match try_select_action(model, s, target, bounds, cfg, rng) {
+        Ok(sel) => sel,
+        Err(e) => panic!("select_action: {e}"),
+    }
+}
+
+/// [`select_action`] returning an error on dimension mismatch or invalid bounds.
+pub fn try_select_action<D: Dynamics + ?Sized>(
+    model: &D,
+    s: &[f64],
+    target: &[f64],
+    bounds: &[(f64, f64)],
+    cfg: &SelectConfig,
+    rng: &mut impl Rng,
+) -> Result<Selection, ControlError> {
+    check_dims(model, s, target, bounds)?;
+    let starts: Vec<Vec<f64>> = (0..cfg.starts.max(1))
+        .map(|_| bounds.iter().map(|&(lo, hi)| if hi > lo { rng.gen_range(lo..=hi) } else { lo }).collect())
+        .collect();
+    try_select_action_from(model, s, target, bounds, cfg, &starts)
+}
+
+/// SteerToState from given initial actions (one start each; e.g. warm starts, or Fig. 4's
+/// initialisations). Actions outside the box are clamped to it.
+pub fn try_select_action_from<D: Dynamics + ?Sized>(
+    model: &D,
+    s: &[f64],
+    target: &[f64],
+    bounds: &[(f64, f64)],
+    cfg: &SelectConfig,
+    initial_actions: &[Vec<f64>],
+) -> Result<Selection, ControlError> {
+    check_dims(model, s, target, bounds)?;
+    cfg.validate()?;
+    if initial_actions.is_empty() {
+        return Err(ControlError::InvalidConfig { key: "starts".into(), reason: "no initial action given".into() });
+    }
+    let na = model.action_dim();
+    for a0 in initial_actions {
+        if a0.len() != na {
+            return Err(ControlError::DimensionMismatch { what: "initial action".into(), expected: na, got: a0.len() });
+        }
+    }
+    let minimizer: Box<dyn Minimizer> = match cfg.optimizer {
+        OptimizerKind::Rprop => {
+            let mut c = cfg.rprop.clone();
+            c.max_iters = cfg.max_iters;
+            c.record_path = cfg.record_paths;
+            Box::new(Rprop(c))
+        }
+        OptimizerKind::GradientDescent => {
+            let mut c = cfg.gd.clone();
+            c.max_iters = cfg.max_iters;
+            c.record_path = cfg.record_paths;
+            Box::new(GradientDescent(c))
+        }
+    };
+    let mut obj = ActionObjective::new(model, s, target, bounds, cfg.weights(s.len()));
+    let mut reports = Vec::with_capacity(initial_actions.len());
+    let mut best: Option<(usize, f64)> = None;
+    let mut iterations = 0;
+    for (k, a0) in initial_actions.iter().enumerate() {
+        let x0: Vec<f64> = a0.iter().zip(obj.squashes()).map(|(&a, q)| q.inverse(a)).collect();
+        let rep: Report = minimizer.minimize(&mut obj, &x0);
+        iterations += rep.iters;
+        let final_action = obj.action_of(&rep.x);
+        let value = if rep.value.is_finite() { rep.value } else { f64::INFINITY };
+        if best.is_none_or(|(_, b)| value < b) {
+            best = Some((k, value));
+        }
+        reports.push(StartReport {
+            initial_action: obj.action_of(&x0),
+            final_action,
+            cost: value,
+            iters: rep.iters,
+            path: rep.path.iter().map(|(x, v)| (obj.action_of(x), *v)).collect(),
+        });
+    }
+    let k = best.map_or(0, |(k, _)| k);
+    let action = reports[k].final_action.clone();
+    let ns = model.state_dim();
+    let (mut mean, mut var) = (vec![0.0; ns], vec![0.0; ns]);
+    model.predict_mean_var(s, &action, &mut mean, &mut var);
+    let c = cost(s, &mean, target, &obj.w);
+    let predicted_state = s.iter().zip(&mean).map(|(a, b)| a + b).collect();
+    Ok(Selection { action, predicted_state, predicted_var: var, cost: c, iterations, starts: reports })
+}
