@@ -1,1 +1,587 @@
-// (filled by the owner of this area)
+//! Action selection (SteerToState) and RRT* planning on closed-form dynamics.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use sensorimotor::control::{
+    action_cost, select_action, try_select_action_from, ActionObjective, OptimizerKind,
+    SelectConfig,
+};
+use sensorimotor::dynamics::Dynamics;
+use sensorimotor::plan::{
+    plan, Constraint, JointRanges, NoOvershoot, Plan, RrtStarConfig, VelocityLimit,
+};
+
+/// Closed-form test systems `dS = F(S, A)` with analytic action Jacobians.
+pub mod systems {
+    use super::Dynamics;
+
+    /// Per joint a damped double integrator with a coupled inverse mass matrix, integrated with
+    /// semi-implicit Euler over `dt`: `qdd = Minv tau - b qd`, `v' = v + dt qdd`, `q' = q + dt v'`.
+    /// `Minv = diag(1 / m_j) + coupling` off the diagonal.
+    pub struct Coupled {
+        pub n: usize,
+        pub dt: f64,
+        pub minv: Vec<f64>,
+        pub damping: f64,
+    }
+
+    impl Coupled {
+        pub fn new(n: usize) -> Self {
+            let mut minv = vec![0.0; n * n];
+            for j in 0..n {
+                for k in 0..n {
+                    minv[j * n + k] = if j == k {
+                        1.0 / (1.0 + 0.2 * j as f64)
+                    } else {
+                        0.05
+                    };
+                }
+            }
+            Self {
+                n,
+                dt: 0.1,
+                minv,
+                damping: 0.5,
+            }
+        }
+
+        fn qdd(&self, s: &[f64], a: &[f64], j: usize) -> f64 {
+            let n = self.n;
+            (0..n).map(|k| self.minv[j * n + k] * a[k]).sum::<f64>() - self.damping * s[n + j]
+        }
+    }
+
+    impl Dynamics for Coupled {
+        fn state_dim(&self) -> usize {
+            2 * self.n
+        }
+        fn action_dim(&self) -> usize {
+            self.n
+        }
+        fn predict_mean(&self, s: &[f64], a: &[f64], mean: &mut [f64]) {
+            let (n, dt) = (self.n, self.dt);
+            for j in 0..n {
+                let qdd = self.qdd(s, a, j);
+                let v1 = s[n + j] + dt * qdd;
+                mean[j] = dt * v1;
+                mean[n + j] = dt * qdd;
+            }
+        }
+        fn predict_mean_action_jacobian(
+            &self,
+            s: &[f64],
+            a: &[f64],
+            mean: &mut [f64],
+            jac: &mut [f64],
+        ) {
+            self.predict_mean(s, a, mean);
+            let (n, dt) = (self.n, self.dt);
+            for j in 0..n {
+                for k in 0..n {
+                    jac[j * n + k] = dt * dt * self.minv[j * n + k];
+                    jac[(n + j) * n + k] = dt * self.minv[j * n + k];
+                }
+            }
+        }
+        fn predict_mean_var(&self, s: &[f64], a: &[f64], mean: &mut [f64], var: &mut [f64]) {
+            self.predict_mean(s, a, mean);
+            let q2: f64 = s[..self.n].iter().map(|q| q * q).sum();
+            var.iter_mut().for_each(|v| *v = 1e-4 * (1.0 + q2));
+        }
+    }
+
+    /// A nonlinear 2-joint-style system: saturating actuators, cross-coupling through `sin`,
+    /// gravity `-g sin(q)` and viscous damping; semi-implicit Euler over `dt`.
+    /// `qdd_j = sat_j(a_j) + 0.8 sin(a_k) (k the next joint) - g sin(q_j) - b qd_j`,
+    /// `sat_j(a) = 4 tanh(a / 4)`.
+    pub struct Nonlinear {
+        pub n: usize,
+        pub dt: f64,
+    }
+
+    impl Nonlinear {
+        fn qdd_and_grad(&self, s: &[f64], a: &[f64], j: usize, grad: &mut [f64]) -> f64 {
+            let n = self.n;
+            let k = (j + 1) % n;
+            grad.iter_mut().for_each(|g| *g = 0.0);
+            let t = (a[j] / 4.0).tanh();
+            grad[j] += 1.0 - t * t;
+            let mut qdd = 4.0 * t - 3.0 * s[j].sin() - 0.4 * s[n + j];
+            if k != j {
+                qdd += 0.8 * a[k].sin();
+                grad[k] += 0.8 * a[k].cos();
+            }
+            qdd
+        }
+    }
+
+    impl Dynamics for Nonlinear {
+        fn state_dim(&self) -> usize {
+            2 * self.n
+        }
+        fn action_dim(&self) -> usize {
+            self.n
+        }
+        fn predict_mean(&self, s: &[f64], a: &[f64], mean: &mut [f64]) {
+            let mut g = vec![0.0; self.n];
+            for j in 0..self.n {
+                let qdd = self.qdd_and_grad(s, a, j, &mut g);
+                let v1 = s[self.n + j] + self.dt * qdd;
+                mean[j] = self.dt * v1;
+                mean[self.n + j] = self.dt * qdd;
+            }
+        }
+        fn predict_mean_action_jacobian(
+            &self,
+            s: &[f64],
+            a: &[f64],
+            mean: &mut [f64],
+            jac: &mut [f64],
+        ) {
+            let (n, dt) = (self.n, self.dt);
+            let mut g = vec![0.0; n];
+            for j in 0..n {
+                let qdd = self.qdd_and_grad(s, a, j, &mut g);
+                let v1 = s[n + j] + dt * qdd;
+                mean[j] = dt * v1;
+                mean[n + j] = dt * qdd;
+                for k in 0..n {
+                    jac[j * n + k] = dt * dt * g[k];
+                    jac[(n + j) * n + k] = dt * g[k];
+                }
+            }
+        }
+        fn predict_mean_var(&self, s: &[f64], a: &[f64], mean: &mut [f64], var: &mut [f64]) {
+            self.predict_mean(s, a, mean);
+            var.iter_mut().for_each(|v| *v = 1e-4);
+        }
+    }
+}
+
+use systems::{Coupled, Nonlinear};
+
+fn random_vec(rng: &mut impl Rng, n: usize, r: f64) -> Vec<f64> {
+    (0..n).map(|_| rng.gen_range(-r..r)).collect()
+}
+
+/// dC/ds of the objective (Eq. 8 corrected, through the squash) against central differences.
+#[test]
+fn select_gradient_matches_central_diff() {
+    use sensorimotor::control::Objective;
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let cfg = SelectConfig::default();
+    for n in [1usize, 2, 3, 5] {
+        let nl = Nonlinear { n, dt: 0.1 };
+        let cp = Coupled::new(n);
+        let models: [&dyn Dynamics; 2] = [&nl, &cp];
+        let bounds: Vec<(f64, f64)> = (0..n)
+            .map(|j| if j % 2 == 0 { (-7.0, 7.0) } else { (-1.0, 3.0) })
+            .collect();
+        for model in models {
+            for _ in 0..20 {
+                let s = random_vec(&mut rng, 2 * n, 1.0);
+                let target = random_vec(&mut rng, 2 * n, 1.0);
+                let x = random_vec(&mut rng, n, 4.0);
+                let mut obj = ActionObjective::new(model, &s, &target, &bounds, cfg.weights(2 * n));
+                let mut g = vec![0.0; n];
+                let v = obj.value_grad(&x, &mut g);
+                let a = obj.action_of(&x);
+                assert!((v - action_cost(model, &s, &target, &a, &cfg)).abs() < 1e-12);
+                let mut scratch = vec![0.0; n];
+                for j in 0..n {
+                    let h = 1e-5;
+                    let (mut xp, mut xm) = (x.clone(), x.clone());
+                    xp[j] += h;
+                    xm[j] -= h;
+                    let fd = (obj.value_grad(&xp, &mut scratch)
+                        - obj.value_grad(&xm, &mut scratch))
+                        / (2.0 * h);
+                    assert!(
+                        (fd - g[j]).abs() <= 1e-6 * (1.0 + fd.abs()),
+                        "n={n} j={j}: central diff {fd} vs analytic {}",
+                        g[j]
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// The dense-grid minimum of the 2-joint cost over the action box.
+fn grid_min(
+    model: &dyn Dynamics,
+    s: &[f64],
+    target: &[f64],
+    bounds: &[(f64, f64)],
+    cfg: &SelectConfig,
+    m: usize,
+) -> f64 {
+    let mut best = f64::INFINITY;
+    for i in 0..=m {
+        for k in 0..=m {
+            let a = [
+                bounds[0].0 + (bounds[0].1 - bounds[0].0) * i as f64 / m as f64,
+                bounds[1].0 + (bounds[1].1 - bounds[1].0) * k as f64 / m as f64,
+            ];
+            best = best.min(action_cost(model, s, target, &a, cfg));
+        }
+    }
+    best
+}
+
+/// A 2-joint step-target case: start near rest, target 0.5 rad away on each joint (so the
+/// minimum is not zero: one control period cannot get there).
+fn step_case(rng: &mut impl Rng) -> (Vec<f64>, Vec<f64>) {
+    let s = vec![
+        rng.gen_range(-0.5..0.5),
+        rng.gen_range(-0.5..0.5),
+        rng.gen_range(-0.5..0.5),
+        rng.gen_range(-0.5..0.5),
+    ];
+    let sign = |b: bool| if b { 1.0 } else { -1.0 };
+    let t = vec![
+        s[0] + 0.5 * sign(rng.gen()),
+        s[1] + 0.5 * sign(rng.gen()),
+        0.0,
+        0.0,
+    ];
+    (s, t)
+}
+
+/// C4: the best of 3 Rprop starts is within 5% of the dense-grid minimum (2 joints, closed form).
+#[test]
+fn best_of_starts_within_5pct_of_grid_minimum() {
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let cfg = SelectConfig::default();
+    let bounds = [(-7.0, 7.0), (-3.0, 3.0)];
+    let nl = Nonlinear { n: 2, dt: 0.1 };
+    let cp = Coupled::new(2);
+    let models: [&dyn Dynamics; 2] = [&nl, &cp];
+    let mut worst: f64 = 0.0;
+    for model in models {
+        for _ in 0..10 {
+            let (s, t) = step_case(&mut rng);
+            let sel = select_action(model, &s, &t, &bounds, &cfg, &mut rng);
+            let g = grid_min(model, &s, &t, &bounds, &cfg, 200);
+            assert!(g > 0.0);
+            let rel = (sel.cost - g) / g;
+            worst = worst.max(rel);
+            assert!(
+                rel <= 0.05,
+                "best of starts {} vs grid minimum {g} ({:.2}%)",
+                sel.cost,
+                100.0 * rel
+            );
+            assert!(sel.iterations <= cfg.starts * cfg.max_iters);
+            for (a, (lo, hi)) in sel.action.iter().zip(bounds) {
+                assert!(*a >= lo && *a <= hi);
+            }
+        }
+    }
+    eprintln!(
+        "C4 grid check: worst excess of the best start over the grid minimum = {:.3}%",
+        100.0 * worst
+    );
+}
+
+/// C4: Rprop beats plain gradient descent at the same iteration budget (3 starts x 20
+/// iterations, the same starts).
+#[test]
+fn rprop_beats_gradient_descent_at_the_same_budget() {
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let bounds = [(-7.0, 7.0), (-3.0, 3.0)];
+    let rprop = SelectConfig::default();
+    let gd = SelectConfig {
+        optimizer: OptimizerKind::GradientDescent,
+        ..SelectConfig::default()
+    };
+    let nl = Nonlinear { n: 2, dt: 0.1 };
+    let (mut wins, mut ties, cases) = (0, 0, 50);
+    let (mut ex_r, mut ex_g) = (0.0, 0.0);
+    for _ in 0..cases {
+        let (s, t) = step_case(&mut rng);
+        let starts: Vec<Vec<f64>> = (0..3)
+            .map(|_| vec![rng.gen_range(-7.0..7.0), rng.gen_range(-3.0..3.0)])
+            .collect();
+        let r = try_select_action_from(&nl, &s, &t, &bounds, &rprop, &starts).expect("rprop");
+        let g = try_select_action_from(&nl, &s, &t, &bounds, &gd, &starts).expect("gd");
+        let m = grid_min(&nl, &s, &t, &bounds, &rprop, 200);
+        ex_r += (r.cost - m) / m;
+        ex_g += (g.cost - m) / m;
+        if r.cost < g.cost - 1e-12 {
+            wins += 1;
+        } else if (r.cost - g.cost).abs() <= 1e-12 {
+            ties += 1;
+        }
+    }
+    let (ex_r, ex_g) = (100.0 * ex_r / cases as f64, 100.0 * ex_g / cases as f64);
+    eprintln!(
+        "C4 Rprop vs GD (3 starts x 20 iters, {cases} cases): Rprop lower in {wins}, ties {ties}; mean excess over grid minimum: Rprop {ex_r:.3}%, GD {ex_g:.3}%"
+    );
+    assert!(ex_r < ex_g, "Rprop mean excess {ex_r}% vs GD {ex_g}%");
+    assert!(
+        wins > cases / 2,
+        "Rprop lower in only {wins} of {cases} cases"
+    );
+}
+
+#[test]
+fn selection_is_deterministic_for_a_seed() {
+    let nl = Nonlinear { n: 2, dt: 0.1 };
+    let cfg = SelectConfig {
+        record_paths: true,
+        ..SelectConfig::default()
+    };
+    let (s, t) = (vec![0.1, -0.2, 0.0, 0.3], vec![0.6, -0.7, 0.0, 0.0]);
+    let run = |seed| {
+        select_action(
+            &nl,
+            &s,
+            &t,
+            &[(-7.0, 7.0), (-3.0, 3.0)],
+            &cfg,
+            &mut ChaCha8Rng::seed_from_u64(seed),
+        )
+    };
+    let (a, b) = (run(9), run(9));
+    assert_eq!(a.action, b.action);
+    assert_eq!(a.cost.to_bits(), b.cost.to_bits());
+    assert_eq!(a.starts.len(), 3);
+    assert!(a.starts.iter().all(|s| !s.path.is_empty()));
+    // The best start is the reported one, and the prediction matches the model.
+    let best = a
+        .starts
+        .iter()
+        .map(|s| s.cost)
+        .fold(f64::INFINITY, f64::min);
+    assert!((best - a.cost).abs() <= 1e-12 * (1.0 + best));
+    let mut m = vec![0.0; 4];
+    nl.predict_mean(&s, &a.action, &mut m);
+    for i in 0..4 {
+        assert!((a.predicted_state[i] - s[i] - m[i]).abs() < 1e-15);
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// RRT*
+
+fn constraints(limit: f64) -> Vec<Box<dyn Constraint>> {
+    vec![
+        Box::new(NoOvershoot { tolerance: 0.0 }),
+        Box::new(VelocityLimit { limit }),
+    ]
+}
+
+fn check_tree(plan: &Plan, cfg: &RrtStarConfig) {
+    let tree = &plan.tree;
+    assert!(tree[0].parent.is_none());
+    for (i, n) in tree.iter().enumerate().skip(1) {
+        // Acyclic: walking up reaches the root within tree.len() steps.
+        let (mut k, mut steps) = (i, 0);
+        while let Some(p) = tree[k].parent {
+            assert!(p < tree.len());
+            k = p;
+            steps += 1;
+            assert!(steps <= tree.len(), "cycle through node {i}");
+        }
+        assert_eq!(k, 0);
+        let p = n.parent.expect("non-root has a parent");
+        assert!(tree[p].children.contains(&i));
+        assert!(
+            (n.cost - (tree[p].cost + n.edge_cost)).abs() <= 1e-9,
+            "node {i}: cost != parent + edge"
+        );
+        assert!(n.edge_cost >= cfg.time_weight);
+        assert!(n.variance <= cfg.max_variance);
+    }
+    assert_eq!(plan.path[0], 0);
+    for w in plan.path.windows(2) {
+        assert_eq!(tree[w[1]].parent, Some(w[0]));
+    }
+}
+
+/// Executes the plan's actions open loop on the true system.
+fn execute(model: &dyn Dynamics, start: &[f64], plan: &Plan) -> Vec<Vec<f64>> {
+    let mut s = start.to_vec();
+    let mut out = vec![s.clone()];
+    let mut m = vec![0.0; s.len()];
+    for a in plan.actions() {
+        model.predict_mean(&s, &a, &mut m);
+        s.iter_mut().zip(&m).for_each(|(x, d)| *x += d);
+        out.push(s.clone());
+    }
+    out
+}
+
+fn reach_with_zero_overshoot(n: usize, seed: u64) -> Plan {
+    let model = Coupled::new(n);
+    let start = vec![0.0; 2 * n];
+    let mut goal = vec![0.0; 2 * n];
+    for j in 0..n {
+        goal[j] = if j % 2 == 0 { 0.5 } else { -0.4 };
+    }
+    let bounds: Vec<(f64, f64)> = (0..n)
+        .map(|j| if j < 2 { (-7.0, 7.0) } else { (-3.0, 3.0) })
+        .collect();
+    let cfg = RrtStarConfig::default();
+    let cs = constraints(3.0);
+    let t0 = std::time::Instant::now();
+    let p = plan(
+        &model,
+        &start,
+        &goal,
+        &bounds,
+        &cs,
+        &cfg,
+        &mut ChaCha8Rng::seed_from_u64(seed),
+    )
+    .expect("plan");
+    eprintln!(
+        "rrt* {n} joints: reached {} in {:?}, {} nodes, path {} steps, cost {:.3}, stats {:?}",
+        p.reached_goal,
+        t0.elapsed(),
+        p.tree.len(),
+        p.path.len() - 1,
+        p.cost(),
+        p.stats
+    );
+    assert!(p.reached_goal, "{n} joints: goal not reached");
+    check_tree(&p, &cfg);
+    for w in p.waypoints() {
+        for c in &cs {
+            assert!(c.ok(&start, &goal, &w), "waypoint violates {}", c.name());
+        }
+    }
+    // The true system following the plan: zero overshoot, ends in the goal tolerance.
+    let traj = execute(&model, &start, &p);
+    for s in &traj {
+        for j in 0..n {
+            let over = if goal[j] > 0.0 {
+                s[j] - goal[j]
+            } else {
+                goal[j] - s[j]
+            };
+            assert!(over <= 0.0, "joint {j} overshoots by {over}");
+        }
+    }
+    let end = traj.last().expect("trajectory");
+    for j in 0..n {
+        assert!((end[j] - goal[j]).abs() <= cfg.goal_tolerance_pos + 1e-9);
+        assert!((end[n + j] - goal[n + j]).abs() <= cfg.goal_tolerance_vel + 1e-9);
+    }
+    p
+}
+
+#[test]
+fn rrt_star_reaches_goal_one_joint_zero_overshoot() {
+    for seed in 0..5 {
+        reach_with_zero_overshoot(1, seed);
+    }
+}
+
+#[test]
+fn rrt_star_reaches_goal_five_joints_zero_overshoot() {
+    for seed in 0..5 {
+        reach_with_zero_overshoot(5, seed);
+    }
+}
+
+#[test]
+fn rrt_star_is_deterministic_for_a_seed() {
+    let a = reach_with_zero_overshoot(2, 4);
+    let b = reach_with_zero_overshoot(2, 4);
+    assert_eq!(a.path, b.path);
+    assert_eq!(a.tree.len(), b.tree.len());
+    for (x, y) in a.tree.iter().zip(&b.tree) {
+        assert_eq!(x.parent, y.parent);
+        assert!(x
+            .state
+            .iter()
+            .zip(&y.state)
+            .all(|(u, v)| u.to_bits() == v.to_bits()));
+        assert_eq!(x.cost.to_bits(), y.cost.to_bits());
+    }
+}
+
+/// Growing the same tree one node further (same seed: a prefix of the same run) never raises
+/// any existing node's cost, and every tree along the way is consistent.
+#[test]
+fn rrt_star_rewiring_never_raises_a_cost() {
+    let model = Coupled::new(1);
+    let start = vec![0.0; 2];
+    let goal = vec![0.5, 0.0];
+    let bounds = [(-7.0, 7.0)];
+    let cs = constraints(3.0);
+    let mut prev: Option<Plan> = None;
+    let mut rewires = 0;
+    for m in 2..=80 {
+        let cfg = RrtStarConfig {
+            max_nodes: m,
+            goal_tolerance_pos: 0.0,
+            goal_tolerance_vel: 0.0,
+            goal_connect_radius: 0.0,
+            ..Default::default()
+        };
+        let p = plan(
+            &model,
+            &start,
+            &goal,
+            &bounds,
+            &cs,
+            &cfg,
+            &mut ChaCha8Rng::seed_from_u64(8),
+        )
+        .expect("plan");
+        assert!(!p.reached_goal);
+        check_tree(&p, &cfg);
+        if let Some(q) = &prev {
+            for (i, old) in q.tree.iter().enumerate() {
+                assert!(
+                    p.tree[i].cost <= old.cost + 1e-12,
+                    "node {i}: cost {} > {}",
+                    p.tree[i].cost,
+                    old.cost
+                );
+            }
+        }
+        rewires = p.stats.rewires;
+        prev = Some(p);
+    }
+    eprintln!("rewire check: {rewires} rewires in an 80-node tree");
+    assert!(rewires > 0, "the check never exercised a rewire");
+}
+
+#[test]
+fn rrt_star_respects_joint_ranges_and_rejects_a_bad_goal() {
+    let model = Coupled::new(1);
+    let bounds = [(-7.0, 7.0)];
+    let cs: Vec<Box<dyn Constraint>> = vec![Box::new(JointRanges {
+        ranges: vec![Some((-0.1, 0.3))],
+    })];
+    let err = plan(
+        &model,
+        &[0.0, 0.0],
+        &[0.5, 0.0],
+        &bounds,
+        &cs,
+        &RrtStarConfig::default(),
+        &mut ChaCha8Rng::seed_from_u64(1),
+    );
+    assert!(err.is_err());
+    let p = plan(
+        &model,
+        &[0.0, 0.0],
+        &[0.25, 0.0],
+        &bounds,
+        &cs,
+        &RrtStarConfig::default(),
+        &mut ChaCha8Rng::seed_from_u64(1),
+    )
+    .expect("plan");
+    assert!(p
+        .tree
+        .iter()
+        .skip(1)
+        .all(|n| n.state[0] >= -0.1 && n.state[0] <= 0.3));
+    assert!(p.reached_goal);
+}

@@ -18,7 +18,15 @@
 /// entries, `velocity_weight` for the rest ([Paper] Sec. IV-A: 1 and 0.1).
 pub fn state_weights(state_dim: usize, position_weight: f64, velocity_weight: f64) -> Vec<f64> {
     let nq = state_dim / 2;
-    (0..state_dim).map(|i| if i < nq { position_weight } else { velocity_weight }).collect()
+    (0..state_dim)
+        .map(|i| {
+            if i < nq {
+                position_weight
+            } else {
+                velocity_weight
+            }
+        })
+        .collect()
 }
 
 /// `C = sum_i w_i (s_i + ds_i - target_i)^2` ([Paper] Eq. 6) for a predicted change `ds`.
@@ -77,10 +85,14 @@ mod tests {
         ds[2] = (0.5 * a[1]).tanh();
         ds[3] = a[0] * a[0] - a[1];
         jac.copy_from_slice(&[
-            a[0].cos(), 0.3, //
-            a[1], a[0], //
-            0.0, 0.5 * (1.0 - (0.5 * a[1]).tanh().powi(2)), //
-            2.0 * a[0], -1.0,
+            a[0].cos(),
+            0.3, //
+            a[1],
+            a[0], //
+            0.0,
+            0.5 * (1.0 - (0.5 * a[1]).tanh().powi(2)), //
+            2.0 * a[0],
+            -1.0,
         ]);
     }
 
@@ -105,7 +117,11 @@ mod tests {
                 f(&ap, &mut dp, &mut jj);
                 f(&am, &mut dm, &mut jj);
                 let fd = (cost(&s, &dp, &t, &w) - cost(&s, &dm, &t, &w)) / (2.0 * h);
-                assert!((fd - g[j]).abs() <= 1e-6 * (1.0 + fd.abs()), "j={j}: fd {fd} vs {}", g[j]);
+                assert!(
+                    (fd - g[j]).abs() <= 1e-6 * (1.0 + fd.abs()),
+                    "j={j}: fd {fd} vs {}",
+                    g[j]
+                );
             }
         }
     }

@@ -13,11 +13,13 @@ mod optim_shim;
 pub mod select;
 pub mod squash;
 
+#[doc(hidden)]
+pub use optim::Objective;
 use optim_shim as optim;
 
 pub use select::{
-    action_cost, select_action, try_select_action, try_select_action_from, ActionObjective, OptimizerKind,
-    Selection, SelectConfig, StartReport,
+    action_cost, select_action, try_select_action, try_select_action_from, ActionObjective,
+    OptimizerKind, SelectConfig, Selection, StartReport,
 };
 pub use squash::Squash;
 

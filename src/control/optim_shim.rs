@@ -23,7 +23,17 @@ pub struct RpropConfig {
 }
 impl Default for RpropConfig {
     fn default() -> Self {
-        Self { max_iters: 100, step_init: 0.1, step_min: 1e-6, step_max: 50.0, eta_plus: 1.2, eta_minus: 0.5, tol_grad: 1e-8, tol_value: 0.0, record_path: false }
+        Self {
+            max_iters: 100,
+            step_init: 0.1,
+            step_min: 1e-6,
+            step_max: 50.0,
+            eta_plus: 1.2,
+            eta_minus: 0.5,
+            tol_grad: 1e-8,
+            tol_value: 0.0,
+            record_path: false,
+        }
     }
 }
 
@@ -38,12 +48,22 @@ pub struct GradientDescentConfig {
 }
 impl Default for GradientDescentConfig {
     fn default() -> Self {
-        Self { max_iters: 100, learning_rate: 0.01, tol_grad: 1e-8, tol_value: 0.0, record_path: false }
+        Self {
+            max_iters: 100,
+            learning_rate: 0.01,
+            tol_grad: 1e-8,
+            tol_value: 0.0,
+            record_path: false,
+        }
     }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Termination { MaxIters, GradTol, ValueTol }
+pub enum Termination {
+    MaxIters,
+    GradTol,
+    ValueTol,
+}
 
 #[derive(Debug, Clone)]
 pub struct Report {
@@ -62,7 +82,9 @@ pub trait Minimizer {
 pub struct Rprop(pub RpropConfig);
 pub struct GradientDescent(pub GradientDescentConfig);
 
-fn norm(g: &[f64]) -> f64 { g.iter().map(|v| v * v).sum::<f64>().sqrt() }
+fn norm(g: &[f64]) -> f64 {
+    g.iter().map(|v| v * v).sum::<f64>().sqrt()
+}
 
 impl Minimizer for Rprop {
     fn minimize(&self, f: &mut dyn Objective, x0: &[f64]) -> Report {
@@ -75,27 +97,54 @@ impl Minimizer for Rprop {
         let mut v = f.value_grad(&x, &mut g);
         let mut evals = 1;
         let (mut bx, mut bv) = (x.clone(), v);
-        let mut path = if c.record_path { vec![(x.clone(), v)] } else { vec![] };
+        let mut path = if c.record_path {
+            vec![(x.clone(), v)]
+        } else {
+            vec![]
+        };
         let mut iters = 0;
         let mut term = Termination::MaxIters;
         while iters < c.max_iters {
-            if norm(&g) <= c.tol_grad { term = Termination::GradTol; break; }
+            if norm(&g) <= c.tol_grad {
+                term = Termination::GradTol;
+                break;
+            }
             for j in 0..n {
                 let p = g[j] * gprev[j];
-                if p > 0.0 { step[j] = (step[j] * c.eta_plus).min(c.step_max); }
-                else if p < 0.0 { step[j] = (step[j] * c.eta_minus).max(c.step_min); g[j] = 0.0; }
+                if p > 0.0 {
+                    step[j] = (step[j] * c.eta_plus).min(c.step_max);
+                } else if p < 0.0 {
+                    step[j] = (step[j] * c.eta_minus).max(c.step_min);
+                    g[j] = 0.0;
+                }
                 x[j] -= g[j].signum() * step[j] * (g[j] != 0.0) as u8 as f64;
             }
             gprev.copy_from_slice(&g);
             let vn = f.value_grad(&x, &mut g);
-            evals += 1; iters += 1;
-            if c.record_path { path.push((x.clone(), vn)); }
+            evals += 1;
+            iters += 1;
+            if c.record_path {
+                path.push((x.clone(), vn));
+            }
             let dv = (v - vn).abs();
             v = vn;
-            if v < bv { bv = v; bx.copy_from_slice(&x); }
-            if dv < c.tol_value { term = Termination::ValueTol; break; }
+            if v < bv {
+                bv = v;
+                bx.copy_from_slice(&x);
+            }
+            if dv < c.tol_value {
+                term = Termination::ValueTol;
+                break;
+            }
         }
-        Report { x: bx, value: bv, iters, evals, termination: term, path }
+        Report {
+            x: bx,
+            value: bv,
+            iters,
+            evals,
+            termination: term,
+            path,
+        }
     }
 }
 
@@ -108,20 +157,45 @@ impl Minimizer for GradientDescent {
         let mut v = f.value_grad(&x, &mut g);
         let mut evals = 1;
         let (mut bx, mut bv) = (x.clone(), v);
-        let mut path = if c.record_path { vec![(x.clone(), v)] } else { vec![] };
+        let mut path = if c.record_path {
+            vec![(x.clone(), v)]
+        } else {
+            vec![]
+        };
         let mut iters = 0;
         let mut term = Termination::MaxIters;
         while iters < c.max_iters {
-            if norm(&g) <= c.tol_grad { term = Termination::GradTol; break; }
-            for j in 0..n { x[j] -= c.learning_rate * g[j]; }
+            if norm(&g) <= c.tol_grad {
+                term = Termination::GradTol;
+                break;
+            }
+            for j in 0..n {
+                x[j] -= c.learning_rate * g[j];
+            }
             let vn = f.value_grad(&x, &mut g);
-            evals += 1; iters += 1;
-            if c.record_path { path.push((x.clone(), vn)); }
+            evals += 1;
+            iters += 1;
+            if c.record_path {
+                path.push((x.clone(), vn));
+            }
             let dv = (v - vn).abs();
             v = vn;
-            if v < bv { bv = v; bx.copy_from_slice(&x); }
-            if dv < c.tol_value { term = Termination::ValueTol; break; }
+            if v < bv {
+                bv = v;
+                bx.copy_from_slice(&x);
+            }
+            if dv < c.tol_value {
+                term = Termination::ValueTol;
+                break;
+            }
         }
-        Report { x: bx, value: bv, iters, evals, termination: term, path }
+        Report {
+            x: bx,
+            value: bv,
+            iters,
+            evals,
+            termination: term,
+            path,
+        }
     }
 }

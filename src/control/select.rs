@@ -65,7 +65,10 @@ impl Default for SelectConfig {
 impl SelectConfig {
     /// Rejects weights that are negative or not finite.
     pub fn validate(&self) -> Result<(), ControlError> {
-        for (key, v) in [("position_weight", self.position_weight), ("velocity_weight", self.velocity_weight)] {
+        for (key, v) in [
+            ("position_weight", self.position_weight),
+            ("velocity_weight", self.velocity_weight),
+        ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(ControlError::InvalidConfig {
                     key: key.into(),
@@ -133,7 +136,13 @@ pub struct ActionObjective<'a, D: Dynamics + ?Sized> {
 
 impl<'a, D: Dynamics + ?Sized> ActionObjective<'a, D> {
     /// The objective for steering from `s` to `target` with actions in `bounds` and weights `w`.
-    pub fn new(model: &'a D, s: &'a [f64], target: &'a [f64], bounds: &[(f64, f64)], w: Vec<f64>) -> Self {
+    pub fn new(
+        model: &'a D,
+        s: &'a [f64],
+        target: &'a [f64],
+        bounds: &[(f64, f64)],
+        w: Vec<f64>,
+    ) -> Self {
         let (ns, na) = (model.state_dim(), model.action_dim());
         Self {
             model,
@@ -156,7 +165,10 @@ impl<'a, D: Dynamics + ?Sized> ActionObjective<'a, D> {
 
     /// The action of parameter `x`.
     pub fn action_of(&self, x: &[f64]) -> Vec<f64> {
-        x.iter().zip(&self.squash).map(|(&s, q)| q.apply(s)).collect()
+        x.iter()
+            .zip(&self.squash)
+            .map(|(&s, q)| q.apply(s))
+            .collect()
     }
 }
 
@@ -171,9 +183,17 @@ impl<D: Dynamics + ?Sized> Objective for ActionObjective<'_, D> {
         for (a, (&s, q)) in self.a.iter_mut().zip(x.iter().zip(&self.squash)) {
             *a = q.apply(s);
         }
-        self.model.predict_mean_action_jacobian(self.s, &self.a, &mut self.mean, &mut self.jac);
+        self.model
+            .predict_mean_action_jacobian(self.s, &self.a, &mut self.mean, &mut self.jac);
         // [Paper] Eq. (6) and the exact dC/da.
-        let c = cost_grad_action(self.s, &self.mean, &self.jac, self.target, &self.w, &mut self.grad_a);
+        let c = cost_grad_action(
+            self.s,
+            &self.mean,
+            &self.jac,
+            self.target,
+            &self.w,
+            &mut self.grad_a,
+        );
         // Chain rule through the squash (last factor of Eq. 8).
         for j in 0..grad.len() {
             grad[j] = self.grad_a[j] * self.squash[j].derivative(x[j]);
@@ -186,11 +206,24 @@ impl<D: Dynamics + ?Sized> Objective for ActionObjective<'_, D> {
     }
 }
 
-fn check_dims<D: Dynamics + ?Sized>(model: &D, s: &[f64], target: &[f64], bounds: &[(f64, f64)]) -> Result<(), ControlError> {
+fn check_dims<D: Dynamics + ?Sized>(
+    model: &D,
+    s: &[f64],
+    target: &[f64],
+    bounds: &[(f64, f64)],
+) -> Result<(), ControlError> {
     let (ns, na) = (model.state_dim(), model.action_dim());
-    for (what, expected, got) in [("state", ns, s.len()), ("target", ns, target.len()), ("bounds", na, bounds.len())] {
+    for (what, expected, got) in [
+        ("state", ns, s.len()),
+        ("target", ns, target.len()),
+        ("bounds", na, bounds.len()),
+    ] {
         if expected != got {
-            return Err(ControlError::DimensionMismatch { what: what.into(), expected, got });
+            return Err(ControlError::DimensionMismatch {
+                what: what.into(),
+                expected,
+                got,
+            });
         }
     }
     for (j, &(lo, hi)) in bounds.iter().enumerate() {
@@ -205,10 +238,20 @@ fn check_dims<D: Dynamics + ?Sized>(model: &D, s: &[f64], target: &[f64], bounds
 ///
 /// # Panics
 /// If the lengths disagree with the model's dimensions (a caller bug).
-pub fn action_cost<D: Dynamics + ?Sized>(model: &D, s: &[f64], target: &[f64], a: &[f64], cfg: &SelectConfig) -> f64 {
+pub fn action_cost<D: Dynamics + ?Sized>(
+    model: &D,
+    s: &[f64],
+    target: &[f64],
+    a: &[f64],
+    cfg: &SelectConfig,
+) -> f64 {
     assert_eq!(a.len(), model.action_dim(), "action_cost: action length");
     assert_eq!(s.len(), model.state_dim(), "action_cost: state length");
-    assert_eq!(target.len(), model.state_dim(), "action_cost: target length");
+    assert_eq!(
+        target.len(),
+        model.state_dim(),
+        "action_cost: target length"
+    );
     let mut mean = vec![0.0; model.state_dim()];
     model.predict_mean(s, a, &mut mean);
     cost(s, &mean, target, &cfg.weights(s.len()))
@@ -250,7 +293,12 @@ pub fn try_select_action<D: Dynamics + ?Sized>(
 ) -> Result<Selection, ControlError> {
     check_dims(model, s, target, bounds)?;
     let starts: Vec<Vec<f64>> = (0..cfg.starts.max(1))
-        .map(|_| bounds.iter().map(|&(lo, hi)| if hi > lo { rng.gen_range(lo..=hi) } else { lo }).collect())
+        .map(|_| {
+            bounds
+                .iter()
+                .map(|&(lo, hi)| if hi > lo { rng.gen_range(lo..=hi) } else { lo })
+                .collect()
+        })
         .collect();
     try_select_action_from(model, s, target, bounds, cfg, &starts)
 }
@@ -268,12 +316,19 @@ pub fn try_select_action_from<D: Dynamics + ?Sized>(
     check_dims(model, s, target, bounds)?;
     cfg.validate()?;
     if initial_actions.is_empty() {
-        return Err(ControlError::InvalidConfig { key: "starts".into(), reason: "no initial action given".into() });
+        return Err(ControlError::InvalidConfig {
+            key: "starts".into(),
+            reason: "no initial action given".into(),
+        });
     }
     let na = model.action_dim();
     for a0 in initial_actions {
         if a0.len() != na {
-            return Err(ControlError::DimensionMismatch { what: "initial action".into(), expected: na, got: a0.len() });
+            return Err(ControlError::DimensionMismatch {
+                what: "initial action".into(),
+                expected: na,
+                got: a0.len(),
+            });
         }
     }
     let minimizer: Box<dyn Minimizer> = match cfg.optimizer {
@@ -295,11 +350,19 @@ pub fn try_select_action_from<D: Dynamics + ?Sized>(
     let mut best: Option<(usize, f64)> = None;
     let mut iterations = 0;
     for (k, a0) in initial_actions.iter().enumerate() {
-        let x0: Vec<f64> = a0.iter().zip(obj.squashes()).map(|(&a, q)| q.inverse(a)).collect();
+        let x0: Vec<f64> = a0
+            .iter()
+            .zip(obj.squashes())
+            .map(|(&a, q)| q.inverse(a))
+            .collect();
         let rep: Report = minimizer.minimize(&mut obj, &x0);
         iterations += rep.iters;
         let final_action = obj.action_of(&rep.x);
-        let value = if rep.value.is_finite() { rep.value } else { f64::INFINITY };
+        let value = if rep.value.is_finite() {
+            rep.value
+        } else {
+            f64::INFINITY
+        };
         if best.is_none_or(|(_, b)| value < b) {
             best = Some((k, value));
         }
@@ -308,7 +371,11 @@ pub fn try_select_action_from<D: Dynamics + ?Sized>(
             final_action,
             cost: value,
             iters: rep.iters,
-            path: rep.path.iter().map(|(x, v)| (obj.action_of(x), *v)).collect(),
+            path: rep
+                .path
+                .iter()
+                .map(|(x, v)| (obj.action_of(x), *v))
+                .collect(),
         });
     }
     let k = best.map_or(0, |(k, _)| k);
@@ -318,5 +385,12 @@ pub fn try_select_action_from<D: Dynamics + ?Sized>(
     model.predict_mean_var(s, &action, &mut mean, &mut var);
     let c = cost(s, &mean, target, &obj.w);
     let predicted_state = s.iter().zip(&mean).map(|(a, b)| a + b).collect();
-    Ok(Selection { action, predicted_state, predicted_var: var, cost: c, iterations, starts: reports })
+    Ok(Selection {
+        action,
+        predicted_state,
+        predicted_var: var,
+        cost: c,
+        iterations,
+        starts: reports,
+    })
 }

@@ -30,7 +30,10 @@ pub const S_MAX: f64 = 20.0;
 impl Squash {
     /// The squash onto `[lo, hi]` (`lo <= hi`; `lo == hi` pins the action).
     pub fn new(lo: f64, hi: f64) -> Self {
-        Self { centre: 0.5 * (lo + hi), half_width: 0.5 * (hi - lo) }
+        Self {
+            centre: 0.5 * (lo + hi),
+            half_width: 0.5 * (hi - lo),
+        }
     }
 
     /// [Paper] Eq. (7): the action for the unbounded parameter `s`.

@@ -1,0 +1,638 @@
+//! RRT* over the state space with the learned model as the steering function ([Paper]
+//! Sec. III-C, IV-F; [KF2011]).
+//!
+//! # The algorithm
+//! The tree is rooted at the current state. Each iteration:
+//! 1. **Sample** `S_rand` from the [`EllipsoidSampler`] (ellipsoid spanned by start and goal,
+//!    denser near the goal); a sample violating a constraint is rejected (and redrawn, up to
+//!    `sample_attempts` times).
+//! 2. **Nearest** node under the [`Metric`] `d(x, y) = sqrt(sum_i w_i (x_i - y_i)^2)`, `w` the
+//!    diagonal of the steering cost's `W` (positions 1, velocities 0.1): the squared metric is the
+//!    cost that SteerToState minimises, so the nearest node is the one the sample is cheapest to
+//!    steer toward when the action does nothing.
+//! 3. **Steer**: [`select_action`] from the nearest node toward `S_rand` (one control period per
+//!    edge); the model's mean gives `S_new`. It is kept only if the largest predictive variance is
+//!    at most `max_variance` and `S_new` satisfies every constraint.
+//! 4. **Choose parent** among the `k` nearest nodes of `S_new` (the radius rule below): a candidate
+//!    `j` is re-steered toward `S_new`; if its predicted arrival is within `rewire_tolerance` of
+//!    `S_new` (metric units), obeys the variance bound and the constraints, and gives a lower
+//!    cost, it becomes the parent and the node's state becomes *that* arrival (so a new node's state
+//!    is always exactly the model's prediction from its parent with its action).
+//! 5. **Rewire**: each near node `j` is re-steered from `S_new` toward its own state; if the
+//!    arrival is within `rewire_tolerance`, admissible, and `cost(S_new) + edge < cost(j)`, `j`
+//!    takes `S_new` as parent and its subtree's costs drop by the difference. Its state is kept
+//!    (its children's edges start from it), so after a rewire a node's state is within
+//!    `rewire_tolerance` of the model's prediction from its parent. The loop re-steers to every
+//!    waypoint anyway, which absorbs that difference. Rewiring never raises a cost.
+//! 6. **Goal**: if `S_new` is within the goal tolerances, stop. Otherwise, if it is within
+//!    `goal_connect_radius` of the goal, try to *connect*: steer greedily toward the goal for up to
+//!    `goal_connect_steps` control periods (each step an action selection toward the goal, each
+//!    arrival admissible); if an arrival is within the tolerances, the chain's nodes join the tree
+//!    and the search stops, otherwise the chain is discarded. The connection steers with the
+//!    velocity weight `goal_connect_velocity_weight` instead of `select.velocity_weight`: with the
+//!    paper's 0.1 a one-step greedy approach closes only ~10% of the remaining position error per
+//!    period at a 0.1 s period (the optimum trades `(e + dt v)^2` against `0.1 v^2`), so the last
+//!    0.05 rad would take ~40 periods; with 0.01 it halves the error each period while the speed
+//!    stays proportional to the error, so it still brakes before the goal.
+//!
+//! The search also stops at `max_nodes` nodes or `max_iterations` iterations; the path then ends at
+//! the node nearest the goal (`reached_goal == false`).
+//!
+//! # Radius rule
+//! The near set is the `k(n)` nearest nodes, `k(n) = ceil(k_factor * e (1 + 1/d) ln n)`, capped at
+//! `max_neighbours` (`n` the tree size, `d` the state dimension). This is the k-nearest form of
+//! RRT* ([KF2011] Sec. 3.3 and Thm. 38, OMPL's `k_rrt = e (1 + 1/d)`), which keeps asymptotic
+//! optimality for `k_factor >= 1`, and is preferred here over the ball form
+//! `r(n) = gamma (log n / n)^(1/d)` because in `d = 10` that radius barely shrinks over a few
+//! hundred nodes, while the work per iteration must stay bounded: each neighbour costs an action
+//! selection (the dominant cost), so the cap bounds it at `2 * max_neighbours + 2` selections per
+//! iteration. Candidates that cannot win are skipped without steering, since every edge costs at
+//! least `time_weight` (a parent `j` needs `cost(j) + time_weight < cost(S_new)`, a rewire needs
+//! `cost(S_new) + time_weight < cost(j)`); this also excludes every ancestor of `S_new` from the
+//! rewire, so no cycle can form (checked again explicitly).
+//!
+//! # Edge cost
+//! `edge = time_weight + effort_weight * mean_j u_j^2`, `u_j = (a_j - c_j) / h_j` the action
+//! normalised to `[-1, 1]` by its box: one control period of time plus the normalised effort.
+//! With the defaults the path cost is the number of control periods plus a tie-breaking effort
+//! term (a minimum-time plan that prefers gentler torques).
+
+use rand::Rng;
+use serde::{Deserialize, Serialize};
+
+use super::constraints::{first_violated, Constraint};
+use super::sampler::{EllipsoidSampler, SamplerParams};
+use super::tree::{Plan, PlanStats, TreeNode};
+use super::PlanError;
+use crate::control::{try_select_action, SelectConfig};
+use crate::dynamics::Dynamics;
+
+/// Parameters of RRT* (PlanPathToGoal). Distances are in the [`Metric`] (metric units: rad for
+/// positions, `sqrt(velocity_weight / position_weight)` s times rad/s for velocities).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RrtStarConfig {
+    /// Tree size limit, root included (default: 200).
+    pub max_nodes: usize,
+    /// Iteration limit (samples drawn, accepted or not; default: 2000).
+    pub max_iterations: usize,
+    /// Redraws of a sample that violates a constraint before the iteration is given up (default: 20).
+    pub sample_attempts: usize,
+    /// Probability of sampling the goal itself (default: 0.1, a common RRT choice).
+    pub goal_bias: f64,
+    /// Concentration of samples near the goal along the start–goal axis: the axial coordinate is
+    /// `t = 1 - (1 - U)^goal_density`; 1 = uniform, larger = denser near the goal (default: 2.0).
+    pub goal_density: f64,
+    /// Cross semi-axes of the sampling ellipsoid as a multiple of the axial semi-axis (default: 1.5;
+    /// it must leave room for the velocities a move needs).
+    pub ellipse_minor_ratio: f64,
+    /// Smallest semi-axis of the ellipsoid, metric units (default: 0.05; used when start ≈ goal).
+    pub ellipse_min_semi_axis: f64,
+    /// Largest acceptable predictive variance of any output of an edge (default: 0.05, i.e. a
+    /// standard deviation of about 0.22 rad or rad/s per control period).
+    pub max_variance: f64,
+    /// Goal tolerance on each joint position, rad (default: 0.01).
+    pub goal_tolerance_pos: f64,
+    /// Goal tolerance on each joint velocity, rad/s (default: 0.05).
+    pub goal_tolerance_vel: f64,
+    /// A new node within this metric distance of the goal tries a goal connection (module doc,
+    /// step 6; default: 0.2).
+    pub goal_connect_radius: f64,
+    /// Most control periods of a goal connection (default: 10).
+    pub goal_connect_steps: usize,
+    /// Velocity weight of the goal connection's steering (default: 0.01; see the module doc).
+    pub goal_connect_velocity_weight: f64,
+    /// Multiplier of the k-nearest rule `k(n) = ceil(k_factor e (1 + 1/d) ln n)` (default: 1.0,
+    /// [KF2011]).
+    pub k_factor: f64,
+    /// Cap on `k(n)` (default: 6).
+    pub max_neighbours: usize,
+    /// Largest metric distance between a re-steered arrival and the node it should reach, for
+    /// choose-parent and rewiring (default: 0.01).
+    pub rewire_tolerance: f64,
+    /// Random starts of the action selection used for choose-parent, rewiring and the goal
+    /// connection (default: 1; the extension itself uses `select.starts`).
+    pub rewire_starts: usize,
+    /// Edge cost per control period (default: 1.0).
+    pub time_weight: f64,
+    /// Edge cost per unit of mean squared normalised action (default: 0.1).
+    pub effort_weight: f64,
+    /// Action selection used to steer (default: [`SelectConfig::default`], the paper's).
+    pub select: SelectConfig,
+}
+
+impl Default for RrtStarConfig {
+    fn default() -> Self {
+        Self {
+            max_nodes: 200,
+            max_iterations: 2000,
+            sample_attempts: 20,
+            goal_bias: 0.1,
+            goal_density: 2.0,
+            ellipse_minor_ratio: 1.5,
+            ellipse_min_semi_axis: 0.05,
+            max_variance: 0.05,
+            goal_tolerance_pos: 0.01,
+            goal_tolerance_vel: 0.05,
+            goal_connect_radius: 0.2,
+            goal_connect_steps: 10,
+            goal_connect_velocity_weight: 0.01,
+            k_factor: 1.0,
+            max_neighbours: 6,
+            rewire_tolerance: 0.01,
+            rewire_starts: 1,
+            time_weight: 1.0,
+            effort_weight: 0.1,
+            select: SelectConfig::default(),
+        }
+    }
+}
+
+impl RrtStarConfig {
+    /// Rejects out-of-range values, naming the key.
+    pub fn validate(&self) -> Result<(), PlanError> {
+        let bad = |key: &str, reason: String| {
+            Err(PlanError::InvalidConfig {
+                key: key.into(),
+                reason,
+            })
+        };
+        if self.max_nodes < 1 {
+            return bad("max_nodes", "must be >= 1".into());
+        }
+        if !(0.0..=1.0).contains(&self.goal_bias) {
+            return bad("goal_bias", format!("{} must be in [0, 1]", self.goal_bias));
+        }
+        for (key, v) in [
+            ("goal_density", self.goal_density),
+            ("ellipse_minor_ratio", self.ellipse_minor_ratio),
+            ("ellipse_min_semi_axis", self.ellipse_min_semi_axis),
+            ("max_variance", self.max_variance),
+            ("goal_tolerance_pos", self.goal_tolerance_pos),
+            ("goal_tolerance_vel", self.goal_tolerance_vel),
+            ("goal_connect_radius", self.goal_connect_radius),
+            (
+                "goal_connect_velocity_weight",
+                self.goal_connect_velocity_weight,
+            ),
+            ("k_factor", self.k_factor),
+            ("rewire_tolerance", self.rewire_tolerance),
+            ("time_weight", self.time_weight),
+            ("effort_weight", self.effort_weight),
+        ] {
+            if !(v >= 0.0) || v.is_nan() {
+                return bad(key, format!("{v} must be >= 0"));
+            }
+        }
+        if self.goal_density < 1.0 {
+            return bad(
+                "goal_density",
+                format!("{} must be >= 1", self.goal_density),
+            );
+        }
+        if self.time_weight <= 0.0 {
+            return bad(
+                "time_weight",
+                "must be > 0 (the candidate pruning relies on it)".into(),
+            );
+        }
+        if !(self.select.position_weight > 0.0 && self.select.velocity_weight > 0.0) {
+            return bad(
+                "select.position_weight",
+                "planning needs both weights > 0 (they define its metric)".into(),
+            );
+        }
+        self.select.validate().map_err(PlanError::from)
+    }
+
+    /// `k(n)` of the radius rule.
+    pub fn neighbours(&self, n: usize, d: usize) -> usize {
+        let n = n.max(2) as f64;
+        let k =
+            (self.k_factor * std::f64::consts::E * (1.0 + 1.0 / d.max(1) as f64) * n.ln()).ceil();
+        (k as usize).min(self.max_neighbours)
+    }
+}
+
+/// The planner's metric: `d(x, y) = sqrt(sum_i w_i (x_i - y_i)^2)`, `w` the steering weights.
+#[derive(Debug, Clone)]
+pub struct Metric {
+    /// The weights.
+    pub w: Vec<f64>,
+}
+
+impl Metric {
+    /// Squared distance.
+    #[inline]
+    pub fn dist2(&self, x: &[f64], y: &[f64]) -> f64 {
+        let mut s = 0.0;
+        for i in 0..x.len() {
+            let e = x[i] - y[i];
+            s += self.w[i] * e * e;
+        }
+        s
+    }
+
+    /// Distance.
+    #[inline]
+    pub fn dist(&self, x: &[f64], y: &[f64]) -> f64 {
+        self.dist2(x, y).sqrt()
+    }
+}
+
+/// Whether `state` is within the goal tolerances of `goal`.
+pub fn in_goal(state: &[f64], goal: &[f64], tol_pos: f64, tol_vel: f64) -> bool {
+    let nq = state.len() / 2;
+    (0..state.len()).all(|i| (state[i] - goal[i]).abs() <= if i < nq { tol_pos } else { tol_vel })
+}
+
+struct Planner<'a, D: Dynamics + ?Sized> {
+    model: &'a D,
+    start: &'a [f64],
+    goal: &'a [f64],
+    bounds: &'a [(f64, f64)],
+    constraints: &'a [Box<dyn Constraint>],
+    cfg: &'a RrtStarConfig,
+    cheap: SelectConfig,
+    metric: Metric,
+    tree: Vec<TreeNode>,
+    stats: PlanStats,
+}
+
+/// A steering result that passed the admissibility checks.
+struct Edge {
+    action: Vec<f64>,
+    arrival: Vec<f64>,
+    variance: f64,
+    cost: f64,
+}
+
+impl<D: Dynamics + ?Sized> Planner<'_, D> {
+    fn edge_cost(&self, a: &[f64]) -> f64 {
+        let mut e = 0.0;
+        for (x, &(lo, hi)) in a.iter().zip(self.bounds) {
+            let h = 0.5 * (hi - lo);
+            if h > 0.0 {
+                let u = (x - 0.5 * (lo + hi)) / h;
+                e += u * u;
+            }
+        }
+        let m = a.len().max(1) as f64;
+        self.cfg.time_weight + self.cfg.effort_weight * e / m
+    }
+
+    /// Steers from `from` toward `to`; `None` if the arrival is inadmissible.
+    fn steer(
+        &mut self,
+        from: usize,
+        to: &[f64],
+        cfg: &SelectConfig,
+        rng: &mut impl Rng,
+    ) -> Result<Option<Edge>, PlanError> {
+        self.stats.steers += 1;
+        let sel = try_select_action(
+            self.model,
+            &self.tree[from].state,
+            to,
+            self.bounds,
+            cfg,
+            rng,
+        )?;
+        let variance = sel.predicted_var.iter().cloned().fold(0.0, f64::max);
+        if !(variance <= self.cfg.max_variance)
+            || sel.predicted_state.iter().any(|v| !v.is_finite())
+        {
+            self.stats.rejected_variance += 1;
+            return Ok(None);
+        }
+        if first_violated(
+            self.constraints,
+            self.start,
+            self.goal,
+            &sel.predicted_state,
+        )
+        .is_some()
+        {
+            self.stats.rejected_constraint += 1;
+            return Ok(None);
+        }
+        let cost = self.edge_cost(&sel.action);
+        Ok(Some(Edge {
+            action: sel.action,
+            arrival: sel.predicted_state,
+            variance,
+            cost,
+        }))
+    }
+
+    fn nearest(&self, x: &[f64]) -> usize {
+        let mut best = (f64::INFINITY, 0);
+        for (i, n) in self.tree.iter().enumerate() {
+            let d = self.metric.dist2(&n.state, x);
+            if d < best.0 {
+                best = (d, i);
+            }
+        }
+        best.1
+    }
+
+    /// The `k` nearest nodes of `x` (ties by id), excluding `exclude`.
+    fn k_nearest(&self, x: &[f64], k: usize, exclude: usize) -> Vec<usize> {
+        let mut d: Vec<(f64, usize)> = self
+            .tree
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| *i != exclude)
+            .map(|(i, n)| (self.metric.dist2(&n.state, x), i))
+            .collect();
+        d.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        d.into_iter().take(k).map(|(_, i)| i).collect()
+    }
+
+    fn is_ancestor(&self, anc: usize, mut node: usize) -> bool {
+        while let Some(p) = self.tree[node].parent {
+            if p == anc {
+                return true;
+            }
+            node = p;
+        }
+        false
+    }
+
+    fn add_node(&mut self, parent: usize, e: Edge) -> usize {
+        let id = self.tree.len();
+        let cost = self.tree[parent].cost + e.cost;
+        self.tree.push(TreeNode {
+            state: e.arrival,
+            parent: Some(parent),
+            action: e.action,
+            cost,
+            variance: e.variance,
+            edge_cost: e.cost,
+            children: Vec::new(),
+        });
+        self.tree[parent].children.push(id);
+        id
+    }
+
+    /// Re-parents `node` under `parent` with edge `e` (the node keeps its state) and lowers the
+    /// subtree's costs.
+    fn reparent(&mut self, node: usize, parent: usize, e: Edge) {
+        if let Some(old) = self.tree[node].parent {
+            self.tree[old].children.retain(|&c| c != node);
+        }
+        let new_cost = self.tree[parent].cost + e.cost;
+        let delta = new_cost - self.tree[node].cost;
+        {
+            let n = &mut self.tree[node];
+            n.parent = Some(parent);
+            n.action = e.action;
+            n.edge_cost = e.cost;
+            n.variance = e.variance;
+            n.cost = new_cost;
+        }
+        self.tree[parent].children.push(node);
+        let mut stack: Vec<usize> = self.tree[node].children.clone();
+        while let Some(c) = stack.pop() {
+            self.tree[c].cost += delta;
+            stack.extend(self.tree[c].children.iter().copied());
+        }
+    }
+
+    /// Greedy connection from `from` to the goal (module doc, step 6): the goal node's id if the
+    /// chain reached the goal tolerances within `goal_connect_steps` periods and the node limit.
+    fn connect(
+        &mut self,
+        from: usize,
+        cfg: &SelectConfig,
+        rng: &mut impl Rng,
+    ) -> Result<Option<usize>, PlanError> {
+        let (tp, tv) = (self.cfg.goal_tolerance_pos, self.cfg.goal_tolerance_vel);
+        let room = self.cfg.max_nodes.saturating_sub(self.tree.len());
+        let mut chain: Vec<Edge> = Vec::new();
+        let mut state = self.tree[from].state.clone();
+        for _ in 0..self.cfg.goal_connect_steps.min(room) {
+            self.stats.steers += 1;
+            let sel = try_select_action(self.model, &state, self.goal, self.bounds, cfg, rng)?;
+            let variance = sel.predicted_var.iter().cloned().fold(0.0, f64::max);
+            if !(variance <= self.cfg.max_variance)
+                || sel.predicted_state.iter().any(|v| !v.is_finite())
+                || first_violated(
+                    self.constraints,
+                    self.start,
+                    self.goal,
+                    &sel.predicted_state,
+                )
+                .is_some()
+            {
+                return Ok(None);
+            }
+            let cost = self.edge_cost(&sel.action);
+            state.clone_from(&sel.predicted_state);
+            chain.push(Edge {
+                action: sel.action,
+                arrival: sel.predicted_state,
+                variance,
+                cost,
+            });
+            if in_goal(&state, self.goal, tp, tv) {
+                let mut parent = from;
+                for e in chain {
+                    parent = self.add_node(parent, e);
+                }
+                self.stats.connections += 1;
+                return Ok(Some(parent));
+            }
+        }
+        self.stats.failed_connections += 1;
+        Ok(None)
+    }
+
+    fn backtrack(&self, end: usize) -> Vec<usize> {
+        let mut path = vec![end];
+        let mut n = end;
+        while let Some(p) = self.tree[n].parent {
+            path.push(p);
+            n = p;
+        }
+        path.reverse();
+        path
+    }
+}
+
+/// PlanPathToGoal ([Paper] Sec. III-C): RRT* from `start` toward `goal` with `model` as the
+/// one-period steering function and actions in `bounds`. Deterministic for a given `rng` state.
+///
+/// Returns the path (root to the goal node, or to the node nearest the goal if the limits were hit
+/// first) and the whole tree. Errors: dimension mismatch, invalid config, a goal that violates a
+/// constraint (no plan could be admissible). The root itself is not checked (the arm is where it
+/// is).
+pub fn plan<D: Dynamics + ?Sized>(
+    model: &D,
+    start: &[f64],
+    goal: &[f64],
+    bounds: &[(f64, f64)],
+    constraints: &[Box<dyn Constraint>],
+    cfg: &RrtStarConfig,
+    rng: &mut impl Rng,
+) -> Result<Plan, PlanError> {
+    cfg.validate()?;
+    let (ns, na) = (model.state_dim(), model.action_dim());
+    for (what, expected, got) in [
+        ("start", ns, start.len()),
+        ("goal", ns, goal.len()),
+        ("bounds", na, bounds.len()),
+    ] {
+        if expected != got {
+            return Err(PlanError::DimensionMismatch {
+                what: what.into(),
+                expected,
+                got,
+            });
+        }
+    }
+    if let Some(c) = first_violated(constraints, start, goal, goal) {
+        return Err(PlanError::GoalViolatesConstraint {
+            name: c.name().to_string(),
+        });
+    }
+    let metric = Metric {
+        w: cfg.select.weights(ns),
+    };
+    let mut cheap = cfg.select.clone();
+    cheap.starts = cfg.rewire_starts.max(1);
+    cheap.record_paths = false;
+    let mut steer_cfg = cfg.select.clone();
+    steer_cfg.record_paths = false;
+    let mut p = Planner {
+        model,
+        start,
+        goal,
+        bounds,
+        constraints,
+        cfg,
+        cheap,
+        metric,
+        tree: vec![TreeNode {
+            state: start.to_vec(),
+            parent: None,
+            action: Vec::new(),
+            cost: 0.0,
+            variance: 0.0,
+            edge_cost: 0.0,
+            children: Vec::new(),
+        }],
+        stats: PlanStats::default(),
+    };
+    let mut sampler = EllipsoidSampler::new(
+        start,
+        goal,
+        &p.metric.w,
+        SamplerParams {
+            goal_bias: cfg.goal_bias,
+            goal_density: cfg.goal_density,
+            minor_ratio: cfg.ellipse_minor_ratio,
+            min_semi_axis: cfg.ellipse_min_semi_axis,
+        },
+    );
+    let tol = (cfg.goal_tolerance_pos, cfg.goal_tolerance_vel);
+    let mut goal_node = if in_goal(start, goal, tol.0, tol.1) {
+        Some(0)
+    } else {
+        None
+    };
+    let mut x_rand = vec![0.0; ns];
+    let cheap = p.cheap.clone();
+    let mut connect_cfg = p.cheap.clone();
+    connect_cfg.velocity_weight = cfg.goal_connect_velocity_weight;
+    while goal_node.is_none()
+        && p.tree.len() < cfg.max_nodes
+        && p.stats.iterations < cfg.max_iterations
+    {
+        p.stats.iterations += 1;
+        // 1. Sample (reject constraint violations).
+        let mut found = false;
+        for _ in 0..cfg.sample_attempts.max(1) {
+            sampler.sample(rng, &mut x_rand);
+            if first_violated(constraints, start, goal, &x_rand).is_none() {
+                found = true;
+                break;
+            }
+            p.stats.rejected_samples += 1;
+        }
+        if !found {
+            continue;
+        }
+        // 2-3. Nearest, steer.
+        let near = p.nearest(&x_rand);
+        let Some(mut best) = p.steer(near, &x_rand, &steer_cfg, rng)? else {
+            continue;
+        };
+        let mut best_parent = near;
+        let mut best_cost = p.tree[near].cost + best.cost;
+        let target = best.arrival.clone();
+        // 4. Choose parent among the k nearest of S_new.
+        let k = cfg.neighbours(p.tree.len() + 1, ns);
+        let near_set = p.k_nearest(&target, k, near);
+        for &j in &near_set {
+            if p.tree[j].cost + cfg.time_weight >= best_cost {
+                continue;
+            }
+            if let Some(e) = p.steer(j, &target, &cheap, rng)? {
+                let c = p.tree[j].cost + e.cost;
+                if p.metric.dist(&e.arrival, &target) <= cfg.rewire_tolerance && c < best_cost {
+                    best_cost = c;
+                    best_parent = j;
+                    best = e;
+                }
+            }
+        }
+        if best_parent != near {
+            p.stats.parent_changes += 1;
+        }
+        let new = p.add_node(best_parent, best);
+        // 5. Rewire the near nodes through S_new.
+        for &j in &near_set {
+            if j == best_parent
+                || p.tree[new].cost + cfg.time_weight >= p.tree[j].cost
+                || p.is_ancestor(j, new)
+            {
+                continue;
+            }
+            let to = p.tree[j].state.clone();
+            if let Some(e) = p.steer(new, &to, &cheap, rng)? {
+                let c = p.tree[new].cost + e.cost;
+                if p.metric.dist(&e.arrival, &to) <= cfg.rewire_tolerance && c < p.tree[j].cost {
+                    p.reparent(j, new, e);
+                    p.stats.rewires += 1;
+                }
+            }
+        }
+        // 6. Goal.
+        if in_goal(&p.tree[new].state, goal, tol.0, tol.1) {
+            goal_node = Some(new);
+        } else if p.metric.dist(&p.tree[new].state, goal) <= cfg.goal_connect_radius {
+            goal_node = p.connect(new, &connect_cfg, rng)?;
+        }
+    }
+    let (end, reached_goal) = match goal_node {
+        Some(g) => (g, true),
+        None => {
+            let mut best = (f64::INFINITY, f64::INFINITY, 0);
+            for (i, n) in p.tree.iter().enumerate() {
+                let d = p.metric.dist2(&n.state, goal);
+                if d < best.0 || (d == best.0 && n.cost < best.1) {
+                    best = (d, n.cost, i);
+                }
+            }
+            (best.2, false)
+        }
+    };
+    let path = p.backtrack(end);
+    Ok(Plan {
+        path,
+        tree: p.tree,
+        reached_goal,
+        stats: p.stats,
+    })
+}
