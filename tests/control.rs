@@ -167,7 +167,7 @@ fn random_vec(rng: &mut impl Rng, n: usize, r: f64) -> Vec<f64> {
 /// dC/ds of the objective (Eq. 8 corrected, through the squash) against central differences.
 #[test]
 fn select_gradient_matches_central_diff() {
-    use sensorimotor::control::Objective;
+    use sensorimotor::optim::Objective;
     let mut rng = ChaCha8Rng::seed_from_u64(11);
     let cfg = SelectConfig::default();
     for n in [1usize, 2, 3, 5] {

@@ -9,13 +9,8 @@
 //! Jacobian does that), so nothing here depends on the number of inputs.
 
 pub mod cost;
-mod optim_shim;
 pub mod select;
 pub mod squash;
-
-#[doc(hidden)]
-pub use optim::Objective;
-use optim_shim as optim;
 
 pub use select::{
     action_cost, select_action, try_select_action, try_select_action_from, ActionObjective,
@@ -47,6 +42,9 @@ pub enum ControlError {
         /// Upper bound.
         hi: f64,
     },
+    /// The optimiser's settings are invalid.
+    #[error(transparent)]
+    Optim(#[from] crate::optim::OptimError),
     /// A configuration value is out of range.
     #[error("invalid `{key}`: {reason}")]
     InvalidConfig {

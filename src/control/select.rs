@@ -5,12 +5,12 @@ use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 use super::cost::{cost, cost_grad_action, state_weights};
-use super::optim::{
-    GradientDescent, GradientDescentConfig, Minimizer, Objective, Report, Rprop, RpropConfig,
-};
 use super::squash::Squash;
 use super::ControlError;
 use crate::dynamics::Dynamics;
+use crate::optim::{
+    GradientDescent, GradientDescentConfig, Minimizer, Objective, Report, Rprop, RpropConfig,
+};
 
 /// Which optimiser minimises the action cost.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -75,6 +75,10 @@ impl SelectConfig {
                     reason: format!("{v} must be finite and >= 0"),
                 });
             }
+        }
+        match self.optimizer {
+            OptimizerKind::Rprop => self.rprop.validate()?,
+            OptimizerKind::GradientDescent => self.gd.validate()?,
         }
         Ok(())
     }
