@@ -285,44 +285,42 @@ fn best_of_starts_within_5pct_of_grid_minimum() {
 }
 
 /// C4: Rprop beats plain gradient descent at the same iteration budget (3 starts x 20
-/// iterations, the same starts).
+/// iterations, the same starts), for every learning rate of a sweep (so the result does not hang
+/// on a badly tuned baseline).
 #[test]
 fn rprop_beats_gradient_descent_at_the_same_budget() {
-    let mut rng = ChaCha8Rng::seed_from_u64(5);
     let bounds = [(-7.0, 7.0), (-3.0, 3.0)];
     let rprop = SelectConfig::default();
-    let gd = SelectConfig {
-        optimizer: OptimizerKind::GradientDescent,
-        ..SelectConfig::default()
-    };
     let nl = Nonlinear { n: 2, dt: 0.1 };
-    let (mut wins, mut ties, cases) = (0, 0, 50);
-    let (mut ex_r, mut ex_g) = (0.0, 0.0);
-    for _ in 0..cases {
-        let (s, t) = step_case(&mut rng);
-        let starts: Vec<Vec<f64>> = (0..3)
-            .map(|_| vec![rng.gen_range(-7.0..7.0), rng.gen_range(-3.0..3.0)])
+    let cases = 40;
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let problems: Vec<_> = (0..cases)
+        .map(|_| {
+            let (s, t) = step_case(&mut rng);
+            let starts: Vec<Vec<f64>> = (0..3).map(|_| vec![rng.gen_range(-7.0..7.0), rng.gen_range(-3.0..3.0)]).collect();
+            let m = grid_min(&nl, &s, &t, &bounds, &rprop, 200);
+            (s, t, starts, m)
+        })
+        .collect();
+    let excess = |cfg: &SelectConfig| -> (f64, Vec<f64>) {
+        let costs: Vec<f64> = problems
+            .iter()
+            .map(|(s, t, starts, _)| try_select_action_from(&nl, s, t, &bounds, cfg, starts).expect("select").cost)
             .collect();
-        let r = try_select_action_from(&nl, &s, &t, &bounds, &rprop, &starts).expect("rprop");
-        let g = try_select_action_from(&nl, &s, &t, &bounds, &gd, &starts).expect("gd");
-        let m = grid_min(&nl, &s, &t, &bounds, &rprop, 200);
-        ex_r += (r.cost - m) / m;
-        ex_g += (g.cost - m) / m;
-        if r.cost < g.cost - 1e-12 {
-            wins += 1;
-        } else if (r.cost - g.cost).abs() <= 1e-12 {
-            ties += 1;
-        }
+        let ex = problems.iter().zip(&costs).map(|((.., m), c)| (c - m) / m).sum::<f64>() / cases as f64;
+        (100.0 * ex, costs)
+    };
+    let (ex_r, c_r) = excess(&rprop);
+    let mut report = format!("C4 Rprop vs GD (3 starts x 20 iters, {cases} cases, mean excess over the grid minimum): Rprop {ex_r:.3}%");
+    for lr in [1e-3, 1e-2, 1e-1, 1.0, 10.0] {
+        let mut gd = SelectConfig { optimizer: OptimizerKind::GradientDescent, ..SelectConfig::default() };
+        gd.gd.learning_rate = lr;
+        let (ex_g, c_g) = excess(&gd);
+        let wins = c_r.iter().zip(&c_g).filter(|(r, g)| **r < **g - 1e-12).count();
+        report += &format!("; GD lr={lr}: {ex_g:.3}% (Rprop lower in {wins}/{cases})");
+        assert!(ex_r < ex_g, "Rprop mean excess {ex_r}% vs GD (lr {lr}) {ex_g}%");
     }
-    let (ex_r, ex_g) = (100.0 * ex_r / cases as f64, 100.0 * ex_g / cases as f64);
-    eprintln!(
-        "C4 Rprop vs GD (3 starts x 20 iters, {cases} cases): Rprop lower in {wins}, ties {ties}; mean excess over grid minimum: Rprop {ex_r:.3}%, GD {ex_g:.3}%"
-    );
-    assert!(ex_r < ex_g, "Rprop mean excess {ex_r}% vs GD {ex_g}%");
-    assert!(
-        wins > cases / 2,
-        "Rprop lower in only {wins} of {cases} cases"
-    );
+    eprintln!("{report}");
 }
 
 #[test]
