@@ -1,12 +1,25 @@
-//! `list`, `run`, `sweep`, `merge`, `check`, `plot`. (Skeleton: owned by the harness work.)
+//! `list`, `run`, `sweep`, `merge`, `check`, `plot`: thin glue from clap to
+//! [`sensorimotor::experiment`]; the studies come from [`Registry::builtin`].
+//! Exit codes: 0 pass, 1 a claim failed / a regression / a failed sweep cell, 2 error.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use anyhow::Context;
 use clap::Args;
 
+use sensorimotor::experiment::check::{self, CheckOptions};
+use sensorimotor::experiment::plot::{self, PlotOptions};
+use sensorimotor::experiment::runner::{self, RunOptions};
+use sensorimotor::experiment::sweep::{self, SweepOptions};
+use sensorimotor::experiment::Registry;
+
 #[derive(Debug, Args)]
-pub struct ListArgs {}
+pub struct ListArgs {
+    /// Directory of experiment specs.
+    #[arg(long, default_value = "experiments")]
+    pub experiments: PathBuf,
+}
 
 #[derive(Debug, Args)]
 pub struct RunArgs {
@@ -15,36 +28,56 @@ pub struct RunArgs {
     /// Seed (overrides the spec's seeds: one run with this seed).
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Override a spec key: `--set control.starts=5` (repeatable; last one wins).
+    /// Override a `[params]` key: `--set control.starts=5` (repeatable; last one wins). Keys are
+    /// relative to `[params]` (a leading `params.` is accepted); values are TOML literals.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
     /// Run the study on another MJCF arm (random targets inside its joint ranges).
     #[arg(long)]
     pub model: Option<PathBuf>,
-    /// Output directory.
+    /// Output directory (the run goes to DIR/<experiment>/<run-id>/).
     #[arg(long, default_value = "runs")]
     pub out: PathBuf,
+    /// Directory of experiment specs.
+    #[arg(long, default_value = "experiments")]
+    pub experiments: PathBuf,
+    /// Seeds run in parallel on this many threads (default: all cores).
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Print the resolved spec(s) (defaults < file < --set) and exit without running.
+    #[arg(long)]
+    pub print_spec: bool,
 }
 
 #[derive(Debug, Args)]
 pub struct SweepArgs {
     /// Experiment name or spec path.
     pub target: String,
-    /// Grid axis: `--set key=v1,v2` (repeatable).
+    /// Grid axis: `--set key=v1,v2` (repeatable; keys relative to `[params]`).
     #[arg(long = "set", value_name = "KEY=V1,V2,...")]
     pub set: Vec<String>,
-    /// Seeds, as a half-open range `0..8` or a list `1,2,5`.
+    /// Seeds, as a half-open range `0..8`, `0..=7`, or a list `1,2,5`.
     #[arg(long, default_value = "0..5")]
     pub seeds: String,
     /// Parallel jobs (default: all cores).
     #[arg(long)]
     pub jobs: Option<usize>,
-    /// Output directory.
-    #[arg(long, default_value = "sweeps")]
-    pub out: PathBuf,
+    /// Output directory (default: sweeps/<experiment>). Rerunning into the same directory skips
+    /// finished cells.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
     /// Take the K-th of N deterministic shares of the grid (`--shard 2/8`, K from 1).
     #[arg(long)]
     pub shard: Option<String>,
+    /// Rerun cells recorded as failed (by default every recorded cell is skipped).
+    #[arg(long)]
+    pub retry_failed: bool,
+    /// Run the study on another MJCF arm.
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    /// Directory of experiment specs.
+    #[arg(long, default_value = "experiments")]
+    pub experiments: PathBuf,
 }
 
 #[derive(Debug, Args)]
@@ -62,29 +95,155 @@ pub struct CheckArgs {
     /// Baseline directory.
     #[arg(long, default_value = "results/baseline")]
     pub baseline: PathBuf,
+    /// Write (refresh) the baseline from this run instead of comparing. UPDATE_BASELINES=1 does
+    /// the same.
+    #[arg(long)]
+    pub update: bool,
+    /// Only these experiments (repeatable; default: every spec in --experiments).
+    #[arg(long)]
+    pub only: Vec<String>,
+    /// Print every compared value, not only what moved.
+    #[arg(long, short)]
+    pub verbose: bool,
+    /// Where the check's run directories go.
+    #[arg(long, default_value = "runs")]
+    pub out: PathBuf,
+    /// Directory of experiment specs.
+    #[arg(long, default_value = "experiments")]
+    pub experiments: PathBuf,
+    /// Seeds run in parallel on this many threads (default: all cores).
+    #[arg(long)]
+    pub jobs: Option<usize>,
 }
 
 #[derive(Debug, Args)]
 pub struct PlotArgs {
-    /// A run directory written by `sensorimotor run`.
+    /// A run directory written by `sensorimotor run` (or one of its seed-<n>/ directories).
     pub run_dir: PathBuf,
+    /// Which seed to draw (default: the lowest in the run).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Output directory for the figures (default: <seed dir>/figures).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Joint shown in Fig. 8 (default: the first in tree.csv).
+    #[arg(long)]
+    pub joint: Option<String>,
 }
 
-pub fn run_list(_a: ListArgs) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("`list` is not built yet")
+fn code(o: runner::Outcome) -> ExitCode {
+    ExitCode::from(o.exit_code())
 }
-pub fn run_run(_a: RunArgs) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("`run` is not built yet")
+
+fn cwd() -> PathBuf {
+    std::env::current_dir().unwrap_or_else(|_| PathBuf::from("."))
 }
-pub fn run_sweep(_a: SweepArgs) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("`sweep` is not built yet")
+
+pub fn run_list(a: ListArgs) -> anyhow::Result<ExitCode> {
+    let mut out = std::io::stdout().lock();
+    runner::list(&a.experiments, &mut out)?;
+    Ok(ExitCode::SUCCESS)
 }
-pub fn run_merge(_a: MergeArgs) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("`merge` is not built yet")
+
+pub fn run_run(a: RunArgs) -> anyhow::Result<ExitCode> {
+    let registry = Registry::builtin();
+    let model = match a.model {
+        Some(m) => {
+            Some(std::fs::canonicalize(&m).with_context(|| format!("--model {}", m.display()))?)
+        }
+        None => None,
+    };
+    let opts = RunOptions {
+        experiments_dir: a.experiments,
+        out: a.out,
+        seed: a.seed,
+        overrides: a.set,
+        model,
+        base_dir: cwd(),
+        jobs: a.jobs,
+    };
+    let mut out = std::io::stdout().lock();
+    if a.print_spec {
+        runner::print_resolved(&a.target, &registry, &opts, &mut out)?;
+        return Ok(ExitCode::SUCCESS);
+    }
+    let o = runner::run_target(&a.target, &registry, &opts, &mut out)
+        .with_context(|| format!("run {}", a.target))?;
+    Ok(code(o))
 }
-pub fn run_check(_a: CheckArgs) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("`check` is not built yet")
+
+pub fn run_sweep(a: SweepArgs) -> anyhow::Result<ExitCode> {
+    let registry = Registry::builtin();
+    let model = match a.model {
+        Some(m) => {
+            Some(std::fs::canonicalize(&m).with_context(|| format!("--model {}", m.display()))?)
+        }
+        None => None,
+    };
+    let opts = SweepOptions {
+        axes: a.set,
+        seeds: sweep::parse_seeds(&a.seeds)?,
+        jobs: a.jobs,
+        out: a.out,
+        shard: a.shard.as_deref().map(sweep::parse_shard).transpose()?,
+        retry_failed: a.retry_failed,
+        progress: true,
+        model,
+        base_dir: cwd(),
+    };
+    let mut out = std::io::stdout().lock();
+    let o = sweep::sweep_command(&a.target, &a.experiments, &registry, &opts, &mut out)
+        .with_context(|| format!("sweep {}", a.target))?;
+    Ok(code(o))
 }
-pub fn run_plot(_a: PlotArgs) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("`plot` is not built yet")
+
+pub fn run_merge(a: MergeArgs) -> anyhow::Result<ExitCode> {
+    let mut out = std::io::stdout().lock();
+    Ok(code(sweep::merge_command(&a.inputs, &a.out, &mut out)?))
+}
+
+pub fn run_check(a: CheckArgs) -> anyhow::Result<ExitCode> {
+    let registry = Registry::builtin();
+    let update = a.update
+        || std::env::var("UPDATE_BASELINES")
+            .map(|v| v == "1")
+            .unwrap_or(false);
+    let opts = CheckOptions {
+        baseline: a.baseline,
+        update,
+        only: a.only,
+        verbose: a.verbose,
+        run: RunOptions {
+            experiments_dir: a.experiments,
+            out: a.out,
+            jobs: a.jobs,
+            base_dir: cwd(),
+            ..RunOptions::default()
+        },
+    };
+    let mut out = std::io::stdout().lock();
+    Ok(code(check::check(&registry, &opts, &mut out)?))
+}
+
+pub fn run_plot(a: PlotArgs) -> anyhow::Result<ExitCode> {
+    let opts = PlotOptions {
+        seed: a.seed,
+        out: a.out,
+        joint: a.joint,
+    };
+    let r = plot::plot(&a.run_dir, &opts)?;
+    println!("figures from {}:", r.data_dir.display());
+    for f in &r.files {
+        println!("  wrote {}", f.display());
+    }
+    for (fig, why) in &r.skipped {
+        println!("  skipped {fig}: {why}");
+    }
+    if r.drawn.is_empty() {
+        anyhow::bail!(
+            "no figure drawn from {}: none of the CSVs in docs/FORMATS.md is there",
+            r.data_dir.display()
+        );
+    }
+    Ok(ExitCode::SUCCESS)
 }

@@ -1,0 +1,456 @@
+//! `check`: run the default experiments (every spec in the experiments directory, at its default
+//! seeds) and compare them with the committed baseline.
+//!
+//! Baseline layout: `<baseline>/<experiment>/{metrics.csv, claims.json, provenance.toml,
+//! spec.resolved.toml}`, i.e. the run-level files of a run directory (no per-seed trajectories).
+//! A metric regresses when its mean over seeds, or its value on a seed present in both, moves
+//! out of the spec's `[check]` tolerance (`|now - base| <= abs + rel * |base|`), or when it
+//! disappears; a claim regresses when it passed in the baseline and fails now. The baseline is
+//! only ever written explicitly: `check --update` (or `UPDATE_BASELINES=1`).
+
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use super::claims::{fmt_value, ClaimResult};
+use super::runner::{self, Outcome, RunOptions, RunReport};
+use super::spec::{self, CheckSpec, Spec};
+use super::table::Csv;
+use super::{read_file, write_file, ExperimentError, Registry, Result};
+
+/// Files of a run directory that make up a baseline.
+pub const BASELINE_FILES: [&str; 4] = [
+    "metrics.csv",
+    "claims.json",
+    "provenance.toml",
+    "spec.resolved.toml",
+];
+
+/// Options of `sensorimotor check`.
+#[derive(Debug, Clone)]
+pub struct CheckOptions {
+    /// Baseline directory (default `results/baseline`).
+    pub baseline: PathBuf,
+    /// Write the baseline from this run instead of comparing.
+    pub update: bool,
+    /// Only these experiments (default: all in the experiments directory).
+    pub only: Vec<String>,
+    /// Print every compared value, not only what moved.
+    pub verbose: bool,
+    /// How to run (experiments dir, output dir for the run directories, jobs, base dir). `seed`,
+    /// `overrides` and `model` must be unset: `check` runs the defaults.
+    pub run: RunOptions,
+}
+
+/// The status of one compared value.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Status {
+    /// Within tolerance.
+    Ok,
+    /// Out of tolerance (a regression).
+    Moved,
+    /// In the baseline, absent now (a regression).
+    Missing,
+    /// Absent from the baseline (reported, not a regression).
+    New,
+    /// Not compared (`skip = true`).
+    Skipped,
+    /// A claim that passed in the baseline fails now (a regression).
+    ClaimRegressed,
+    /// A claim that failed in the baseline passes now (reported).
+    ClaimImproved,
+}
+
+impl Status {
+    /// Whether this is a regression.
+    pub fn is_regression(self) -> bool {
+        matches!(
+            self,
+            Status::Moved | Status::Missing | Status::ClaimRegressed
+        )
+    }
+
+    fn label(self) -> &'static str {
+        match self {
+            Status::Ok => "ok",
+            Status::Moved => "MOVED",
+            Status::Missing => "MISSING",
+            Status::New => "new",
+            Status::Skipped => "skipped",
+            Status::ClaimRegressed => "REGRESSED",
+            Status::ClaimImproved => "improved",
+        }
+    }
+}
+
+/// One compared value.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Row {
+    /// Experiment.
+    pub experiment: String,
+    /// `metric` (mean over seeds), `metric[seed N]`, or `claim C3`.
+    pub what: String,
+    /// Baseline value.
+    pub baseline: Option<f64>,
+    /// Current value.
+    pub now: Option<f64>,
+    /// Allowed deviation at this baseline value.
+    pub allowed: Option<f64>,
+    /// Status.
+    pub status: Status,
+}
+
+fn mean(xs: &[f64]) -> f64 {
+    let v: Vec<f64> = xs.iter().copied().filter(|x| !x.is_nan()).collect();
+    if v.is_empty() {
+        f64::NAN
+    } else {
+        v.iter().sum::<f64>() / v.len() as f64
+    }
+}
+
+/// Per-seed metrics from a run-level `metrics.csv`.
+pub fn metrics_by_seed(csv: &Csv) -> BTreeMap<u64, BTreeMap<String, f64>> {
+    let mut out = BTreeMap::new();
+    for row in csv.numeric_rows() {
+        if let Some(seed) = row.get("seed").copied() {
+            let mut m = row.clone();
+            m.remove("seed");
+            out.insert(seed as u64, m);
+        }
+    }
+    out
+}
+
+/// Compares a run with a baseline (metrics per seed, claims) under `check`'s tolerances.
+pub fn compare(
+    experiment: &str,
+    tol: &CheckSpec,
+    base_metrics: &BTreeMap<u64, BTreeMap<String, f64>>,
+    base_claims: &[ClaimResult],
+    now_metrics: &BTreeMap<u64, BTreeMap<String, f64>>,
+    now_claims: &[ClaimResult],
+) -> Vec<Row> {
+    let mut rows = Vec::new();
+    let names = |m: &BTreeMap<u64, BTreeMap<String, f64>>| -> std::collections::BTreeSet<String> {
+        m.values().flat_map(|x| x.keys().cloned()).collect()
+    };
+    let base_names = names(base_metrics);
+    let now_names = names(now_metrics);
+    let row =
+        |what: String, b: Option<f64>, n: Option<f64>, status: Status, allowed: Option<f64>| Row {
+            experiment: experiment.to_string(),
+            what,
+            baseline: b,
+            now: n,
+            allowed,
+            status,
+        };
+    for m in base_names.union(&now_names) {
+        let t = tol.for_metric(m);
+        let col = |src: &BTreeMap<u64, BTreeMap<String, f64>>| -> Vec<f64> {
+            src.values().filter_map(|x| x.get(m).copied()).collect()
+        };
+        let (b, n) = (col(base_metrics), col(now_metrics));
+        if !base_names.contains(m) {
+            rows.push(row(m.clone(), None, Some(mean(&n)), Status::New, None));
+            continue;
+        }
+        if !now_names.contains(m) {
+            rows.push(row(m.clone(), Some(mean(&b)), None, Status::Missing, None));
+            continue;
+        }
+        let judge = |bv: f64, nv: f64| {
+            if t.skip {
+                Status::Skipped
+            } else if t.accepts(bv, nv) {
+                Status::Ok
+            } else {
+                Status::Moved
+            }
+        };
+        let (bm, nm) = (mean(&b), mean(&n));
+        rows.push(row(
+            m.clone(),
+            Some(bm),
+            Some(nm),
+            judge(bm, nm),
+            Some(t.abs + t.rel * bm.abs()),
+        ));
+        for (seed, bmap) in base_metrics {
+            let (Some(bv), Some(nv)) = (bmap.get(m), now_metrics.get(seed).and_then(|x| x.get(m)))
+            else {
+                continue;
+            };
+            rows.push(row(
+                format!("{m}[seed {seed}]"),
+                Some(*bv),
+                Some(*nv),
+                judge(*bv, *nv),
+                Some(t.abs + t.rel * bv.abs()),
+            ));
+        }
+    }
+    for c in now_claims {
+        let b = base_claims.iter().find(|b| b.id == c.id);
+        let status = match b {
+            None => Status::New,
+            Some(b) if b.passed && !c.passed => Status::ClaimRegressed,
+            Some(b) if !b.passed && c.passed => Status::ClaimImproved,
+            Some(_) => Status::Ok,
+        };
+        rows.push(row(
+            format!("claim {}", c.id),
+            b.and_then(|b| b.value),
+            c.value,
+            status,
+            None,
+        ));
+    }
+    for b in base_claims {
+        if !now_claims.iter().any(|c| c.id == b.id) {
+            let status = if b.passed {
+                Status::Missing
+            } else {
+                Status::New
+            };
+            rows.push(row(format!("claim {}", b.id), b.value, None, status, None));
+        }
+    }
+    rows
+}
+
+fn load_baseline(
+    dir: &Path,
+    experiment: &str,
+) -> Result<(BTreeMap<u64, BTreeMap<String, f64>>, Vec<ClaimResult>)> {
+    let d = dir.join(experiment);
+    let m = d.join("metrics.csv");
+    if !m.is_file() {
+        return Err(ExperimentError::NoBaseline {
+            experiment: experiment.to_string(),
+            dir: dir.to_path_buf(),
+        });
+    }
+    let metrics = metrics_by_seed(&Csv::read(&m)?);
+    let cpath = d.join("claims.json");
+    let claims = if cpath.is_file() {
+        serde_json::from_str(&read_file(&cpath)?).map_err(|e| ExperimentError::Malformed {
+            path: cpath.clone(),
+            message: format!("not a claims.json written by `run`: {e}"),
+        })?
+    } else {
+        Vec::new()
+    };
+    Ok((metrics, claims))
+}
+
+/// Copies a run's baseline files into `<baseline>/<experiment>/` (each atomically).
+pub fn write_baseline(run: &RunReport, baseline: &Path) -> Result<PathBuf> {
+    let d = baseline.join(&run.experiment);
+    for f in BASELINE_FILES {
+        let src = run.run_dir.join(f);
+        let bytes = std::fs::read(&src).map_err(|e| ExperimentError::io("reading", &src, e))?;
+        write_file(&d.join(f), &bytes)?;
+    }
+    Ok(d)
+}
+
+fn fmt_opt(x: Option<f64>) -> String {
+    x.map(fmt_value).unwrap_or_else(|| "-".into())
+}
+
+/// Formats the rows as a table.
+pub fn format_rows(rows: &[&Row]) -> String {
+    let header = [
+        "experiment",
+        "what",
+        "baseline",
+        "now",
+        "change",
+        "allowed",
+        "status",
+    ]
+    .map(String::from);
+    let cells: Vec<[String; 7]> = rows
+        .iter()
+        .map(|r| {
+            let change = match (r.baseline, r.now) {
+                (Some(b), Some(n)) if b.is_finite() && n.is_finite() => {
+                    let d = n - b;
+                    if b != 0.0 {
+                        format!(
+                            "{}{} ({:+.1}%)",
+                            if d >= 0.0 { "+" } else { "" },
+                            fmt_value(d),
+                            100.0 * d / b.abs()
+                        )
+                    } else {
+                        format!("{}{}", if d >= 0.0 { "+" } else { "" }, fmt_value(d))
+                    }
+                }
+                _ => "-".into(),
+            };
+            [
+                r.experiment.clone(),
+                r.what.clone(),
+                fmt_opt(r.baseline),
+                fmt_opt(r.now),
+                change,
+                fmt_opt(r.allowed),
+                r.status.label().to_string(),
+            ]
+        })
+        .collect();
+    let mut w = header.clone().map(|h| h.len());
+    for c in &cells {
+        for (i, x) in c.iter().enumerate() {
+            w[i] = w[i].max(x.chars().count());
+        }
+    }
+    let mut out = String::new();
+    for c in std::iter::once(&header).chain(cells.iter()) {
+        let line: Vec<String> = c
+            .iter()
+            .enumerate()
+            .map(|(i, x)| format!("{x:<width$}", width = w[i]))
+            .collect();
+        out.push_str(line.join("  ").trim_end());
+        out.push('\n');
+    }
+    out
+}
+
+/// `sensorimotor check`: runs the default experiments and compares them with the baseline
+/// (or, with `update`, writes the baseline). [`Outcome::Fail`] on a regression.
+pub fn check(registry: &Registry, opts: &CheckOptions, out: &mut dyn Write) -> Result<Outcome> {
+    if opts.run.seed.is_some() || !opts.run.overrides.is_empty() || opts.run.model.is_some() {
+        return Err(ExperimentError::Sweep(
+            "check runs the default experiments: no --seed, --set or --model".into(),
+        ));
+    }
+    let dir = &opts.run.experiments_dir;
+    let specs: Vec<Spec> = if opts.only.is_empty() {
+        runner::specs_for_target("all", dir)?
+    } else {
+        opts.only
+            .iter()
+            .map(|n| Spec::load(&spec::locate(n, dir)?))
+            .collect::<Result<_>>()?
+    };
+    // Fail before running anything if a baseline is missing.
+    if !opts.update {
+        for s in &specs {
+            load_baseline(&opts.baseline, &s.name)?;
+        }
+    }
+    let mut all_rows = Vec::new();
+    for s in &specs {
+        let report = runner::run_spec(s, registry, &opts.run)?;
+        if opts.update {
+            let d = write_baseline(&report, &opts.baseline)?;
+            let passed = report.claims.iter().filter(|c| c.passed).count();
+            let _ = writeln!(
+                out,
+                "{}: baseline written to {} ({} seeds; claims {passed}/{} pass)",
+                s.name,
+                d.display(),
+                report.metrics.len(),
+                report.claims.len()
+            );
+            continue;
+        }
+        let (bm, bc) = load_baseline(&opts.baseline, &s.name)?;
+        let nm: BTreeMap<u64, BTreeMap<String, f64>> = report.metrics.iter().cloned().collect();
+        let base_seeds: Vec<u64> = bm.keys().copied().collect();
+        let now_seeds: Vec<u64> = nm.keys().copied().collect();
+        if base_seeds != now_seeds {
+            let _ = writeln!(
+                out,
+                "note: {}: baseline seeds {base_seeds:?} differ from the spec's {now_seeds:?}; means are compared, per-seed values where both have them",
+                s.name
+            );
+        }
+        all_rows.extend(compare(&s.name, &s.check, &bm, &bc, &nm, &report.claims));
+    }
+    if opts.update {
+        return Ok(Outcome::Pass);
+    }
+    let regressions = all_rows.iter().filter(|r| r.status.is_regression()).count();
+    let shown: Vec<&Row> = all_rows
+        .iter()
+        .filter(|r| opts.verbose || !matches!(r.status, Status::Ok | Status::Skipped))
+        .collect();
+    if shown.is_empty() {
+        let _ = writeln!(out, "nothing moved");
+    } else {
+        let _ = write!(out, "{}", format_rows(&shown));
+    }
+    let _ = writeln!(
+        out,
+        "check: {} experiment(s), {} values compared, {} regression(s) (baseline {})",
+        specs.len(),
+        all_rows.len(),
+        regressions,
+        opts.baseline.display()
+    );
+    Ok(if regressions == 0 {
+        Outcome::Pass
+    } else {
+        Outcome::Fail
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn m(pairs: &[(u64, &str, f64)]) -> BTreeMap<u64, BTreeMap<String, f64>> {
+        let mut out: BTreeMap<u64, BTreeMap<String, f64>> = BTreeMap::new();
+        for (s, k, v) in pairs {
+            out.entry(*s).or_default().insert(k.to_string(), *v);
+        }
+        out
+    }
+
+    #[test]
+    fn compare_flags_moved_missing_and_new() {
+        let tol = CheckSpec::default();
+        let base = m(&[(0, "a", 1.0), (0, "b", 2.0), (1, "a", 1.0), (1, "b", 2.0)]);
+        let same = compare("e", &tol, &base, &[], &base, &[]);
+        assert!(same.iter().all(|r| r.status == Status::Ok), "{same:?}");
+        let now = m(&[(0, "a", 1.5), (1, "a", 1.0), (0, "c", 3.0)]);
+        let rows = compare("e", &tol, &base, &[], &now, &[]);
+        let st = |w: &str| rows.iter().find(|r| r.what == w).map(|r| r.status);
+        assert_eq!(st("a"), Some(Status::Moved));
+        assert_eq!(st("a[seed 0]"), Some(Status::Moved));
+        assert_eq!(st("a[seed 1]"), Some(Status::Ok));
+        assert_eq!(st("b"), Some(Status::Missing));
+        assert_eq!(st("c"), Some(Status::New));
+    }
+
+    #[test]
+    fn tolerances_apply() {
+        let mut tol = CheckSpec::default();
+        tol.tolerance.insert(
+            "a".into(),
+            spec::Tolerance {
+                abs: 0.0,
+                rel: 0.6,
+                skip: false,
+            },
+        );
+        tol.tolerance.insert(
+            "t".into(),
+            spec::Tolerance {
+                abs: 0.0,
+                rel: 0.0,
+                skip: true,
+            },
+        );
+        let base = m(&[(0, "a", 1.0), (0, "t", 1.0)]);
+        let now = m(&[(0, "a", 1.5), (0, "t", 9.0)]);
+        let rows = compare("e", &tol, &base, &[], &now, &[]);
+        assert!(rows.iter().all(|r| !r.status.is_regression()), "{rows:?}");
+    }
+}

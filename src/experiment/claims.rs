@@ -1,0 +1,367 @@
+//! Claims: a threshold and a comparison from the spec, applied to the value each seed's study
+//! measured. A claim passes only if it passes on **every** seed; the reported value is the
+//! worst case over seeds (the maximum for `<`/`<=`, the minimum for `>`/`>=`), with the range.
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+/// How a measured value is compared with the threshold: `value <op> threshold` passes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Comparison {
+    /// `value < threshold`
+    #[serde(rename = "<")]
+    Lt,
+    /// `value <= threshold`
+    #[serde(rename = "<=")]
+    Le,
+    /// `value > threshold`
+    #[serde(rename = ">")]
+    Gt,
+    /// `value >= threshold`
+    #[serde(rename = ">=")]
+    Ge,
+}
+
+impl Comparison {
+    /// Parses `"<"`, `"<="`, `">"`, `">="`.
+    pub fn parse(s: &str) -> Option<Comparison> {
+        match s.trim() {
+            "<" => Some(Comparison::Lt),
+            "<=" => Some(Comparison::Le),
+            ">" => Some(Comparison::Gt),
+            ">=" => Some(Comparison::Ge),
+            _ => None,
+        }
+    }
+
+    /// The operator as written in specs.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Comparison::Lt => "<",
+            Comparison::Le => "<=",
+            Comparison::Gt => ">",
+            Comparison::Ge => ">=",
+        }
+    }
+
+    /// Whether `value <op> threshold` holds (NaN never passes).
+    pub fn holds(&self, value: f64, threshold: f64) -> bool {
+        match self {
+            Comparison::Lt => value < threshold,
+            Comparison::Le => value <= threshold,
+            Comparison::Gt => value > threshold,
+            Comparison::Ge => value >= threshold,
+        }
+    }
+
+    /// The worse of two values for this comparison (NaN is the worst).
+    pub fn worse(&self, a: f64, b: f64) -> f64 {
+        if a.is_nan() || b.is_nan() {
+            return f64::NAN;
+        }
+        match self {
+            Comparison::Lt | Comparison::Le => a.max(b),
+            Comparison::Gt | Comparison::Ge => a.min(b),
+        }
+    }
+}
+
+/// A claim as declared in a spec (`[claims.<ID>]`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClaimSpec {
+    /// What the claim asserts, in words.
+    pub description: String,
+    /// The threshold.
+    pub threshold: f64,
+    /// `value <comparison> threshold` passes.
+    pub comparison: Comparison,
+    /// Where in the paper (figure, section), if given.
+    pub paper: Option<String>,
+}
+
+/// A claim's value on one seed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SeedValue {
+    /// The seed.
+    pub seed: u64,
+    /// The measured value (None: the study did not measure it, or it was not finite).
+    pub value: Option<f64>,
+    /// Whether the claim held on this seed.
+    pub passed: bool,
+}
+
+/// A claim evaluated over all seeds of a run: one object of `claims.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ClaimResult {
+    /// Claim id (`C1` ...).
+    pub id: String,
+    /// What the claim asserts.
+    pub description: String,
+    /// Worst case over seeds (None when some seed did not measure it).
+    pub value: Option<f64>,
+    /// The threshold.
+    pub threshold: f64,
+    /// Passed on every seed.
+    pub passed: bool,
+    /// The comparison (`value <op> threshold`).
+    pub comparison: Comparison,
+    /// Smallest and largest value over the seeds that measured it.
+    pub range: Option<[f64; 2]>,
+    /// Per-seed values.
+    pub per_seed: Vec<SeedValue>,
+    /// Where in the paper.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub paper: Option<String>,
+    /// The studies' notes ("not measured" if a seed did not report the claim).
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub note: String,
+}
+
+/// One seed's claim values and notes (from [`super::study::RunOutput`]).
+#[derive(Debug, Clone, Default)]
+pub struct SeedClaims {
+    /// The seed.
+    pub seed: u64,
+    /// `claim_values`.
+    pub values: BTreeMap<String, f64>,
+    /// `claim_notes`.
+    pub notes: BTreeMap<String, String>,
+}
+
+/// Evaluates every claim of the spec over the seeds' values.
+pub fn evaluate(claims: &BTreeMap<String, ClaimSpec>, seeds: &[SeedClaims]) -> Vec<ClaimResult> {
+    claims
+        .iter()
+        .map(|(id, c)| evaluate_one(id, c, seeds))
+        .collect()
+}
+
+fn evaluate_one(id: &str, c: &ClaimSpec, seeds: &[SeedClaims]) -> ClaimResult {
+    let mut per_seed = Vec::with_capacity(seeds.len());
+    let mut worst: Option<f64> = None;
+    let mut any_missing = seeds.is_empty();
+    let mut lo = f64::INFINITY;
+    let mut hi = f64::NEG_INFINITY;
+    let mut notes: Vec<(u64, String)> = Vec::new();
+    for s in seeds {
+        let v = s.values.get(id).copied().filter(|v| v.is_finite());
+        let passed = v.is_some_and(|v| c.comparison.holds(v, c.threshold));
+        match v {
+            Some(v) => {
+                lo = lo.min(v);
+                hi = hi.max(v);
+                worst = Some(match worst {
+                    None => v,
+                    Some(w) => c.comparison.worse(w, v),
+                });
+            }
+            None => {
+                any_missing = true;
+                let why = if s.values.contains_key(id) {
+                    "value is not finite"
+                } else {
+                    "not measured"
+                };
+                notes.push((s.seed, why.to_string()));
+            }
+        }
+        if let Some(n) = s.notes.get(id) {
+            notes.push((s.seed, n.clone()));
+        }
+        per_seed.push(SeedValue {
+            seed: s.seed,
+            value: v,
+            passed,
+        });
+    }
+    let passed = !per_seed.is_empty() && per_seed.iter().all(|p| p.passed);
+    ClaimResult {
+        id: id.to_string(),
+        description: c.description.clone(),
+        value: if any_missing { None } else { worst },
+        threshold: c.threshold,
+        passed,
+        comparison: c.comparison,
+        range: if lo <= hi { Some([lo, hi]) } else { None },
+        per_seed,
+        paper: c.paper.clone(),
+        note: join_notes(&notes, seeds.len()),
+    }
+}
+
+/// Joins per-seed notes: a note shared by every seed is written once.
+fn join_notes(notes: &[(u64, String)], n_seeds: usize) -> String {
+    if notes.is_empty() {
+        return String::new();
+    }
+    let first = &notes[0].1;
+    if notes.len() == n_seeds && notes.iter().all(|(_, n)| n == first) {
+        return first.clone();
+    }
+    notes
+        .iter()
+        .map(|(s, n)| format!("seed {s}: {n}"))
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+/// Formats a value compactly for tables (4 significant digits).
+pub fn fmt_value(v: f64) -> String {
+    if v.is_nan() {
+        return "NaN".into();
+    }
+    if v == 0.0 {
+        return "0".into();
+    }
+    let a = v.abs();
+    if (1e-3..1e5).contains(&a) {
+        let digits = (3 - a.log10().floor() as i32).max(0) as usize;
+        let s = format!("{v:.digits$}");
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s
+        }
+    } else {
+        format!("{v:.3e}")
+    }
+}
+
+/// The claims table printed after a run.
+pub fn format_table(results: &[ClaimResult]) -> String {
+    let header = [
+        "id",
+        "what",
+        "value (worst)",
+        "range over seeds",
+        "threshold",
+        "result",
+    ];
+    let rows: Vec<[String; 6]> = results
+        .iter()
+        .map(|r| {
+            [
+                r.id.clone(),
+                r.description.clone(),
+                r.value.map(fmt_value).unwrap_or_else(|| "-".into()),
+                r.range
+                    .map(|[a, b]| format!("[{}, {}]", fmt_value(a), fmt_value(b)))
+                    .unwrap_or_else(|| "-".into()),
+                format!("{} {}", r.comparison.as_str(), fmt_value(r.threshold)),
+                if r.passed {
+                    "PASS".into()
+                } else {
+                    "FAIL".into()
+                },
+            ]
+        })
+        .collect();
+    let mut w = header.map(|h| h.chars().count());
+    for r in &rows {
+        for (i, c) in r.iter().enumerate() {
+            w[i] = w[i].max(c.chars().count());
+        }
+    }
+    let line = |cells: &[String]| -> String {
+        let mut s = String::new();
+        for (i, c) in cells.iter().enumerate() {
+            if i > 0 {
+                s.push_str("  ");
+            }
+            let pad = w[i] - c.chars().count();
+            s.push_str(c);
+            if i + 1 < cells.len() {
+                s.push_str(&" ".repeat(pad));
+            }
+        }
+        s.push('\n');
+        s
+    };
+    let mut out = line(&header.map(String::from));
+    out.push_str(&line(&w.map(|n| "-".repeat(n))));
+    for r in &rows {
+        out.push_str(&line(r));
+    }
+    for r in results.iter().filter(|r| !r.note.is_empty()) {
+        out.push_str(&format!("  note {}: {}\n", r.id, r.note));
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn claim(cmp: Comparison, t: f64) -> BTreeMap<String, ClaimSpec> {
+        let mut m = BTreeMap::new();
+        m.insert(
+            "C1".to_string(),
+            ClaimSpec {
+                description: "d".into(),
+                threshold: t,
+                comparison: cmp,
+                paper: None,
+            },
+        );
+        m
+    }
+
+    fn seeds(vals: &[Option<f64>]) -> Vec<SeedClaims> {
+        vals.iter()
+            .enumerate()
+            .map(|(i, v)| {
+                let mut s = SeedClaims {
+                    seed: i as u64,
+                    ..Default::default()
+                };
+                if let Some(v) = v {
+                    s.values.insert("C1".into(), *v);
+                }
+                s
+            })
+            .collect()
+    }
+
+    #[test]
+    fn passes_only_if_every_seed_passes_and_reports_worst_case() {
+        let r = &evaluate(&claim(Comparison::Lt, 1.0), &seeds(&[Some(0.2), Some(0.5)]))[0];
+        assert!(r.passed);
+        assert_eq!(r.value, Some(0.5));
+        assert_eq!(r.range, Some([0.2, 0.5]));
+        let r = &evaluate(&claim(Comparison::Lt, 1.0), &seeds(&[Some(0.2), Some(1.0)]))[0];
+        assert!(!r.passed);
+        assert_eq!(r.value, Some(1.0));
+        assert!(!r.per_seed[1].passed && r.per_seed[0].passed);
+        let r = &evaluate(
+            &claim(Comparison::Ge, 0.9),
+            &seeds(&[Some(0.95), Some(0.91)]),
+        )[0];
+        assert!(r.passed);
+        assert_eq!(r.value, Some(0.91));
+    }
+
+    #[test]
+    fn unmeasured_or_nan_fails_with_a_note() {
+        let r = &evaluate(&claim(Comparison::Lt, 1.0), &seeds(&[Some(0.2), None]))[0];
+        assert!(!r.passed);
+        assert_eq!(r.value, None);
+        assert!(r.note.contains("seed 1: not measured"), "{}", r.note);
+        let r = &evaluate(&claim(Comparison::Lt, 1.0), &seeds(&[Some(f64::NAN)]))[0];
+        assert!(!r.passed);
+        assert!(r.note.contains("not finite"));
+    }
+
+    #[test]
+    fn comparisons() {
+        assert!(Comparison::Le.holds(1.0, 1.0));
+        assert!(!Comparison::Lt.holds(1.0, 1.0));
+        assert!(Comparison::Ge.holds(1.0, 1.0));
+        assert!(!Comparison::Gt.holds(f64::NAN, 0.0));
+        for s in ["<", "<=", ">", ">="] {
+            assert_eq!(Comparison::parse(s).unwrap().as_str(), s);
+        }
+        assert_eq!(fmt_value(0.12345), "0.1235");
+        assert_eq!(fmt_value(12.0), "12");
+    }
+}
