@@ -102,3 +102,23 @@ fn same_seed_gives_the_same_records() {
     let c = run(8);
     assert_ne!(format!("{a:?}"), format!("{c:?}"), "a different seed should differ");
 }
+
+#[test]
+#[ignore]
+fn probe_per_joint_steps() {
+    for period in [0.2, 0.5] {
+        let cfg = ArmConfig { control_period_s: period, ..ArmConfig::default() };
+        let mut arm = Arm::from_file(common::pr2(), cfg).unwrap();
+        let q0 = sensorimotor::studies::common::initial_pose(&arm);
+        arm.reset(&q0).unwrap();
+        let mut agent = Agent::start(arm, AgentConfig::default(), 1).unwrap();
+        for j in 0..5 {
+            let mut t = agent.arm.state()[..5].to_vec();
+            let full = step_target(&agent.arm, 0.5);
+            t[j] = full[j];
+            let m = agent.go_to(&t, 20, TOLERANCE).unwrap();
+            let errs: Vec<String> = agent.records[m.first_record..].iter().map(|r| format!("{:+.2}", r.q[j] - t[j])).collect();
+            eprintln!("T={period} joint {j}: settled {:?} overshoot {:.3}: {}", m.settled_after, m.overshoot, errs.join(" "));
+        }
+    }
+}

@@ -60,6 +60,10 @@ pub struct ArmConfig {
     /// Babbling: redraws of a random action that would take a joint out of its range before the
     /// sample falls back to a braking action. Default 8.
     pub babble_max_redraws: usize,
+    /// Controlled joints: a subset of the motor-driven joints, by name. Default empty: all of
+    /// them. The motor-driven joints left out are locked at their home pose by joint equality
+    /// constraints added to the model (see `env::lock`), and their actuators stay at zero.
+    pub joints: Vec<String>,
 }
 
 impl Default for ArmConfig {
@@ -73,6 +77,7 @@ impl Default for ArmConfig {
             home_keyframe: "home".to_string(),
             babble_range_margin_rad: 0.05,
             babble_max_redraws: 8,
+            joints: Vec::new(),
         }
     }
 }
@@ -191,20 +196,67 @@ pub(crate) enum PeriodOutcome {
 impl Arm {
     /// Loads an MJCF file and builds the environment.
     pub fn from_file(path: impl AsRef<Path>, cfg: ArmConfig) -> Result<Arm, EnvError> {
+        let path = path.as_ref();
         let model = Model::from_file(path)?;
-        Arm::from_model(model, cfg)
+        match Arm::lock_text(&model, &cfg, || std::fs::read_to_string(path).ok())? {
+            Some(xml) => Arm::from_model(super::lock::load_beside(path, &xml)?, cfg),
+            None => Arm::from_model(model, cfg),
+        }
+    }
+
+    /// The MJCF text with the left-out motor-driven joints locked, or `None` when every
+    /// motor-driven joint is controlled.
+    fn lock_text(
+        model: &Model,
+        cfg: &ArmConfig,
+        text: impl FnOnce() -> Option<String>,
+    ) -> Result<Option<String>, EnvError> {
+        if cfg.joints.is_empty() {
+            return Ok(None);
+        }
+        let motor = super::lock::motor_joint_names(model);
+        let lock = super::lock::joints_to_lock(model, &cfg.joints, &motor)?;
+        if lock.is_empty() {
+            return Ok(None);
+        }
+        let home = match model.id(ObjType::Key, &cfg.home_keyframe) {
+            Some(k) => model.key_qpos(k).map(<[f64]>::to_vec).unwrap_or_else(|| model.qpos0().to_vec()),
+            None => model.qpos0().to_vec(),
+        };
+        let values: Vec<f64> = lock
+            .iter()
+            .map(|j| {
+                let id = model.id(ObjType::Joint, j).expect("motor joint names come from the model");
+                home[model.jnt_qposadr(id)]
+            })
+            .collect();
+        let Some(xml) = text() else {
+            return Err(EnvError::Config {
+                key: "joints",
+                reason: "cannot read the MJCF text to lock the joints left out".into(),
+            });
+        };
+        Ok(Some(super::lock::inject_locks(&xml, &lock, &values)?))
     }
 
     /// Builds the environment from an MJCF document in a string.
     pub fn from_xml(xml: &str, cfg: ArmConfig) -> Result<Arm, EnvError> {
         let model = Model::from_xml_str(xml)?;
-        Arm::from_model(model, cfg)
+        match Arm::lock_text(&model, &cfg, || Some(xml.to_string()))? {
+            Some(locked) => Arm::from_model(Model::from_xml_str(&locked)?, cfg),
+            None => Arm::from_model(model, cfg),
+        }
     }
 
     /// Builds the environment from a loaded model.
     pub fn from_model(model: Model, cfg: ArmConfig) -> Result<Arm, EnvError> {
         cfg.validate()?;
-        let joints = controlled_joints(&model)?;
+        let mut joints = controlled_joints(&model)?;
+        if !cfg.joints.is_empty() {
+            let motor: Vec<String> = joints.iter().map(|j| j.name.clone()).collect();
+            super::lock::joints_to_lock(&model, &cfg.joints, &motor)?;
+            joints.retain(|j| cfg.joints.contains(&j.name));
+        }
         let dt = model.timestep();
         let ratio = cfg.control_period_s / dt;
         let substeps = ratio.round();

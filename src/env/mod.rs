@@ -9,6 +9,7 @@
 
 mod arm;
 mod babble;
+mod lock;
 
 pub use arm::{Arm, ArmConfig, JointInfo, JointKind, PAYLOAD_MAX_KG};
 pub use babble::Samples;

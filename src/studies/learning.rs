@@ -47,8 +47,23 @@ impl Study for Learning {
         let mut unsettled = 0usize;
         let mut overshoots = Vec::new();
         let mut settles = Vec::new();
+        let mut final_err = 0.0f64;
+        let mut mean_err = Vec::new();
+        let n = agent.n_joints();
+        let mut joint_settled = vec![0usize; n];
         for t in &targets {
             let m = agent.go_to(t, p.targets.iterations, p.targets.tolerance)?;
+            let recs = &agent.records[m.first_record..];
+            if let Some(last) = recs.last() {
+                final_err = final_err.max(max_abs_err(&last.q, t));
+            }
+            mean_err.extend(recs.iter().map(|r| max_abs_err(&r.q, t)));
+            for (j, c) in joint_settled.iter_mut().enumerate() {
+                let tail_ok = recs.iter().rev().take_while(|r| (r.q[j] - t[j]).abs() <= p.targets.tolerance).count();
+                if tail_ok > 0 && recs.len() - tail_ok < p.targets.iterations.max(1) {
+                    *c += 1;
+                }
+            }
             match m.settled_after {
                 Some(k) => {
                     worst_settle = worst_settle.max(k);
@@ -78,6 +93,12 @@ impl Study for Learning {
         m.insert("targets_unsettled".into(), unsettled as f64);
         m.insert("settle_iters_worst".into(), worst_settle as f64);
         m.insert("settle_iters_mean".into(), mean(&settles));
+        m.insert("final_err_max_rad".into(), final_err);
+        m.insert("tracking_err_mean_rad".into(), mean(&mean_err));
+        let joints_now = common::joint_names(&agent.arm);
+        for (j, name) in joints_now.iter().enumerate() {
+            m.insert(format!("settled_fraction.{name}"), joint_settled[j] as f64 / targets.len() as f64);
+        }
         m.insert("overshoot_max_rad".into(), overshoots.iter().copied().fold(0.0, f64::max));
         m.insert("overshoot_mean_rad".into(), mean(&overshoots));
         m.insert("model_size_final".into(), control.last().map(|r| r.model_size).unwrap_or(0.0));
@@ -100,6 +121,11 @@ impl Study for Learning {
             common::trajectory_table(&joints, &crate::agent::output_names(&joints), &agent.records);
         Ok(out)
     }
+}
+
+/// The largest absolute difference between positions and targets.
+pub(crate) fn max_abs_err(q: &[f64], t: &[f64]) -> f64 {
+    q.iter().zip(t).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max)
 }
 
 pub(crate) fn mean(v: &[f64]) -> f64 {
