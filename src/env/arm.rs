@@ -43,8 +43,8 @@ pub struct ArmConfig {
     /// time: keep `k_vel · timestep / I` below 1 (I = the joint's smallest effective inertia) to
     /// avoid ringing; for the PR2 model (I ≈ 0.011 kg·m² on wrist roll, 1 ms timestep) it is 0.9.
     pub velocity_gain: f64,
-    /// Cancel the weight of the arm's own bodies (every body except the payload body and its
-    /// subtree) each physics substep, as the PR2's spring counterbalance does (and Gazebo's
+    /// Cancel the weight of the arm's own bodies (every body moved by a controlled joint, except
+    /// the payload body and its subtree) each physics substep, as the PR2's spring counterbalance does (and Gazebo's
     /// `turnGravityOff`): `qfrc_applied = -sum_b J_com(b)^T m_b g`. A payload still feels gravity.
     /// Default `true`.
     pub gravity_compensation: bool,
@@ -227,8 +227,16 @@ impl Arm {
         let payload_body = model
             .id(ObjType::Body, &cfg.payload_body)
             .filter(|&b| b > 0);
+        // The arm's own bodies: everything moved by a controlled joint (the subtrees of the
+        // controlled joints' bodies), with mass, minus the payload's subtree. Other free bodies
+        // of the scene (objects, a second robot) are not counterbalanced.
+        let driven: Vec<usize> = joints
+            .iter()
+            .map(|j| model.jnt_bodyid(j.joint_id))
+            .collect();
         let comp_bodies = (1..model.nbody())
             .filter(|&b| model.body_mass(b) > 0.0 && model.body_weldid(b) != 0)
+            .filter(|&b| driven.iter().any(|&a| model.body_in_subtree(b, a)))
             .filter(|&b| payload_body.is_none_or(|p| !model.body_in_subtree(b, p)))
             .collect();
         let payload_kg = payload_body.map_or(0.0, |b| model.body_mass(b));
