@@ -18,7 +18,7 @@ use std::path::PathBuf;
 use std::process::Command;
 use std::time::Instant;
 
-use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use criterion::{criterion_group, Criterion, Throughput};
 use sensorimotor::env::{Arm, ArmConfig};
 use sensorimotor::mujoco::{sys, Data, Model};
 

@@ -588,7 +588,7 @@ fn controlled_joints(m: &Model) -> Result<Vec<JointInfo>, EnvError> {
                 reason: "has no control range; add ctrllimited=\"true\" ctrlrange=\"lo hi\" (the action bounds)".into(),
             });
         };
-        if !(action_bounds.0 < action_bounds.1) {
+        if action_bounds.0.partial_cmp(&action_bounds.1) != Some(std::cmp::Ordering::Less) {
             return Err(EnvError::BadActuator {
                 actuator: actuator_name,
                 reason: format!("empty control range {action_bounds:?}"),

@@ -467,3 +467,59 @@ pub struct DataState {
     /// Warm start of the constraint solver (nv).
     pub qacc_warmstart: Vec<f64>,
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const PENDULUM: &str = r#"<mujoco><worldbody><body><joint name="j" type="hinge" axis="0 1 0" damping="0.1"/>
+        <geom type="capsule" fromto="0 0 0 0.3 0 0" size="0.03" mass="1"/></body></worldbody>
+        <actuator><motor joint="j" ctrllimited="true" ctrlrange="-1 1"/></actuator></mujoco>"#;
+
+    #[test]
+    fn save_and_restore_reproduce_the_trajectory_bit_for_bit() {
+        let m = Model::from_xml_str(PENDULUM).unwrap();
+        let mut d = Data::new(&m).unwrap();
+        d.ctrl_mut()[0] = 0.3;
+        for _ in 0..10 {
+            d.step().unwrap();
+        }
+        let saved = d.save_state();
+        let run = |d: &mut Data<&Model>| {
+            for _ in 0..50 {
+                d.step().unwrap();
+            }
+            (d.qpos().to_vec(), d.qvel().to_vec(), d.time())
+        };
+        let a = run(&mut d);
+        d.restore_state(&saved).unwrap();
+        assert_eq!(a, run(&mut d));
+    }
+
+    #[test]
+    fn state_copies_across_a_model_copy() {
+        let m = Arc::new(Model::from_xml_str(PENDULUM).unwrap());
+        let mut d = Data::new(Arc::clone(&m)).unwrap();
+        d.qpos_mut()[0] = 0.4;
+        d.step().unwrap();
+        let mut e = Data::new(Arc::new(m.try_clone().unwrap())).unwrap();
+        e.copy_state_from(&d).unwrap();
+        assert_eq!(
+            (e.qpos(), e.qvel(), e.time()),
+            (d.qpos(), d.qvel(), d.time())
+        );
+        d.step().unwrap();
+        e.step().unwrap();
+        assert_eq!(e.qpos(), d.qpos());
+    }
+
+    #[test]
+    fn bad_control_is_a_physics_fault() {
+        let m = Model::from_xml_str(PENDULUM).unwrap();
+        let mut d = Data::new(&m).unwrap();
+        d.ctrl_mut()[0] = f64::NAN;
+        let e = d.step().unwrap_err();
+        assert!(matches!(e, MjError::Physics { .. }), "{e}");
+        assert!(d.reset_keyframe(0).is_err(), "no keyframes");
+    }
+}

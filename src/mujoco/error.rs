@@ -74,12 +74,15 @@ pub enum MjError {
     InvalidArgument(String),
 }
 
-/// The payload of the panic raised by [`error_handler`]; private so no other panic is mistaken for it.
+/// The payload of the panic raised by [`error_handler`]; private so no other panic is mistaken for
+/// it. Outside a [`guard`] (a bug: an unguarded MuJoCo call) the panic is reported as usual.
 struct MjPanic(String);
 
 thread_local! {
     /// Messages passed to the warning handler on this thread since the last [`take_warnings`].
     static WARNINGS: RefCell<Vec<String>> = const { RefCell::new(Vec::new()) };
+    /// How many [`guard`]s are active on this thread (the panic hook stays quiet only inside one).
+    static GUARD_DEPTH: std::cell::Cell<u32> = const { std::cell::Cell::new(0) };
 }
 
 fn cstr_lossy(msg: *const c_char) -> String {
@@ -123,7 +126,8 @@ pub(crate) fn init() -> Result<(), MjError> {
         // goes to the previous hook unchanged.
         let prev = panic::take_hook();
         panic::set_hook(Box::new(move |info| {
-            if info.payload().downcast_ref::<MjPanic>().is_none() {
+            let ours = info.payload().downcast_ref::<MjPanic>().is_some();
+            if !(ours && GUARD_DEPTH.with(|d| d.get()) > 0) {
                 prev(info);
             }
         }));
@@ -147,7 +151,10 @@ pub(crate) fn init() -> Result<(), MjError> {
 /// Runs `f`, turning a MuJoCo error raised inside it into [`MjError::Engine`]. Any other panic is
 /// resumed unchanged. The caller must reset the `mjData` involved after an `Err`.
 pub(crate) fn guard<R>(call: &'static str, f: impl FnOnce() -> R) -> Result<R, MjError> {
-    match panic::catch_unwind(AssertUnwindSafe(f)) {
+    GUARD_DEPTH.with(|d| d.set(d.get() + 1));
+    let r = panic::catch_unwind(AssertUnwindSafe(f));
+    GUARD_DEPTH.with(|d| d.set(d.get() - 1));
+    match r {
         Ok(r) => Ok(r),
         Err(payload) => Err(engine_error(call, payload)),
     }
@@ -182,4 +189,70 @@ pub(crate) fn one_line(s: &str) -> String {
         .filter(|l| !l.is_empty())
         .collect::<Vec<_>>()
         .join("; ")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn one_line_joins_mujocos_lines() {
+        assert_eq!(
+            one_line("XML Error: bad\n\nElement 'joint', line 5\n"),
+            "XML Error: bad; Element 'joint', line 5"
+        );
+    }
+
+    #[test]
+    fn guard_passes_other_panics_through() {
+        init().unwrap();
+        let r = panic::catch_unwind(|| guard("test", || panic!("not MuJoCo")));
+        let payload = r.unwrap_err();
+        assert_eq!(payload.downcast_ref::<&str>(), Some(&"not MuJoCo"));
+        assert_eq!(guard("test", || 3).unwrap(), 3);
+    }
+
+    #[test]
+    fn guard_turns_the_handler_panic_into_an_engine_error() {
+        init().unwrap();
+        let msg = CString::new("boom").unwrap();
+        let e = guard("test", || error_handler(msg.as_ptr())).unwrap_err();
+        assert_eq!(
+            e,
+            MjError::Engine {
+                call: "test",
+                message: "boom".into()
+            }
+        );
+    }
+
+    #[test]
+    fn real_mju_error_is_caught() {
+        init().unwrap();
+        let msg = CString::new("raised from a test").unwrap();
+        // SAFETY: mju_error takes a NUL-terminated message; our handler unwinds out of it.
+        let e = guard("mju_error", || unsafe { sys::mju_error(msg.as_ptr()) }).unwrap_err();
+        assert!(e.to_string().contains("raised from a test"), "{e}");
+    }
+
+    #[test]
+    fn warnings_are_recorded_per_thread() {
+        init().unwrap();
+        let _ = take_warnings();
+        let msg = CString::new("careful").unwrap();
+        // SAFETY: NUL-terminated message; our handler returns.
+        unsafe { sys::mju_warning(msg.as_ptr()) };
+        assert_eq!(take_warnings(), vec!["careful".to_string()]);
+        assert!(take_warnings().is_empty());
+        assert!(!std::path::Path::new("MUJOCO_LOG.TXT").exists());
+    }
+
+    #[test]
+    fn every_warning_has_a_name() {
+        for i in 0..sys::mjtWarning__mjNWARNING as usize {
+            assert!(warning_name(i).starts_with("mjWARN_"));
+        }
+    }
+
+    use std::ffi::CString;
 }

@@ -164,7 +164,7 @@ fn load(filename: &CString, vfs: *const sys::mjVFS, source_name: &str) -> Result
 struct Vfs(NonNull<sys::mjVFS>);
 
 impl Vfs {
-    fn new() -> Self {
+    fn new() -> Result<Self, MjError> {
         let layout = std::alloc::Layout::new::<sys::mjVFS>();
         // SAFETY: mjVFS is plain old data (ints, chars, pointers); all-zero is valid, and
         // mj_defaultVFS initialises it. It is ~2 MB, hence the heap.
@@ -172,17 +172,23 @@ impl Vfs {
         let Some(p) = NonNull::new(p) else {
             std::alloc::handle_alloc_error(layout)
         };
+        let vfs = Vfs(p);
         // SAFETY: p points to a zeroed mjVFS.
-        unsafe { sys::mj_defaultVFS(p.as_ptr()) };
-        Vfs(p)
+        guard("mj_defaultVFS", || unsafe {
+            sys::mj_defaultVFS(p.as_ptr())
+        })?;
+        Ok(vfs)
     }
 }
 
 impl Drop for Vfs {
     fn drop(&mut self) {
-        // SAFETY: frees the file buffers MuJoCo allocated, then our block, once.
+        let p = self.0.as_ptr();
+        // SAFETY: frees the file buffers MuJoCo allocated (mj_deleteVFS only calls mju_free),
+        // then our block, once.
+        let _ = guard("mj_deleteVFS", || unsafe { sys::mj_deleteVFS(p) });
+        // SAFETY: the block came from alloc_zeroed with this layout and is freed once.
         unsafe {
-            sys::mj_deleteVFS(self.0.as_ptr());
             std::alloc::dealloc(
                 self.0.as_ptr() as *mut u8,
                 std::alloc::Layout::new::<sys::mjVFS>(),
@@ -230,9 +236,18 @@ impl Model {
         let bytes = xml.as_bytes();
         let len = i32::try_from(bytes.len())
             .map_err(|_| MjError::InvalidArgument("MJCF string longer than 2 GiB".into()))?;
-        let vfs = Vfs::new();
+        if xml.trim().is_empty() {
+            return Err(MjError::Load {
+                source_name: source.into(),
+                message: "empty MJCF document".into(),
+            });
+        }
+        let vfs = Vfs::new()?;
+        let vp = vfs.0.as_ptr();
         // SAFETY: vfs is initialised; name is NUL-terminated.
-        let rc = unsafe { sys::mj_makeEmptyFileVFS(vfs.0.as_ptr(), name.as_ptr(), len) };
+        let rc = guard("mj_makeEmptyFileVFS", || unsafe {
+            sys::mj_makeEmptyFileVFS(vp, name.as_ptr(), len)
+        })?;
         if rc != 0 {
             return Err(MjError::Load {
                 source_name: source.into(),
@@ -241,7 +256,7 @@ impl Model {
         }
         // SAFETY: the file just made is the last one, with a buffer of `len` bytes.
         unsafe {
-            let v = &mut *vfs.0.as_ptr();
+            let v = &mut *vp;
             let i = (v.nfile - 1) as usize;
             std::ptr::copy_nonoverlapping(bytes.as_ptr(), v.filedata[i] as *mut u8, bytes.len());
         }
@@ -561,5 +576,62 @@ pub(crate) unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> &'a mut [T] {
         &mut []
     } else {
         std::slice::from_raw_parts_mut(p, n)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const ONE_LINK: &str = r#"<mujoco><compiler angle="radian"/><worldbody>
+        <body name="link"><joint name="hinge" type="hinge" axis="0 1 0" limited="true" range="-1 2"/>
+        <geom type="capsule" fromto="0 0 0 0.3 0 0" size="0.03" mass="1"/>
+        <body name="tip" pos="0.3 0 0"><inertial pos="0 0 0" mass="0.5" diaginertia="0.001 0.001 0.001"/></body>
+        </body></worldbody>
+        <actuator><motor name="m" joint="hinge" ctrllimited="true" ctrlrange="-2 3" gear="2"/></actuator>
+        <keyframe><key name="home" qpos="0.5"/></keyframe></mujoco>"#;
+
+    #[test]
+    fn loads_from_a_string_with_typed_access() {
+        let m = Model::from_xml_str(ONE_LINK).unwrap();
+        assert_eq!(
+            (m.nq(), m.nv(), m.nu(), m.nbody(), m.njnt()),
+            (1, 1, 1, 3, 1)
+        );
+        let j = m.require_id(ObjType::Joint, "hinge").unwrap();
+        assert_eq!(m.jnt_type(j), JointType::Hinge);
+        assert_eq!(m.jnt_range(j), Some((-1.0, 2.0)));
+        assert_eq!(m.actuator_motor_joint(0), Some(j));
+        assert_eq!(m.actuator_ctrlrange(0), Some((-2.0, 3.0)));
+        assert_eq!(m.actuator_effort_per_ctrl(0), 2.0);
+        assert_eq!(m.key_qpos(0), Some(&[0.5][..]));
+        assert_eq!(m.key_qpos(1), None);
+        assert_eq!(m.name_or_id(ObjType::Body, 0), "world");
+        let tip = m.require_id(ObjType::Body, "tip").unwrap();
+        assert!(m.body_in_subtree(tip, 1) && !m.body_in_subtree(1, tip));
+    }
+
+    #[test]
+    fn a_clone_with_another_mass_leaves_the_original() {
+        let m = Model::from_xml_str(ONE_LINK).unwrap();
+        let tip = m.require_id(ObjType::Body, "tip").unwrap();
+        let mut c = m.try_clone().unwrap();
+        c.set_body_mass(tip, 1.5, [0.002; 3]).unwrap();
+        assert_eq!(c.body_mass(tip), 1.5);
+        assert_eq!(c.body_inertia(tip), [0.002; 3]);
+        assert_eq!(m.body_mass(tip), 0.5);
+        assert!(
+            c.set_body_mass(0, 1.0, [0.0; 3]).is_err(),
+            "the world has no mass to set"
+        );
+        assert!(c.set_body_mass(tip, -1.0, [0.0; 3]).is_err());
+    }
+
+    #[test]
+    fn a_bad_string_fails_with_mujocos_message() {
+        let e = Model::from_xml_str("<mujoco><worldbody><body></mujoco>").unwrap_err();
+        assert!(matches!(e, MjError::Load { .. }), "{e:?}");
+        let e = Model::from_xml_str("").unwrap_err();
+        assert!(matches!(e, MjError::Load { .. }), "{e:?}");
     }
 }
