@@ -504,13 +504,8 @@ fn jacobian_and_inverse_dynamics_agree_with_the_forward_pass() {
     // Inverse dynamics of the forward accelerations returns the applied (actuator) forces.
     d.qacc_mut().copy_from_slice(&qacc);
     d.inverse().unwrap();
-    for k in 0..nv {
-        assert!(
-            (d.qfrc_inverse()[k] - qfrc_act[k]).abs() < 1e-6,
-            "dof {k}: {} vs {}",
-            d.qfrc_inverse()[k],
-            qfrc_act[k]
-        );
+    for (k, (inv, act)) in d.qfrc_inverse().iter().zip(&qfrc_act).enumerate() {
+        assert!((inv - act).abs() < 1e-6, "dof {k}: {inv} vs {act}");
     }
     // Jacobian of the payload's COM against a finite difference of its position.
     let b = model.require_id(ObjType::Body, "payload").unwrap();
