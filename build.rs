@@ -55,21 +55,28 @@ fn main() {
         ));
     }
 
-    let bindings = bindgen::Builder::default()
-        .header(header.to_string_lossy())
-        .clang_arg(format!("-I{}", include_dir.display()))
-        .allowlist_function("mj.*")
-        .allowlist_type("mj.*")
-        .allowlist_var("mj.*")
-        .override_abi(bindgen::Abi::CUnwind, "mj.*")
-        .derive_default(true)
-        .layout_tests(true)
-        .generate_comments(false)
-        .parse_callbacks(Box::new(bindgen::CargoCallbacks::new()))
-        .generate();
-    let bindings = match bindings {
-        Ok(b) => b,
-        Err(e) => fail(&format!(
+    // bindgen panics (rather than erring) when libclang cannot be loaded or crashes: catch that
+    // too, so the user gets the install hint instead of a backtrace.
+    let generated = std::panic::catch_unwind(|| {
+        bindgen::Builder::default()
+            .header(header.to_string_lossy())
+            .clang_arg(format!("-I{}", include_dir.display()))
+            .allowlist_function("mj.*")
+            .allowlist_type("mj.*")
+            .allowlist_var("mj.*")
+            .override_abi(bindgen::Abi::CUnwind, "mj.*")
+            .derive_default(true)
+            .layout_tests(true)
+            .generate_comments(false)
+            .parse_callbacks(Box::new(bindgen::CargoCallbacks::new()))
+            .generate()
+    });
+    let bindings = match generated {
+        Ok(Ok(b)) => b,
+        Err(_) => fail(&format!(
+            "bindgen failed while loading or running libclang (message above); {INSTALL_HINT}"
+        )),
+        Ok(Err(e)) => fail(&format!(
             "bindgen could not process {}: {e}; check that libmujoco-dev (2.2.2) and libclang-dev \
              are installed: {INSTALL_HINT}",
             header.display()
@@ -84,7 +91,7 @@ fn main() {
 /// bindgen (default `runtime` feature) loads libclang when `generate` runs and panics without a
 /// useful hint if it is missing, so look for it first in the usual Debian places.
 fn clang_sys_present() -> Result<(), String> {
-    if env::var_os("LIBCLANG_PATH").is_some() {
+    if env::var_os("LIBCLANG_PATH").is_some_and(|p| !p.is_empty()) {
         return Ok(());
     }
     let mut dirs: Vec<PathBuf> = [
