@@ -98,6 +98,13 @@ pub fn run_model(c: ModelCommand) -> anyhow::Result<ExitCode> {
                     j.actuator_name
                 ));
             }
+            let other = arm.uncontrolled_joints();
+            if !other.is_empty() {
+                out.push_str(&format!(
+                    "uncontrolled joints (no motor actuator; not in the state): {}\n",
+                    other.join(", ")
+                ));
+            }
             print!("{out}");
             Ok(ExitCode::SUCCESS)
         }

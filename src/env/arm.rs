@@ -282,6 +282,15 @@ impl Arm {
     pub fn n_joints(&self) -> usize {
         self.joints.len()
     }
+    /// Joints of the model that no motor actuator drives (not part of the state; they start and
+    /// reset at their home pose and then move passively, or are constrained by the model).
+    pub fn uncontrolled_joints(&self) -> Vec<String> {
+        let m = self.data.model();
+        (0..m.njnt())
+            .filter(|j| self.joints.iter().all(|c| c.joint_id != *j))
+            .map(|j| m.name_or_id(ObjType::Joint, j))
+            .collect()
+    }
     /// Names of the controlled joints.
     pub fn joint_names(&self) -> Vec<String> {
         self.joints.iter().map(|j| j.name.clone()).collect()
