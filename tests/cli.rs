@@ -66,9 +66,11 @@ mod babble {
         assert!(out.status.success(), "{out:?}");
         let s = String::from_utf8_lossy(&out.stdout);
         assert!(
-            s.contains("controlled joints: 2")
-                && s.contains("shoulder")
-                && !s.contains("passive_wrist"),
+            s.contains("controlled joints: 2") && s.contains("shoulder"),
+            "{s}"
+        );
+        assert!(
+            s.contains("uncontrolled joints (no motor actuator; not in the state): passive_wrist"),
             "{s}"
         );
     }
