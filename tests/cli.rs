@@ -50,9 +50,10 @@ mod babble {
         ] {
             assert!(s.contains(needle), "missing {needle:?} in\n{s}");
         }
+        // Upper-arm roll and elbow flex are welded in the PR2 model: not joints at all.
         assert!(
-            !s.contains("r_elbow_flex_joint"),
-            "held joints are not controlled"
+            !s.contains("r_elbow_flex_joint") && !s.contains("uncontrolled"),
+            "{s}"
         );
     }
 
