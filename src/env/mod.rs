@@ -1,11 +1,11 @@
 //! The simulated arm: controlled joints, control period, counterbalance, velocity limit, payload,
 //! motor babbling. General over MJCF: nothing here assumes the PR2.
 //!
-//! - [`Arm`] ([`arm`]): the environment. Its controlled joints are the hinge/slide joints driven by
+//! - [`Arm`] (`arm.rs`): the environment. Its controlled joints are the hinge/slide joints driven by
 //!   the model's motor actuators; the state is `[q, qd]` of those joints, the action their
 //!   actuators' controls, bounded by the control ranges.
 //! - [`ArmConfig`]: control period, velocity limit, gravity compensation, payload body.
-//! - [`Samples`] ([`babble`]): `(S, A, dS)` records of motor babbling, written as CSV.
+//! - [`Samples`] (`babble.rs`): `(S, A, dS)` records of motor babbling, written as CSV.
 
 mod arm;
 mod babble;
