@@ -77,6 +77,21 @@ mod babble {
     }
 
     #[test]
+    fn load_warnings_go_to_stderr_and_the_command_succeeds() {
+        let out = bin()
+            .args(["model", "info"])
+            .arg(common::data("load_warning.xml"))
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{out:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.starts_with("warning: MuJoCo") && err.contains("NaN"),
+            "{err}"
+        );
+    }
+
+    #[test]
     fn babble_writes_a_csv_named_by_joint_and_is_deterministic() {
         let dir = tempfile::tempdir().unwrap();
         let run = |name: &str, seed: &str| {

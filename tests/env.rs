@@ -154,12 +154,21 @@ fn missing_file_is_an_io_error() {
 
 #[test]
 fn load_warnings_are_surfaced_not_failures() {
-    // A body with a joint and (almost) no mass compiles, with MuJoCo's warning... or not: in
-    // 2.2.2 it is an error. Either way the outcome is a value, never an abort.
-    let xml = r#"<mujoco><worldbody><body><joint type="hinge"/><geom size="0.1" mass="1"/></body></worldbody></mujoco>"#;
-    let m = Model::from_xml_str(xml).unwrap();
+    let m = Model::from_file(common::data("load_warning.xml")).unwrap();
     assert_eq!(m.nv(), 1);
-    assert!(m.load_warnings().iter().all(|w| !w.is_empty()));
+    assert!(
+        m.load_warnings().iter().any(|w| w.contains("NaN")),
+        "{:?}",
+        m.load_warnings()
+    );
+    let arm = Arm::from_file(common::data("load_warning.xml"), ArmConfig::default()).unwrap();
+    assert_eq!(arm.load_warnings(), m.load_warnings());
+    // A clean model has none.
+    assert!(Model::from_file(common::pr2())
+        .unwrap()
+        .load_warnings()
+        .is_empty());
+    assert_no_mujoco_log();
 }
 
 #[test]
