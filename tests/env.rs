@@ -93,6 +93,27 @@ fn pr2_loads_with_the_papers_five_joints() {
         (total - (15.199 - 0.021)).abs() < 0.01,
         "moving mass {total}"
     );
+    let subtree = |name: &str| {
+        let r = m.require_id(ObjType::Body, name).unwrap();
+        (1..m.nbody())
+            .filter(|&b| m.body_in_subtree(b, r))
+            .map(|b| m.body_mass(b))
+            .sum::<f64>()
+    };
+    assert!((subtree("r_shoulder_pan_link") - (41.0 - 0.021)).abs() < 0.01);
+    assert!(
+        (subtree("r_gripper_palm_link") - 1.0136).abs() < 1e-4,
+        "gripper without helpers"
+    );
+    // Uncompensated, the arm's weight on the lift joint is far beyond the paper's ±7 N·m.
+    let mut d = Data::new(m).unwrap();
+    d.qpos_mut().copy_from_slice(&arm.home());
+    d.forward().unwrap();
+    assert!(
+        d.qfrc_bias()[1] > 20.0,
+        "lift gravity torque {}",
+        d.qfrc_bias()[1]
+    );
     assert_no_mujoco_log();
 }
 
