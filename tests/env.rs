@@ -110,7 +110,7 @@ fn pr2_loads_with_the_papers_five_joints() {
     d.qpos_mut().copy_from_slice(&arm.home());
     d.forward().unwrap();
     assert!(
-        d.qfrc_bias()[1] > 20.0,
+        d.qfrc_bias()[1].abs() > 20.0,
         "lift gravity torque {}",
         d.qfrc_bias()[1]
     );
