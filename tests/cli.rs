@@ -39,7 +39,7 @@ mod babble {
         let s = String::from_utf8_lossy(&out.stdout);
         for needle in [
             "timestep: 0.001 s",
-            "control period: 0.2 s (200 steps)",
+            "control period: 0.5 s (500 steps)",
             "controlled joints: 5",
             "r_shoulder_pan_joint",
             "[-2.2854, 0.7146]",

@@ -77,7 +77,7 @@ fn pr2_loads_with_the_papers_five_joints() {
     assert_eq!(arm.joints()[2].range, None, "forearm roll is continuous");
     assert_eq!(arm.n_joints(), 5);
     assert_eq!(arm.state().len(), 10);
-    assert!((arm.control_period() - 0.2).abs() < 1e-12);
+    assert!((arm.control_period() - 0.5).abs() < 1e-12);
     assert_eq!(arm.timestep(), 0.001);
     assert_eq!(arm.payload(), 0.0);
     assert!(arm.load_warnings().is_empty(), "{:?}", arm.load_warnings());
@@ -468,7 +468,7 @@ fn babbling_respects_bounds_and_ranges() {
     // The actions are spread over the bounds, not timid.
     let big = s.a.iter().filter(|a| a[0].abs() > 3.5).count();
     assert!(big > n / 5, "{big}");
-    assert!((arm.time() - n as f64 * 0.2).abs() < 1e-6);
+    assert!((arm.time() - n as f64 * 0.5).abs() < 1e-6);
 }
 
 #[test]
@@ -611,7 +611,7 @@ fn a_second_small_arm_runs_through_the_same_code() {
     assert_eq!(names, ["shoulder", "elbow"]);
     assert_eq!(arm.state().len(), 4);
     assert_eq!(arm.timestep(), 0.002);
-    assert_eq!(arm.substeps(), 100);
+    assert_eq!(arm.substeps(), 250);
     // Counterbalanced and unloaded, it stays put (RK4 integrator path).
     let q0 = arm.home();
     for _ in 0..10 {

@@ -34,7 +34,7 @@ pub struct BabbleArgs {
     /// Payload in the gripper (kg, 0..=2; needs a body named "payload").
     #[arg(long, default_value_t = 0.0)]
     pub payload_kg: f64,
-    /// Control period (s); default 0.2.
+    /// Control period (s); default 0.5.
     #[arg(long)]
     pub control_period_s: Option<f64>,
 }

@@ -22,13 +22,16 @@ const PAYLOAD_RADIUS_M: f64 = 0.03;
 pub struct ArmConfig {
     /// How long each action is held (s); rounded to a whole number of physics timesteps.
     ///
-    /// Default 0.2 s. The paper babbles 20 random samples in a phase of about 12 s of robot time
-    /// ([Paper] Sec. IV-A, Fig. 3); at 0.2 s the 20 samples take 4 s, leaving most of the 12 s
-    /// for the first model fit (claim C1). 0.2 s is also long enough for a ±3..7 N·m torque to
-    /// produce a change of state well above numerical noise on the heavy shoulder joints (their
-    /// damping time constant is a few tenths of a second), and short enough that a light wrist
-    /// joint at the 3 rad/s limit moves at most 0.6 rad per period, so one action cannot sweep a
-    /// joint across its range; every decision of the loop (claim C2) must fit in it.
+    /// Default 0.5 s. The paper babbles 20 random samples in a phase of about 12 s of robot time
+    /// ([Paper] Sec. IV-A, Fig. 3), i.e. about 0.6 s per sample on the robot; at 0.5 s the 20
+    /// samples take 10 s and the first fit has the remaining 2 s of the 12 s (claim C1). A
+    /// one-step greedy controller also needs the period to be long against the joints' damping
+    /// time constants (a few tenths of a second on the shoulder): with the paper's velocity weight
+    /// of 0.1 a shorter period makes each step close only a small fraction of the remaining error
+    /// (at 0.2 s the shoulder pan needs about 15 periods for a 0.5 rad step, at 0.5 s about 4).
+    /// Every decision of the loop (claim C2) must fit in it. Light joints (the PR2's wrist)
+    /// reach the 3 rad/s limit within tens of milliseconds under a few N·m, so they may move up
+    /// to `period × 3 rad/s` per period; babbling keeps them inside their ranges.
     pub control_period_s: f64,
     /// Joint speed limit (rad/s for hinges, m/s for slides), enforced as the PR2's safety
     /// controller does (see `velocity_gain`); `None` switches it off. Default `Some(3.0)`
@@ -69,7 +72,7 @@ pub struct ArmConfig {
 impl Default for ArmConfig {
     fn default() -> Self {
         ArmConfig {
-            control_period_s: 0.2,
+            control_period_s: 0.5,
             velocity_limit_rad_s: Some(3.0),
             velocity_gain: 10.0,
             gravity_compensation: true,
@@ -718,7 +721,7 @@ mod tests {
     #[test]
     fn config_defaults_and_validation() {
         let c = ArmConfig::default();
-        assert_eq!(c.control_period_s, 0.2);
+        assert_eq!(c.control_period_s, 0.5);
         assert_eq!(c.velocity_limit_rad_s, Some(3.0));
         c.validate().unwrap();
         let bad = ArmConfig {

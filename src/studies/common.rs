@@ -52,7 +52,7 @@ pub struct TargetsConfig {
     pub step: f64,
     /// Distance kept from the joint limits when drawing targets (rad; default: 0.15).
     pub margin: f64,
-    /// Control iterations spent on each target (default: 15 = 3 s at 0.2 s).
+    /// Control iterations spent on each target (default: 15 = 7.5 s at 0.5 s).
     pub iterations: usize,
     /// A joint has reached its target when within this distance and staying there (rad;
     /// default: 0.05, the reaching test).
