@@ -111,15 +111,14 @@ pub enum ExperimentError {
         message: String,
     },
     /// File I/O failed.
-    #[error("{context} {}: {source}", path.display())]
+    #[error("{context} {}: {error}", path.display())]
     Io {
         /// What was being done.
         context: String,
         /// The file or directory.
         path: PathBuf,
-        /// The underlying error.
-        #[source]
-        source: std::io::Error,
+        /// The underlying error (in the message, not as `source()`, so `{:#}` does not repeat it).
+        error: std::io::Error,
     },
     /// A CSV/JSON/TOML file written by the harness could not be read back.
     #[error("{}: {message}", path.display())]
@@ -168,7 +167,7 @@ impl ExperimentError {
         ExperimentError::Io {
             context: context.to_string(),
             path: path.into(),
-            source,
+            error: source,
         }
     }
 }

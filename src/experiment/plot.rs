@@ -13,6 +13,7 @@ use std::sync::OnceLock;
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::table::Csv;
 use super::{write_file, ExperimentError, Result};
@@ -793,10 +794,6 @@ impl Figure for Fig5 {
         for (area, &it) in areas.iter().zip(&self.iterations) {
             let inputs = &self.inputs;
             let outputs = &self.outputs;
-            let xfmt = |v: &SegmentValue<usize>| match v {
-                SegmentValue::CenterOf(i) => inputs.get(*i).cloned().unwrap_or_default(),
-                _ => String::new(),
-            };
             let yfmt = |v: &SegmentValue<usize>| match v {
                 SegmentValue::CenterOf(i) => outputs.get(*i).cloned().unwrap_or_default(),
                 _ => String::new(),
@@ -808,16 +805,19 @@ impl Figure for Fig5 {
                 .margin(6)
                 .x_label_area_size((longest(inputs) * 7 + 10).min(220))
                 .y_label_area_size((longest(outputs) * 7 + 10).min(220))
-                .build_cartesian_2d((0..ni).into_segmented(), (0..no).into_segmented())
+                .build_cartesian_2d(
+                    // A usize range a..b has b - a + 1 segments.
+                    (0..ni.max(1) - 1).into_segmented(),
+                    (0..no.max(1) - 1).into_segmented(),
+                )
                 .s()?;
             chart
                 .configure_mesh()
                 .disable_mesh()
                 .x_labels(ni)
                 .y_labels(no)
-                .x_label_formatter(&xfmt)
+                .x_label_formatter(&|_| String::new())
                 .y_label_formatter(&yfmt)
-                .x_label_style((FONT, 11).into_font().transform(FontTransform::Rotate90))
                 .y_label_style((FONT, 11))
                 .draw()
                 .s()?;
@@ -834,6 +834,22 @@ impl Figure for Fig5 {
                     },
                 ))
                 .s()?;
+            // Input names below the x axis, rotated and anchored at the axis (plotters centres
+            // rotated mesh labels on the tick, which would run them into the heat map).
+            let (bx, by) = area.get_base_pixel();
+            let style = TextStyle::from((FONT, 11).into_font())
+                .transform(FontTransform::Rotate90)
+                .pos(Pos::new(HPos::Left, VPos::Center));
+            for (i, name) in inputs.iter().enumerate() {
+                let (px, py) =
+                    chart.backend_coord(&(SegmentValue::CenterOf(i), SegmentValue::Exact(0)));
+                area.draw(&Text::new(
+                    name.clone(),
+                    (px - bx, py - by + 6),
+                    style.clone(),
+                ))
+                .s()?;
+            }
         }
         draw_colorbar(&bar, 0.0, 1.0, "normalised weight", blues)
     }
