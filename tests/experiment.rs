@@ -60,33 +60,35 @@ impl Study for Fake {
             });
         }
         let err = 0.1 * gain + 0.01 * input.seed as f64 + self.offset;
-        let mut out = RunOutput::default();
-        out.trajectory = Table {
-            columns: [
-                "time",
-                "phase",
-                "q.j1",
-                "qd.j1",
-                "tau.j1",
-                "target.j1",
-                "decide_s",
-            ]
-            .map(String::from)
-            .to_vec(),
-            rows: (0..20)
-                .map(|i| {
-                    let t = i as f64 * 0.1;
-                    vec![
-                        Cell::F(t),
-                        Cell::S(if i < 5 { "babble" } else { "control" }.into()),
-                        Cell::F(t.sin()),
-                        Cell::F(t.cos()),
-                        Cell::F(0.5 * t),
-                        Cell::F(0.8),
-                        Cell::F(1e-3),
-                    ]
-                })
-                .collect(),
+        let mut out = RunOutput {
+            trajectory: Table {
+                columns: [
+                    "time",
+                    "phase",
+                    "q.j1",
+                    "qd.j1",
+                    "tau.j1",
+                    "target.j1",
+                    "decide_s",
+                ]
+                .map(String::from)
+                .to_vec(),
+                rows: (0..20)
+                    .map(|i| {
+                        let t = i as f64 * 0.1;
+                        vec![
+                            Cell::F(t),
+                            Cell::S(if i < 5 { "babble" } else { "control" }.into()),
+                            Cell::F(t.sin()),
+                            Cell::F(t.cos()),
+                            Cell::F(0.5 * t),
+                            Cell::F(0.8),
+                            Cell::F(1e-3),
+                        ]
+                    })
+                    .collect(),
+            },
+            ..RunOutput::default()
         };
         out.tables.insert(
             "ard".into(),

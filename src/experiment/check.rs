@@ -220,10 +220,10 @@ pub fn compare(
     rows
 }
 
-fn load_baseline(
-    dir: &Path,
-    experiment: &str,
-) -> Result<(BTreeMap<u64, BTreeMap<String, f64>>, Vec<ClaimResult>)> {
+/// Metrics per seed: seed -> metric -> value.
+pub type SeedMetrics = BTreeMap<u64, BTreeMap<String, f64>>;
+
+fn load_baseline(dir: &Path, experiment: &str) -> Result<(SeedMetrics, Vec<ClaimResult>)> {
     let d = dir.join(experiment);
     let m = d.join("metrics.csv");
     if !m.is_file() {
@@ -360,6 +360,15 @@ pub fn check(registry: &Registry, opts: &CheckOptions, out: &mut dyn Write) -> R
             );
             continue;
         }
+        let _ = writeln!(
+            out,
+            "{}: claims {}/{} pass over seeds {:?} -> {}",
+            s.name,
+            report.claims.iter().filter(|c| c.passed).count(),
+            report.claims.len(),
+            report.provenance.seeds,
+            report.run_dir.display()
+        );
         let (bm, bc) = load_baseline(&opts.baseline, &s.name)?;
         let nm: BTreeMap<u64, BTreeMap<String, f64>> = report.metrics.iter().cloned().collect();
         let base_seeds: Vec<u64> = bm.keys().copied().collect();
