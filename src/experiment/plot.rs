@@ -12,6 +12,7 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use plotters::coord::Shift;
+use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
@@ -264,9 +265,16 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
             };
             if k == 0 && !l.label.is_empty() {
                 labelled = true;
-                anno.label(l.label.clone()).legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
-                });
+                let anno = anno.label(l.label.clone());
+                if l.dashed {
+                    anno.legend(move |(x, y)| {
+                        DashedPathElement::new(vec![(x, y), (x + 24, y)], 6, 3, c.stroke_width(2))
+                    });
+                } else {
+                    anno.legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(2))
+                    });
+                }
             }
         }
     }
@@ -438,7 +446,7 @@ impl Traj {
             });
             out.push(Line {
                 label: if i == 0 {
-                    "target (dashed)".into()
+                    "targets".into()
                 } else {
                     String::new()
                 },
