@@ -353,6 +353,23 @@ mod tests {
     }
 
     #[test]
+    fn claims_table_layout() {
+        let mut specs = claim(Comparison::Lt, 1.0);
+        specs.get_mut("C1").unwrap().description = "error small".into();
+        let r = evaluate(&specs, &seeds(&[Some(0.25), Some(1.5)]));
+        let t = format_table(&r);
+        let lines: Vec<&str> = t.lines().collect();
+        assert_eq!(
+            lines[0],
+            "id  what         value (worst)  range over seeds  threshold  result"
+        );
+        assert_eq!(
+            lines[2],
+            "C1  error small  1.5            [0.25, 1.5]       < 1        FAIL"
+        );
+    }
+
+    #[test]
     fn comparisons() {
         assert!(Comparison::Le.holds(1.0, 1.0));
         assert!(!Comparison::Lt.holds(1.0, 1.0));
