@@ -41,10 +41,9 @@ pub struct Provenance {
     pub model_override: Option<String>,
 }
 
-/// The MuJoCo version, in one place: until the `mujoco` module's `version_string()` lands this
-/// returns `"unknown"`. (Lead: replace the body with `crate::mujoco::version_string()`.)
+/// The MuJoCo version (`mj_versionString()`), in one place.
 pub fn mujoco_version() -> String {
-    "unknown".to_string()
+    crate::mujoco::version_string().unwrap_or_else(|e| format!("unknown ({e})"))
 }
 
 /// The crate version (`CARGO_PKG_VERSION`).
