@@ -297,7 +297,9 @@ fn rprop_beats_gradient_descent_at_the_same_budget() {
     let problems: Vec<_> = (0..cases)
         .map(|_| {
             let (s, t) = step_case(&mut rng);
-            let starts: Vec<Vec<f64>> = (0..3).map(|_| vec![rng.gen_range(-7.0..7.0), rng.gen_range(-3.0..3.0)]).collect();
+            let starts: Vec<Vec<f64>> = (0..3)
+                .map(|_| vec![rng.gen_range(-7.0..7.0), rng.gen_range(-3.0..3.0)])
+                .collect();
             let m = grid_min(&nl, &s, &t, &bounds, &rprop, 200);
             (s, t, starts, m)
         })
@@ -305,20 +307,39 @@ fn rprop_beats_gradient_descent_at_the_same_budget() {
     let excess = |cfg: &SelectConfig| -> (f64, Vec<f64>) {
         let costs: Vec<f64> = problems
             .iter()
-            .map(|(s, t, starts, _)| try_select_action_from(&nl, s, t, &bounds, cfg, starts).expect("select").cost)
+            .map(|(s, t, starts, _)| {
+                try_select_action_from(&nl, s, t, &bounds, cfg, starts)
+                    .expect("select")
+                    .cost
+            })
             .collect();
-        let ex = problems.iter().zip(&costs).map(|((.., m), c)| (c - m) / m).sum::<f64>() / cases as f64;
+        let ex = problems
+            .iter()
+            .zip(&costs)
+            .map(|((.., m), c)| (c - m) / m)
+            .sum::<f64>()
+            / cases as f64;
         (100.0 * ex, costs)
     };
     let (ex_r, c_r) = excess(&rprop);
     let mut report = format!("C4 Rprop vs GD (3 starts x 20 iters, {cases} cases, mean excess over the grid minimum): Rprop {ex_r:.3}%");
     for lr in [1e-3, 1e-2, 1e-1, 1.0, 10.0] {
-        let mut gd = SelectConfig { optimizer: OptimizerKind::GradientDescent, ..SelectConfig::default() };
+        let mut gd = SelectConfig {
+            optimizer: OptimizerKind::GradientDescent,
+            ..SelectConfig::default()
+        };
         gd.gd.learning_rate = lr;
         let (ex_g, c_g) = excess(&gd);
-        let wins = c_r.iter().zip(&c_g).filter(|(r, g)| **r < **g - 1e-12).count();
+        let wins = c_r
+            .iter()
+            .zip(&c_g)
+            .filter(|(r, g)| **r < **g - 1e-12)
+            .count();
         report += &format!("; GD lr={lr}: {ex_g:.3}% (Rprop lower in {wins}/{cases})");
-        assert!(ex_r < ex_g, "Rprop mean excess {ex_r}% vs GD (lr {lr}) {ex_g}%");
+        assert!(
+            ex_r < ex_g,
+            "Rprop mean excess {ex_r}% vs GD (lr {lr}) {ex_g}%"
+        );
     }
     eprintln!("{report}");
 }
@@ -582,4 +603,113 @@ fn rrt_star_respects_joint_ranges_and_rejects_a_bad_goal() {
         .skip(1)
         .all(|n| n.state[0] >= -0.1 && n.state[0] <= 0.3));
     assert!(p.reached_goal);
+}
+
+// ---------------------------------------------------------------------------------------------
+// On the learned forward model
+
+/// A ForwardModel fitted to `n` random transitions of `sys` (states in `[-0.5, 0.5]` rad and
+/// `[-1, 1]` rad/s, actions uniform in `bounds`).
+pub fn fitted_model(
+    sys: &dyn Dynamics,
+    bounds: &[(f64, f64)],
+    n: usize,
+    seed: u64,
+) -> sensorimotor::model::ForwardModel {
+    use sensorimotor::model::{ForwardModel, ForwardModelConfig};
+    let (ns, na) = (sys.state_dim(), sys.action_dim());
+    let nq = ns / 2;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let (mut x, mut y) = (Vec::new(), Vec::new());
+    for _ in 0..n {
+        let s: Vec<f64> = (0..ns)
+            .map(|i| {
+                if i < nq {
+                    rng.gen_range(-0.5..0.5)
+                } else {
+                    rng.gen_range(-1.0..1.0)
+                }
+            })
+            .collect();
+        let a: Vec<f64> = bounds
+            .iter()
+            .map(|&(lo, hi)| rng.gen_range(lo..hi))
+            .collect();
+        let mut ds = vec![0.0; ns];
+        sys.predict_mean(&s, &a, &mut ds);
+        x.push([s, a].concat());
+        y.push(ds);
+    }
+    let inputs = (0..ns + na).map(|i| format!("x{i}")).collect();
+    let outputs = (0..ns).map(|i| format!("d{i}")).collect();
+    ForwardModel::fit(&x, &y, inputs, outputs, ForwardModelConfig::default()).expect("fit")
+}
+
+/// C4 on the learned model: the best of 3 Rprop starts is within 5% of the dense-grid minimum of
+/// the GP-predicted cost (2 joints, ForwardModel fitted to the closed-form nonlinear system).
+#[test]
+fn best_of_starts_within_5pct_of_grid_minimum_on_forward_model() {
+    let bounds = [(-7.0, 7.0), (-3.0, 3.0)];
+    let model = fitted_model(&Nonlinear { n: 2, dt: 0.1 }, &bounds, 120, 21);
+    let cfg = SelectConfig::default();
+    let mut rng = ChaCha8Rng::seed_from_u64(22);
+    let mut worst: f64 = 0.0;
+    for _ in 0..10 {
+        let (s, t) = step_case(&mut rng);
+        let sel = select_action(&model, &s, &t, &bounds, &cfg, &mut rng);
+        let g = grid_min(&model, &s, &t, &bounds, &cfg, 150);
+        let rel = (sel.cost - g) / g;
+        worst = worst.max(rel);
+        assert!(
+            rel <= 0.05,
+            "best of starts {} vs grid minimum {g} ({:.2}%)",
+            sel.cost,
+            100.0 * rel
+        );
+    }
+    eprintln!(
+        "C4 grid check on a ForwardModel: worst excess over the grid minimum = {:.3}%",
+        100.0 * worst
+    );
+}
+
+/// RRT* on a ForwardModel fitted to the 1-joint system: the plan, executed open loop on the true
+/// system, ends near the goal without overshooting it by more than the model's error.
+#[test]
+fn rrt_star_on_forward_model_reaches_goal_on_the_true_system() {
+    let sys = Coupled::new(1);
+    let bounds = [(-7.0, 7.0)];
+    let model = fitted_model(&sys, &bounds, 60, 31);
+    let (start, goal) = (vec![0.0, 0.0], vec![0.4, 0.0]);
+    let cfg = RrtStarConfig::default();
+    let cs = constraints(3.0);
+    let p = plan(
+        &model,
+        &start,
+        &goal,
+        &bounds,
+        &cs,
+        &cfg,
+        &mut ChaCha8Rng::seed_from_u64(32),
+    )
+    .expect("plan");
+    assert!(p.reached_goal, "stats {:?}", p.stats);
+    check_tree(&p, &cfg);
+    let traj = execute(&sys, &start, &p);
+    let over = traj
+        .iter()
+        .map(|s| s[0] - goal[0])
+        .fold(f64::NEG_INFINITY, f64::max);
+    let end = traj.last().expect("trajectory");
+    eprintln!(
+        "rrt* on ForwardModel: {} nodes, {} steps, true end {:?}, max overshoot {over:.4}",
+        p.tree.len(),
+        p.path.len() - 1,
+        end
+    );
+    assert!(over <= 0.01, "overshoot {over}");
+    assert!(
+        (end[0] - goal[0]).abs() <= 0.03 && end[1].abs() <= 0.2,
+        "end {end:?}"
+    );
 }
