@@ -543,8 +543,11 @@ fn rrt_star_rewiring_never_raises_a_cost() {
     let mut prev: Option<Plan> = None;
     let mut rewires = 0;
     for m in 2..=80 {
+        // More neighbours and a full steering budget than the defaults, to exercise rewiring often.
         let cfg = RrtStarConfig {
             max_nodes: m,
+            max_neighbours: 10,
+            rewire_max_iters: 20,
             goal_tolerance_pos: 0.0,
             goal_tolerance_vel: 0.0,
             goal_connect_radius: 0.0,

@@ -105,7 +105,7 @@ pub struct RrtStarConfig {
     /// Multiplier of the k-nearest rule `k(n) = ceil(k_factor e (1 + 1/d) ln n)` (default: 1.0,
     /// [KF2011]).
     pub k_factor: f64,
-    /// Cap on `k(n)` (default: 6).
+    /// Cap on `k(n)` (default: 4; bounds the work per iteration, see the module doc).
     pub max_neighbours: usize,
     /// Largest metric distance between a re-steered arrival and the node it should reach, for
     /// choose-parent and rewiring (default: 0.01).
@@ -113,6 +113,8 @@ pub struct RrtStarConfig {
     /// Random starts of the action selection used for choose-parent, rewiring and the goal
     /// connection (default: 1; the extension itself uses `select.starts`).
     pub rewire_starts: usize,
+    /// Iteration budget per start of those cheaper selections (default: 10).
+    pub rewire_max_iters: usize,
     /// Edge cost per control period (default: 1.0).
     pub time_weight: f64,
     /// Edge cost per unit of mean squared normalised action (default: 0.1).
@@ -138,9 +140,10 @@ impl Default for RrtStarConfig {
             goal_connect_steps: 10,
             goal_connect_velocity_weight: 0.01,
             k_factor: 1.0,
-            max_neighbours: 6,
+            max_neighbours: 4,
             rewire_tolerance: 0.01,
             rewire_starts: 1,
+            rewire_max_iters: 10,
             time_weight: 1.0,
             effort_weight: 0.1,
             select: SelectConfig::default(),
@@ -501,6 +504,7 @@ pub fn plan<D: Dynamics + ?Sized>(
     };
     let mut cheap = cfg.select.clone();
     cheap.starts = cfg.rewire_starts.max(1);
+    cheap.max_iters = cfg.rewire_max_iters.max(1);
     cheap.record_paths = false;
     let mut steer_cfg = cfg.select.clone();
     steer_cfg.record_paths = false;
