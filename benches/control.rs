@@ -145,6 +145,25 @@ fn benches(c: &mut Criterion) {
     g.bench_function("j5_n200", |b| {
         b.iter(|| black_box(select_action(&model, &s, &t, &bounds, &cfg, &mut rng)))
     });
+    let seq = SelectConfig {
+        parallel_starts: false,
+        ..SelectConfig::default()
+    };
+    g.bench_function("j5_n200_sequential", |b| {
+        b.iter(|| black_box(select_action(&model, &s, &t, &bounds, &seq, &mut rng)))
+    });
+    let sel = select_action(&model, &s, &t, &bounds, &seq, &mut rng);
+    let t1 = std::time::Instant::now();
+    let mut m = vec![0.0; 10];
+    let mut jac = vec![0.0; 50];
+    for _ in 0..1000 {
+        model.predict_mean_action_jacobian(black_box(&s), black_box(&sel.action), &mut m, &mut jac);
+    }
+    eprintln!(
+        "one selection uses {} objective evaluations (+1 mean/variance); one GP mean+Jacobian evaluation takes {:?}",
+        sel.iterations,
+        t1.elapsed() / 1000
+    );
     g.bench_function("j5_closed_form", |b| {
         b.iter(|| black_box(select_action(&sys, &s, &t, &bounds, &cfg, &mut rng)))
     });

@@ -372,6 +372,20 @@ fn selection_is_deterministic_for_a_seed() {
         )
     };
     let (a, b) = (run(9), run(9));
+    let seq_cfg = SelectConfig {
+        parallel_starts: false,
+        ..cfg.clone()
+    };
+    let c = select_action(
+        &nl,
+        &s,
+        &t,
+        &[(-7.0, 7.0), (-3.0, 3.0)],
+        &seq_cfg,
+        &mut ChaCha8Rng::seed_from_u64(9),
+    );
+    assert_eq!(a.action, c.action, "parallel and sequential starts differ");
+    assert_eq!(a.cost.to_bits(), c.cost.to_bits());
     assert_eq!(a.action, b.action);
     assert_eq!(a.cost.to_bits(), b.cost.to_bits());
     assert_eq!(a.starts.len(), 3);

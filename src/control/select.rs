@@ -2,6 +2,7 @@
 //! squash of Eq. (7), by Rprop from several random starts ([Paper] Sec. III-B, IV-C).
 
 use rand::Rng;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::cost::{cost, cost_grad_action, state_weights};
@@ -48,6 +49,9 @@ pub struct SelectConfig {
     /// Gradient descent's parameters (its `max_iters` and `record_path` are set from this struct;
     /// default: [`GradientDescentConfig::default`]).
     pub gd: GradientDescentConfig,
+    /// Run the starts on rayon's thread pool (default: true). The result is identical either way
+    /// (each start is independent and the reports keep start order); only wall time differs.
+    pub parallel_starts: bool,
     /// Keep each start's path of `(action, cost)` in the [`Selection`] (Fig. 4; default: false).
     pub record_paths: bool,
 }
@@ -67,6 +71,7 @@ impl Default for SelectConfig {
                 ..RpropConfig::default()
             },
             gd: GradientDescentConfig::default(),
+            parallel_starts: true,
             record_paths: false,
         }
     }
@@ -317,6 +322,55 @@ pub fn try_select_action<D: Dynamics + ?Sized>(
     try_select_action_from(model, s, target, bounds, cfg, &starts)
 }
 
+/// One start: the optimiser from `a0` (its own objective and scratch, so starts can run in
+/// parallel).
+fn run_start<D: Dynamics + ?Sized>(
+    model: &D,
+    s: &[f64],
+    target: &[f64],
+    bounds: &[(f64, f64)],
+    cfg: &SelectConfig,
+    a0: &[f64],
+) -> StartReport {
+    let minimizer: Box<dyn Minimizer> = match cfg.optimizer {
+        OptimizerKind::Rprop => {
+            let mut c = cfg.rprop.clone();
+            c.max_iters = cfg.max_iters;
+            c.record_path = cfg.record_paths;
+            Box::new(Rprop(c))
+        }
+        OptimizerKind::GradientDescent => {
+            let mut c = cfg.gd.clone();
+            c.max_iters = cfg.max_iters;
+            c.record_path = cfg.record_paths;
+            Box::new(GradientDescent(c))
+        }
+    };
+    let mut obj = ActionObjective::new(model, s, target, bounds, cfg.weights(s.len()));
+    let x0: Vec<f64> = a0
+        .iter()
+        .zip(obj.squashes())
+        .map(|(&a, q)| q.inverse(a))
+        .collect();
+    let rep: Report = minimizer.minimize(&mut obj, &x0);
+    let value = if rep.value.is_finite() {
+        rep.value
+    } else {
+        f64::INFINITY
+    };
+    StartReport {
+        initial_action: obj.action_of(&x0),
+        final_action: obj.action_of(&rep.x),
+        cost: value,
+        iters: rep.iters,
+        path: rep
+            .path
+            .iter()
+            .map(|(x, v)| (obj.action_of(x), *v))
+            .collect(),
+    }
+}
+
 /// SteerToState from given initial actions (one start each; e.g. warm starts, or Fig. 4's
 /// initialisations). Actions outside the box are clamped to it.
 pub fn try_select_action_from<D: Dynamics + ?Sized>(
@@ -345,59 +399,26 @@ pub fn try_select_action_from<D: Dynamics + ?Sized>(
             });
         }
     }
-    let minimizer: Box<dyn Minimizer> = match cfg.optimizer {
-        OptimizerKind::Rprop => {
-            let mut c = cfg.rprop.clone();
-            c.max_iters = cfg.max_iters;
-            c.record_path = cfg.record_paths;
-            Box::new(Rprop(c))
-        }
-        OptimizerKind::GradientDescent => {
-            let mut c = cfg.gd.clone();
-            c.max_iters = cfg.max_iters;
-            c.record_path = cfg.record_paths;
-            Box::new(GradientDescent(c))
-        }
+    let run = |a0: &Vec<f64>| run_start(model, s, target, bounds, cfg, a0);
+    let reports: Vec<StartReport> = if cfg.parallel_starts && initial_actions.len() > 1 {
+        initial_actions.par_iter().map(run).collect()
+    } else {
+        initial_actions.iter().map(run).collect()
     };
-    let mut obj = ActionObjective::new(model, s, target, bounds, cfg.weights(s.len()));
-    let mut reports = Vec::with_capacity(initial_actions.len());
     let mut best: Option<(usize, f64)> = None;
     let mut iterations = 0;
-    for (k, a0) in initial_actions.iter().enumerate() {
-        let x0: Vec<f64> = a0
-            .iter()
-            .zip(obj.squashes())
-            .map(|(&a, q)| q.inverse(a))
-            .collect();
-        let rep: Report = minimizer.minimize(&mut obj, &x0);
-        iterations += rep.iters;
-        let final_action = obj.action_of(&rep.x);
-        let value = if rep.value.is_finite() {
-            rep.value
-        } else {
-            f64::INFINITY
-        };
-        if best.is_none_or(|(_, b)| value < b) {
-            best = Some((k, value));
+    for (k, r) in reports.iter().enumerate() {
+        iterations += r.iters;
+        if best.is_none_or(|(_, b)| r.cost < b) {
+            best = Some((k, r.cost));
         }
-        reports.push(StartReport {
-            initial_action: obj.action_of(&x0),
-            final_action,
-            cost: value,
-            iters: rep.iters,
-            path: rep
-                .path
-                .iter()
-                .map(|(x, v)| (obj.action_of(x), *v))
-                .collect(),
-        });
     }
     let k = best.map_or(0, |(k, _)| k);
     let action = reports[k].final_action.clone();
     let ns = model.state_dim();
     let (mut mean, mut var) = (vec![0.0; ns], vec![0.0; ns]);
     model.predict_mean_var(s, &action, &mut mean, &mut var);
-    let c = cost(s, &mean, target, &obj.w);
+    let c = cost(s, &mean, target, &cfg.weights(s.len()));
     let predicted_state = s.iter().zip(&mean).map(|(a, b)| a + b).collect();
     Ok(Selection {
         action,
