@@ -21,6 +21,10 @@ pub struct Squash {
     pub centre: f64,
     /// Half-width of the box, `(hi - lo) / 2` (`gamma_j` of Eq. 7 for symmetric bounds).
     pub half_width: f64,
+    /// Lower bound (the result is clamped to `[lo, hi]` against rounding).
+    pub lo: f64,
+    /// Upper bound.
+    pub hi: f64,
 }
 
 /// Largest `|s|` produced by [`Squash::inverse`]: `tanh(s/2)` is `1 - 4.5e-5` there, so the
@@ -33,6 +37,8 @@ impl Squash {
         Self {
             centre: 0.5 * (lo + hi),
             half_width: 0.5 * (hi - lo),
+            lo,
+            hi,
         }
     }
 
@@ -40,7 +46,8 @@ impl Squash {
     #[inline]
     pub fn apply(&self, s: f64) -> f64 {
         // (1 - e^-s) / (1 + e^-s) == tanh(s / 2), numerically stable for any s.
-        self.centre + self.half_width * (0.5 * s).tanh()
+        // The clamp only removes rounding (c + h * 1.0 can exceed hi by an ulp).
+        (self.centre + self.half_width * (0.5 * s).tanh()).clamp(self.lo, self.hi)
     }
 
     /// `da/ds` at `s` (the last factor of [Paper] Eq. 8).
