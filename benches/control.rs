@@ -5,6 +5,8 @@
 //! figures are those of a GP with N = 200 after relevance pruning.
 //!
 //! Targets: `action_select/j5_n200` < 1 ms; `rrt_star/j5_n200_default` < 0.5 s.
+//! `action_select/j5_n200` runs the default (sequential starts); `..._parallel_starts` the same
+//! with the three starts on rayon.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use rand::{Rng, SeedableRng};
@@ -145,13 +147,14 @@ fn benches(c: &mut Criterion) {
     g.bench_function("j5_n200", |b| {
         b.iter(|| black_box(select_action(&model, &s, &t, &bounds, &cfg, &mut rng)))
     });
-    let seq = SelectConfig {
-        parallel_starts: false,
+    let par = SelectConfig {
+        parallel_starts: true,
         ..SelectConfig::default()
     };
-    g.bench_function("j5_n200_sequential", |b| {
-        b.iter(|| black_box(select_action(&model, &s, &t, &bounds, &seq, &mut rng)))
+    g.bench_function("j5_n200_parallel_starts", |b| {
+        b.iter(|| black_box(select_action(&model, &s, &t, &bounds, &par, &mut rng)))
     });
+    let seq = SelectConfig::default();
     let sel = select_action(&model, &s, &t, &bounds, &seq, &mut rng);
     let t1 = std::time::Instant::now();
     let mut m = vec![0.0; 10];

@@ -414,7 +414,7 @@ fn constraints(limit: f64) -> Vec<Box<dyn Constraint>> {
     ]
 }
 
-fn check_tree(plan: &Plan, cfg: &RrtStarConfig) {
+fn check_tree(plan: &Plan, cfg: &RrtStarConfig, model: Option<&dyn Dynamics>) {
     let tree = &plan.tree;
     assert!(tree[0].parent.is_none());
     for (i, n) in tree.iter().enumerate().skip(1) {
@@ -435,6 +435,20 @@ fn check_tree(plan: &Plan, cfg: &RrtStarConfig) {
         );
         assert!(n.edge_cost >= cfg.time_weight);
         assert!(n.variance <= cfg.max_variance);
+    }
+    // Every node's state is the model's prediction from its parent's state with its action.
+    if let Some(model) = model {
+        let mut m = vec![0.0; tree[0].state.len()];
+        for n in tree.iter().skip(1) {
+            let ps = &tree[n.parent.expect("parent")].state;
+            model.predict_mean(ps, &n.action, &mut m);
+            for i in 0..m.len() {
+                assert!(
+                    (ps[i] + m[i] - n.state[i]).abs() <= 1e-12,
+                    "state is not the prediction from its parent"
+                );
+            }
+        }
     }
     assert_eq!(plan.path[0], 0);
     for w in plan.path.windows(2) {
@@ -488,7 +502,7 @@ fn reach_with_zero_overshoot(n: usize, seed: u64) -> Plan {
         p.stats
     );
     assert!(p.reached_goal, "{n} joints: goal not reached");
-    check_tree(&p, &cfg);
+    check_tree(&p, &cfg, Some(&model));
     for w in p.waypoints() {
         for c in &cs {
             assert!(c.ok(&start, &goal, &w), "waypoint violates {}", c.name());
@@ -578,7 +592,7 @@ fn rrt_star_rewiring_never_raises_a_cost() {
         )
         .expect("plan");
         assert!(!p.reached_goal);
-        check_tree(&p, &cfg);
+        check_tree(&p, &cfg, Some(&model));
         if let Some(q) = &prev {
             for (i, old) in q.tree.iter().enumerate() {
                 assert!(
@@ -720,7 +734,7 @@ fn rrt_star_on_forward_model_reaches_goal_on_the_true_system() {
     )
     .expect("plan");
     assert!(p.reached_goal, "stats {:?}", p.stats);
-    check_tree(&p, &cfg);
+    check_tree(&p, &cfg, Some(&model));
     let traj = execute(&sys, &start, &p);
     let over = traj
         .iter()

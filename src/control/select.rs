@@ -49,8 +49,10 @@ pub struct SelectConfig {
     /// Gradient descent's parameters (its `max_iters` and `record_path` are set from this struct;
     /// default: [`GradientDescentConfig::default`]).
     pub gd: GradientDescentConfig,
-    /// Run the starts on rayon's thread pool (default: true). The result is identical either way
-    /// (each start is independent and the reports keep start order); only wall time differs.
+    /// Run the starts on rayon's thread pool (default: false). The result is identical either way
+    /// (each start is independent and the reports keep start order); only wall time differs: on
+    /// an idle multi-core machine it divides the time by up to `starts`, on an oversubscribed one
+    /// it is slower than sequential (measured on the 2-core dev box under load: 7.4 ms vs 5.1 ms).
     pub parallel_starts: bool,
     /// Keep each start's path of `(action, cost)` in the [`Selection`] (Fig. 4; default: false).
     pub record_paths: bool,
@@ -71,7 +73,7 @@ impl Default for SelectConfig {
                 ..RpropConfig::default()
             },
             gd: GradientDescentConfig::default(),
-            parallel_starts: true,
+            parallel_starts: false,
             record_paths: false,
         }
     }

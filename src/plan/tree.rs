@@ -5,8 +5,8 @@ use serde::{Deserialize, Serialize};
 /// One node of the RRT* tree: a state reached by one control period from its parent.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct TreeNode {
-    /// The state `S = [q, qdot]` (the model's prediction from the parent, see
-    /// [`super::RrtStarConfig::rewire_tolerance`] for rewired nodes).
+    /// The state `S = [q, qdot]`: exactly the model's mean prediction from the parent's state
+    /// with `action` (the root: the start state).
     pub state: Vec<f64>,
     /// Parent node id (`None` for the root).
     pub parent: Option<usize>,
@@ -37,6 +37,8 @@ pub struct PlanStats {
     pub parent_changes: usize,
     /// Rewires of existing nodes.
     pub rewires: usize,
+    /// Rewires undone because the re-predicted subtree became inadmissible.
+    pub rejected_rewires: usize,
     /// Successful goal connections (0 or 1).
     pub connections: usize,
     /// Goal connections tried and given up.
