@@ -193,11 +193,12 @@ fn benches(c: &mut Criterion) {
         )
         .expect("plan");
         eprintln!(
-            "rrt_star/{name}: reached {}, {} nodes, path {} steps, {} steers",
+            "rrt_star/{name}: reached {}, {} nodes, path {} steps, {} steers, {} model evaluations",
             p.reached_goal,
             p.tree.len(),
             p.path.len() - 1,
-            p.stats.steers
+            p.stats.steers,
+            p.stats.model_evals
         );
     }
     let mut g = c.benchmark_group("rrt_star");

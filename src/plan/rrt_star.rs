@@ -307,6 +307,7 @@ impl<D: Dynamics + ?Sized> Planner<'_, D> {
             cfg,
             rng,
         )?;
+        self.stats.model_evals += sel.iterations + 1;
         let variance = sel.predicted_var.iter().cloned().fold(0.0, f64::max);
         if !(variance <= self.cfg.max_variance)
             || sel.predicted_state.iter().any(|v| !v.is_finite())
@@ -401,6 +402,7 @@ impl<D: Dynamics + ?Sized> Planner<'_, D> {
             for &c in &self.tree[id].children {
                 self.model
                     .predict_mean_var(&st, &self.tree[c].action, &mut mean, &mut var);
+                self.stats.model_evals += 1;
                 let x: Vec<f64> = st.iter().zip(&mean).map(|(a, b)| a + b).collect();
                 let v = var.iter().cloned().fold(0.0, f64::max);
                 if !(v <= self.cfg.max_variance)
@@ -452,6 +454,7 @@ impl<D: Dynamics + ?Sized> Planner<'_, D> {
         for _ in 0..self.cfg.goal_connect_steps.min(room) {
             self.stats.steers += 1;
             let sel = try_select_action(self.model, &state, self.goal, self.bounds, cfg, rng)?;
+            self.stats.model_evals += sel.iterations + 1;
             let variance = sel.predicted_var.iter().cloned().fold(0.0, f64::max);
             if !(variance <= self.cfg.max_variance)
                 || sel.predicted_state.iter().any(|v| !v.is_finite())

@@ -45,6 +45,9 @@ pub struct PlanStats {
     pub failed_connections: usize,
     /// Calls of action selection (steering).
     pub steers: usize,
+    /// Model evaluations (objective evaluations of the steering plus one mean/variance
+    /// prediction per steer and per re-predicted node): the load-independent measure of the work.
+    pub model_evals: usize,
 }
 
 /// The result of [`super::plan`]: the best path and the whole tree (for [Paper] Fig. 8).
