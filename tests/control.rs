@@ -473,8 +473,8 @@ fn reach_with_zero_overshoot(n: usize, seed: u64) -> Plan {
     let model = Coupled::new(n);
     let start = vec![0.0; 2 * n];
     let mut goal = vec![0.0; 2 * n];
-    for j in 0..n {
-        goal[j] = if j % 2 == 0 { 0.5 } else { -0.4 };
+    for (j, g) in goal.iter_mut().take(n).enumerate() {
+        *g = if j % 2 == 0 { 0.5 } else { -0.4 };
     }
     let bounds: Vec<(f64, f64)> = (0..n)
         .map(|j| if j < 2 { (-7.0, 7.0) } else { (-3.0, 3.0) })

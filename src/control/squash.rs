@@ -110,12 +110,12 @@ mod tests {
 
     #[test]
     fn symmetric_bounds_are_eq7() {
-        let gamma = 7.0;
+        let gamma: f64 = 7.0;
         let sq = Squash::new(-gamma, gamma);
-        for &s in &[-3.0, -0.5, 0.0, 0.2, 4.0] {
-            let eq7 = gamma * (1.0 - (-s as f64).exp()) / (1.0 + (-s as f64).exp());
+        for &s in &[-3.0f64, -0.5, 0.0, 0.2, 4.0] {
+            let eq7 = gamma * (1.0 - (-s).exp()) / (1.0 + (-s).exp());
             assert!((sq.apply(s) - eq7).abs() < 1e-12);
-            let d8 = 2.0 * gamma * (-s as f64).exp() / (1.0 + (-s as f64).exp()).powi(2);
+            let d8 = 2.0 * gamma * (-s).exp() / (1.0 + (-s).exp()).powi(2);
             assert!((sq.derivative(s) - d8).abs() < 1e-12);
         }
     }

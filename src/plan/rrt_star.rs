@@ -189,7 +189,7 @@ impl RrtStarConfig {
             ("time_weight", self.time_weight),
             ("effort_weight", self.effort_weight),
         ] {
-            if !(v >= 0.0) || v.is_nan() {
+            if v.is_nan() || v < 0.0 {
                 return bad(key, format!("{v} must be >= 0"));
             }
         }
@@ -309,7 +309,7 @@ impl<D: Dynamics + ?Sized> Planner<'_, D> {
         )?;
         self.stats.model_evals += sel.iterations + 1;
         let variance = sel.predicted_var.iter().cloned().fold(0.0, f64::max);
-        if !(variance <= self.cfg.max_variance)
+        if (variance.is_nan() || variance > self.cfg.max_variance)
             || sel.predicted_state.iter().any(|v| !v.is_finite())
         {
             self.stats.rejected_variance += 1;
@@ -405,7 +405,7 @@ impl<D: Dynamics + ?Sized> Planner<'_, D> {
                 self.stats.model_evals += 1;
                 let x: Vec<f64> = st.iter().zip(&mean).map(|(a, b)| a + b).collect();
                 let v = var.iter().cloned().fold(0.0, f64::max);
-                if !(v <= self.cfg.max_variance)
+                if (v.is_nan() || v > self.cfg.max_variance)
                     || x.iter().any(|z| !z.is_finite())
                     || first_violated(self.constraints, self.start, self.goal, &x).is_some()
                 {
@@ -456,7 +456,7 @@ impl<D: Dynamics + ?Sized> Planner<'_, D> {
             let sel = try_select_action(self.model, &state, self.goal, self.bounds, cfg, rng)?;
             self.stats.model_evals += sel.iterations + 1;
             let variance = sel.predicted_var.iter().cloned().fold(0.0, f64::max);
-            if !(variance <= self.cfg.max_variance)
+            if (variance.is_nan() || variance > self.cfg.max_variance)
                 || sel.predicted_state.iter().any(|v| !v.is_finite())
                 || first_violated(
                     self.constraints,
