@@ -57,6 +57,22 @@
 //! With the defaults the path cost is the number of control periods plus a tie-breaking effort
 //! term (a minimum-time plan that prefers gentler torques).
 
+//!
+//! # Notes and deviations
+//! - **Deviation from [Paper]:** the paper does not say how the tree reaches the goal exactly;
+//!   the greedy goal connection (step 6) is ours. Without it, hitting a 10-D goal box of
+//!   0.01 rad x 0.05 rad/s with one-period edges from random growth took the whole 200-node budget
+//!   and failed on 5 joints (tests/control.rs, before the connection was added).
+//! - Like the paper (Sec. III-C, "when the goal state can be reached ... the optimal path ... is
+//!   computed"), the search stops at the first goal connection; the tree is not refined further.
+//! - In a dynamics tree with one-period edges, choose-parent and rewiring rarely succeed once the
+//!   state has more dimensions than the action: from another node, one action (n-D) reaches a 2n-D
+//!   state only by coincidence. Measured (tests/control.rs): a few parent changes and rewires in
+//!   1-joint trees, almost none on 5 joints. They are kept (RRT* by the book, and cheap thanks to
+//!   the pruning above), but most of the path quality comes from the sampler and the connection.
+//! - Everything is sequential and uses only `rng`, so a seed gives the same tree bit for bit
+//!   (`rrt_star_is_deterministic_for_a_seed`).
+
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
@@ -681,4 +697,100 @@ pub fn plan<D: Dynamics + ?Sized>(
         reached_goal,
         stats: p.stats,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn neighbours_rule_is_k_nearest_capped() {
+        let cfg = RrtStarConfig {
+            max_neighbours: 100,
+            ..Default::default()
+        };
+        // k(n) = ceil(e (1 + 1/d) ln n): d = 10, n = 100 -> ceil(2.990 * 4.605) = 14.
+        assert_eq!(cfg.neighbours(100, 10), 14);
+        assert!(cfg.neighbours(1000, 10) > cfg.neighbours(100, 10));
+        assert_eq!(RrtStarConfig::default().neighbours(1000, 10), 4);
+    }
+
+    #[test]
+    fn validate_names_the_key() {
+        assert!(RrtStarConfig::default().validate().is_ok());
+        for (cfg, key) in [
+            (
+                RrtStarConfig {
+                    goal_bias: 1.5,
+                    ..Default::default()
+                },
+                "goal_bias",
+            ),
+            (
+                RrtStarConfig {
+                    goal_density: 0.5,
+                    ..Default::default()
+                },
+                "goal_density",
+            ),
+            (
+                RrtStarConfig {
+                    max_variance: f64::NAN,
+                    ..Default::default()
+                },
+                "max_variance",
+            ),
+            (
+                RrtStarConfig {
+                    time_weight: 0.0,
+                    ..Default::default()
+                },
+                "time_weight",
+            ),
+            (
+                RrtStarConfig {
+                    max_nodes: 0,
+                    ..Default::default()
+                },
+                "max_nodes",
+            ),
+        ] {
+            let e = cfg.validate().expect_err(key).to_string();
+            assert!(e.contains(key), "{e}");
+        }
+    }
+
+    #[test]
+    fn configs_roundtrip_through_toml_and_reject_unknown_keys() {
+        let cfg = RrtStarConfig::default();
+        let text = toml::to_string(&cfg).expect("serialise");
+        let back: RrtStarConfig = toml::from_str(&text).expect("deserialise");
+        assert_eq!(back.max_nodes, cfg.max_nodes);
+        assert_eq!(back.select.starts, 3);
+        let partial: RrtStarConfig =
+            toml::from_str("max_nodes = 50\n[select]\nstarts = 5\n").expect("partial");
+        assert_eq!(
+            (
+                partial.max_nodes,
+                partial.select.starts,
+                partial.select.max_iters
+            ),
+            (50, 5, 20)
+        );
+        assert!(toml::from_str::<RrtStarConfig>("max_node = 50\n").is_err());
+        let sel: SelectConfig =
+            toml::from_str("optimizer = \"gradient_descent\"\n").expect("select");
+        assert_eq!(
+            sel.optimizer,
+            crate::control::OptimizerKind::GradientDescent
+        );
+    }
+
+    #[test]
+    fn metric_and_goal_test() {
+        let m = Metric { w: vec![1.0, 0.1] };
+        assert!((m.dist(&[0.0, 0.0], &[0.3, 1.0]) - (0.09f64 + 0.1).sqrt()).abs() < 1e-12);
+        assert!(in_goal(&[0.505, 0.04], &[0.5, 0.0], 0.01, 0.05));
+        assert!(!in_goal(&[0.505, 0.06], &[0.5, 0.0], 0.01, 0.05));
+    }
 }
