@@ -28,7 +28,7 @@ pub struct GpFitConfig {
     pub start_noise_frac: f64,
     /// The optimiser of `-log p(y | X)` in log-hyperparameters (default: iRprop+ with 100
     /// iterations, `step_init` 0.5 log-units, `tol_grad` 1e-4 nats per log-unit, `tol_value`
-    /// 1e-3 nats; the other step parameters as [`RpropConfig::default`]).
+    /// 0.01 nats over 5 iterations; the other step parameters as [`RpropConfig::default`]).
     pub rprop: RpropConfig,
 }
 
@@ -39,7 +39,9 @@ impl Default for GpFitConfig {
             start_noise_frac: 0.01,
             rprop: RpropConfig {
                 max_iters: 100,
+                step_init: 0.5,
                 tol_grad: 1e-4,
+                tol_value: 1e-2,
                 ..Default::default()
             },
         }

@@ -11,20 +11,26 @@
 //! directly comparable with any other GP library on the same data.
 
 use super::linalg::{
-    cholesky_in_place, inverse_from_cholesky, solve_lower_in_place, solve_upper_t_in_place,
+    axpy, cholesky_in_place, dot, inverse_from_cholesky, solve_lower_in_place,
+    solve_upper_t_in_place,
 };
 use crate::optim::Objective;
 
 const LN_2PI: f64 = 1.837_877_066_409_345_5;
 
 /// Reusable buffers for repeated evaluations on one training set: the pairwise squared
-/// differences are computed once.
+/// differences are computed once, stored by input dimension so that the kernel and gradient loops
+/// run over long contiguous vectors.
 #[derive(Debug, Clone)]
 pub struct LmlWorkspace {
     n: usize,
     d: usize,
-    /// `(x_aj - x_bj)^2` for every pair `a > b`, `d` entries per pair.
+    pairs: usize,
+    /// `(x_aj - x_bj)^2` for every pair `a > b` (pair index `p = a (a - 1) / 2 + b`), stored as
+    /// `sqd[j * pairs + p]`.
     sqd: Vec<f64>,
+    /// Per pair: first `r = sum_j lambda_j sqd_j`, then `w = (alpha_a alpha_b - Kinv_ab) Kf_ab`.
+    buf: Vec<f64>,
     kf: Vec<f64>,
     l: Vec<f64>,
     u: Vec<f64>,
@@ -36,19 +42,23 @@ impl LmlWorkspace {
     /// Workspace for the rows of `x` (row-major `n x d`).
     pub fn new(x: &[f64], n: usize, d: usize) -> Self {
         let pairs = n * n.saturating_sub(1) / 2;
-        let mut sqd = Vec::with_capacity(pairs * d);
+        let mut sqd = vec![0.0; pairs * d];
+        let mut p = 0;
         for a in 0..n {
             for b in 0..a {
                 for j in 0..d {
                     let t = x[a * d + j] - x[b * d + j];
-                    sqd.push(t * t);
+                    sqd[j * pairs + p] = t * t;
                 }
+                p += 1;
             }
         }
         LmlWorkspace {
             n,
             d,
+            pairs,
             sqd,
+            buf: vec![0.0; pairs],
             kf: vec![0.0; pairs],
             l: vec![0.0; n * n],
             u: vec![0.0; n * n],
@@ -61,21 +71,26 @@ impl LmlWorkspace {
     /// and, if `grad` is given, its gradient with respect to `theta`. Returns `-inf` if `K` is not
     /// numerically positive definite.
     pub fn lml(&mut self, y: &[f64], theta: &[f64], grad: Option<&mut [f64]>) -> f64 {
-        let (n, d) = (self.n, self.d);
+        let (n, d, pairs) = (self.n, self.d, self.pairs);
         debug_assert_eq!(theta.len(), d + 2);
         let sf = theta[0].exp();
         let sn2 = (2.0 * theta[1]).exp();
-        let lam: Vec<f64> = theta[2..].iter().map(|t| t.exp()).collect();
+        // Kf_p = sf exp(-r_p / 2), r = sum_j lambda_j sqd_j
+        self.buf.fill(0.0);
+        for j in 0..d {
+            axpy(
+                theta[2 + j].exp(),
+                &self.sqd[j * pairs..(j + 1) * pairs],
+                &mut self.buf,
+            );
+        }
+        for (k, r) in self.kf.iter_mut().zip(&self.buf) {
+            *k = sf * (-0.5 * r).exp();
+        }
         // K = Kf + sn^2 I, lower triangle, row-major
-        let mut p = 0;
         for a in 0..n {
-            for b in 0..a {
-                let r = super::linalg::dot(&self.sqd[p * d..(p + 1) * d], &lam);
-                let k = sf * (-0.5 * r).exp();
-                self.kf[p] = k;
-                self.l[a * n + b] = k;
-                p += 1;
-            }
+            let p0 = a * a.saturating_sub(1) / 2;
+            self.l[a * n..a * n + a].copy_from_slice(&self.kf[p0..p0 + a]);
             self.l[a * n + a] = sf + sn2;
         }
         // [RW2006] Alg. 2.1 line 2: L = chol(K)
@@ -90,35 +105,34 @@ impl LmlWorkspace {
         for i in 0..n {
             logdet_half += self.l[i * n + i].ln();
         }
-        let lml = -0.5 * super::linalg::dot(y, &self.alpha) - logdet_half - 0.5 * n as f64 * LN_2PI;
+        // line 7
+        let lml = -0.5 * dot(y, &self.alpha) - logdet_half - 0.5 * n as f64 * LN_2PI;
         if !lml.is_finite() {
             return f64::NEG_INFINITY;
         }
         if let Some(g) = grad {
+            // [RW2006] Eq. 5.9 with W = alpha alpha^T - K^-1
             inverse_from_cholesky(&self.l, n, &mut self.u, &mut self.kinv);
             let al = &self.alpha;
             let mut tr_w = 0.0;
             for i in 0..n {
                 tr_w += al[i] * al[i] - self.kinv[i * n + i];
             }
-            let mut g_sf_off = 0.0;
-            let mut g_lam = vec![0.0; d];
-            let mut p = 0;
             for a in 0..n {
+                let p0 = a * a.saturating_sub(1) / 2;
+                let (w, kf) = (&mut self.buf[p0..p0 + a], &self.kf[p0..p0 + a]);
+                let kinv_row = &self.kinv[a * n..a * n + a];
                 for b in 0..a {
-                    let w = (al[a] * al[b] - self.kinv[a * n + b]) * self.kf[p];
-                    g_sf_off += w;
-                    let s = &self.sqd[p * d..(p + 1) * d];
-                    for j in 0..d {
-                        g_lam[j] += w * s[j];
-                    }
-                    p += 1;
+                    w[b] = (al[a] * al[b] - kinv_row[b]) * kf[b];
                 }
             }
+            let g_sf_off: f64 = self.buf.iter().sum();
             g[0] = 0.5 * tr_w * sf + g_sf_off;
             g[1] = sn2 * tr_w;
             for j in 0..d {
-                g[2 + j] = -0.5 * lam[j] * g_lam[j];
+                g[2 + j] = -0.5
+                    * theta[2 + j].exp()
+                    * dot(&self.buf, &self.sqd[j * pairs..(j + 1) * pairs]);
             }
         }
         lml

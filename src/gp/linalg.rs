@@ -7,13 +7,23 @@
 /// is zeroed. Returns `false` (leaving `a` partly overwritten) if `a` is not positive definite.
 pub fn cholesky_in_place(a: &mut [f64], n: usize) -> bool {
     debug_assert_eq!(a.len(), n * n);
+    #[cfg(target_arch = "x86_64")]
+    {
+        if simd::available() {
+            // SAFETY: `simd::available()` checked that the CPU supports AVX2 and FMA.
+            return unsafe { simd::cholesky_avx2(a, n) };
+        }
+    }
+    cholesky_body(a, n, dot_portable)
+}
+
+#[inline(always)]
+fn cholesky_body(a: &mut [f64], n: usize, dot: impl Fn(&[f64], &[f64]) -> f64) -> bool {
     for i in 0..n {
         for j in 0..=i {
             let (ri, rj) = (i * n, j * n);
-            let mut s = a[ri + j];
             // dot of the first j entries of rows i and j
-            let (row_i, row_j) = (&a[ri..ri + j], &a[rj..rj + j]);
-            s -= dot(row_i, row_j);
+            let s = a[ri + j] - dot(&a[ri..ri + j], &a[rj..rj + j]);
             if i == j {
                 if !(s > 0.0) || !s.is_finite() {
                     return false;
@@ -30,11 +40,32 @@ pub fn cholesky_in_place(a: &mut [f64], n: usize) -> bool {
     true
 }
 
-/// Dot product, written so the compiler vectorises it (four independent accumulators).
+/// Dot product. Uses AVX2+FMA when the CPU has them (detected at run time, so the same binary
+/// runs everywhere; results are bit-identical run to run on one machine), else a portable loop
+/// with four accumulators.
 #[inline]
 pub fn dot(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().min(b.len());
-    let (a, b) = (&a[..n], &b[..n]);
+    #[cfg(target_arch = "x86_64")]
+    {
+        if simd::available() {
+            // SAFETY: `simd::available()` checked that the CPU supports AVX2 and FMA.
+            return unsafe { simd::dot_avx2(&a[..n], &b[..n]) };
+        }
+    }
+    dot_portable(&a[..n], &b[..n])
+}
+
+/// `y += alpha * x`.
+#[inline]
+pub fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
+    for (yi, xi) in y.iter_mut().zip(x) {
+        *yi += alpha * xi;
+    }
+}
+
+#[inline]
+fn dot_portable(a: &[f64], b: &[f64]) -> f64 {
     let ca = a.chunks_exact(4);
     let cb = b.chunks_exact(4);
     let (ra, rb) = (ca.remainder(), cb.remainder());
@@ -50,6 +81,87 @@ pub fn dot(a: &[f64], b: &[f64]) -> f64 {
         s += x * y;
     }
     s
+}
+
+#[cfg(target_arch = "x86_64")]
+mod simd {
+    use std::arch::x86_64::*;
+    use std::sync::atomic::{AtomicU8, Ordering};
+
+    static STATE: AtomicU8 = AtomicU8::new(0); // 0 unknown, 1 no, 2 yes
+
+    /// True if the CPU has AVX2 and FMA (checked once).
+    #[inline]
+    pub fn available() -> bool {
+        match STATE.load(Ordering::Relaxed) {
+            2 => true,
+            1 => false,
+            _ => {
+                let yes = is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma");
+                STATE.store(if yes { 2 } else { 1 }, Ordering::Relaxed);
+                yes
+            }
+        }
+    }
+
+    /// [`super::cholesky_in_place`] compiled for AVX2+FMA.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2 and FMA.
+    #[target_feature(enable = "avx2,fma")]
+    pub unsafe fn cholesky_avx2(a: &mut [f64], n: usize) -> bool {
+        // SAFETY: this function's features are those `dot_avx2` needs.
+        super::cholesky_body(a, n, |x, y| unsafe { dot_avx2(x, y) })
+    }
+
+    /// [`super::inverse_from_cholesky`] compiled for AVX2+FMA.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2 and FMA.
+    #[target_feature(enable = "avx2,fma")]
+    pub unsafe fn inverse_avx2(l: &[f64], n: usize, u: &mut [f64], out: &mut [f64]) {
+        // SAFETY: this function's features are those `dot_avx2` needs.
+        super::inverse_body(l, n, u, out, |x, y| unsafe { dot_avx2(x, y) })
+    }
+
+    /// Dot product with two 4-wide FMA accumulators. `a.len() == b.len()`.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2 and FMA.
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    pub unsafe fn dot_avx2(a: &[f64], b: &[f64]) -> f64 {
+        let n = a.len();
+        let (pa, pb) = (a.as_ptr(), b.as_ptr());
+        let mut acc0 = _mm256_setzero_pd();
+        let mut acc1 = _mm256_setzero_pd();
+        let mut k = 0;
+        // SAFETY (all loads): k + 8 <= n, resp. k + 4 <= n, so every lane is inside both slices.
+        while k + 8 <= n {
+            acc0 = _mm256_fmadd_pd(_mm256_loadu_pd(pa.add(k)), _mm256_loadu_pd(pb.add(k)), acc0);
+            acc1 = _mm256_fmadd_pd(
+                _mm256_loadu_pd(pa.add(k + 4)),
+                _mm256_loadu_pd(pb.add(k + 4)),
+                acc1,
+            );
+            k += 8;
+        }
+        if k + 4 <= n {
+            acc0 = _mm256_fmadd_pd(_mm256_loadu_pd(pa.add(k)), _mm256_loadu_pd(pb.add(k)), acc0);
+            k += 4;
+        }
+        let acc = _mm256_add_pd(acc0, acc1);
+        let hi = _mm256_extractf128_pd(acc, 1);
+        let lo = _mm256_castpd256_pd128(acc);
+        let s2 = _mm_add_pd(lo, hi);
+        let s1 = _mm_add_sd(s2, _mm_unpackhi_pd(s2, s2));
+        let mut s = _mm_cvtsd_f64(s1);
+        while k < n {
+            s = a[k].mul_add(b[k], s);
+            k += 1;
+        }
+        s
+    }
 }
 
 /// Solves `L z = b` in place (forward substitution).
@@ -77,6 +189,24 @@ pub fn solve_upper_t_in_place(l: &[f64], n: usize, b: &mut [f64]) {
 /// `u` is scratch of `n * n`: it receives `U = L^-T` row by row (row `c` of `U` is column `c` of
 /// `L^-1`). Cost `n^3 / 3`.
 pub fn inverse_from_cholesky(l: &[f64], n: usize, u: &mut [f64], out: &mut [f64]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if simd::available() {
+            // SAFETY: `simd::available()` checked that the CPU supports AVX2 and FMA.
+            return unsafe { simd::inverse_avx2(l, n, u, out) };
+        }
+    }
+    inverse_body(l, n, u, out, dot_portable)
+}
+
+#[inline(always)]
+fn inverse_body(
+    l: &[f64],
+    n: usize,
+    u: &mut [f64],
+    out: &mut [f64],
+    dot: impl Fn(&[f64], &[f64]) -> f64,
+) {
     // Column c of L^-1: z_k = (delta_kc - sum_{m=c}^{k-1} L_km z_m) / L_kk, k >= c.
     for c in 0..n {
         let z = &mut u[c * n..(c + 1) * n];

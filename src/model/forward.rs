@@ -42,7 +42,8 @@ pub struct ForwardModelConfig {
     /// Rprop iterations of each warm-started refit after an update (default: 20).
     pub refit_iters: usize,
     /// The hyperparameter optimiser (its `max_iters` is replaced by `fit_iters`/`refit_iters`;
-    /// default: iRprop+ with `step_init` 0.5 log-units, `tol_grad` 1e-4, `tol_value` 1e-3 nats).
+    /// default: iRprop+ with `step_init` 0.5 log-units, `tol_grad` 1e-4, `tol_value` 0.01 nats
+    /// over 5 iterations).
     pub rprop: RpropConfig,
     /// Hyperparameter bounds relative to the data's scales (default: [`HyperBounds::default`]).
     pub bounds: HyperBounds,
@@ -825,5 +826,78 @@ mod tests {
             "the oldest sample went first"
         );
         assert_eq!(m.total_evicted(), 1);
+    }
+}
+
+#[cfg(test)]
+mod timing {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// Wall time of a 10-output fit at N = 100 on arm-like data (`cargo test --release -- --ignored
+    /// fit_timing --nocapture`); the criterion bench `gp_fit/n100_d15_out10` is the real figure.
+    #[test]
+    #[ignore]
+    fn fit_timing_n100() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(42);
+        let dt = 0.05;
+        let (mut x, mut ys) = (Vec::new(), Vec::new());
+        for _ in 0..100 {
+            let q: Vec<f64> = (0..5).map(|_| rng.gen_range(-1.5..1.5)).collect();
+            let qd: Vec<f64> = (0..5).map(|_| rng.gen_range(-3.0..3.0)).collect();
+            let tau: Vec<f64> = (0..5).map(|_| rng.gen_range(-5.0..5.0)).collect();
+            let qdd: Vec<f64> = (0..5)
+                .map(|j| (tau[j] - 0.3 * qd[j] - [0.0, 2.0, 0.0, 0.5, 0.0][j] * q[j].sin()) / 0.5)
+                .collect();
+            let mut o: Vec<f64> = (0..5)
+                .map(|j| qd[j] * dt + 0.5 * qdd[j] * dt * dt)
+                .collect();
+            o.extend((0..5).map(|j| qdd[j] * dt));
+            ys.push(o);
+            x.push([q, qd, tau].concat());
+        }
+        let ni: Vec<String> = (0..15).map(|i| format!("x{i}")).collect();
+        let no: Vec<String> = (0..10).map(|i| format!("y{i}")).collect();
+        for _ in 0..3 {
+            let t = std::time::Instant::now();
+            let m = ForwardModel::fit(&x, &ys, ni.clone(), no.clone(), Default::default()).unwrap();
+            let lml: f64 = (0..10).map(|i| m.gp(i).log_marginal_likelihood()).sum();
+            println!("fit {:?} sum lml {lml:.3}", t.elapsed());
+        }
+    }
+}
+#[cfg(test)]
+mod tail_tmp {
+    use crate::gp::*;
+    use rand::{Rng, SeedableRng};
+    #[test]
+    #[ignore]
+    fn tail() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(42);
+        let dt = 0.05;
+        let (mut x, mut ys) = (Vec::new(), Vec::new());
+        for _ in 0..100 {
+            let q: Vec<f64> = (0..5).map(|_| rng.gen_range(-1.5..1.5)).collect();
+            let qd: Vec<f64> = (0..5).map(|_| rng.gen_range(-3.0..3.0)).collect();
+            let tau: Vec<f64> = (0..5).map(|_| rng.gen_range(-5.0..5.0)).collect();
+            let qdd: Vec<f64> = (0..5)
+                .map(|j| (tau[j] - 0.3 * qd[j] - [0.0, 2.0, 0.0, 0.5, 0.0][j] * q[j].sin()) / 0.5)
+                .collect();
+            let mut o: Vec<f64> = (0..5)
+                .map(|j| qd[j] * dt + 0.5 * qdd[j] * dt * dt)
+                .collect();
+            o.extend((0..5).map(|j| qdd[j] * dt));
+            ys.push(o);
+            x.push([q, qd, tau].concat());
+        }
+        for o in [0usize, 1, 6] {
+            let y: Vec<f64> = ys.iter().map(|r| r[o]).collect();
+            let mut cfg = GpFitConfig::default();
+            cfg.rprop.record_path = true;
+            cfg.rprop.max_iters = 100;
+            cfg.rprop.tol_value = 1e-2;
+            let (_gp, rep) = ExactGp::fit(&x, &y, &cfg).unwrap();
+            println!("out {o}: iters {} best {:.3}", rep.iters, -rep.value);
+        }
     }
 }

@@ -18,8 +18,8 @@ pub struct GradientDescentConfig {
     pub learning_rate: f64,
     /// Stop when every gradient component is at most this in magnitude (default: 1e-8).
     pub tol_grad: f64,
-    /// Stop when the value changed by at most this between two consecutive finite evaluations;
-    /// 0 disables the test (default: 0).
+    /// Stop when the best value improved by at most this over the last
+    /// [`super::VALUE_WINDOW`] iterations; 0 disables the test (default: 0).
     pub tol_value: f64,
     /// Record every evaluated point and its value in [`Report::path`] (default: false).
     pub record_path: bool,

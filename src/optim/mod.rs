@@ -12,8 +12,10 @@
 //!   `max_iters` bounds the number of calls, and `Report::evals == Report::iters`;
 //! - the **best** finite point seen is returned (not the last iterate);
 //! - the run stops early with [`Termination::Converged`] when the largest gradient component is at
-//!   most `tol_grad` (at an evaluated point), or when the value changed by at most `tol_value`
-//!   between two consecutive finite evaluations (`tol_value = 0` disables that test).
+//!   most `tol_grad` (at an evaluated point), or when the best value improved by at most
+//!   `tol_value` over the last [`VALUE_WINDOW`] iterations (`tol_value = 0` disables that test).
+//!   A window, not the change between two iterates: sign-based steps make the value
+//!   non-monotone, and a single small change is often a step back and forth, not convergence.
 //!
 //! ```
 //! use sensorimotor::optim::{Minimizer, Objective, Rprop, RpropConfig};
@@ -105,6 +107,9 @@ pub(crate) trait StepRule {
     fn reject(&mut self, x: &mut [f64], x_last: &[f64], g_last: &[f64]);
 }
 
+/// Iterations over which the best value must improve by more than `tol_value` to go on.
+pub const VALUE_WINDOW: usize = 5;
+
 /// Loop settings common to every optimiser.
 pub(crate) struct LoopSettings {
     pub max_iters: usize,
@@ -128,7 +133,7 @@ pub(crate) fn drive(
     let mut best_f = f64::NAN;
     let mut x_last = x0.to_vec();
     let mut g_last = vec![0.0; n];
-    let mut f_last = f64::NAN;
+    let mut best_hist: Vec<f64> = Vec::new(); // best value after each iteration
     let mut path = Vec::new();
     let mut iters = 0;
     let mut termination = Termination::MaxIters;
@@ -145,6 +150,7 @@ pub(crate) fn drive(
                 termination = Termination::InfeasibleStart;
                 break;
             }
+            best_hist.push(best_f);
             rule.reject(&mut x, &x_last, &g_last);
             continue;
         }
@@ -153,16 +159,19 @@ pub(crate) fn drive(
             best_f = v;
             best_x.copy_from_slice(&x);
         }
+        best_hist.push(best_f);
         let gmax = g.iter().fold(0.0f64, |m, gi| m.max(gi.abs()));
-        let value_stalled =
-            s.tol_value > 0.0 && f_last.is_finite() && (v - f_last).abs() <= s.tol_value;
+        let t = best_hist.len();
+        let value_stalled = s.tol_value > 0.0
+            && t > VALUE_WINDOW
+            && best_hist[t - 1 - VALUE_WINDOW].is_finite()
+            && best_hist[t - 1 - VALUE_WINDOW] - best_f <= s.tol_value;
         if gmax <= s.tol_grad || value_stalled {
             termination = Termination::Converged;
             break;
         }
         x_last.copy_from_slice(&x);
         g_last.copy_from_slice(&g);
-        f_last = v;
         rule.accept(&mut x, v, &g);
     }
     Report {
