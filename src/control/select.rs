@@ -42,9 +42,11 @@ pub struct SelectConfig {
     pub optimizer: OptimizerKind,
     /// Rprop's step parameters (its `max_iters` and `record_path` are set from this struct).
     /// Default: [`RpropConfig::default`] with `step_init` 1.0 (in units of `s`; the squash's
-    /// useful range is about `|s| < 6`), `tol_grad` 1e-6 and `tol_value` 1e-6 (cost units, rad^2;
-    /// far below the 5% of C4): ours, they halve the iterations used (about 34 instead of 60 per
-    /// selection on the tests' 2-joint cases) without changing the minima found.
+    /// useful range is about `|s| < 6`), `tol_grad` 1e-6 and `tol_value` 1e-6 (cost units, rad^2,
+    /// over the optimiser's value window; i.e. about 1 mrad of position error, far below the 5% of
+    /// C4 and the loop's tolerances): ours. On the tests' 2-joint cases they cut the iterations
+    /// from 60 to about 47 per selection without changing the minima found. (The tolerance is
+    /// absolute: do not raise it much, the cost tends to 0 while holding a target.)
     pub rprop: RpropConfig,
     /// Gradient descent's parameters (its `max_iters` and `record_path` are set from this struct;
     /// default: [`GradientDescentConfig::default`]).
