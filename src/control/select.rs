@@ -288,6 +288,35 @@ pub fn action_cost<D: Dynamics + ?Sized>(
 /// action, clamped to `|s| <= S_MAX`), so they cover the box, not a bell around its centre.
 /// Deterministic for a given `rng` state.
 ///
+/// ```
+/// use rand::SeedableRng;
+/// use sensorimotor::control::{select_action, SelectConfig};
+/// use sensorimotor::dynamics::Dynamics;
+/// // One joint, a unit mass over a 0.1 s period: dq = 0.1 (v + 0.1 a), dv = 0.1 a.
+/// struct Mass;
+/// impl Dynamics for Mass {
+///     fn state_dim(&self) -> usize { 2 }
+///     fn action_dim(&self) -> usize { 1 }
+///     fn predict_mean(&self, s: &[f64], a: &[f64], m: &mut [f64]) {
+///         m[0] = 0.1 * (s[1] + 0.1 * a[0]);
+///         m[1] = 0.1 * a[0];
+///     }
+///     fn predict_mean_action_jacobian(&self, s: &[f64], a: &[f64], m: &mut [f64], j: &mut [f64]) {
+///         self.predict_mean(s, a, m);
+///         j.copy_from_slice(&[0.01, 0.1]);
+///     }
+///     fn predict_mean_var(&self, s: &[f64], a: &[f64], m: &mut [f64], v: &mut [f64]) {
+///         self.predict_mean(s, a, m);
+///         v.fill(0.0);
+///     }
+/// }
+/// let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
+/// let sel = select_action(&Mass, &[0.0, 0.0], &[0.5, 0.0], &[(-7.0, 7.0)], &SelectConfig::default(), &mut rng);
+/// // Pushing toward the target costs velocity; the optimum of Eq. (6) trades them off.
+/// assert!(sel.action[0] > 0.0 && sel.action[0] <= 7.0);
+/// assert!(sel.predicted_state[0] > 0.0 && sel.iterations <= 60);
+/// ```
+///
 /// # Panics
 /// On dimension mismatch or invalid bounds (caller bugs); use [`try_select_action`] to get a
 /// [`ControlError`] instead.
