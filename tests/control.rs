@@ -753,3 +753,42 @@ fn rrt_star_on_forward_model_reaches_goal_on_the_true_system() {
         "end {end:?}"
     );
 }
+
+#[test]
+fn rrt_star_keeps_only_low_variance_edges_and_handles_start_at_goal() {
+    // Coupled's variance is 1e-4 (1 + |q|^2): a bound of 1.1e-4 forbids |q| > ~0.32.
+    let model = Coupled::new(1);
+    let bounds = [(-7.0, 7.0)];
+    let cfg = RrtStarConfig {
+        max_variance: 1.1e-4,
+        max_nodes: 60,
+        ..Default::default()
+    };
+    let p = plan(
+        &model,
+        &[0.0, 0.0],
+        &[0.5, 0.0],
+        &bounds,
+        &constraints(3.0),
+        &cfg,
+        &mut ChaCha8Rng::seed_from_u64(6),
+    )
+    .expect("plan");
+    assert!(p.stats.rejected_variance > 0);
+    check_tree(&p, &cfg, Some(&model));
+    assert!(p.tree.iter().all(|n| n.variance <= 1.1e-4));
+    // Start at the goal: the path is the root alone.
+    let p = plan(
+        &model,
+        &[0.2, 0.0],
+        &[0.2, 0.0],
+        &bounds,
+        &constraints(3.0),
+        &RrtStarConfig::default(),
+        &mut ChaCha8Rng::seed_from_u64(6),
+    )
+    .expect("plan");
+    assert!(p.reached_goal);
+    assert_eq!(p.path, vec![0]);
+    assert!(p.waypoints().is_empty() && p.actions().is_empty());
+}
