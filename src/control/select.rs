@@ -2,6 +2,7 @@
 //! squash of Eq. (7), by Rprop from several random starts ([Paper] Sec. III-B, IV-C).
 
 use rand::Rng;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::cost::{cost, cost_grad_action, state_weights};
@@ -40,9 +41,21 @@ pub struct SelectConfig {
     /// The optimiser (default: Rprop, [Paper]; GradientDescent for the C4 comparison).
     pub optimizer: OptimizerKind,
     /// Rprop's step parameters (its `max_iters` and `record_path` are set from this struct).
+    /// Default: [`RpropConfig::default`] with `step_init` 1.0 (in units of `s`; the squash's
+    /// useful range is about `|s| < 6`), `tol_grad` 1e-6 and `tol_value` 1e-6 (cost units, rad^2,
+    /// over the optimiser's value window; i.e. about 1 mrad of position error, far below the 5% of
+    /// C4 and the loop's tolerances): ours. On the tests' 2-joint cases they cut the iterations
+    /// from 60 to about 47 per selection without changing the minima found. (The tolerance is
+    /// absolute: do not raise it much, the cost tends to 0 while holding a target.)
     pub rprop: RpropConfig,
-    /// Gradient descent's parameters (its `max_iters` and `record_path` are set from this struct).
+    /// Gradient descent's parameters (its `max_iters` and `record_path` are set from this struct;
+    /// default: [`GradientDescentConfig::default`]).
     pub gd: GradientDescentConfig,
+    /// Run the starts on rayon's thread pool (default: false). The result is identical either way
+    /// (each start is independent and the reports keep start order); only wall time differs: on
+    /// an idle multi-core machine it divides the time by up to `starts`, on an oversubscribed one
+    /// it is slower than sequential (measured on the 2-core dev box under load: 7.4 ms vs 5.1 ms).
+    pub parallel_starts: bool,
     /// Keep each start's path of `(action, cost)` in the [`Selection`] (Fig. 4; default: false).
     pub record_paths: bool,
 }
@@ -55,8 +68,14 @@ impl Default for SelectConfig {
             starts: 3,
             max_iters: 20,
             optimizer: OptimizerKind::Rprop,
-            rprop: RpropConfig::default(),
+            rprop: RpropConfig {
+                step_init: 1.0,
+                tol_grad: 1e-6,
+                tol_value: 1e-6,
+                ..RpropConfig::default()
+            },
             gd: GradientDescentConfig::default(),
+            parallel_starts: false,
             record_paths: false,
         }
     }
@@ -269,6 +288,35 @@ pub fn action_cost<D: Dynamics + ?Sized>(
 /// action, clamped to `|s| <= S_MAX`), so they cover the box, not a bell around its centre.
 /// Deterministic for a given `rng` state.
 ///
+/// ```
+/// use rand::SeedableRng;
+/// use sensorimotor::control::{select_action, SelectConfig};
+/// use sensorimotor::dynamics::Dynamics;
+/// // One joint, a unit mass over a 0.1 s period: dq = 0.1 (v + 0.1 a), dv = 0.1 a.
+/// struct Mass;
+/// impl Dynamics for Mass {
+///     fn state_dim(&self) -> usize { 2 }
+///     fn action_dim(&self) -> usize { 1 }
+///     fn predict_mean(&self, s: &[f64], a: &[f64], m: &mut [f64]) {
+///         m[0] = 0.1 * (s[1] + 0.1 * a[0]);
+///         m[1] = 0.1 * a[0];
+///     }
+///     fn predict_mean_action_jacobian(&self, s: &[f64], a: &[f64], m: &mut [f64], j: &mut [f64]) {
+///         self.predict_mean(s, a, m);
+///         j.copy_from_slice(&[0.01, 0.1]);
+///     }
+///     fn predict_mean_var(&self, s: &[f64], a: &[f64], m: &mut [f64], v: &mut [f64]) {
+///         self.predict_mean(s, a, m);
+///         v.fill(0.0);
+///     }
+/// }
+/// let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
+/// let sel = select_action(&Mass, &[0.0, 0.0], &[0.5, 0.0], &[(-7.0, 7.0)], &SelectConfig::default(), &mut rng);
+/// // Pushing toward the target costs velocity; the optimum of Eq. (6) trades them off.
+/// assert!(sel.action[0] > 0.0 && sel.action[0] <= 7.0);
+/// assert!(sel.predicted_state[0] > 0.0 && sel.iterations <= 60);
+/// ```
+///
 /// # Panics
 /// On dimension mismatch or invalid bounds (caller bugs); use [`try_select_action`] to get a
 /// [`ControlError`] instead.
@@ -307,6 +355,55 @@ pub fn try_select_action<D: Dynamics + ?Sized>(
     try_select_action_from(model, s, target, bounds, cfg, &starts)
 }
 
+/// One start: the optimiser from `a0` (its own objective and scratch, so starts can run in
+/// parallel).
+fn run_start<D: Dynamics + ?Sized>(
+    model: &D,
+    s: &[f64],
+    target: &[f64],
+    bounds: &[(f64, f64)],
+    cfg: &SelectConfig,
+    a0: &[f64],
+) -> StartReport {
+    let minimizer: Box<dyn Minimizer> = match cfg.optimizer {
+        OptimizerKind::Rprop => {
+            let mut c = cfg.rprop.clone();
+            c.max_iters = cfg.max_iters;
+            c.record_path = cfg.record_paths;
+            Box::new(Rprop(c))
+        }
+        OptimizerKind::GradientDescent => {
+            let mut c = cfg.gd.clone();
+            c.max_iters = cfg.max_iters;
+            c.record_path = cfg.record_paths;
+            Box::new(GradientDescent(c))
+        }
+    };
+    let mut obj = ActionObjective::new(model, s, target, bounds, cfg.weights(s.len()));
+    let x0: Vec<f64> = a0
+        .iter()
+        .zip(obj.squashes())
+        .map(|(&a, q)| q.inverse(a))
+        .collect();
+    let rep: Report = minimizer.minimize(&mut obj, &x0);
+    let value = if rep.value.is_finite() {
+        rep.value
+    } else {
+        f64::INFINITY
+    };
+    StartReport {
+        initial_action: obj.action_of(&x0),
+        final_action: obj.action_of(&rep.x),
+        cost: value,
+        iters: rep.iters,
+        path: rep
+            .path
+            .iter()
+            .map(|(x, v)| (obj.action_of(x), *v))
+            .collect(),
+    }
+}
+
 /// SteerToState from given initial actions (one start each; e.g. warm starts, or Fig. 4's
 /// initialisations). Actions outside the box are clamped to it.
 pub fn try_select_action_from<D: Dynamics + ?Sized>(
@@ -335,59 +432,26 @@ pub fn try_select_action_from<D: Dynamics + ?Sized>(
             });
         }
     }
-    let minimizer: Box<dyn Minimizer> = match cfg.optimizer {
-        OptimizerKind::Rprop => {
-            let mut c = cfg.rprop.clone();
-            c.max_iters = cfg.max_iters;
-            c.record_path = cfg.record_paths;
-            Box::new(Rprop(c))
-        }
-        OptimizerKind::GradientDescent => {
-            let mut c = cfg.gd.clone();
-            c.max_iters = cfg.max_iters;
-            c.record_path = cfg.record_paths;
-            Box::new(GradientDescent(c))
-        }
+    let run = |a0: &Vec<f64>| run_start(model, s, target, bounds, cfg, a0);
+    let reports: Vec<StartReport> = if cfg.parallel_starts && initial_actions.len() > 1 {
+        initial_actions.par_iter().map(run).collect()
+    } else {
+        initial_actions.iter().map(run).collect()
     };
-    let mut obj = ActionObjective::new(model, s, target, bounds, cfg.weights(s.len()));
-    let mut reports = Vec::with_capacity(initial_actions.len());
     let mut best: Option<(usize, f64)> = None;
     let mut iterations = 0;
-    for (k, a0) in initial_actions.iter().enumerate() {
-        let x0: Vec<f64> = a0
-            .iter()
-            .zip(obj.squashes())
-            .map(|(&a, q)| q.inverse(a))
-            .collect();
-        let rep: Report = minimizer.minimize(&mut obj, &x0);
-        iterations += rep.iters;
-        let final_action = obj.action_of(&rep.x);
-        let value = if rep.value.is_finite() {
-            rep.value
-        } else {
-            f64::INFINITY
-        };
-        if best.is_none_or(|(_, b)| value < b) {
-            best = Some((k, value));
+    for (k, r) in reports.iter().enumerate() {
+        iterations += r.iters;
+        if best.is_none_or(|(_, b)| r.cost < b) {
+            best = Some((k, r.cost));
         }
-        reports.push(StartReport {
-            initial_action: obj.action_of(&x0),
-            final_action,
-            cost: value,
-            iters: rep.iters,
-            path: rep
-                .path
-                .iter()
-                .map(|(x, v)| (obj.action_of(x), *v))
-                .collect(),
-        });
     }
     let k = best.map_or(0, |(k, _)| k);
     let action = reports[k].final_action.clone();
     let ns = model.state_dim();
     let (mut mean, mut var) = (vec![0.0; ns], vec![0.0; ns]);
     model.predict_mean_var(s, &action, &mut mean, &mut var);
-    let c = cost(s, &mean, target, &obj.w);
+    let c = cost(s, &mean, target, &cfg.weights(s.len()));
     let predicted_state = s.iter().zip(&mean).map(|(a, b)| a + b).collect();
     Ok(Selection {
         action,

@@ -21,8 +21,7 @@ pub struct Squash {
     pub centre: f64,
     /// Half-width of the box, `(hi - lo) / 2` (`gamma_j` of Eq. 7 for symmetric bounds).
     pub half_width: f64,
-    /// Lower bound (the result is clamped to `[lo, hi]`: `c + h tanh(s/2)` can round one ulp past a
-    /// bound when `tanh` saturates).
+    /// Lower bound (the result is clamped to `[lo, hi]` against rounding).
     pub lo: f64,
     /// Upper bound.
     pub hi: f64,
@@ -47,6 +46,7 @@ impl Squash {
     #[inline]
     pub fn apply(&self, s: f64) -> f64 {
         // (1 - e^-s) / (1 + e^-s) == tanh(s / 2), numerically stable for any s.
+        // The clamp only removes rounding (c + h * 1.0 can exceed hi by an ulp).
         (self.centre + self.half_width * (0.5 * s).tanh()).clamp(self.lo, self.hi)
     }
 
@@ -110,12 +110,12 @@ mod tests {
 
     #[test]
     fn symmetric_bounds_are_eq7() {
-        let gamma = 7.0;
+        let gamma: f64 = 7.0;
         let sq = Squash::new(-gamma, gamma);
-        for &s in &[-3.0, -0.5, 0.0, 0.2, 4.0] {
-            let eq7 = gamma * (1.0 - (-s as f64).exp()) / (1.0 + (-s as f64).exp());
+        for &s in &[-3.0f64, -0.5, 0.0, 0.2, 4.0] {
+            let eq7 = gamma * (1.0 - (-s).exp()) / (1.0 + (-s).exp());
             assert!((sq.apply(s) - eq7).abs() < 1e-12);
-            let d8 = 2.0 * gamma * (-s as f64).exp() / (1.0 + (-s as f64).exp()).powi(2);
+            let d8 = 2.0 * gamma * (-s).exp() / (1.0 + (-s).exp()).powi(2);
             assert!((sq.derivative(s) - d8).abs() < 1e-12);
         }
     }

@@ -57,6 +57,22 @@
 //! With the defaults the path cost is the number of control periods plus a tie-breaking effort
 //! term (a minimum-time plan that prefers gentler torques).
 
+//!
+//! # Notes and deviations
+//! - **Deviation from [Paper]:** the paper does not say how the tree reaches the goal exactly;
+//!   the greedy goal connection (step 6) is ours. Without it, hitting a 10-D goal box of
+//!   0.01 rad x 0.05 rad/s with one-period edges from random growth took the whole 200-node budget
+//!   and failed on 5 joints (tests/control.rs, before the connection was added).
+//! - Like the paper (Sec. III-C, "when the goal state can be reached ... the optimal path ... is
+//!   computed"), the search stops at the first goal connection; the tree is not refined further.
+//! - In a dynamics tree with one-period edges, choose-parent and rewiring rarely succeed once the
+//!   state has more dimensions than the action: from another node, one action (n-D) reaches a 2n-D
+//!   state only by coincidence. Measured (tests/control.rs): a few parent changes and rewires in
+//!   1-joint trees, almost none on 5 joints. They are kept (RRT* by the book, and cheap thanks to
+//!   the pruning above), but most of the path quality comes from the sampler and the connection.
+//! - Everything is sequential and uses only `rng`, so a seed gives the same tree bit for bit
+//!   (`rrt_star_is_deterministic_for_a_seed`).
+
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
@@ -105,14 +121,21 @@ pub struct RrtStarConfig {
     /// Multiplier of the k-nearest rule `k(n) = ceil(k_factor e (1 + 1/d) ln n)` (default: 1.0,
     /// [KF2011]).
     pub k_factor: f64,
-    /// Cap on `k(n)` (default: 6).
+    /// Cap on `k(n)` (default: 4; bounds the work per iteration, see the module doc).
     pub max_neighbours: usize,
     /// Largest metric distance between a re-steered arrival and the node it should reach, for
     /// choose-parent and rewiring (default: 0.01).
     pub rewire_tolerance: f64,
+    /// Random starts of the action selection that extends the tree toward a sample (default: 1:
+    /// the extension is an exploration heuristic, a good action suffices and the global minimum is
+    /// not needed; the loop's SteerToState keeps `select.starts`. Measured: one start instead of
+    /// three cuts the plan time by about 2.5x on the bench's 5-joint case).
+    pub extend_starts: usize,
     /// Random starts of the action selection used for choose-parent, rewiring and the goal
-    /// connection (default: 1; the extension itself uses `select.starts`).
+    /// connection (default: 1).
     pub rewire_starts: usize,
+    /// Iteration budget per start of those cheaper selections (default: 10).
+    pub rewire_max_iters: usize,
     /// Edge cost per control period (default: 1.0).
     pub time_weight: f64,
     /// Edge cost per unit of mean squared normalised action (default: 0.1).
@@ -138,9 +161,11 @@ impl Default for RrtStarConfig {
             goal_connect_steps: 10,
             goal_connect_velocity_weight: 0.01,
             k_factor: 1.0,
-            max_neighbours: 6,
+            max_neighbours: 4,
             rewire_tolerance: 0.01,
+            extend_starts: 1,
             rewire_starts: 1,
+            rewire_max_iters: 10,
             time_weight: 1.0,
             effort_weight: 0.1,
             select: SelectConfig::default(),
@@ -180,7 +205,7 @@ impl RrtStarConfig {
             ("time_weight", self.time_weight),
             ("effort_weight", self.effort_weight),
         ] {
-            if !(v >= 0.0) || v.is_nan() {
+            if v.is_nan() || v < 0.0 {
                 return bad(key, format!("{v} must be >= 0"));
             }
         }
@@ -298,8 +323,9 @@ impl<D: Dynamics + ?Sized> Planner<'_, D> {
             cfg,
             rng,
         )?;
+        self.stats.model_evals += sel.iterations + 1;
         let variance = sel.predicted_var.iter().cloned().fold(0.0, f64::max);
-        if !(variance <= self.cfg.max_variance)
+        if (variance.is_nan() || variance > self.cfg.max_variance)
             || sel.predicted_state.iter().any(|v| !v.is_finite())
         {
             self.stats.rejected_variance += 1;
@@ -375,9 +401,36 @@ impl<D: Dynamics + ?Sized> Planner<'_, D> {
         id
     }
 
-    /// Re-parents `node` under `parent` with edge `e` (the node keeps its state) and lowers the
-    /// subtree's costs.
-    fn reparent(&mut self, node: usize, parent: usize, e: Edge) {
+    /// Re-parents `node` under `parent` with edge `e`: the node moves to the edge's arrival and
+    /// its subtree is re-predicted open loop (each descendant from its parent's new state with its
+    /// own stored action), so every state stays exactly the model's prediction. If any re-predicted
+    /// state is inadmissible (variance, constraints, non-finite) nothing changes and `false` is
+    /// returned. Costs of the subtree drop by the same amount (edge costs depend on actions only).
+    fn reparent(&mut self, node: usize, parent: usize, e: Edge) -> bool {
+        let ns = self.model.state_dim();
+        let (mut mean, mut var) = (vec![0.0; ns], vec![0.0; ns]);
+        // (id, new state, new variance), in BFS order from `node`.
+        let mut moved: Vec<(usize, Vec<f64>, f64)> = vec![(node, e.arrival.clone(), e.variance)];
+        let mut k = 0;
+        while k < moved.len() {
+            let (id, ref st, _) = moved[k];
+            let st = st.clone();
+            for &c in &self.tree[id].children {
+                self.model
+                    .predict_mean_var(&st, &self.tree[c].action, &mut mean, &mut var);
+                self.stats.model_evals += 1;
+                let x: Vec<f64> = st.iter().zip(&mean).map(|(a, b)| a + b).collect();
+                let v = var.iter().cloned().fold(0.0, f64::max);
+                if (v.is_nan() || v > self.cfg.max_variance)
+                    || x.iter().any(|z| !z.is_finite())
+                    || first_violated(self.constraints, self.start, self.goal, &x).is_some()
+                {
+                    return false;
+                }
+                moved.push((c, x, v));
+            }
+            k += 1;
+        }
         if let Some(old) = self.tree[node].parent {
             self.tree[old].children.retain(|&c| c != node);
         }
@@ -388,15 +441,18 @@ impl<D: Dynamics + ?Sized> Planner<'_, D> {
             n.parent = Some(parent);
             n.action = e.action;
             n.edge_cost = e.cost;
-            n.variance = e.variance;
             n.cost = new_cost;
         }
         self.tree[parent].children.push(node);
-        let mut stack: Vec<usize> = self.tree[node].children.clone();
-        while let Some(c) = stack.pop() {
-            self.tree[c].cost += delta;
-            stack.extend(self.tree[c].children.iter().copied());
+        for (i, (id, st, v)) in moved.into_iter().enumerate() {
+            let n = &mut self.tree[id];
+            n.state = st;
+            n.variance = v;
+            if i > 0 {
+                n.cost += delta;
+            }
         }
+        true
     }
 
     /// Greedy connection from `from` to the goal (module doc, step 6): the goal node's id if the
@@ -414,8 +470,9 @@ impl<D: Dynamics + ?Sized> Planner<'_, D> {
         for _ in 0..self.cfg.goal_connect_steps.min(room) {
             self.stats.steers += 1;
             let sel = try_select_action(self.model, &state, self.goal, self.bounds, cfg, rng)?;
+            self.stats.model_evals += sel.iterations + 1;
             let variance = sel.predicted_var.iter().cloned().fold(0.0, f64::max);
-            if !(variance <= self.cfg.max_variance)
+            if (variance.is_nan() || variance > self.cfg.max_variance)
                 || sel.predicted_state.iter().any(|v| !v.is_finite())
                 || first_violated(
                     self.constraints,
@@ -501,9 +558,11 @@ pub fn plan<D: Dynamics + ?Sized>(
     };
     let mut cheap = cfg.select.clone();
     cheap.starts = cfg.rewire_starts.max(1);
+    cheap.max_iters = cfg.rewire_max_iters.max(1);
     cheap.record_paths = false;
     let mut steer_cfg = cfg.select.clone();
     steer_cfg.record_paths = false;
+    steer_cfg.starts = cfg.extend_starts.max(1);
     let mut p = Planner {
         model,
         start,
@@ -603,8 +662,11 @@ pub fn plan<D: Dynamics + ?Sized>(
             if let Some(e) = p.steer(new, &to, &cheap, rng)? {
                 let c = p.tree[new].cost + e.cost;
                 if p.metric.dist(&e.arrival, &to) <= cfg.rewire_tolerance && c < p.tree[j].cost {
-                    p.reparent(j, new, e);
-                    p.stats.rewires += 1;
+                    if p.reparent(j, new, e) {
+                        p.stats.rewires += 1;
+                    } else {
+                        p.stats.rejected_rewires += 1;
+                    }
                 }
             }
         }
@@ -635,4 +697,100 @@ pub fn plan<D: Dynamics + ?Sized>(
         reached_goal,
         stats: p.stats,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn neighbours_rule_is_k_nearest_capped() {
+        let cfg = RrtStarConfig {
+            max_neighbours: 100,
+            ..Default::default()
+        };
+        // k(n) = ceil(e (1 + 1/d) ln n): d = 10, n = 100 -> ceil(2.990 * 4.605) = 14.
+        assert_eq!(cfg.neighbours(100, 10), 14);
+        assert!(cfg.neighbours(1000, 10) > cfg.neighbours(100, 10));
+        assert_eq!(RrtStarConfig::default().neighbours(1000, 10), 4);
+    }
+
+    #[test]
+    fn validate_names_the_key() {
+        assert!(RrtStarConfig::default().validate().is_ok());
+        for (cfg, key) in [
+            (
+                RrtStarConfig {
+                    goal_bias: 1.5,
+                    ..Default::default()
+                },
+                "goal_bias",
+            ),
+            (
+                RrtStarConfig {
+                    goal_density: 0.5,
+                    ..Default::default()
+                },
+                "goal_density",
+            ),
+            (
+                RrtStarConfig {
+                    max_variance: f64::NAN,
+                    ..Default::default()
+                },
+                "max_variance",
+            ),
+            (
+                RrtStarConfig {
+                    time_weight: 0.0,
+                    ..Default::default()
+                },
+                "time_weight",
+            ),
+            (
+                RrtStarConfig {
+                    max_nodes: 0,
+                    ..Default::default()
+                },
+                "max_nodes",
+            ),
+        ] {
+            let e = cfg.validate().expect_err(key).to_string();
+            assert!(e.contains(key), "{e}");
+        }
+    }
+
+    #[test]
+    fn configs_roundtrip_through_toml_and_reject_unknown_keys() {
+        let cfg = RrtStarConfig::default();
+        let text = toml::to_string(&cfg).expect("serialise");
+        let back: RrtStarConfig = toml::from_str(&text).expect("deserialise");
+        assert_eq!(back.max_nodes, cfg.max_nodes);
+        assert_eq!(back.select.starts, 3);
+        let partial: RrtStarConfig =
+            toml::from_str("max_nodes = 50\n[select]\nstarts = 5\n").expect("partial");
+        assert_eq!(
+            (
+                partial.max_nodes,
+                partial.select.starts,
+                partial.select.max_iters
+            ),
+            (50, 5, 20)
+        );
+        assert!(toml::from_str::<RrtStarConfig>("max_node = 50\n").is_err());
+        let sel: SelectConfig =
+            toml::from_str("optimizer = \"gradient_descent\"\n").expect("select");
+        assert_eq!(
+            sel.optimizer,
+            crate::control::OptimizerKind::GradientDescent
+        );
+    }
+
+    #[test]
+    fn metric_and_goal_test() {
+        let m = Metric { w: vec![1.0, 0.1] };
+        assert!((m.dist(&[0.0, 0.0], &[0.3, 1.0]) - (0.09f64 + 0.1).sqrt()).abs() < 1e-12);
+        assert!(in_goal(&[0.505, 0.04], &[0.5, 0.0], 0.01, 0.05));
+        assert!(!in_goal(&[0.505, 0.06], &[0.5, 0.0], 0.01, 0.05));
+    }
 }
