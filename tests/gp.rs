@@ -293,26 +293,58 @@ fn relevance_keeps_a_linear_effect_that_lambda_would_drop() {
 
 #[test]
 fn a_dropped_input_comes_back_when_the_data_say_so() {
+    // y = sin(x0) + 0.8 x1 throughout, but x1 barely varies in the first samples (a joint held
+    // still while babbling): its effect is invisible and it is dropped. Once the samples explore
+    // x1, the periodic re-test brings it back.
     let mut rng = ChaCha8Rng::seed_from_u64(7);
-    let x = rows(&mut rng, 20, 2, -2.0, 2.0);
-    let y: Vec<Vec<f64>> = x.iter().map(|r| vec![r[0].sin()]).collect();
+    let f = |r: &[f64]| r[0].sin() + 0.8 * r[1];
+    let x: Vec<Vec<f64>> = (0..20)
+        .map(|_| vec![rng.gen_range(-2.0..2.0), rng.gen_range(-1e-4..1e-4)])
+        .collect();
+    let y: Vec<Vec<f64>> = x.iter().map(|r| vec![f(r)]).collect();
+    let updates: Vec<Vec<f64>> = (0..12)
+        .map(|_| (0..2).map(|_| rng.gen_range(-2.0..2.0)).collect())
+        .collect();
+    // without re-tests, a dropped input stays dropped (each refit sees only the kept inputs)
+    let never = ForwardModelConfig {
+        retest_every: 0,
+        ..Default::default()
+    };
+    let mut m0 = ForwardModel::fit(&x, &y, names("x", 2), names("y", 1), never).unwrap();
+    for xi in &updates {
+        m0.update(xi, &[f(xi)]).unwrap();
+    }
+    assert_eq!(m0.kept_inputs(0), &[0]);
     let cfg = ForwardModelConfig {
         retest_every: 3,
         ..Default::default()
     };
     let mut m = ForwardModel::fit(&x, &y, names("x", 2), names("y", 1), cfg).unwrap();
-    assert_eq!(m.kept_inputs(0), &[0]);
-    // the world changes: the output now also depends on x1
-    let mut back = false;
-    for _ in 0..12 {
-        let xi: Vec<f64> = (0..2).map(|_| rng.gen_range(-2.0..2.0)).collect();
-        m.update(&xi, &[xi[0].sin() + 0.8 * xi[1]]).unwrap();
-        back |= m.kept_inputs(0) == [0, 1];
+    assert_eq!(
+        m.kept_inputs(0),
+        &[0],
+        "weights {:?}",
+        m.relevance_weights(0)
+    );
+    let mut back_at = None;
+    for (t, xi) in updates.iter().enumerate() {
+        m.update(xi, &[f(xi)]).unwrap();
+        if back_at.is_none() && m.kept_inputs(0) == [0, 1] {
+            back_at = Some(t);
+        }
     }
-    assert!(back, "x1 never came back: kept {:?}", m.kept_inputs(0));
+    assert!(
+        back_at.is_some(),
+        "x1 never came back: kept {:?}",
+        m.kept_inputs(0)
+    );
+    assert!(
+        back_at.unwrap() < 6,
+        "x1 came back only at update {back_at:?}"
+    );
     assert_eq!(m.kept_inputs(0), &[0, 1]);
     let (mean, _) = m.predict(&[0.5, 1.0]);
-    assert!((mean[0] - (0.5f64.sin() + 0.8)).abs() < 0.2, "{}", mean[0]);
+    assert!((mean[0] - f(&[0.5, 1.0])).abs() < 0.2, "{}", mean[0]);
 }
 
 fn sine_model() -> ForwardModel {
