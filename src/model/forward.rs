@@ -866,38 +866,3 @@ mod timing {
         }
     }
 }
-#[cfg(test)]
-mod tail_tmp {
-    use crate::gp::*;
-    use rand::{Rng, SeedableRng};
-    #[test]
-    #[ignore]
-    fn tail() {
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(42);
-        let dt = 0.05;
-        let (mut x, mut ys) = (Vec::new(), Vec::new());
-        for _ in 0..100 {
-            let q: Vec<f64> = (0..5).map(|_| rng.gen_range(-1.5..1.5)).collect();
-            let qd: Vec<f64> = (0..5).map(|_| rng.gen_range(-3.0..3.0)).collect();
-            let tau: Vec<f64> = (0..5).map(|_| rng.gen_range(-5.0..5.0)).collect();
-            let qdd: Vec<f64> = (0..5)
-                .map(|j| (tau[j] - 0.3 * qd[j] - [0.0, 2.0, 0.0, 0.5, 0.0][j] * q[j].sin()) / 0.5)
-                .collect();
-            let mut o: Vec<f64> = (0..5)
-                .map(|j| qd[j] * dt + 0.5 * qdd[j] * dt * dt)
-                .collect();
-            o.extend((0..5).map(|j| qdd[j] * dt));
-            ys.push(o);
-            x.push([q, qd, tau].concat());
-        }
-        for o in [0usize, 1, 6] {
-            let y: Vec<f64> = ys.iter().map(|r| r[o]).collect();
-            let mut cfg = GpFitConfig::default();
-            cfg.rprop.record_path = true;
-            cfg.rprop.max_iters = 100;
-            cfg.rprop.tol_value = 1e-2;
-            let (_gp, rep) = ExactGp::fit(&x, &y, &cfg).unwrap();
-            println!("out {o}: iters {} best {:.3}", rep.iters, -rep.value);
-        }
-    }
-}
