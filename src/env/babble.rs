@@ -79,8 +79,28 @@ impl Arm {
     /// would take a ranged joint closer than `babble_range_margin_rad` to a limit (checked at every
     /// physics substep), the state is restored and the action redrawn, alternately opposite and
     /// halved in size, up to `babble_max_redraws` times; then a braking action (full effort against
-    /// each joint's velocity) is used. A joint that starts a period inside the margin only has to
+    /// each joint's velocity), then no effort, each watched, and as a last resort no effort with
+    /// the model's joint limits holding the joint. A joint that starts a period inside the margin only has to
     /// stay where it is or move inward. Same seed and state, same samples, bit for bit.
+    /// Look-ahead of babbling: from the current state, can one period of full effort against each
+    /// joint's motion stop the arm without leaving `watch`? (The state is restored afterwards.)
+    /// Without it, a long control period can end with a joint racing toward a limit that no
+    /// action of the next period can avoid.
+    fn can_stop_inside(&mut self, watch: &[Option<(f64, f64)>], bounds: &[(f64, f64)]) -> Result<bool, EnvError> {
+        let nj = self.n_joints();
+        let s = self.state();
+        let brake: Vec<f64> = bounds
+            .iter()
+            .zip(&s[nj..])
+            .map(|(&(lo, hi), &v)| if v > 0.0 { lo.min(0.0) } else if v < 0.0 { hi.max(0.0) } else { 0.0 })
+            .collect();
+        let mid = self.save();
+        let brake = self.clip_action(&brake);
+        let ok = matches!(self.run_period(&brake, Some(watch))?, PeriodOutcome::Done);
+        self.restore(&mid)?;
+        Ok(ok)
+    }
+
     pub fn babble(&mut self, n: usize, seed: u64) -> Result<Samples, EnvError> {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let nj = self.n_joints();
@@ -117,19 +137,21 @@ impl Arm {
                 let a: Vec<f64> = u.iter().map(|x| sign * scale * x).collect();
                 let a = self.clip_action(&a);
                 match self.run_period(&a, Some(&watch))? {
-                    PeriodOutcome::Done => {
+                    PeriodOutcome::Done if self.can_stop_inside(&watch, &bounds)? => {
                         accepted = Some(a);
                         break;
                     }
-                    PeriodOutcome::LeftRange => self.restore(&saved)?,
+                    _ => self.restore(&saved)?,
                 }
             }
             let a = match accepted {
                 Some(a) => a,
                 None => {
-                    // Brake: full effort against each joint's motion (zero if at rest).
+                    // Fallbacks, each watched: full effort against each joint's motion, then no
+                    // effort (damping stops the joint); if both would leave the margin, no
+                    // effort unwatched (the model's joint limits hold the joint).
                     let qd = &s0[nj..];
-                    let a: Vec<f64> = bounds
+                    let brake: Vec<f64> = bounds
                         .iter()
                         .zip(qd)
                         .map(|(&(lo, hi), &v)| {
@@ -142,8 +164,24 @@ impl Arm {
                             }
                         })
                         .collect();
-                    self.run_period(&a, None)?;
-                    a
+                    let zero = self.clip_action(&vec![0.0; nj]);
+                    let mut chosen = None;
+                    for a in [self.clip_action(&brake), zero.clone()] {
+                        match self.run_period(&a, Some(&watch))? {
+                            PeriodOutcome::Done => {
+                                chosen = Some(a);
+                                break;
+                            }
+                            PeriodOutcome::LeftRange => self.restore(&saved)?,
+                        }
+                    }
+                    match chosen {
+                        Some(a) => a,
+                        None => {
+                            self.run_period(&zero, None)?;
+                            zero
+                        }
+                    }
                 }
             };
             let s1 = self.state();
