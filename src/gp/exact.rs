@@ -30,6 +30,10 @@ pub struct GpFitConfig {
     /// iterations, `step_init` 0.5 log-units, `tol_grad` 1e-4 nats per log-unit, `tol_value`
     /// 0.01 nats over 5 iterations; the other step parameters as [`RpropConfig::default`]).
     pub rprop: RpropConfig,
+    /// Up to this many samples, a fit also tries a second start: its optimum with the inputs of
+    /// negligible sensitivity switched off, polished; the better optimum wins (default: 50; small
+    /// training sets have many local optima; 0 disables it).
+    pub polish_max_samples: usize,
 }
 
 impl Default for GpFitConfig {
@@ -37,6 +41,7 @@ impl Default for GpFitConfig {
         GpFitConfig {
             bounds: HyperBounds::default(),
             start_noise_frac: 0.01,
+            polish_max_samples: 50,
             rprop: RpropConfig {
                 max_iters: 100,
                 step_init: 0.5,
@@ -251,6 +256,34 @@ impl ExactGp {
             // the warm start is infeasible on the new data: start cold
             let c = obj.clamp(&cold);
             rep = opt.minimize(&mut obj, &c);
+        }
+        if rep.value.is_finite() && n <= cfg.polish_max_samples && d > 1 {
+            // Small training sets have many local optima in which spurious inputs explain the
+            // data. A second start: the optimum with every input of negligible sensitivity
+            // (< 1% of the strongest, see model::relevance) switched off (lambda at its lower
+            // bound), then polished; the better optimum wins.
+            let theta1 = obj.clamp(&rep.x);
+            let gp1 = Self::from_flat(x.clone(), d, y.clone(), Hyperparams::from_log(&theta1))?;
+            let w = crate::model::relevance::sensitivity_weights(&gp1, &x, n);
+            if w.iter().any(|&wj| wj < 0.01) {
+                let mut t2 = theta1.clone();
+                for j in 0..d {
+                    if w[j] < 0.01 {
+                        t2[2 + j] = obj.lo[2 + j];
+                    }
+                }
+                let rep2 = opt.minimize(&mut obj, &t2);
+                if rep2.value < rep.value {
+                    rep = Report {
+                        iters: rep.iters + rep2.iters,
+                        evals: rep.evals + rep2.evals,
+                        ..rep2
+                    };
+                } else {
+                    rep.iters += rep2.iters;
+                    rep.evals += rep2.evals;
+                }
+            }
         }
         let theta = if rep.value.is_finite() {
             obj.clamp(&rep.x)

@@ -49,6 +49,9 @@ pub struct ForwardModelConfig {
     pub bounds: HyperBounds,
     /// Start noise variance as a fraction of `mean(y^2)` for a cold fit (default: 0.01).
     pub start_noise_frac: f64,
+    /// Initial fits of up to this many samples also try a second start (see
+    /// [`GpFitConfig::polish_max_samples`]; default: 50; refits never do).
+    pub polish_max_samples: usize,
     /// Refit an output even when its training set did not change in an update (default: false:
     /// the objective is then identical and the warm start already sits at its optimum).
     pub refit_unchanged: bool,
@@ -69,6 +72,7 @@ impl Default for ForwardModelConfig {
             rprop: gp.rprop,
             bounds: gp.bounds,
             start_noise_frac: gp.start_noise_frac,
+            polish_max_samples: gp.polish_max_samples,
             refit_unchanged: false,
         }
     }
@@ -113,10 +117,11 @@ impl ForwardModelConfig {
         Ok(())
     }
 
-    fn gp_cfg(&self, iters: usize) -> GpFitConfig {
+    fn gp_cfg(&self, iters: usize, polish: bool) -> GpFitConfig {
         GpFitConfig {
             bounds: self.bounds.clone(),
             start_noise_frac: self.start_noise_frac,
+            polish_max_samples: if polish { self.polish_max_samples } else { 0 },
             rprop: RpropConfig {
                 max_iters: iters,
                 ..self.rprop.clone()
@@ -198,7 +203,7 @@ impl OutputModel {
             consider.len(),
             y,
             warm.as_ref(),
-            &cfg.gp_cfg(iters),
+            &cfg.gp_cfg(iters, start.is_none()),
         )?;
         let n = gp.n_samples();
         let w = sensitivity_weights(&gp, &xs, n);
