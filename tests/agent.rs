@@ -10,7 +10,10 @@ const FEW_ITERATIONS: usize = 10;
 const TOLERANCE: f64 = 0.05;
 
 fn pr2(joints: &[&str]) -> Arm {
-    let cfg = ArmConfig { joints: joints.iter().map(|s| s.to_string()).collect(), ..ArmConfig::default() };
+    let cfg = ArmConfig {
+        joints: joints.iter().map(|s| s.to_string()).collect(),
+        ..ArmConfig::default()
+    };
     let mut arm = Arm::from_file(common::pr2(), cfg).expect("PR2 model loads");
     let q0 = sensorimotor::studies::common::initial_pose(&arm);
     arm.reset(&q0).unwrap();
@@ -74,7 +77,11 @@ fn planned_control_reaches_the_target_without_overshoot() {
     let t1 = step_target(&agent.arm, -0.5);
     let m = agent.go_to_planned(&t1, 25, TOLERANCE).unwrap();
     assert!(m.plans >= 1);
-    assert!(m.overshoot <= 0.01, "planned overshoot {:.4} rad > 0.01", m.overshoot);
+    assert!(
+        m.overshoot <= 0.01,
+        "planned overshoot {:.4} rad > 0.01",
+        m.overshoot
+    );
     assert!(m.settled_after.is_some(), "planned move did not settle");
 }
 
@@ -88,10 +95,16 @@ fn payload_added_mid_run_is_detected_and_the_target_reacquired() {
     agent.schedule_payload(agent.arm.time(), 0.3);
     let m = agent.go_to(&t, 20, TOLERANCE).unwrap();
     assert!((agent.arm.payload() - 0.3).abs() < 1e-12);
-    assert!(agent.model.total_replaced() > replaced_before, "no sample replaced after loading");
+    assert!(
+        agent.model.total_replaced() > replaced_before,
+        "no sample replaced after loading"
+    );
     // Re-acquired: within 0.05 rad at the end of the move and staying there. How many iterations
     // it takes is claim C6b of the `adaptation` experiment.
-    assert!(m.settled_after.is_some(), "target not re-acquired after loading");
+    assert!(
+        m.settled_after.is_some(),
+        "target not re-acquired after loading"
+    );
 }
 
 #[test]
@@ -104,7 +117,17 @@ fn same_seed_gives_the_same_records() {
         agent
             .records
             .iter()
-            .map(|r| (r.phase, r.q.clone(), r.qd.clone(), r.tau.clone(), r.pred_q.clone(), r.added, r.replaced))
+            .map(|r| {
+                (
+                    r.phase,
+                    r.q.clone(),
+                    r.qd.clone(),
+                    r.tau.clone(),
+                    r.pred_q.clone(),
+                    r.added,
+                    r.replaced,
+                )
+            })
             .collect::<Vec<_>>()
     };
     let a = run(7);
@@ -112,5 +135,9 @@ fn same_seed_gives_the_same_records() {
     assert_eq!(format!("{a:?}"), format!("{b:?}"));
     assert!(a.iter().any(|r| r.0 == Phase::Babble) && a.iter().any(|r| r.0 == Phase::Control));
     let c = run(8);
-    assert_ne!(format!("{a:?}"), format!("{c:?}"), "a different seed should differ");
+    assert_ne!(
+        format!("{a:?}"),
+        format!("{c:?}"),
+        "a different seed should differ"
+    );
 }

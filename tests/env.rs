@@ -637,7 +637,13 @@ fn a_second_small_arm_runs_through_the_same_code() {
     let sa = a.babble(30, 11).unwrap();
     assert_eq!(sa, b.babble(30, 11).unwrap());
     for (i, s) in sa.s.iter().enumerate() {
-        assert!(s[0].abs() <= 1.5 && s[1].abs() <= 2.0, "sample {i}: {s:?} a {:?} prev {:?} {:?}", sa.a[i], sa.s[i-1], sa.a[i-1]);
+        assert!(
+            s[0].abs() <= 1.5 && s[1].abs() <= 2.0,
+            "sample {i}: {s:?} a {:?} prev {:?} {:?}",
+            sa.a[i],
+            sa.s[i - 1],
+            sa.a[i - 1]
+        );
         assert!(sa.a[i][0].abs() <= 2.0 && sa.a[i][1].abs() <= 1.0);
     }
     assert_eq!(

@@ -222,7 +222,11 @@ impl Agent {
         let dt = arm.control_period();
         for k in 0..samples.s.len() {
             time += dt;
-            let s1: Vec<f64> = samples.s[k].iter().zip(&samples.ds[k]).map(|(s, d)| s + d).collect();
+            let s1: Vec<f64> = samples.s[k]
+                .iter()
+                .zip(&samples.ds[k])
+                .map(|(s, d)| s + d)
+                .collect();
             records.push(Record {
                 time,
                 phase: Phase::Babble,
@@ -302,7 +306,14 @@ impl Agent {
         let n = self.arm.n_joints();
         let s = self.arm.state();
         let t_sel = Instant::now();
-        let sel = select_action(&self.model, &s, steer_to, &self.bounds, &self.cfg.select, &mut self.rng);
+        let sel = select_action(
+            &self.model,
+            &s,
+            steer_to,
+            &self.bounds,
+            &self.cfg.select,
+            &mut self.rng,
+        );
         let select_s = t_sel.elapsed().as_secs_f64();
         let payload_kg = self.arm.payload();
         let s1 = self.arm.step(&sel.action)?;
@@ -334,7 +345,9 @@ impl Agent {
             model_size,
             added: self.model.total_added(),
             replaced: self.model.total_replaced(),
-            kept: (0..n_out).map(|i| self.model.kept_inputs(i).len()).collect(),
+            kept: (0..n_out)
+                .map(|i| self.model.kept_inputs(i).len())
+                .collect(),
             payload_kg,
             update_s: rep.update_s,
             refit_s: rep.refit_s,
@@ -346,7 +359,12 @@ impl Agent {
 
     /// Greedy steering ([Paper] Sec. IV-B): `iterations` one-step decisions toward the target
     /// position `target_q` at rest.
-    pub fn go_to(&mut self, target_q: &[f64], iterations: usize, tolerance: f64) -> crate::Result<MoveOutcome> {
+    pub fn go_to(
+        &mut self,
+        target_q: &[f64],
+        iterations: usize,
+        tolerance: f64,
+    ) -> crate::Result<MoveOutcome> {
         let first = self.records.len();
         let start_q = self.arm.state()[..self.n_joints()].to_vec();
         let goal = goal_state(target_q);
@@ -361,13 +379,25 @@ impl Agent {
         let s = self.arm.state();
         let goal = goal_state(target_q);
         let constraints = self.constraints();
-        Ok(plan(&self.model, &s, &goal, &self.bounds, &constraints, &self.cfg.planner, &mut self.rng)?)
+        Ok(plan(
+            &self.model,
+            &s,
+            &goal,
+            &self.bounds,
+            &constraints,
+            &self.cfg.planner,
+            &mut self.rng,
+        )?)
     }
 
     fn constraints(&self) -> Vec<Box<dyn Constraint>> {
         let mut c: Vec<Box<dyn Constraint>> = vec![
-            Box::new(NoOvershoot { tolerance: self.cfg.overshoot_tolerance }),
-            Box::new(JointRanges { ranges: self.arm.joints().iter().map(|j| j.range).collect() }),
+            Box::new(NoOvershoot {
+                tolerance: self.cfg.overshoot_tolerance,
+            }),
+            Box::new(JointRanges {
+                ranges: self.arm.joints().iter().map(|j| j.range).collect(),
+            }),
         ];
         if let Some(v) = self.arm.config().velocity_limit_rad_s {
             c.push(Box::new(VelocityLimit { limit: v }));
@@ -411,7 +441,10 @@ impl Agent {
                     plan_cost = 0.0;
                     done += 1;
                     let q = &self.arm.state()[..n];
-                    if q.iter().zip(&w[..n]).any(|(a, b)| (a - b).abs() > self.cfg.replan_tolerance) {
+                    if q.iter()
+                        .zip(&w[..n])
+                        .any(|(a, b)| (a - b).abs() > self.cfg.replan_tolerance)
+                    {
                         left_path = true;
                         break;
                     }
@@ -486,7 +519,11 @@ pub fn settle_and_overshoot(
     target_q: &[f64],
     tolerance: f64,
 ) -> (Option<usize>, f64) {
-    let within = |r: &Record| r.q.iter().zip(target_q).all(|(q, t)| (q - t).abs() <= tolerance);
+    let within = |r: &Record| {
+        r.q.iter()
+            .zip(target_q)
+            .all(|(q, t)| (q - t).abs() <= tolerance)
+    };
     let mut settled = None;
     for k in (0..recs.len()).rev() {
         if within(&recs[k]) {

@@ -223,13 +223,18 @@ impl Arm {
             return Ok(None);
         }
         let home = match model.id(ObjType::Key, &cfg.home_keyframe) {
-            Some(k) => model.key_qpos(k).map(<[f64]>::to_vec).unwrap_or_else(|| model.qpos0().to_vec()),
+            Some(k) => model
+                .key_qpos(k)
+                .map(<[f64]>::to_vec)
+                .unwrap_or_else(|| model.qpos0().to_vec()),
             None => model.qpos0().to_vec(),
         };
         let values: Vec<f64> = lock
             .iter()
             .map(|j| {
-                let id = model.id(ObjType::Joint, j).expect("motor joint names come from the model");
+                let id = model
+                    .id(ObjType::Joint, j)
+                    .expect("motor joint names come from the model");
                 home[model.jnt_qposadr(id)]
             })
             .collect();

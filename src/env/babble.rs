@@ -86,13 +86,25 @@ impl Arm {
     /// joint's motion stop the arm without leaving `watch`? (The state is restored afterwards.)
     /// Without it, a long control period can end with a joint racing toward a limit that no
     /// action of the next period can avoid.
-    fn can_stop_inside(&mut self, watch: &[Option<(f64, f64)>], bounds: &[(f64, f64)]) -> Result<bool, EnvError> {
+    fn can_stop_inside(
+        &mut self,
+        watch: &[Option<(f64, f64)>],
+        bounds: &[(f64, f64)],
+    ) -> Result<bool, EnvError> {
         let nj = self.n_joints();
         let s = self.state();
         let brake: Vec<f64> = bounds
             .iter()
             .zip(&s[nj..])
-            .map(|(&(lo, hi), &v)| if v > 0.0 { lo.min(0.0) } else if v < 0.0 { hi.max(0.0) } else { 0.0 })
+            .map(|(&(lo, hi), &v)| {
+                if v > 0.0 {
+                    lo.min(0.0)
+                } else if v < 0.0 {
+                    hi.max(0.0)
+                } else {
+                    0.0
+                }
+            })
             .collect();
         let mid = self.save();
         let brake = self.clip_action(&brake);

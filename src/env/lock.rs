@@ -28,15 +28,25 @@ pub(crate) fn joints_to_lock(
         }
     }
     let _ = model;
-    Ok(motor_joints.iter().filter(|m| !keep.contains(m)).cloned().collect())
+    Ok(motor_joints
+        .iter()
+        .filter(|m| !keep.contains(m))
+        .cloned()
+        .collect())
 }
 
 /// The MJCF text with equality constraints locking `joints` at `values` (one per joint).
-pub(crate) fn inject_locks(xml: &str, joints: &[String], values: &[f64]) -> Result<String, EnvError> {
+pub(crate) fn inject_locks(
+    xml: &str,
+    joints: &[String],
+    values: &[f64],
+) -> Result<String, EnvError> {
     let Some(end) = xml.rfind("</mujoco>") else {
         return Err(EnvError::Config {
             key: "joints",
-            reason: "the MJCF has no closing </mujoco> tag, so the joints left out cannot be locked".into(),
+            reason:
+                "the MJCF has no closing </mujoco> tag, so the joints left out cannot be locked"
+                    .into(),
         });
     };
     let mut block = String::from("\n  <equality>\n");
@@ -57,11 +67,24 @@ pub(crate) fn inject_locks(xml: &str, joints: &[String], values: &[f64]) -> Resu
 /// Loads `xml` as if it were the file `original` (so relative includes and assets resolve): the
 /// text goes to a uniquely named hidden file beside the original, which is removed after loading.
 pub(crate) fn load_beside(original: &Path, xml: &str) -> Result<Model, EnvError> {
-    let dir = original.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let stem = original.file_name().and_then(|s| s.to_str()).unwrap_or("model.xml");
+    let dir = original
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let stem = original
+        .file_name()
+        .and_then(|s| s.to_str())
+        .unwrap_or("model.xml");
     for attempt in 0u32..100 {
-        let p = dir.join(format!(".{stem}.locked.{}.{attempt}.xml", std::process::id()));
-        match std::fs::OpenOptions::new().write(true).create_new(true).open(&p) {
+        let p = dir.join(format!(
+            ".{stem}.locked.{}.{attempt}.xml",
+            std::process::id()
+        ));
+        match std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&p)
+        {
             Ok(mut f) => {
                 use std::io::Write;
                 let written = f.write_all(xml.as_bytes());
@@ -69,7 +92,10 @@ pub(crate) fn load_beside(original: &Path, xml: &str) -> Result<Model, EnvError>
                 let loaded = written
                     .map_err(|e| EnvError::Config {
                         key: "joints",
-                        reason: format!("cannot write the locked model beside {}: {e}", original.display()),
+                        reason: format!(
+                            "cannot write the locked model beside {}: {e}",
+                            original.display()
+                        ),
                     })
                     .and_then(|_| Model::from_file(&p).map_err(EnvError::from));
                 let _ = std::fs::remove_file(&p);

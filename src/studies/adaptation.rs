@@ -32,11 +32,18 @@ impl Default for AdaptationParams {
     fn default() -> Self {
         Self {
             arm: ArmSetup {
-                joints: vec!["r_shoulder_pan_joint".into(), "r_shoulder_lift_joint".into()],
+                joints: vec![
+                    "r_shoulder_pan_joint".into(),
+                    "r_shoulder_lift_joint".into(),
+                ],
                 ..ArmSetup::default()
             },
             agent: AgentConfig::default(),
-            targets: TargetsConfig { count: 2, iterations: 15, ..TargetsConfig::default() },
+            targets: TargetsConfig {
+                count: 2,
+                iterations: 15,
+                ..TargetsConfig::default()
+            },
             payload_kg: 0.3,
             hold_iterations: 10,
             torque_window: 5,
@@ -57,9 +64,13 @@ impl Study for Adaptation {
         common::validate_agent(&p.agent)?;
         common::validate_targets(&p.targets)?;
         if !(0.0..=2.0).contains(&p.payload_kg) {
-            return Err(format!("params.payload_kg = {}: must be within 0..=2 kg", p.payload_kg));
+            return Err(format!(
+                "params.payload_kg = {}: must be within 0..=2 kg",
+                p.payload_kg
+            ));
         }
-        if p.targets.explicit.len() != 2 && (p.targets.explicit.len() != 0 || p.targets.count != 2) {
+        if p.targets.explicit.len() != 2 && (p.targets.explicit.len() != 0 || p.targets.count != 2)
+        {
             return Err("params.targets: the adaptation study needs exactly two targets".into());
         }
         if p.torque_window == 0 || p.torque_window > p.hold_iterations {
@@ -91,9 +102,16 @@ impl Study for Adaptation {
         // After: A and B again, loaded.
         let again_a = agent.go_to(a, it, tol)?;
         let again_b = agent.go_to(b, it, tol)?;
-        let settle = |m: &crate::agent::MoveOutcome, budget: usize| m.settled_after.unwrap_or(budget + 1);
-        let reacquire_worst = settle(&hold, p.hold_iterations).max(settle(&again_a, it)).max(settle(&again_b, it));
-        let dtau: Vec<f64> = torque_after.iter().zip(&torque_before).map(|(x, y)| x - y).collect();
+        let settle =
+            |m: &crate::agent::MoveOutcome, budget: usize| m.settled_after.unwrap_or(budget + 1);
+        let reacquire_worst = settle(&hold, p.hold_iterations)
+            .max(settle(&again_a, it))
+            .max(settle(&again_b, it));
+        let dtau: Vec<f64> = torque_after
+            .iter()
+            .zip(&torque_before)
+            .map(|(x, y)| x - y)
+            .collect();
         let dtau_max = dtau.iter().map(|d| d.abs()).fold(0.0, f64::max);
         let replaced_after = agent.model.total_replaced() - replaced_before;
         let mut out = RunOutput::default();
@@ -102,18 +120,29 @@ impl Study for Adaptation {
         m.insert("load_time_s".into(), load_time);
         m.insert("replaced_after_loading".into(), replaced_after as f64);
         m.insert("replaced_before_loading".into(), replaced_before as f64);
-        m.insert("added_after_loading".into(), (agent.model.total_added() - added_before) as f64);
+        m.insert(
+            "added_after_loading".into(),
+            (agent.model.total_added() - added_before) as f64,
+        );
         m.insert("reacquire_iters_worst".into(), reacquire_worst as f64);
-        m.insert("hold_settle_iters".into(), settle(&hold, p.hold_iterations) as f64);
+        m.insert(
+            "hold_settle_iters".into(),
+            settle(&hold, p.hold_iterations) as f64,
+        );
         m.insert("holding_torque_change_max_nm".into(), dtau_max);
         for (j, name) in joints.iter().enumerate() {
             m.insert(format!("holding_torque_before.{name}"), torque_before[j]);
             m.insert(format!("holding_torque_after.{name}"), torque_after[j]);
         }
         out.claim_values.insert("C6a".into(), replaced_after as f64);
-        out.claim_values.insert("C6b".into(), reacquire_worst as f64);
+        out.claim_values
+            .insert("C6b".into(), reacquire_worst as f64);
         out.claim_values.insert("C6c".into(), dtau_max);
-        out.trajectory = common::trajectory_table(&joints, &crate::agent::output_names(&joints), &agent.records);
+        out.trajectory = common::trajectory_table(
+            &joints,
+            &crate::agent::output_names(&joints),
+            &agent.records,
+        );
         Ok(out)
     }
 }

@@ -61,7 +61,14 @@ pub struct TargetsConfig {
 
 impl Default for TargetsConfig {
     fn default() -> Self {
-        Self { explicit: Vec::new(), count: 4, step: 0.5, margin: 0.15, iterations: 15, tolerance: 0.05 }
+        Self {
+            explicit: Vec::new(),
+            count: 4,
+            step: 0.5,
+            margin: 0.15,
+            iterations: 15,
+            tolerance: 0.05,
+        }
     }
 }
 
@@ -159,8 +166,16 @@ pub fn trajectory_table(joints: &[String], outputs: &[String], recs: &[Record]) 
         }
     }
     for c in [
-        "pred_err", "model_size", "added", "replaced", "payload_kg", "decide_s", "update_s", "refit_s",
-        "select_s", "plan_s",
+        "pred_err",
+        "model_size",
+        "added",
+        "replaced",
+        "payload_kg",
+        "decide_s",
+        "update_s",
+        "refit_s",
+        "select_s",
+        "plan_s",
     ] {
         columns.push(c.to_string());
     }
@@ -201,7 +216,9 @@ pub fn trajectory_table(joints: &[String], outputs: &[String], recs: &[Record]) 
 /// The forward model's normalised relevance weights as rows of `ard.csv`.
 pub fn ard_rows(agent: &Agent, iteration: usize, table: &mut Table) {
     if table.columns.is_empty() {
-        table.columns = ["iteration", "output", "input", "weight"].map(String::from).to_vec();
+        table.columns = ["iteration", "output", "input", "weight"]
+            .map(String::from)
+            .to_vec();
     }
     let joints = joint_names(&agent.arm);
     let ins = crate::agent::input_names(&joints);
@@ -244,7 +261,10 @@ pub fn to_value<T: Serialize>(p: &T) -> toml::Value {
 /// The common check of the agent settings.
 pub fn validate_agent(a: &AgentConfig) -> Result<(), String> {
     if a.babble_samples < 2 {
-        return Err(format!("params.agent.babble_samples = {}: must be at least 2", a.babble_samples));
+        return Err(format!(
+            "params.agent.babble_samples = {}: must be at least 2",
+            a.babble_samples
+        ));
     }
     if a.select.starts == 0 {
         return Err("params.agent.select.starts = 0: must be at least 1".into());

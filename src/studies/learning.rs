@@ -36,8 +36,7 @@ impl Study for Learning {
     }
 
     fn run(&self, input: &StudyInput) -> crate::Result<RunOutput> {
-        let p: LearningParams = common::parse_params(&input.params)
-            .map_err(super::bad_params)?;
+        let p: LearningParams = common::parse_params(&input.params).map_err(super::bad_params)?;
         let arm = common::load_arm(input, &p.arm)?;
         let period = arm.control_period();
         let mut agent = Agent::start(arm, p.agent.clone(), input.seed)?;
@@ -59,7 +58,11 @@ impl Study for Learning {
             }
             mean_err.extend(recs.iter().map(|r| max_abs_err(&r.q, t)));
             for (j, c) in joint_settled.iter_mut().enumerate() {
-                let tail_ok = recs.iter().rev().take_while(|r| (r.q[j] - t[j]).abs() <= p.targets.tolerance).count();
+                let tail_ok = recs
+                    .iter()
+                    .rev()
+                    .take_while(|r| (r.q[j] - t[j]).abs() <= p.targets.tolerance)
+                    .count();
                 if tail_ok > 0 && recs.len() - tail_ok < p.targets.iterations.max(1) {
                     *c += 1;
                 }
@@ -76,7 +79,11 @@ impl Study for Learning {
             }
             overshoots.push(m.overshoot);
         }
-        let control: Vec<_> = agent.records.iter().filter(|r| r.phase != crate::agent::Phase::Babble).collect();
+        let control: Vec<_> = agent
+            .records
+            .iter()
+            .filter(|r| r.phase != crate::agent::Phase::Babble)
+            .collect();
         let decide: Vec<f64> = control.iter().map(|r| r.decide_s()).collect();
         let c1 = agent.babble_robot_s + agent.first_fit_s;
         let p99 = common::percentile(&decide, 99.0);
@@ -97,13 +104,25 @@ impl Study for Learning {
         m.insert("tracking_err_mean_rad".into(), mean(&mean_err));
         let joints_now = common::joint_names(&agent.arm);
         for (j, name) in joints_now.iter().enumerate() {
-            m.insert(format!("settled_fraction.{name}"), joint_settled[j] as f64 / targets.len() as f64);
+            m.insert(
+                format!("settled_fraction.{name}"),
+                joint_settled[j] as f64 / targets.len() as f64,
+            );
         }
-        m.insert("overshoot_max_rad".into(), overshoots.iter().copied().fold(0.0, f64::max));
+        m.insert(
+            "overshoot_max_rad".into(),
+            overshoots.iter().copied().fold(0.0, f64::max),
+        );
         m.insert("overshoot_mean_rad".into(), mean(&overshoots));
-        m.insert("model_size_final".into(), control.last().map(|r| r.model_size).unwrap_or(0.0));
+        m.insert(
+            "model_size_final".into(),
+            control.last().map(|r| r.model_size).unwrap_or(0.0),
+        );
         m.insert("samples_added".into(), agent.model.total_added() as f64);
-        m.insert("samples_replaced".into(), agent.model.total_replaced() as f64);
+        m.insert(
+            "samples_replaced".into(),
+            agent.model.total_replaced() as f64,
+        );
         out.claim_values.insert("C1".into(), c1);
         out.claim_values.insert("C2".into(), p99 / period);
         out.claim_values.insert("C3".into(), worst_settle as f64);
@@ -117,15 +136,21 @@ impl Study for Learning {
             ),
         );
         let joints = common::joint_names(&agent.arm);
-        out.trajectory =
-            common::trajectory_table(&joints, &crate::agent::output_names(&joints), &agent.records);
+        out.trajectory = common::trajectory_table(
+            &joints,
+            &crate::agent::output_names(&joints),
+            &agent.records,
+        );
         Ok(out)
     }
 }
 
 /// The largest absolute difference between positions and targets.
 pub(crate) fn max_abs_err(q: &[f64], t: &[f64]) -> f64 {
-    q.iter().zip(t).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max)
+    q.iter()
+        .zip(t)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max)
 }
 
 pub(crate) fn mean(v: &[f64]) -> f64 {

@@ -22,7 +22,13 @@ pub mod relevance;
 
 /// Names of the studies, in `sensorimotor list` order.
 pub fn names() -> &'static [&'static str] {
-    &["learning", "optimisation", "relevance", "adaptation", "planning"]
+    &[
+        "learning",
+        "optimisation",
+        "relevance",
+        "adaptation",
+        "planning",
+    ]
 }
 
 /// The study of that name.

@@ -31,11 +31,18 @@ impl Default for OptimisationParams {
     fn default() -> Self {
         Self {
             arm: ArmSetup {
-                joints: vec!["r_shoulder_pan_joint".into(), "r_shoulder_lift_joint".into()],
+                joints: vec![
+                    "r_shoulder_pan_joint".into(),
+                    "r_shoulder_lift_joint".into(),
+                ],
                 ..ArmSetup::default()
             },
             agent: AgentConfig::default(),
-            targets: TargetsConfig { count: 2, iterations: 8, ..TargetsConfig::default() },
+            targets: TargetsConfig {
+                count: 2,
+                iterations: 8,
+                ..TargetsConfig::default()
+            },
             grid_points: 101,
         }
     }
@@ -54,13 +61,17 @@ impl Study for Optimisation {
         common::validate_agent(&p.agent)?;
         common::validate_targets(&p.targets)?;
         if p.grid_points < 5 {
-            return Err(format!("params.grid_points = {}: must be at least 5", p.grid_points));
+            return Err(format!(
+                "params.grid_points = {}: must be at least 5",
+                p.grid_points
+            ));
         }
         Ok(())
     }
 
     fn run(&self, input: &StudyInput) -> crate::Result<RunOutput> {
-        let p: OptimisationParams = common::parse_params(&input.params).map_err(super::bad_params)?;
+        let p: OptimisationParams =
+            common::parse_params(&input.params).map_err(super::bad_params)?;
         let arm = common::load_arm(input, &p.arm)?;
         if arm.n_joints() != 2 {
             return Err(super::bad_params(format!(
@@ -99,16 +110,35 @@ impl Study for Optimisation {
                         let c = action_cost(&agent.model, &s, &goal, &a, &rprop_cfg);
                         grid_min = grid_min.min(c);
                         if first_query {
-                            grid_table.rows.push(vec![Cell::F(a[0]), Cell::F(a[1]), Cell::F(c)]);
+                            grid_table
+                                .rows
+                                .push(vec![Cell::F(a[0]), Cell::F(a[1]), Cell::F(c)]);
                         }
                     }
                 }
                 // Same starts for both optimisers: the same seeded stream.
-                let qseed = input.seed.wrapping_mul(1_000_003).wrapping_add(queries as u64);
+                let qseed = input
+                    .seed
+                    .wrapping_mul(1_000_003)
+                    .wrapping_add(queries as u64);
                 let mut rec_cfg = rprop_cfg.clone();
                 rec_cfg.record_paths = first_query;
-                let r = select_action(&agent.model, &s, &goal, &bounds, &rec_cfg, &mut ChaCha8Rng::seed_from_u64(qseed));
-                let d = select_action(&agent.model, &s, &goal, &bounds, &gd_cfg, &mut ChaCha8Rng::seed_from_u64(qseed));
+                let r = select_action(
+                    &agent.model,
+                    &s,
+                    &goal,
+                    &bounds,
+                    &rec_cfg,
+                    &mut ChaCha8Rng::seed_from_u64(qseed),
+                );
+                let d = select_action(
+                    &agent.model,
+                    &s,
+                    &goal,
+                    &bounds,
+                    &gd_cfg,
+                    &mut ChaCha8Rng::seed_from_u64(qseed),
+                );
                 if first_query {
                     for (si, st) in r.starts.iter().enumerate() {
                         for (ii, (a, c)) in st.path.iter().enumerate() {
@@ -135,7 +165,11 @@ impl Study for Optimisation {
                 agent.go_to(t, 1, p.targets.tolerance)?;
             }
         }
-        grid_table.columns = vec![format!("a.{}", joints[0]), format!("a.{}", joints[1]), "cost".into()];
+        grid_table.columns = vec![
+            format!("a.{}", joints[0]),
+            format!("a.{}", joints[1]),
+            "cost".into(),
+        ];
         paths_table.columns = vec![
             "start".into(),
             "iter".into(),
@@ -149,14 +183,21 @@ impl Study for Optimisation {
         let m = &mut out.metrics;
         m.insert("queries".into(), queries as f64);
         m.insert("rprop_over_grid_worst".into(), grid_ratio_worst);
-        m.insert("rprop_over_grid_mean".into(), super::learning::mean(&ratios));
+        m.insert(
+            "rprop_over_grid_mean".into(),
+            super::learning::mean(&ratios),
+        );
         m.insert("rprop_cost_mean".into(), sum_rprop / queries as f64);
         m.insert("gd_cost_mean".into(), sum_gd / queries as f64);
         m.insert("gd_over_rprop_cost".into(), gd_over_rprop);
         m.insert("rprop_win_rate".into(), rprop_wins as f64 / queries as f64);
         out.claim_values.insert("C4a".into(), grid_ratio_worst);
         out.claim_values.insert("C4b".into(), gd_over_rprop);
-        out.trajectory = common::trajectory_table(&joints, &crate::agent::output_names(&joints), &agent.records);
+        out.trajectory = common::trajectory_table(
+            &joints,
+            &crate::agent::output_names(&joints),
+            &agent.records,
+        );
         Ok(out)
     }
 }

@@ -28,11 +28,18 @@ impl Default for PlanningParams {
     fn default() -> Self {
         Self {
             arm: ArmSetup {
-                joints: vec!["r_shoulder_pan_joint".into(), "r_shoulder_lift_joint".into()],
+                joints: vec![
+                    "r_shoulder_pan_joint".into(),
+                    "r_shoulder_lift_joint".into(),
+                ],
                 ..ArmSetup::default()
             },
             agent: AgentConfig::default(),
-            targets: TargetsConfig { count: 3, iterations: 20, ..TargetsConfig::default() },
+            targets: TargetsConfig {
+                count: 3,
+                iterations: 20,
+                ..TargetsConfig::default()
+            },
             warmup_targets: 1,
         }
     }
@@ -78,15 +85,25 @@ impl Study for Planning {
                     agent.go_to(t, p.targets.iterations, p.targets.tolerance)?
                 };
                 overshoot[k] = overshoot[k].max(m.overshoot);
-                worst_settle[k] = worst_settle[k].max(m.settled_after.unwrap_or(p.targets.iterations + 1));
+                worst_settle[k] =
+                    worst_settle[k].max(m.settled_after.unwrap_or(p.targets.iterations + 1));
                 if planned && tree.is_none() {
                     tree = m.first_plan.clone();
                 }
             }
             let joints = common::joint_names(&agent.arm);
-            let table = common::trajectory_table(&joints, &crate::agent::output_names(&joints), &agent.records);
+            let table = common::trajectory_table(
+                &joints,
+                &crate::agent::output_names(&joints),
+                &agent.records,
+            );
             if planned {
-                plan_s = agent.records.iter().filter(|r| r.plan_s > 0.0).map(|r| r.plan_s).collect();
+                plan_s = agent
+                    .records
+                    .iter()
+                    .filter(|r| r.plan_s > 0.0)
+                    .map(|r| r.plan_s)
+                    .collect();
                 if let Some(pl) = &tree {
                     out.tables.insert("tree".into(), tree_table(&joints, pl));
                 }
@@ -102,10 +119,14 @@ impl Study for Planning {
         m.insert("settle_worst_planned".into(), worst_settle[1] as f64);
         m.insert("plans".into(), plan_s.len() as f64);
         m.insert("plan_mean_s".into(), super::learning::mean(&plan_s));
-        m.insert("plan_max_s".into(), plan_s.iter().copied().fold(0.0, f64::max));
+        m.insert(
+            "plan_max_s".into(),
+            plan_s.iter().copied().fold(0.0, f64::max),
+        );
         out.claim_values.insert("C7a".into(), overshoot[1]);
         out.claim_values.insert("C7b".into(), overshoot[0]);
-        out.claim_values.insert("C7c".into(), worst_settle[1] as f64);
+        out.claim_values
+            .insert("C7c".into(), worst_settle[1] as f64);
         Ok(out)
     }
 }
@@ -113,7 +134,9 @@ impl Study for Planning {
 /// The RRT* tree as `tree.csv` (Fig. 8).
 fn tree_table(joints: &[String], plan: &crate::plan::Plan) -> Table {
     let n = joints.len();
-    let mut columns: Vec<String> = ["node", "parent", "on_path", "cost", "variance"].map(String::from).to_vec();
+    let mut columns: Vec<String> = ["node", "parent", "on_path", "cost", "variance"]
+        .map(String::from)
+        .to_vec();
     for j in joints {
         columns.push(format!("q.{j}"));
         columns.push(format!("qd.{j}"));

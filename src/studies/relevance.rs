@@ -30,9 +30,16 @@ impl Default for RelevanceParams {
     fn default() -> Self {
         Self {
             arm: ArmSetup::default(),
-            compare_joints: vec!["r_shoulder_pan_joint".into(), "r_shoulder_lift_joint".into()],
+            compare_joints: vec![
+                "r_shoulder_pan_joint".into(),
+                "r_shoulder_lift_joint".into(),
+            ],
             agent: AgentConfig::default(),
-            targets: TargetsConfig { count: 4, iterations: 15, ..TargetsConfig::default() },
+            targets: TargetsConfig {
+                count: 4,
+                iterations: 15,
+                ..TargetsConfig::default()
+            },
             snapshot_iterations: vec![0, 1, 10, 20],
         }
     }
@@ -96,7 +103,11 @@ impl Study for Relevance {
         let own_fraction = own as f64 / (2 * n) as f64;
         out.tables.insert("ard".into(), ard);
         let joints = common::joint_names(&agent.arm);
-        out.trajectory = common::trajectory_table(&joints, &crate::agent::output_names(&joints), &agent.records);
+        out.trajectory = common::trajectory_table(
+            &joints,
+            &crate::agent::output_names(&joints),
+            &agent.records,
+        );
 
         // (b) With against without relevance determination, same seed and targets.
         let mut setup = p.arm.clone();
@@ -112,33 +123,58 @@ impl Study for Relevance {
             let targets = common::make_targets(&a.arm, &p.targets, input.seed);
             for t in &targets {
                 let m = a.go_to(t, p.targets.iterations, p.targets.tolerance)?;
-                worst_settle[k] = worst_settle[k].max(m.settled_after.unwrap_or(p.targets.iterations + 1));
+                worst_settle[k] =
+                    worst_settle[k].max(m.settled_after.unwrap_or(p.targets.iterations + 1));
                 for r in &a.records[m.first_record..] {
-                    iae[k] += r.q.iter().zip(t).map(|(q, t)| (q - t).abs()).fold(0.0, f64::max);
+                    iae[k] +=
+                        r.q.iter()
+                            .zip(t)
+                            .map(|(q, t)| (q - t).abs())
+                            .fold(0.0, f64::max);
                 }
             }
-            let ctl: Vec<f64> =
-                a.records.iter().filter(|r| r.phase != Phase::Babble).map(|r| r.decide_s()).collect();
+            let ctl: Vec<f64> = a
+                .records
+                .iter()
+                .filter(|r| r.phase != Phase::Babble)
+                .map(|r| r.decide_s())
+                .collect();
             decide_mean[k] = super::learning::mean(&ctl);
             let joints = common::joint_names(&a.arm);
-            let table = common::trajectory_table(&joints, &crate::agent::output_names(&joints), &a.records);
+            let table =
+                common::trajectory_table(&joints, &crate::agent::output_names(&joints), &a.records);
             out.tables.insert(
-                if relevance { "trajectory_relevance" } else { "trajectory_no_relevance" }.into(),
+                if relevance {
+                    "trajectory_relevance"
+                } else {
+                    "trajectory_no_relevance"
+                }
+                .into(),
                 table,
             );
         }
         let m = &mut out.metrics;
         m.insert("own_joint_output_fraction".into(), own_fraction);
-        m.insert("kept_inputs_mean".into(), total_kept as f64 / (2 * n) as f64);
+        m.insert(
+            "kept_inputs_mean".into(),
+            total_kept as f64 / (2 * n) as f64,
+        );
         m.insert("iae_with_relevance".into(), iae[0]);
         m.insert("iae_without_relevance".into(), iae[1]);
-        m.insert("iae_ratio_without_over_with".into(), iae[1] / iae[0].max(1e-300));
+        m.insert(
+            "iae_ratio_without_over_with".into(),
+            iae[1] / iae[0].max(1e-300),
+        );
         m.insert("settle_worst_with_relevance".into(), worst_settle[0] as f64);
-        m.insert("settle_worst_without_relevance".into(), worst_settle[1] as f64);
+        m.insert(
+            "settle_worst_without_relevance".into(),
+            worst_settle[1] as f64,
+        );
         m.insert("decide_mean_with_relevance_s".into(), decide_mean[0]);
         m.insert("decide_mean_without_relevance_s".into(), decide_mean[1]);
         out.claim_values.insert("C5a".into(), own_fraction);
-        out.claim_values.insert("C5b".into(), iae[1] / iae[0].max(1e-300));
+        out.claim_values
+            .insert("C5b".into(), iae[1] / iae[0].max(1e-300));
         Ok(out)
     }
 }
