@@ -241,5 +241,53 @@ fn benches(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(control, benches);
+/// A whole decision of the loop on the 5-joint PR2 (Algorithm 2 update + warm refit + action
+/// selection), measured on the real loop: each criterion iteration is one control iteration of
+/// `Agent::go_to`, and only its decision time (`Record::decide_s`, wall clock) is reported, not the
+/// physics. Prints the p50/p99 of the decision over every iteration and p99 / control period
+/// (target: p99 under 10% of the period).
+fn decision(c: &mut Criterion) {
+    use sensorimotor::agent::{Agent, AgentConfig};
+    use sensorimotor::env::{Arm, ArmConfig};
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models/pr2_right_arm.xml");
+    let mut arm = Arm::from_file(&path, ArmConfig::default()).expect("PR2 model");
+    let q0 = sensorimotor::studies::common::initial_pose(&arm);
+    arm.reset(&q0).expect("reset");
+    let period = arm.control_period();
+    let mut agent = Agent::start(arm, AgentConfig::default(), 0).expect("babble + fit");
+    let targets = sensorimotor::studies::common::make_targets(
+        &agent.arm,
+        &sensorimotor::studies::common::TargetsConfig::default(),
+        0,
+    );
+    let mut all = Vec::new();
+    let mut k = 0usize;
+    c.bench_function("decision/pr2_j5", |b| {
+        b.iter_custom(|iters| {
+            let mut total = std::time::Duration::ZERO;
+            for _ in 0..iters {
+                let t = &targets[(k / 15) % targets.len()];
+                k += 1;
+                agent.go_to(t, 1, 0.05).expect("loop iteration");
+                let d = agent.records.last().expect("a record").decide_s();
+                all.push(d);
+                total += std::time::Duration::from_secs_f64(d);
+            }
+            total
+        })
+    });
+    all.sort_by(f64::total_cmp);
+    let pct = |p: f64| all[((p / 100.0 * all.len() as f64).ceil() as usize).clamp(1, all.len()) - 1];
+    println!(
+        "decision/pr2_j5: {} decisions, p50 {:.2} ms, p99 {:.2} ms, max {:.2} ms; p99 / control period ({} s) = {:.4}",
+        all.len(),
+        pct(50.0) * 1e3,
+        pct(99.0) * 1e3,
+        all.last().copied().unwrap_or(0.0) * 1e3,
+        period,
+        pct(99.0) / period
+    );
+}
+
+criterion_group!(control, benches, decision);
 criterion_main!(control);
