@@ -277,7 +277,8 @@ fn decision(c: &mut Criterion) {
         })
     });
     all.sort_by(f64::total_cmp);
-    let pct = |p: f64| all[((p / 100.0 * all.len() as f64).ceil() as usize).clamp(1, all.len()) - 1];
+    let pct =
+        |p: f64| all[((p / 100.0 * all.len() as f64).ceil() as usize).clamp(1, all.len()) - 1];
     println!(
         "decision/pr2_j5: {} decisions, p50 {:.2} ms, p99 {:.2} ms, max {:.2} ms; p99 / control period ({} s) = {:.4}",
         all.len(),
