@@ -276,6 +276,9 @@ fn decision(c: &mut Criterion) {
             total
         })
     });
+    if all.is_empty() {
+        return; // filtered out by the bench-name filter
+    }
     all.sort_by(f64::total_cmp);
     let pct =
         |p: f64| all[((p / 100.0 * all.len() as f64).ceil() as usize).clamp(1, all.len()) - 1];
