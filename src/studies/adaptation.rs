@@ -31,13 +31,7 @@ pub struct AdaptationParams {
 impl Default for AdaptationParams {
     fn default() -> Self {
         Self {
-            arm: ArmSetup {
-                joints: vec![
-                    "r_shoulder_pan_joint".into(),
-                    "r_shoulder_lift_joint".into(),
-                ],
-                ..ArmSetup::default()
-            },
+            arm: ArmSetup::two_joint(),
             agent: AgentConfig::default(),
             targets: TargetsConfig {
                 count: 2,

@@ -37,6 +37,20 @@ impl Default for ArmSetup {
     }
 }
 
+impl ArmSetup {
+    /// The paper's 2-joint setting (Sec. IV-D, IV-E): the PR2's shoulder pan and shoulder lift,
+    /// the other motor-driven joints locked at the home pose.
+    pub fn two_joint() -> Self {
+        Self {
+            joints: vec![
+                "r_shoulder_pan_joint".into(),
+                "r_shoulder_lift_joint".into(),
+            ],
+            ..Self::default()
+        }
+    }
+}
+
 /// How targets are chosen.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]

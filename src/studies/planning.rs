@@ -27,13 +27,7 @@ pub struct PlanningParams {
 impl Default for PlanningParams {
     fn default() -> Self {
         Self {
-            arm: ArmSetup {
-                joints: vec![
-                    "r_shoulder_pan_joint".into(),
-                    "r_shoulder_lift_joint".into(),
-                ],
-                ..ArmSetup::default()
-            },
+            arm: ArmSetup::two_joint(),
             agent: AgentConfig::default(),
             targets: TargetsConfig {
                 count: 3,

@@ -30,10 +30,7 @@ impl Default for RelevanceParams {
     fn default() -> Self {
         Self {
             arm: ArmSetup::default(),
-            compare_joints: vec![
-                "r_shoulder_pan_joint".into(),
-                "r_shoulder_lift_joint".into(),
-            ],
+            compare_joints: ArmSetup::two_joint().joints,
             agent: AgentConfig::default(),
             targets: TargetsConfig {
                 count: 4,
