@@ -141,3 +141,64 @@ fn same_seed_gives_the_same_records() {
         "a different seed should differ"
     );
 }
+
+/// The real studies through the binary on the small test arm (`--model`): every experiment runs,
+/// writes its files with the documented columns, and exits 0 or 1 (a claim outcome), never 2.
+#[test]
+fn every_study_runs_on_another_arm_through_the_cli() {
+    let out = tempfile::tempdir().unwrap();
+    for exp in sensorimotor::studies::names() {
+        let o = assert_cmd::Command::cargo_bin("sensorimotor")
+            .unwrap()
+            .current_dir(common::root())
+            .args(["run", exp, "--seed", "0", "--model"])
+            .arg(common::data("two_link_arm.xml"))
+            .arg("--out")
+            .arg(out.path())
+            .output()
+            .unwrap();
+        let code = o.status.code();
+        assert!(matches!(code, Some(0) | Some(1)), "{exp}: {o:?}");
+        let runs: Vec<_> = std::fs::read_dir(out.path().join(exp)).unwrap().collect();
+        assert_eq!(runs.len(), 1, "{exp}: one run directory");
+        let dir = runs[0].as_ref().unwrap().path();
+        for f in [
+            "spec.resolved.toml",
+            "provenance.toml",
+            "metrics.csv",
+            "claims.json",
+        ] {
+            assert!(dir.join(f).is_file(), "{exp}: {f} missing");
+        }
+        let traj = std::fs::read_to_string(dir.join("seed-0/trajectory.csv")).unwrap();
+        let header: Vec<&str> = traj.lines().next().unwrap().split(',').collect();
+        for c in [
+            "time",
+            "phase",
+            "q.shoulder",
+            "qd.shoulder",
+            "tau.shoulder",
+            "target.elbow",
+            "decide_s",
+        ] {
+            assert!(
+                header.contains(&c),
+                "{exp}: trajectory.csv lacks {c}: {header:?}"
+            );
+        }
+        assert!(
+            traj.lines().count() > 21,
+            "{exp}: babbling and control rows"
+        );
+        let claims: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("claims.json")).unwrap())
+                .unwrap();
+        for c in claims.as_array().unwrap() {
+            for k in ["id", "description", "value", "threshold", "passed"] {
+                assert!(c.get(k).is_some(), "{exp}: claims.json entry lacks {k}");
+            }
+        }
+        let prov = std::fs::read_to_string(dir.join("provenance.toml")).unwrap();
+        assert!(prov.contains("mujoco_version = \"2.2.2\""), "{prov}");
+    }
+}
