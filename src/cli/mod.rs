@@ -65,7 +65,33 @@ pub fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let result = match cli.command {
+    // A closed pipe (`sensorimotor fit ... | head`) is not an error (ripgrep's convention): the
+    // panic that `println!` raises on EPIPE is silenced here and ends the program with 0.
+    let previous = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        if !is_broken_pipe(info.payload()) {
+            previous(info);
+        }
+    }));
+    match std::panic::catch_unwind(move || dispatch(cli.command)) {
+        Ok(code) => code,
+        Err(payload) if is_broken_pipe(&*payload) => ExitCode::SUCCESS,
+        Err(payload) => std::panic::resume_unwind(payload),
+    }
+}
+
+/// Whether a panic payload is the standard library's "failed printing to stdout: Broken pipe".
+fn is_broken_pipe(payload: &(dyn std::any::Any + Send)) -> bool {
+    let msg = payload
+        .downcast_ref::<String>()
+        .map(String::as_str)
+        .or_else(|| payload.downcast_ref::<&str>().copied())
+        .unwrap_or("");
+    msg.contains("Broken pipe")
+}
+
+fn dispatch(command: Command) -> ExitCode {
+    let result = match command {
         Command::Model { command } => model_cmd::run_model(command),
         Command::Babble(a) => model_cmd::run_babble(a),
         Command::Fit(a) => fit_cmd::run_fit(a),
