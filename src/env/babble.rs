@@ -93,19 +93,7 @@ impl Arm {
     ) -> Result<bool, EnvError> {
         let nj = self.n_joints();
         let s = self.state();
-        let brake: Vec<f64> = bounds
-            .iter()
-            .zip(&s[nj..])
-            .map(|(&(lo, hi), &v)| {
-                if v > 0.0 {
-                    lo.min(0.0)
-                } else if v < 0.0 {
-                    hi.max(0.0)
-                } else {
-                    0.0
-                }
-            })
-            .collect();
+        let brake = brake_action(bounds, &s[nj..]);
         let mid = self.save();
         let brake = self.clip_action(&brake);
         let ok = matches!(self.run_period(&brake, Some(watch))?, PeriodOutcome::Done);
@@ -163,19 +151,7 @@ impl Arm {
                     // effort (damping stops the joint); if both would leave the margin, no
                     // effort unwatched (the model's joint limits hold the joint).
                     let qd = &s0[nj..];
-                    let brake: Vec<f64> = bounds
-                        .iter()
-                        .zip(qd)
-                        .map(|(&(lo, hi), &v)| {
-                            if v > 0.0 {
-                                lo.min(0.0)
-                            } else if v < 0.0 {
-                                hi.max(0.0)
-                            } else {
-                                0.0
-                            }
-                        })
-                        .collect();
+                    let brake = brake_action(&bounds, qd);
                     let zero = self.clip_action(&vec![0.0; nj]);
                     let mut chosen = None;
                     for a in [self.clip_action(&brake), zero.clone()] {
@@ -204,6 +180,23 @@ impl Arm {
         }
         Ok(out)
     }
+}
+
+/// Full effort against each joint's motion (zero for a joint at rest), within the bounds.
+fn brake_action(bounds: &[(f64, f64)], qd: &[f64]) -> Vec<f64> {
+    bounds
+        .iter()
+        .zip(qd)
+        .map(|(&(lo, hi), &v)| {
+            if v > 0.0 {
+                lo.min(0.0)
+            } else if v < 0.0 {
+                hi.max(0.0)
+            } else {
+                0.0
+            }
+        })
+        .collect()
 }
 
 #[cfg(test)]
