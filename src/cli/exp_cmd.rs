@@ -147,12 +147,7 @@ pub fn run_list(a: ListArgs) -> anyhow::Result<ExitCode> {
 
 pub fn run_run(a: RunArgs) -> anyhow::Result<ExitCode> {
     let registry = Registry::builtin();
-    let model = match a.model {
-        Some(m) => {
-            Some(std::fs::canonicalize(&m).with_context(|| format!("--model {}", m.display()))?)
-        }
-        None => None,
-    };
+    let model = absolute_model(a.model)?;
     let opts = RunOptions {
         experiments_dir: a.experiments,
         out: a.out,
@@ -174,12 +169,7 @@ pub fn run_run(a: RunArgs) -> anyhow::Result<ExitCode> {
 
 pub fn run_sweep(a: SweepArgs) -> anyhow::Result<ExitCode> {
     let registry = Registry::builtin();
-    let model = match a.model {
-        Some(m) => {
-            Some(std::fs::canonicalize(&m).with_context(|| format!("--model {}", m.display()))?)
-        }
-        None => None,
-    };
+    let model = absolute_model(a.model)?;
     let opts = SweepOptions {
         axes: a.set,
         seeds: sweep::parse_seeds(&a.seeds)?,
@@ -246,4 +236,12 @@ pub fn run_plot(a: PlotArgs) -> anyhow::Result<ExitCode> {
         );
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// `--model other.xml` as an absolute path (runs resolve it from other directories), or an error
+/// naming the flag when the file is missing.
+fn absolute_model(model: Option<PathBuf>) -> anyhow::Result<Option<PathBuf>> {
+    model
+        .map(|m| std::fs::canonicalize(&m).with_context(|| format!("--model {}", m.display())))
+        .transpose()
 }

@@ -55,8 +55,7 @@ impl Study for Adaptation {
 
     fn validate(&self, params: &toml::Value) -> Result<(), String> {
         let p: AdaptationParams = common::parse_params(params)?;
-        common::validate_agent(&p.agent)?;
-        common::validate_targets(&p.targets)?;
+        common::validate_loop(&p.agent, &p.targets)?;
         if !(0.0..=2.0).contains(&p.payload_kg) {
             return Err(format!(
                 "params.payload_kg = {}: must be within 0..=2 kg",

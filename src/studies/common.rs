@@ -272,6 +272,12 @@ pub fn to_value<T: Serialize>(p: &T) -> toml::Value {
     toml::Value::try_from(p).expect("study params serialise to TOML")
 }
 
+/// The check every study makes: the loop's settings and the targets.
+pub fn validate_loop(agent: &AgentConfig, targets: &TargetsConfig) -> Result<(), String> {
+    validate_agent(agent)?;
+    validate_targets(targets)
+}
+
 /// The common check of the agent settings.
 pub fn validate_agent(a: &AgentConfig) -> Result<(), String> {
     if a.babble_samples < 2 {

@@ -31,8 +31,7 @@ impl Study for Learning {
 
     fn validate(&self, params: &toml::Value) -> Result<(), String> {
         let p: LearningParams = common::parse_params(params)?;
-        common::validate_agent(&p.agent)?;
-        common::validate_targets(&p.targets)
+        common::validate_loop(&p.agent, &p.targets)
     }
 
     fn run(&self, input: &StudyInput) -> crate::Result<RunOutput> {

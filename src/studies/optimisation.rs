@@ -52,8 +52,7 @@ impl Study for Optimisation {
 
     fn validate(&self, params: &toml::Value) -> Result<(), String> {
         let p: OptimisationParams = common::parse_params(params)?;
-        common::validate_agent(&p.agent)?;
-        common::validate_targets(&p.targets)?;
+        common::validate_loop(&p.agent, &p.targets)?;
         if p.grid_points < 5 {
             return Err(format!(
                 "params.grid_points = {}: must be at least 5",

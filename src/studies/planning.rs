@@ -49,8 +49,7 @@ impl Study for Planning {
 
     fn validate(&self, params: &toml::Value) -> Result<(), String> {
         let p: PlanningParams = common::parse_params(params)?;
-        common::validate_agent(&p.agent)?;
-        common::validate_targets(&p.targets)?;
+        common::validate_loop(&p.agent, &p.targets)?;
         if p.warmup_targets >= p.targets.count.max(p.targets.explicit.len()) {
             return Err("params.warmup_targets must be smaller than the number of targets".into());
         }

@@ -52,8 +52,7 @@ impl Study for Relevance {
 
     fn validate(&self, params: &toml::Value) -> Result<(), String> {
         let p: RelevanceParams = common::parse_params(params)?;
-        common::validate_agent(&p.agent)?;
-        common::validate_targets(&p.targets)?;
+        common::validate_loop(&p.agent, &p.targets)?;
         if !p.agent.model.relevance {
             return Err("params.agent.model.relevance = false: this study compares with and without; keep it true".into());
         }
