@@ -5,8 +5,9 @@
 //! figures are those of a GP with N = 200 after relevance pruning.
 //!
 //! Targets: `action_select/j5_n200` < 1 ms; `rrt_star/j5_n200_default` < 0.5 s.
-//! `action_select/j5_n200` runs the default (sequential starts); `..._parallel_starts` the same
-//! with the three starts on rayon.
+//! Action selection fixes the model at the state once (`Dynamics::at_state`), so an evaluation
+//! touches only each output's kept action inputs. `action_select/j5_n200` runs the default
+//! (sequential starts); `..._parallel_starts` the same with the three starts on rayon.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use rand::{Rng, SeedableRng};
@@ -162,10 +163,17 @@ fn benches(c: &mut Criterion) {
     for _ in 0..1000 {
         model.predict_mean_action_jacobian(black_box(&s), black_box(&sel.action), &mut m, &mut jac);
     }
+    let full = t1.elapsed() / 1000;
+    let at = model.at_state(&s);
+    let t2 = std::time::Instant::now();
+    for _ in 0..1000 {
+        at.mean_jacobian(black_box(&sel.action), &mut m, &mut jac);
+    }
+    let sliced = t2.elapsed() / 1000;
     eprintln!(
-        "one selection uses {} objective evaluations (+1 mean/variance); one GP mean+Jacobian evaluation takes {:?}",
+        "one selection uses {} objective evaluations (+1 mean/variance); one GP mean+Jacobian \
+         evaluation takes {full:?} from scratch, {sliced:?} at a fixed state (Dynamics::at_state)",
         sel.iterations,
-        t1.elapsed() / 1000
     );
     g.bench_function("j5_closed_form", |b| {
         b.iter(|| black_box(select_action(&sys, &s, &t, &bounds, &cfg, &mut rng)))

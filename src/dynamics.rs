@@ -20,4 +20,37 @@ pub trait Dynamics: Sync {
     fn predict_mean_action_jacobian(&self, s: &[f64], a: &[f64], mean: &mut [f64], jac: &mut [f64]);
     /// Predicted mean of `dS` and the predictive variance of each output (`var[i] >= 0`).
     fn predict_mean_var(&self, s: &[f64], a: &[f64], mean: &mut [f64], var: &mut [f64]);
+
+    /// The model with the state fixed at `s`, as a function of the action: what action selection
+    /// evaluates some fifty times per state. The default forwards to
+    /// [`Dynamics::predict_mean_action_jacobian`]; a model overrides it to compute once what does
+    /// not depend on the action (the learned model: the state's factor of every kernel value).
+    fn at_state<'a>(&'a self, s: &'a [f64]) -> Box<dyn ActionResponse + 'a> {
+        Box::new(AtState { model: self, s })
+    }
+}
+
+/// `A -> F(S, A)` at one fixed state `S` (see [`Dynamics::at_state`]).
+pub trait ActionResponse: Sync {
+    /// Predicted mean of `dS` and its action Jacobian (row-major `state_dim x action_dim`), as
+    /// [`Dynamics::predict_mean_action_jacobian`] at the fixed state.
+    fn mean_jacobian(&self, a: &[f64], mean: &mut [f64], jac: &mut [f64]);
+}
+
+impl<T: ActionResponse + ?Sized> ActionResponse for &T {
+    fn mean_jacobian(&self, a: &[f64], mean: &mut [f64], jac: &mut [f64]) {
+        (**self).mean_jacobian(a, mean, jac)
+    }
+}
+
+/// The default [`ActionResponse`]: the model and the state.
+pub(crate) struct AtState<'a, D: ?Sized> {
+    pub(crate) model: &'a D,
+    pub(crate) s: &'a [f64],
+}
+
+impl<D: Dynamics + ?Sized> ActionResponse for AtState<'_, D> {
+    fn mean_jacobian(&self, a: &[f64], mean: &mut [f64], jac: &mut [f64]) {
+        self.model.predict_mean_action_jacobian(self.s, a, mean, jac)
+    }
 }

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use super::cost::{cost, cost_grad_action, state_weights};
 use super::squash::Squash;
 use super::ControlError;
-use crate::dynamics::Dynamics;
+use crate::dynamics::{ActionResponse, Dynamics};
 use crate::optim::{
     GradientDescent, GradientDescentConfig, Minimizer, Objective, Report, Rprop, RpropConfig,
 };
@@ -143,8 +143,8 @@ pub struct Selection {
 /// The objective the optimiser sees: `C(a(s))` with gradient `dC/ds` ([Paper] Eq. 8, corrected:
 /// `dC/ds_j = sum_i 2 w_i (S_hat_i - S*_i) dF_i/da_j * da_j/ds_j`). Scratch buffers are owned, so an
 /// evaluation allocates nothing.
-pub struct ActionObjective<'a, D: Dynamics + ?Sized> {
-    model: &'a D,
+pub struct ActionObjective<'a> {
+    response: Box<dyn ActionResponse + 'a>,
     s: &'a [f64],
     target: &'a [f64],
     w: Vec<f64>,
@@ -157,18 +157,30 @@ pub struct ActionObjective<'a, D: Dynamics + ?Sized> {
     pub evals: usize,
 }
 
-impl<'a, D: Dynamics + ?Sized> ActionObjective<'a, D> {
+impl<'a> ActionObjective<'a> {
     /// The objective for steering from `s` to `target` with actions in `bounds` and weights `w`.
-    pub fn new(
+    pub fn new<D: Dynamics + ?Sized>(
         model: &'a D,
         s: &'a [f64],
         target: &'a [f64],
         bounds: &[(f64, f64)],
         w: Vec<f64>,
     ) -> Self {
-        let (ns, na) = (model.state_dim(), model.action_dim());
+        Self::with_response(model.at_state(s), s, target, bounds, w)
+    }
+
+    /// The same objective over a model already fixed at `s` ([`Dynamics::at_state`]; several
+    /// starts share one).
+    pub fn with_response(
+        response: Box<dyn ActionResponse + 'a>,
+        s: &'a [f64],
+        target: &'a [f64],
+        bounds: &[(f64, f64)],
+        w: Vec<f64>,
+    ) -> Self {
+        let (ns, na) = (s.len(), bounds.len());
         Self {
-            model,
+            response,
             s,
             target,
             w,
@@ -195,7 +207,7 @@ impl<'a, D: Dynamics + ?Sized> ActionObjective<'a, D> {
     }
 }
 
-impl<D: Dynamics + ?Sized> Objective for ActionObjective<'_, D> {
+impl Objective for ActionObjective<'_> {
     fn dim(&self) -> usize {
         self.squash.len()
     }
@@ -206,8 +218,8 @@ impl<D: Dynamics + ?Sized> Objective for ActionObjective<'_, D> {
         for (a, (&s, q)) in self.a.iter_mut().zip(x.iter().zip(&self.squash)) {
             *a = q.apply(s);
         }
-        self.model
-            .predict_mean_action_jacobian(self.s, &self.a, &mut self.mean, &mut self.jac);
+        self.response
+            .mean_jacobian(&self.a, &mut self.mean, &mut self.jac);
         // [Paper] Eq. (6) and the exact dC/da.
         let c = cost_grad_action(
             self.s,
@@ -357,8 +369,8 @@ pub fn try_select_action<D: Dynamics + ?Sized>(
 
 /// One start: the optimiser from `a0` (its own objective and scratch, so starts can run in
 /// parallel).
-fn run_start<D: Dynamics + ?Sized>(
-    model: &D,
+fn run_start(
+    response: &dyn ActionResponse,
     s: &[f64],
     target: &[f64],
     bounds: &[(f64, f64)],
@@ -379,7 +391,8 @@ fn run_start<D: Dynamics + ?Sized>(
             Box::new(GradientDescent(c))
         }
     };
-    let mut obj = ActionObjective::new(model, s, target, bounds, cfg.weights(s.len()));
+    let mut obj =
+        ActionObjective::with_response(Box::new(response), s, target, bounds, cfg.weights(s.len()));
     let x0: Vec<f64> = a0
         .iter()
         .zip(obj.squashes())
@@ -432,7 +445,9 @@ pub fn try_select_action_from<D: Dynamics + ?Sized>(
             });
         }
     }
-    let run = |a0: &Vec<f64>| run_start(model, s, target, bounds, cfg, a0);
+    // The state's part of the model is computed once and shared by the starts.
+    let response = model.at_state(s);
+    let run = |a0: &Vec<f64>| run_start(&*response, s, target, bounds, cfg, a0);
     let reports: Vec<StartReport> = if cfg.parallel_starts && initial_actions.len() > 1 {
         initial_actions.par_iter().map(run).collect()
     } else {

@@ -56,6 +56,13 @@ pub fn dot(a: &[f64], b: &[f64]) -> f64 {
     dot_portable(&a[..n], &b[..n])
 }
 
+/// True if the CPU has AVX2 and FMA (checked once; the other SIMD kernels of `gp` dispatch on it).
+#[cfg(target_arch = "x86_64")]
+#[inline]
+pub(crate) fn simd_available() -> bool {
+    simd::available()
+}
+
 /// `y += alpha * x`.
 #[inline]
 pub fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {

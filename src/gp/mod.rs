@@ -18,11 +18,15 @@ mod hyper;
 mod kernel;
 mod likelihood;
 pub mod linalg;
+mod slice;
+mod vexp;
 
 pub use exact::{ExactGp, GpFitConfig};
 pub use hyper::{DataScales, HyperBounds, Hyperparams};
 pub use kernel::SqExpArd;
 pub use likelihood::LmlWorkspace;
+pub use slice::MeanSlice;
+pub use vexp::exp_in_place;
 
 /// Errors of this module.
 #[derive(Debug, thiserror::Error)]

@@ -7,8 +7,8 @@ use serde::{Deserialize, Serialize};
 
 use super::relevance::sensitivity_weights;
 use super::ModelError;
-use crate::dynamics::Dynamics;
-use crate::gp::{DataScales, ExactGp, GpFitConfig, HyperBounds, Hyperparams};
+use crate::dynamics::{ActionResponse, AtState, Dynamics};
+use crate::gp::{DataScales, ExactGp, GpFitConfig, HyperBounds, Hyperparams, MeanSlice};
 use crate::optim::RpropConfig;
 
 /// Settings of the forward model. Defaults: the paper's where it gives one, else ours (said so).
@@ -676,6 +676,35 @@ impl Dynamics for ForwardModel {
             }
         }
     }
+    fn at_state<'a>(&'a self, s: &'a [f64]) -> Box<dyn ActionResponse + 'a> {
+        let sd = s.len();
+        let a0 = vec![0.0; self.action_dim()];
+        let outputs = self
+            .outputs
+            .iter()
+            .map(|om| {
+                let free: Vec<usize> = (0..om.kept.len()).filter(|&k| om.kept[k] >= sd).collect();
+                if free.is_empty() {
+                    let m = Self::with_kept(om, s, &a0, |x| om.gp.predict_mean(x));
+                    Some(OutputAtState::Constant(m))
+                } else if om.kept.len() > STACK_INPUTS {
+                    // Beyond the stack buffers: the generic path below (any size, allocates).
+                    None
+                } else {
+                    let slice = Self::with_kept(om, s, &a0, |x| om.gp.slice(&free, x));
+                    let actions = free.iter().map(|&k| om.kept[k] - sd).collect();
+                    Some(OutputAtState::Slice { slice, actions })
+                }
+            })
+            .collect::<Option<Vec<_>>>();
+        match outputs {
+            Some(outputs) => Box::new(ForwardAtState {
+                action_dim: self.action_dim(),
+                outputs,
+            }),
+            None => Box::new(AtState { model: self, s }),
+        }
+    }
     fn predict_mean_var(&self, s: &[f64], a: &[f64], mean: &mut [f64], var: &mut [f64]) {
         SCRATCH.with(|cell| {
             let mut scratch = cell.borrow_mut();
@@ -685,6 +714,48 @@ impl Dynamics for ForwardModel {
                 var[i] = v;
             }
         });
+    }
+}
+
+/// One output at a fixed state: a constant if none of its kept inputs is an action, else its
+/// GP's mean over the kept action inputs.
+enum OutputAtState {
+    Constant(f64),
+    Slice {
+        slice: MeanSlice,
+        /// Action index of each free input of `slice`.
+        actions: Vec<usize>,
+    },
+}
+
+/// [`ForwardModel`] at a fixed state ([`Dynamics::at_state`]): the kernels' state factors are
+/// computed once, so each evaluation costs a distance over the kept action inputs and one `exp`
+/// per sample and output.
+struct ForwardAtState {
+    action_dim: usize,
+    outputs: Vec<OutputAtState>,
+}
+
+impl ActionResponse for ForwardAtState {
+    fn mean_jacobian(&self, a: &[f64], mean: &mut [f64], jac: &mut [f64]) {
+        let ad = self.action_dim;
+        jac[..self.outputs.len() * ad].fill(0.0);
+        let (mut u, mut g) = ([0.0f64; STACK_INPUTS], [0.0f64; STACK_INPUTS]);
+        for (i, o) in self.outputs.iter().enumerate() {
+            match o {
+                OutputAtState::Constant(m) => mean[i] = *m,
+                OutputAtState::Slice { slice, actions } => {
+                    let k = actions.len();
+                    for (uk, &c) in u.iter_mut().zip(actions) {
+                        *uk = a[c];
+                    }
+                    mean[i] = slice.mean_grad(&u[..k], &mut g[..k]);
+                    for (&gk, &c) in g.iter().zip(actions) {
+                        jac[i * ad + c] = gk;
+                    }
+                }
+            }
+        }
     }
 }
 
@@ -806,6 +877,30 @@ mod tests {
         }
         // the mean of output 0 depends on action 0, and output 1 on action 1
         assert!(jac[0].abs() > 0.01 && jac[3].abs() > 0.1);
+        // The model at a fixed state (action selection's path) agrees with the direct one up to
+        // rounding. Both sum N terms `alpha_i k_i`; with the linear output's large `sf` the
+        // terms are large and cancel, so the rounding scale is `sf sum |alpha_i|`, not the mean.
+        let scale: Vec<f64> = (0..2)
+            .map(|i| {
+                let gp = m.gp(i);
+                gp.signal_var() * gp.alpha().iter().map(|a| a.abs()).sum::<f64>()
+            })
+            .collect();
+        let at = m.at_state(&s);
+        for a in [a, [-0.7, 0.9], [1.5, -1.2]] {
+            let (mut m1, mut j1, mut m2, mut j2) = ([0.0; 2], [0.0; 4], [0.0; 2], [0.0; 4]);
+            m.predict_mean_action_jacobian(&s, &a, &mut m1, &mut j1);
+            at.mean_jacobian(&a, &mut m2, &mut j2);
+            for i in 0..2 {
+                let tol = 1e-13 * (1.0 + scale[i]);
+                assert!((m1[i] - m2[i]).abs() <= tol, "out {i}: {m1:?} vs {m2:?}, tol {tol}");
+                for j in 0..2 {
+                    let tol = tol * (1.0 + m.gp(i).inv_sq_lengthscales().iter().sum::<f64>());
+                    let (u, v) = (j1[i * 2 + j], j2[i * 2 + j]);
+                    assert!((u - v).abs() <= tol, "out {i} act {j}: {u} vs {v}, tol {tol}");
+                }
+            }
+        }
     }
 
     #[test]
