@@ -170,9 +170,21 @@ fn benches(c: &mut Criterion) {
         at.mean_jacobian(black_box(&sel.action), &mut m, &mut jac);
     }
     let sliced = t2.elapsed() / 1000;
+    let t3 = std::time::Instant::now();
+    for _ in 0..1000 {
+        black_box(model.at_state(black_box(&s)));
+    }
+    let condition = t3.elapsed() / 1000;
+    let mut var = vec![0.0; 10];
+    let t4 = std::time::Instant::now();
+    for _ in 0..1000 {
+        model.predict_mean_var(black_box(&s), black_box(&sel.action), &mut m, &mut var);
+    }
+    let mean_var = t4.elapsed() / 1000;
     eprintln!(
         "one selection uses {} objective evaluations (+1 mean/variance); one GP mean+Jacobian \
-         evaluation takes {full:?} from scratch, {sliced:?} at a fixed state (Dynamics::at_state)",
+         evaluation takes {full:?} from scratch, {sliced:?} at a fixed state (Dynamics::at_state, \
+         which takes {condition:?} once per selection); the final mean+variance {mean_var:?}",
         sel.iterations,
     );
     g.bench_function("j5_closed_form", |b| {

@@ -42,11 +42,11 @@ pub struct SelectConfig {
     pub optimizer: OptimizerKind,
     /// Rprop's step parameters (its `max_iters` and `record_path` are set from this struct).
     /// Default: [`RpropConfig::default`] with `step_init` 1.0 (in units of `s`; the squash's
-    /// useful range is about `|s| < 6`), `tol_grad` 1e-6 and `tol_value` 1e-6 (cost units, rad^2,
-    /// over the optimiser's value window; i.e. about 1 mrad of position error, far below the 5% of
-    /// C4 and the loop's tolerances): ours. On the tests' 2-joint cases they cut the iterations
-    /// from 60 to about 47 per selection without changing the minima found. (The tolerance is
-    /// absolute: do not raise it much, the cost tends to 0 while holding a target.)
+    /// useful range is about `|s| < 6`), `tol_grad` 1e-6 and `tol_value` 0 (ours). A start stops
+    /// at `max_iters` or when the gradient vanishes, not on a value tolerance: the cost tends to
+    /// 0 while the arm holds a target, and an absolute value tolerance (1e-6 until 2026-12) then
+    /// stopped starts at several times the minimum (claim C4a measured 4.9x the grid minimum at
+    /// a minimum of 2.6e-7 rad^2; 1.65x without it). It costs about 7% more evaluations.
     pub rprop: RpropConfig,
     /// Gradient descent's parameters (its `max_iters` and `record_path` are set from this struct;
     /// default: [`GradientDescentConfig::default`]).
@@ -71,7 +71,7 @@ impl Default for SelectConfig {
             rprop: RpropConfig {
                 step_init: 1.0,
                 tol_grad: 1e-6,
-                tol_value: 1e-6,
+                tol_value: 0.0,
                 ..RpropConfig::default()
             },
             gd: GradientDescentConfig::default(),

@@ -8,7 +8,7 @@
 //! over contiguous columns.
 
 use super::linalg::dot;
-use super::vexp::exp_in_place;
+use super::vexp::{exp_body, exp_in_place, madd};
 use super::ExactGp;
 
 /// `mu(u) = sum_i w_i e^{-r_i(u)/2}` with `w_i = alpha_i sf e^{-c_i/2}`: the posterior mean of an
@@ -92,33 +92,40 @@ impl MeanSlice {
                     return unsafe { self.mean_grad_avx2(u, grad, &mut e) };
                 }
             }
-            self.mean_grad_body(u, grad, &mut e)
+            self.mean_grad_body::<false>(u, grad, &mut e)
         })
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     unsafe fn mean_grad_avx2(&self, u: &[f64], grad: &mut [f64], e: &mut [f64]) -> f64 {
-        self.mean_grad_body(u, grad, e)
+        self.mean_grad_body::<true>(u, grad, e)
     }
 
     #[inline(always)]
-    fn mean_grad_body(&self, u: &[f64], grad: &mut [f64], e: &mut [f64]) -> f64 {
+    fn mean_grad_body<const FMA: bool>(&self, u: &[f64], grad: &mut [f64], e: &mut [f64]) -> f64 {
         let n = self.n;
-        e.fill(0.0);
+        if self.lambda.is_empty() {
+            return sum(&self.w);
+        }
+        // e_i = -r_i / 2, the first free input initialising it
         for (j, (&lam, &uj)) in self.lambda.iter().zip(u).enumerate() {
             let col = &self.cols[j * n..(j + 1) * n];
             let h = -0.5 * lam;
-            for (ei, &xij) in e.iter_mut().zip(col) {
-                let d = xij - uj;
-                *ei += h * (d * d);
+            if j == 0 {
+                for (ei, &xij) in e.iter_mut().zip(col) {
+                    let d = xij - uj;
+                    *ei = h * (d * d);
+                }
+            } else {
+                for (ei, &xij) in e.iter_mut().zip(col) {
+                    let d = xij - uj;
+                    *ei = madd::<FMA>(h, d * d, *ei);
+                }
             }
         }
-        exp_in_place(e);
-        for (ei, wi) in e.iter_mut().zip(&self.w) {
-            *ei *= wi;
-        }
-        let m = sum(e);
+        exp_body::<FMA>(e);
+        let m = scale_and_sum(e, &self.w);
         for (j, (&lam, &uj)) in self.lambda.iter().zip(u).enumerate() {
             let col = &self.cols[j * n..(j + 1) * n];
             grad[j] = lam * (dot(col, e) - uj * m);
@@ -137,6 +144,26 @@ fn sum(v: &[f64]) -> f64 {
         for k in 0..4 {
             acc[k] += x[k];
         }
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + rest
+}
+
+/// `e_i *= w_i`, returning `sum_i e_i` (four accumulators, fixed order).
+#[inline(always)]
+fn scale_and_sum(e: &mut [f64], w: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 4];
+    let mut ce = e.chunks_exact_mut(4);
+    let mut cw = w.chunks_exact(4);
+    for (x, y) in (&mut ce).zip(&mut cw) {
+        for k in 0..4 {
+            x[k] *= y[k];
+            acc[k] += x[k];
+        }
+    }
+    let mut rest = 0.0;
+    for (x, y) in ce.into_remainder().iter_mut().zip(cw.remainder()) {
+        *x *= y;
+        rest += *x;
     }
     (acc[0] + acc[1]) + (acc[2] + acc[3]) + rest
 }

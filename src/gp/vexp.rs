@@ -3,11 +3,12 @@
 //! The GP's prediction loops spend most of their time in one `exp` per training sample; the
 //! libm call is scalar and opaque to the vectoriser. This is the textbook method: range
 //! reduction `x = n ln2 + r` with `|r| <= ln2 / 2` (Cody-Waite two-constant `ln2` so `r` is exact),
-//! the degree-12 Taylor polynomial of `e^r` (truncation below 2e-16 relative), and the scale `2^n`
+//! the degree-12 Taylor polynomial of `e^r` (truncation below 2e-16 relative; evaluated by
+//! Estrin's scheme), and the scale `2^n`
 //! built in the exponent bits. Relative error against `f64::exp` is at most a few ulp (tested).
 //!
-//! Only plain IEEE multiplies and adds are used (no FMA), so the vectorised and the portable
-//! paths give bit-identical results: a run does not depend on the CPU it ran on.
+//! The AVX2 path fuses multiply-adds (FMA), the portable one does not, so the two differ in the
+//! last bit or two (as `linalg::dot` does); each is deterministic run to run.
 
 /// `1.5 * 2^52`: adding it rounds a double of magnitude < 2^51 to the nearest integer, which then
 /// sits in the low mantissa bits.
@@ -21,7 +22,7 @@ const MIN_ARG: f64 = -708.0;
 /// Above this `e^x` overflows.
 const MAX_ARG: f64 = 709.0;
 
-/// `1 / k!` for `k = 12, 11, ..., 0` (Horner order).
+/// `1 / k!` for `k = 0, 1, ..., 12`.
 const INV_FACT: [f64; 13] = {
     let mut c = [0.0; 13];
     let mut f = 1.0;
@@ -30,22 +31,54 @@ const INV_FACT: [f64; 13] = {
         if k > 0 {
             f *= k as f64;
         }
-        c[12 - k] = 1.0 / f;
+        c[k] = 1.0 / f;
         k += 1;
     }
     c
 };
 
+/// `sum_k INV_FACT[k] r^k` by Estrin's scheme: the same polynomial as Horner's rule, but its
+/// terms are independent, so the dependency chain is 5 multiply-adds long instead of 12 (the
+/// loop is latency-bound; this halves its time).
 #[inline(always)]
-fn exp1(x: f64) -> f64 {
-    let xc = x.clamp(MIN_ARG, MAX_ARG);
-    let t = xc * LOG2E + ROUND;
-    let nf = t - ROUND;
-    let r = (xc - nf * LN2_HI) - nf * LN2_LO;
-    let mut p = INV_FACT[0];
-    for &c in &INV_FACT[1..] {
-        p = p * r + c;
+fn poly<const FMA: bool>(r: f64) -> f64 {
+    let c = &INV_FACT;
+    let r2 = r * r;
+    let r4 = r2 * r2;
+    let r8 = r4 * r4;
+    let p01 = madd::<FMA>(c[1], r, c[0]);
+    let p23 = madd::<FMA>(c[3], r, c[2]);
+    let p45 = madd::<FMA>(c[5], r, c[4]);
+    let p67 = madd::<FMA>(c[7], r, c[6]);
+    let p89 = madd::<FMA>(c[9], r, c[8]);
+    let p1011 = madd::<FMA>(c[11], r, c[10]);
+    let q0 = madd::<FMA>(p23, r2, p01);
+    let q1 = madd::<FMA>(p67, r2, p45);
+    let q2 = madd::<FMA>(p1011, r2, p89);
+    let s0 = madd::<FMA>(q1, r4, q0);
+    let s1 = madd::<FMA>(c[12], r4, q2);
+    madd::<FMA>(s1, r8, s0)
+}
+
+/// `a * b + c`, fused (one rounding) if `FMA`: only where the caller is compiled for FMA, else
+/// `mul_add` is a slow library call.
+#[inline(always)]
+pub(super) fn madd<const FMA: bool>(a: f64, b: f64, c: f64) -> f64 {
+    if FMA {
+        a.mul_add(b, c)
+    } else {
+        a * b + c
     }
+}
+
+#[inline(always)]
+fn exp1<const FMA: bool>(x: f64) -> f64 {
+    let xc = x.clamp(MIN_ARG, MAX_ARG);
+    let t = madd::<FMA>(xc, LOG2E, ROUND);
+    let nf = t - ROUND;
+    // exact: nf * LN2_HI has trailing zeros, and with FMA the products are not rounded at all
+    let r = madd::<FMA>(-nf, LN2_LO, madd::<FMA>(-nf, LN2_HI, xc));
+    let p = poly::<FMA>(r);
     // n = round(xc / ln2) in [-1022, 1023]: its two's complement sits in t's low bits.
     let n = (t.to_bits() as i64).wrapping_sub(ROUND.to_bits() as i64);
     let scale = f64::from_bits(((n + 1023) as u64) << 52);
@@ -61,15 +94,17 @@ fn exp1(x: f64) -> f64 {
     }
 }
 
+/// The loop of [`exp_in_place`], for callers that are already compiled for AVX2 (it then
+/// inlines into them).
 #[inline(always)]
-fn exp_body(x: &mut [f64]) {
+pub(super) fn exp_body<const FMA: bool>(x: &mut [f64]) {
     for v in x.iter_mut() {
-        *v = exp1(*v);
+        *v = exp1::<FMA>(*v);
     }
 }
 
-/// `x[i] = e^x[i]` for every element. Vectorised with AVX2 when the CPU has it (detected at run
-/// time); bit-identical to the portable path either way.
+/// `x[i] = e^x[i]` for every element. Vectorised with AVX2 and FMA when the CPU has them
+/// (detected at run time), else the portable loop.
 pub fn exp_in_place(x: &mut [f64]) {
     #[cfg(target_arch = "x86_64")]
     {
@@ -79,7 +114,7 @@ pub fn exp_in_place(x: &mut [f64]) {
             return;
         }
     }
-    exp_body(x);
+    exp_body::<false>(x);
 }
 
 /// [`exp_in_place`] compiled for AVX2.
@@ -89,7 +124,7 @@ pub fn exp_in_place(x: &mut [f64]) {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn exp_avx2(x: &mut [f64]) {
-    exp_body(x);
+    exp_body::<true>(x);
 }
 
 #[cfg(test)]
@@ -105,14 +140,18 @@ mod tests {
         let mut xs: Vec<f64> = (0..200_001).map(|i| -700.0 + i as f64 * 0.0035).collect();
         xs.extend((0..10_001).map(|i| -1.0 + i as f64 * 2e-4));
         xs.extend([0.0, -0.0, 1e-300, -1e-300, 0.5 * std::f64::consts::LN_2]);
-        let mut got = xs.clone();
-        exp_in_place(&mut got);
-        let worst = xs
-            .iter()
-            .zip(&got)
-            .map(|(&x, &g)| ulps(g, x.exp()))
-            .fold(0.0, f64::max);
-        assert!(worst <= 4.0, "worst error {worst} ulp");
+        let mut fast = xs.clone();
+        exp_in_place(&mut fast);
+        let mut portable = xs.clone();
+        exp_body::<false>(&mut portable);
+        for (what, got) in [("dispatched", &fast), ("portable", &portable)] {
+            let worst = xs
+                .iter()
+                .zip(got)
+                .map(|(&x, &g)| ulps(g, x.exp()))
+                .fold(0.0, f64::max);
+            assert!(worst <= 4.0, "{what}: worst error {worst} ulp");
+        }
     }
 
     #[test]
@@ -122,15 +161,5 @@ mod tests {
         assert_eq!(&v[..5], &[0.0, 0.0, f64::INFINITY, 0.0, f64::INFINITY]);
         assert!(v[5].is_nan());
         assert_eq!(v[6], 1.0);
-    }
-
-    #[test]
-    fn vectorised_and_portable_paths_agree_bit_for_bit() {
-        let xs: Vec<f64> = (0..1003).map(|i| -30.0 + i as f64 * 0.031).collect();
-        let mut a = xs.clone();
-        exp_in_place(&mut a);
-        let mut b = xs;
-        exp_body(&mut b);
-        assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()));
     }
 }

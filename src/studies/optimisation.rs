@@ -86,6 +86,12 @@ impl Study for Optimisation {
         let mut out = RunOutput::default();
         let mut grid_table = Table::default();
         let mut paths_table = Table::default();
+        let mut queries_table = Table {
+            columns: ["target", "iteration", "grid_min", "rprop_cost", "gd_cost", "rprop_over_grid"]
+                .map(String::from)
+                .to_vec(),
+            ..Table::default()
+        };
         for (k, t) in targets.iter().enumerate() {
             for it in 0..p.targets.iterations {
                 let s = agent.arm.state();
@@ -148,6 +154,14 @@ impl Study for Optimisation {
                 let ratio = r.cost / grid_min.max(1e-12);
                 grid_ratio_worst = grid_ratio_worst.max(ratio);
                 ratios.push(ratio);
+                queries_table.rows.push(vec![
+                    Cell::I(k as i64),
+                    Cell::I(it as i64),
+                    Cell::F(grid_min),
+                    Cell::F(r.cost),
+                    Cell::F(d.cost),
+                    Cell::F(ratio),
+                ]);
                 sum_rprop += r.cost;
                 sum_gd += d.cost;
                 if r.cost <= d.cost {
@@ -172,6 +186,7 @@ impl Study for Optimisation {
         ];
         out.tables.insert("cost_grid".into(), grid_table);
         out.tables.insert("rprop_paths".into(), paths_table);
+        out.tables.insert("queries".into(), queries_table);
         let gd_over_rprop = sum_gd / sum_rprop.max(1e-300);
         let m = &mut out.metrics;
         m.insert("queries".into(), queries as f64);
