@@ -69,8 +69,10 @@ impl Study for Relevance {
         let targets = common::make_targets(&agent.arm, &p.targets, input.seed);
         let mut ard = Table::default();
         let snaps = &p.snapshot_iterations;
+        let mut snapshot_fractions = Vec::new();
         if snaps.contains(&0) {
             common::ard_rows(&agent, 0, &mut ard);
+            snapshot_fractions.push((0, own_joint_fraction(&agent.model, agent.n_joints())));
         }
         let last_snap = snaps.iter().copied().max().unwrap_or(0);
         let mut ti = 0usize;
@@ -80,23 +82,15 @@ impl Study for Relevance {
             ti += 1;
             if snaps.contains(&agent.iterations()) {
                 common::ard_rows(&agent, agent.iterations(), &mut ard);
+                snapshot_fractions.push((
+                    agent.iterations(),
+                    own_joint_fraction(&agent.model, agent.n_joints()),
+                ));
             }
         }
         let n = agent.n_joints();
-        let mut own = 0usize;
-        let mut total_kept = 0usize;
-        for i in 0..2 * n {
-            let j = i % n;
-            let kept = agent.model.kept_inputs(i);
-            total_kept += kept.len();
-            let own_set = [j, n + j, 2 * n + j];
-            let only_own = kept.iter().all(|k| own_set.contains(k));
-            let has_vel_and_torque = kept.contains(&(n + j)) && kept.contains(&(2 * n + j));
-            if only_own && has_vel_and_torque {
-                own += 1;
-            }
-        }
-        let own_fraction = own as f64 / (2 * n) as f64;
+        let total_kept: usize = (0..2 * n).map(|i| agent.model.kept_inputs(i).len()).sum();
+        let own_fraction = own_joint_fraction(&agent.model, n);
         out.tables.insert("ard".into(), ard);
         let joints = common::joint_names(&agent.arm);
         out.trajectory = common::trajectory_table(
@@ -151,6 +145,10 @@ impl Study for Relevance {
         }
         let m = &mut out.metrics;
         m.insert("own_joint_output_fraction".into(), own_fraction);
+        // The same fraction at the ARD snapshots (Fig. 5's iterations; the claim is at the end).
+        for (it, f) in snapshot_fractions {
+            m.insert(format!("own_joint_output_fraction_at_{it}"), f);
+        }
         m.insert(
             "kept_inputs_mean".into(),
             total_kept as f64 / (2 * n) as f64,
@@ -173,4 +171,21 @@ impl Study for Relevance {
             .insert("C5b".into(), iae[1] / iae[0].max(1e-300));
         Ok(out)
     }
+}
+
+/// C5a's measure: the fraction of the `2n` outputs whose kept inputs are only their own joint's
+/// (position, velocity, torque) and include its velocity and torque. Output `i` belongs to joint
+/// `i % n`; inputs are `[q, qd, tau]`.
+fn own_joint_fraction(model: &crate::model::ForwardModel, n: usize) -> f64 {
+    let own = (0..2 * n)
+        .filter(|&i| {
+            let j = i % n;
+            let kept = model.kept_inputs(i);
+            let own_set = [j, n + j, 2 * n + j];
+            kept.iter().all(|k| own_set.contains(k))
+                && kept.contains(&(n + j))
+                && kept.contains(&(2 * n + j))
+        })
+        .count();
+    own as f64 / (2 * n) as f64
 }
