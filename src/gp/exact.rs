@@ -9,8 +9,14 @@ use super::linalg::{
     cholesky_append, cholesky_in_place, cholesky_remove, dot, solve_lower_in_place,
     solve_upper_t_in_place,
 };
+use super::vexp::exp_in_place;
 use super::GpError;
 use crate::optim::{Minimizer, Report, Rprop, RpropConfig};
+
+thread_local! {
+    /// The kernel row of [`ExactGp::predict_mean`].
+    static MEAN_SCRATCH: std::cell::RefCell<Vec<f64>> = const { std::cell::RefCell::new(Vec::new()) };
+}
 
 const LN_2PI: f64 = 1.837_877_066_409_345_5;
 /// Jitter ladder: tried in order, relative to the mean diagonal of `K`, when `K` is not
@@ -425,14 +431,26 @@ impl ExactGp {
         check_finite(x, self.d.max(1), "query input")
     }
 
-    /// Posterior mean at `x` ([Paper] Eq. 2): `k(x, X) alpha`. O(N D), no allocation.
+    /// Posterior mean at `x` ([Paper] Eq. 2): `k(x, X) alpha`. O(N D); allocates nothing after
+    /// the first call on a thread. Bit-identical to the mean of [`ExactGp::predict_with`].
     pub fn predict_mean(&self, x: &[f64]) -> f64 {
+        MEAN_SCRATCH.with(|cell| {
+            let mut k = cell.borrow_mut();
+            self.kernel_row(x, &mut k);
+            dot(&k, &self.alpha)
+        })
+    }
+
+    /// `out = k(x, X)` (resized to N), with one vectorised `exp` over all samples.
+    fn kernel_row(&self, x: &[f64], out: &mut Vec<f64>) {
         let d = self.d;
-        let mut m = 0.0;
-        for i in 0..self.y.len() {
-            m += self.kernel.k(x, &self.x[i * d..(i + 1) * d]) * self.alpha[i];
+        out.resize(self.y.len(), 0.0);
+        for (i, k) in out.iter_mut().enumerate() {
+            *k = -0.5 * self.kernel.sq_dist(x, &self.x[i * d..(i + 1) * d]);
         }
-        m
+        exp_in_place(out);
+        let sf = self.kernel.signal_var;
+        out.iter_mut().for_each(|k| *k *= sf);
     }
 
     /// Posterior mean and its gradient with respect to the query ([Paper] Eq. 5):
@@ -460,14 +478,9 @@ impl ExactGp {
     /// `v = L^-1 k(X, x)`, clamped at 0. The variance is that of the latent function; add
     /// `noise_std^2` for the variance of a new observation. `scratch` is resized to N.
     pub fn predict_with(&self, x: &[f64], scratch: &mut Vec<f64>) -> (f64, f64) {
-        let (n, d) = (self.y.len(), self.d);
-        scratch.resize(n, 0.0);
-        let mut m = 0.0;
-        for i in 0..n {
-            let k = self.kernel.k(x, &self.x[i * d..(i + 1) * d]);
-            scratch[i] = k;
-            m += k * self.alpha[i];
-        }
+        let n = self.y.len();
+        self.kernel_row(x, scratch);
+        let m = dot(scratch, &self.alpha);
         solve_lower_in_place(&self.l, n, scratch);
         let var = self.kernel.signal_var - dot(scratch, scratch);
         (m, var.max(0.0))

@@ -849,12 +849,19 @@ mod tests {
         m.predict_mean_action_jacobian(&s, &a, &mut mean, &mut jac);
         m.predict_mean_var(&s, &a, &mut mean2, &mut var);
         let (pm, pv) = m.predict(&[0.2, -0.1, 0.3, 0.4]);
+        // Means computed along different paths agree up to rounding. Each sums N terms
+        // `alpha_i k_i`; with the linear output's large `sf` the terms are large and cancel, so
+        // the rounding scale is `sf sum |alpha_i|`, not the mean.
+        let scale: Vec<f64> = (0..2)
+            .map(|i| {
+                let gp = m.gp(i);
+                gp.signal_var() * gp.alpha().iter().map(|a| a.abs()).sum::<f64>()
+            })
+            .collect();
         for i in 0..2 {
-            assert!(
-                (mean[i] - pm[i]).abs() < 1e-12
-                    && (mean2[i] - pm[i]).abs() < 1e-12
-                    && (var[i] - pv[i]).abs() < 1e-12
-            );
+            let tol = 1e-13 * (1.0 + scale[i]);
+            assert!((mean[i] - pm[i]).abs() <= tol, "out {i}: {} vs {}", mean[i], pm[i]);
+            assert!(mean2[i] == pm[i] && var[i] == pv[i], "out {i}: same path, same bits");
         }
         for j in 0..2 {
             // a linear effect is fitted with a large sf and tiny lambda: the mean carries
@@ -878,14 +885,7 @@ mod tests {
         // the mean of output 0 depends on action 0, and output 1 on action 1
         assert!(jac[0].abs() > 0.01 && jac[3].abs() > 0.1);
         // The model at a fixed state (action selection's path) agrees with the direct one up to
-        // rounding. Both sum N terms `alpha_i k_i`; with the linear output's large `sf` the
-        // terms are large and cancel, so the rounding scale is `sf sum |alpha_i|`, not the mean.
-        let scale: Vec<f64> = (0..2)
-            .map(|i| {
-                let gp = m.gp(i);
-                gp.signal_var() * gp.alpha().iter().map(|a| a.abs()).sum::<f64>()
-            })
-            .collect();
+        // rounding (same scale as above).
         let at = m.at_state(&s);
         for a in [a, [-0.7, 0.9], [1.5, -1.2]] {
             let (mut m1, mut j1, mut m2, mut j2) = ([0.0; 2], [0.0; 4], [0.0; 2], [0.0; 4]);
