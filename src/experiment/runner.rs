@@ -111,14 +111,16 @@ impl RunReport {
     }
 }
 
-/// `sensorimotor list`: every experiment in `dir` with its claims (id, description, threshold).
+/// `sensorimotor list`: every experiment in `dir` with its claims (id, description, threshold),
+/// in claim order (the paper's order: C1 first).
 pub fn list(dir: &Path, out: &mut dyn Write) -> Result<()> {
     let files = spec::spec_files(dir)?;
     if files.is_empty() {
         let _ = writeln!(out, "no experiments in {} (*.toml)", dir.display());
     }
-    for f in files {
-        let s = Spec::load(&f)?;
+    let mut specs = files.iter().map(|f| Spec::load(f)).collect::<Result<Vec<_>>>()?;
+    spec::sort_in_claim_order(&mut specs);
+    for s in specs {
         let _ = writeln!(
             out,
             "{}  ({} seeds)  {}",
@@ -425,8 +427,8 @@ pub fn run_spec(spec: &Spec, registry: &Registry, opts: &RunOptions) -> Result<R
     run_resolved(&resolved, study.as_ref(), opts)
 }
 
-/// The specs a `run`/`check` target names: `all` (every spec in the experiments directory), a
-/// name, or a path to a `.toml` file.
+/// The specs a `run`/`check` target names: `all` (every spec in the experiments directory, in
+/// claim order: [`spec::sort_in_claim_order`]), a name, or a path to a `.toml` file.
 pub fn specs_for_target(target: &str, dir: &Path) -> Result<Vec<Spec>> {
     if target == "all" {
         let files = spec::spec_files(dir)?;
@@ -437,7 +439,9 @@ pub fn specs_for_target(target: &str, dir: &Path) -> Result<Vec<Spec>> {
                 available: vec![],
             });
         }
-        files.iter().map(|f| Spec::load(f)).collect()
+        let mut specs = files.iter().map(|f| Spec::load(f)).collect::<Result<Vec<_>>>()?;
+        spec::sort_in_claim_order(&mut specs);
+        Ok(specs)
     } else {
         Ok(vec![Spec::load(&spec::locate(target, dir)?)?])
     }

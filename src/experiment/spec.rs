@@ -727,6 +727,28 @@ fn parse_claim(origin: &str, id: &str, v: &Value) -> Result<ClaimSpec> {
     })
 }
 
+/// Orders specs as the paper presents its claims: by each spec's first claim id, compared as
+/// (prefix, number, suffix), so `C2 < C4a < C10`; specs without claims last; ties by name.
+pub fn sort_in_claim_order(specs: &mut [Spec]) {
+    fn key(id: &str) -> (String, u64, String) {
+        let head: String = id.chars().take_while(|c| !c.is_ascii_digit()).collect();
+        let rest = &id[head.len()..];
+        let digits: String = rest.chars().take_while(|c| c.is_ascii_digit()).collect();
+        let tail = rest[digits.len()..].to_string();
+        (head, digits.parse().unwrap_or(u64::MAX), tail)
+    }
+    specs.sort_by(|a, b| {
+        let first = |s: &Spec| s.claims.keys().map(|k| key(k)).min();
+        match (first(a), first(b)) {
+            (Some(x), Some(y)) => x.cmp(&y),
+            (Some(_), None) => std::cmp::Ordering::Less,
+            (None, Some(_)) => std::cmp::Ordering::Greater,
+            (None, None) => std::cmp::Ordering::Equal,
+        }
+        .then_with(|| a.name.cmp(&b.name))
+    });
+}
+
 /// The spec files in an experiments directory (`*.toml`), sorted by file name.
 pub fn spec_files(dir: &Path) -> Result<Vec<PathBuf>> {
     let rd = std::fs::read_dir(dir)
@@ -794,6 +816,29 @@ rel = 0.01
 [check.tolerance.time_s]
 skip = true
 "#;
+
+    #[test]
+    fn claim_order_compares_claim_numbers_not_strings() {
+        let spec = |name: &str, ids: &[&str]| {
+            let mut t = format!("name = \"{name}\"\ndescription = \"d\"\n");
+            for id in ids {
+                t += &format!(
+                    "[claims.{id}]\ndescription = \"c\"\nthreshold = 1.0\ncomparison = \"<\"\n"
+                );
+            }
+            Spec::from_toml_str(&t, None).unwrap()
+        };
+        let mut v = vec![
+            spec("none", &[]),
+            spec("ten", &["C10"]),
+            spec("four", &["C4b", "C4a"]),
+            spec("two", &["C2", "C11"]),
+            spec("also_none", &[]),
+        ];
+        sort_in_claim_order(&mut v);
+        let names: Vec<&str> = v.iter().map(|s| s.name.as_str()).collect();
+        assert_eq!(names, ["two", "four", "ten", "also_none", "none"]);
+    }
 
     #[test]
     fn parses_a_full_spec() {
