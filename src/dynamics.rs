@@ -51,6 +51,7 @@ pub(crate) struct AtState<'a, D: ?Sized> {
 
 impl<D: Dynamics + ?Sized> ActionResponse for AtState<'_, D> {
     fn mean_jacobian(&self, a: &[f64], mean: &mut [f64], jac: &mut [f64]) {
-        self.model.predict_mean_action_jacobian(self.s, a, mean, jac)
+        self.model
+            .predict_mean_action_jacobian(self.s, a, mean, jac)
     }
 }

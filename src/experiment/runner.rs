@@ -118,7 +118,10 @@ pub fn list(dir: &Path, out: &mut dyn Write) -> Result<()> {
     if files.is_empty() {
         let _ = writeln!(out, "no experiments in {} (*.toml)", dir.display());
     }
-    let mut specs = files.iter().map(|f| Spec::load(f)).collect::<Result<Vec<_>>>()?;
+    let mut specs = files
+        .iter()
+        .map(|f| Spec::load(f))
+        .collect::<Result<Vec<_>>>()?;
     spec::sort_in_claim_order(&mut specs);
     for s in specs {
         let _ = writeln!(
@@ -439,7 +442,10 @@ pub fn specs_for_target(target: &str, dir: &Path) -> Result<Vec<Spec>> {
                 available: vec![],
             });
         }
-        let mut specs = files.iter().map(|f| Spec::load(f)).collect::<Result<Vec<_>>>()?;
+        let mut specs = files
+            .iter()
+            .map(|f| Spec::load(f))
+            .collect::<Result<Vec<_>>>()?;
         spec::sort_in_claim_order(&mut specs);
         Ok(specs)
     } else {

@@ -7,7 +7,6 @@
 //! is a distance over the free inputs (a few), one `exp` per sample and two dot products, all
 //! over contiguous columns.
 
-use super::linalg::dot;
 use super::vexp::{exp_body, exp_in_place, madd};
 use super::ExactGp;
 
@@ -30,14 +29,21 @@ thread_local! {
 
 impl ExactGp {
     /// The posterior mean with every input except `free` fixed at its value in `x` (the values
-    /// of `x` at `free` are ignored). `free` are input indices, each `< dim()`.
+    /// of `x` at `free` are ignored). `free` are distinct input indices, each `< dim()`.
     ///
     /// # Panics
-    /// If `x.len() != dim()` or an index in `free` is out of range.
+    /// If `x.len() != dim()`, or an index in `free` is out of range or repeated.
     pub fn slice(&self, free: &[usize], x: &[f64]) -> MeanSlice {
         let d = self.dim();
         assert_eq!(x.len(), d, "ExactGp::slice: query length");
-        assert!(free.iter().all(|&j| j < d), "ExactGp::slice: free index out of range");
+        assert!(
+            free.iter().all(|&j| j < d),
+            "ExactGp::slice: free index out of range"
+        );
+        assert!(
+            free.iter().enumerate().all(|(k, j)| !free[..k].contains(j)),
+            "ExactGp::slice: repeated free index"
+        );
         let n = self.n_samples();
         let lam = self.inv_sq_lengthscales();
         let fixed: Vec<usize> = (0..d).filter(|j| !free.contains(j)).collect();
@@ -128,7 +134,9 @@ impl MeanSlice {
         let m = scale_and_sum(e, &self.w);
         for (j, (&lam, &uj)) in self.lambda.iter().zip(u).enumerate() {
             let col = &self.cols[j * n..(j + 1) * n];
-            grad[j] = lam * (dot(col, e) - uj * m);
+            // sum_i (X_ij - u_j) e_i directly: `dot(col, e) - u_j m` cancels when the inputs sit
+            // far from 0
+            grad[j] = lam * centred_dot(col, uj, e);
         }
         m
     }
@@ -143,6 +151,25 @@ fn sum(v: &[f64]) -> f64 {
     for x in c {
         for k in 0..4 {
             acc[k] += x[k];
+        }
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + rest
+}
+
+/// `sum_i (x_i - c) e_i`, four accumulators, fixed order.
+#[inline(always)]
+fn centred_dot(x: &[f64], c: f64, e: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 4];
+    let (cx, ce) = (x.chunks_exact(4), e.chunks_exact(4));
+    let rest: f64 = cx
+        .remainder()
+        .iter()
+        .zip(ce.remainder())
+        .map(|(xi, ei)| (xi - c) * ei)
+        .sum();
+    for (xs, es) in cx.zip(ce) {
+        for k in 0..4 {
+            acc[k] += (xs[k] - c) * es[k];
         }
     }
     (acc[0] + acc[1]) + (acc[2] + acc[3]) + rest
@@ -188,7 +215,13 @@ mod tests {
             inv_sq_lengthscales: (0..d).map(|j| 0.5 + j as f64).collect(),
         };
         let gp = ExactGp::new(&x, &y, hyp).unwrap();
-        for free in [vec![5usize, 6], vec![0], vec![6, 1, 3], vec![], (0..d).collect()] {
+        for free in [
+            vec![5usize, 6],
+            vec![0],
+            vec![6, 1, 3],
+            vec![],
+            (0..d).collect(),
+        ] {
             let q: Vec<f64> = (0..d).map(|_| rng.gen_range(-1.0..1.0)).collect();
             let s = gp.slice(&free, &q);
             for _ in 0..5 {
@@ -201,7 +234,10 @@ mod tests {
                 let m_full = gp.mean_grad(&full, &mut g_full);
                 let mut g = vec![0.0; free.len()];
                 let m = s.mean_grad(&u, &mut g);
-                assert!((m - m_full).abs() <= 1e-12 * (1.0 + m_full.abs()), "{m} vs {m_full}");
+                assert!(
+                    (m - m_full).abs() <= 1e-12 * (1.0 + m_full.abs()),
+                    "{m} vs {m_full}"
+                );
                 for (k, &j) in free.iter().enumerate() {
                     assert!(
                         (g[k] - g_full[j]).abs() <= 1e-11 * (1.0 + g_full[j].abs()),
@@ -212,5 +248,60 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn gradient_keeps_its_precision_far_from_the_origin() {
+        // Inputs and queries with a large common offset: the gradient must not lose digits to
+        // cancellation (it sums (X_ij - u_j) e_i, not X_ij e_i - u_j sum e_i).
+        let mut rng = ChaCha8Rng::seed_from_u64(8);
+        let (n, d, off) = (60, 3, 1000.0);
+        let x: Vec<Vec<f64>> = (0..n)
+            .map(|_| (0..d).map(|_| off + rng.gen_range(-1.0..1.0)).collect())
+            .collect();
+        let y: Vec<f64> = x
+            .iter()
+            .map(|r| (r[0] - off).sin() + (r[2] - off))
+            .collect();
+        let hyp = Hyperparams {
+            signal_var: 1.0,
+            noise_std: 0.05,
+            inv_sq_lengthscales: vec![2.0; d],
+        };
+        let gp = ExactGp::new(&x, &y, hyp).unwrap();
+        let q: Vec<f64> = (0..d).map(|_| off + rng.gen_range(-1.0..1.0)).collect();
+        let s = gp.slice(&[0, 2], &q);
+        let u = [off + 0.3, off - 0.4];
+        let full = [u[0], q[1], u[1]];
+        let mut g_full = vec![0.0; d];
+        gp.mean_grad(&full, &mut g_full);
+        let mut g = [0.0; 2];
+        s.mean_grad(&u, &mut g);
+        for (k, j) in [(0, 0), (1, 2)] {
+            let rel = (g[k] - g_full[j]).abs() / g_full[j].abs().max(1e-300);
+            assert!(
+                rel <= 1e-12,
+                "d/dx{j}: {} vs {} (rel {rel:e})",
+                g[k],
+                g_full[j]
+            );
+        }
+    }
+
+    #[test]
+    #[should_panic(expected = "repeated free index")]
+    fn repeated_free_index_is_rejected() {
+        let x = vec![vec![0.0, 1.0], vec![1.0, 0.0]];
+        let gp = ExactGp::new(
+            &x,
+            &[0.0, 1.0],
+            Hyperparams {
+                signal_var: 1.0,
+                noise_std: 0.1,
+                inv_sq_lengthscales: vec![1.0, 1.0],
+            },
+        )
+        .unwrap();
+        let _ = gp.slice(&[1, 1], &[0.0, 0.0]);
     }
 }

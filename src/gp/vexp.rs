@@ -4,8 +4,11 @@
 //! libm call is scalar and opaque to the vectoriser. This is the textbook method: range
 //! reduction `x = n ln2 + r` with `|r| <= ln2 / 2` (Cody-Waite two-constant `ln2` so `r` is exact),
 //! the degree-12 Taylor polynomial of `e^r` (truncation below 2e-16 relative; evaluated by
-//! Estrin's scheme), and the scale `2^n`
-//! built in the exponent bits. Relative error against `f64::exp` is at most a few ulp (tested).
+//! Estrin's scheme), and the scale `2^n` built in the exponent bits, as `2^n1 2^n2` with
+//! `n1 + n2 = n` so that both factors are normal numbers over the whole range: results go
+//! gradually to subnormals and 0 below `x = -708.4`, and to infinity above `ln(f64::MAX)`, as
+//! `f64::exp` does. Relative error against `f64::exp` is at most 4 ulp for normal results
+//! (tested; subnormal results add at most one step of the subnormal grid).
 //!
 //! The AVX2 path fuses multiply-adds (FMA), the portable one does not, so the two differ in the
 //! last bit or two (as `linalg::dot` does); each is deterministic run to run.
@@ -17,10 +20,11 @@ const LOG2E: f64 = std::f64::consts::LOG2_E;
 /// `ln 2` split so that `n * LN2_HI` is exact for `|n| < 2^20` (the fdlibm constants).
 const LN2_HI: f64 = 6.931_471_803_691_238e-1;
 const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
-/// Below this `e^x` is subnormal; the result is flushed to 0 (absolute error < 3e-308).
-const MIN_ARG: f64 = -708.0;
-/// Above this `e^x` overflows.
-const MAX_ARG: f64 = 709.0;
+/// Arguments are clamped to `[MIN_ARG, MAX_ARG]`: `e^-746` is already 0 in `f64` (the smallest
+/// subnormal is `e^-744.4`) and `e^710` infinite (`ln f64::MAX = 709.78`), so clamping changes
+/// no result and keeps `n` where the two-factor scale is valid.
+const MIN_ARG: f64 = -746.0;
+const MAX_ARG: f64 = 710.0;
 
 /// `1 / k!` for `k = 0, 1, ..., 12`.
 const INV_FACT: [f64; 13] = {
@@ -79,19 +83,24 @@ fn exp1<const FMA: bool>(x: f64) -> f64 {
     // exact: nf * LN2_HI has trailing zeros, and with FMA the products are not rounded at all
     let r = madd::<FMA>(-nf, LN2_LO, madd::<FMA>(-nf, LN2_HI, xc));
     let p = poly::<FMA>(r);
-    // n = round(xc / ln2) in [-1022, 1023]: its two's complement sits in t's low bits.
-    let n = (t.to_bits() as i64).wrapping_sub(ROUND.to_bits() as i64);
-    let scale = f64::from_bits(((n + 1023) as u64) << 52);
-    let y = p * scale;
-    if x < MIN_ARG {
-        0.0
-    } else if x > MAX_ARG {
-        f64::INFINITY
-    } else if x.is_nan() {
+    // n = round(xc / ln2) in [-1077, 1025], split in two halves n1 + n2 = n, each in
+    // [-539, 513], so each 2^half is a normal number; the product rounds once at the end.
+    let n1 = (nf * 0.5 + ROUND) - ROUND;
+    let n2 = nf - n1;
+    let y = (p * pow2(n1)) * pow2(n2);
+    if x.is_nan() {
         x
     } else {
         y
     }
+}
+
+/// `2^k` for an integer-valued `k` in `[-1022, 1023]`, built in the exponent bits: adding
+/// `ROUND` puts `k`'s two's complement in the low mantissa bits.
+#[inline(always)]
+fn pow2(k: f64) -> f64 {
+    let ki = (k + ROUND).to_bits().wrapping_sub(ROUND.to_bits());
+    f64::from_bits(ki.wrapping_add(1023) << 52)
 }
 
 /// The loop of [`exp_in_place`], for callers that are already compiled for AVX2 (it then
@@ -137,29 +146,63 @@ mod tests {
 
     #[test]
     fn matches_std_exp_within_a_few_ulp() {
-        let mut xs: Vec<f64> = (0..200_001).map(|i| -700.0 + i as f64 * 0.0035).collect();
+        // the whole finite range, fine steps near 0, and the range-reduction boundaries
+        // (k + 1/2) ln 2 where the reduced argument is largest
+        let mut xs: Vec<f64> = (0..400_001).map(|i| -746.0 + i as f64 * 0.003_64).collect();
         xs.extend((0..10_001).map(|i| -1.0 + i as f64 * 2e-4));
-        xs.extend([0.0, -0.0, 1e-300, -1e-300, 0.5 * std::f64::consts::LN_2]);
+        for k in -1075..1024 {
+            let b = (k as f64 + 0.5) * std::f64::consts::LN_2;
+            xs.extend([b - 1e-9, b, b + 1e-9]);
+        }
+        xs.extend([
+            0.0,
+            -0.0,
+            1e-300,
+            -1e-300,
+            709.78,
+            709.782_712_893_384,
+            -708.3,
+            -744.4,
+        ]);
         let mut fast = xs.clone();
         exp_in_place(&mut fast);
         let mut portable = xs.clone();
         exp_body::<false>(&mut portable);
+        let tiny = f64::from_bits(1); // one step of the subnormal grid
         for (what, got) in [("dispatched", &fast), ("portable", &portable)] {
-            let worst = xs
-                .iter()
-                .zip(got)
-                .map(|(&x, &g)| ulps(g, x.exp()))
-                .fold(0.0, f64::max);
+            let mut worst = 0.0f64;
+            for (&x, &g) in xs.iter().zip(got) {
+                let e = x.exp();
+                if e.is_infinite() || g.is_infinite() {
+                    assert_eq!(g, e, "{what}: exp({x})");
+                } else if e >= f64::MIN_POSITIVE {
+                    worst = worst.max(ulps(g, e));
+                } else {
+                    // subnormal: the same relative error, plus one rounding to the grid
+                    let tol = 4.0 * f64::EPSILON * e + tiny;
+                    assert!((g - e).abs() <= tol, "{what}: exp({x}) = {g:e}, std {e:e}");
+                }
+            }
             assert!(worst <= 4.0, "{what}: worst error {worst} ulp");
         }
     }
 
     #[test]
     fn edges_underflow_overflow_and_nan() {
-        let mut v = [-1e6, -709.5, 710.0, f64::NEG_INFINITY, f64::INFINITY, f64::NAN, 0.0];
+        let mut v = [
+            -1e6,
+            -745.2,
+            710.0,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NAN,
+            0.0,
+            709.5,
+        ];
         exp_in_place(&mut v);
         assert_eq!(&v[..5], &[0.0, 0.0, f64::INFINITY, 0.0, f64::INFINITY]);
         assert!(v[5].is_nan());
         assert_eq!(v[6], 1.0);
+        assert!(v[7].is_finite() && ulps(v[7], 709.5f64.exp()) <= 4.0);
     }
 }

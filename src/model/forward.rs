@@ -860,8 +860,16 @@ mod tests {
             .collect();
         for i in 0..2 {
             let tol = 1e-13 * (1.0 + scale[i]);
-            assert!((mean[i] - pm[i]).abs() <= tol, "out {i}: {} vs {}", mean[i], pm[i]);
-            assert!(mean2[i] == pm[i] && var[i] == pv[i], "out {i}: same path, same bits");
+            assert!(
+                (mean[i] - pm[i]).abs() <= tol,
+                "out {i}: {} vs {}",
+                mean[i],
+                pm[i]
+            );
+            assert!(
+                mean2[i] == pm[i] && var[i] == pv[i],
+                "out {i}: same path, same bits"
+            );
         }
         for j in 0..2 {
             // a linear effect is fitted with a large sf and tiny lambda: the mean carries
@@ -893,11 +901,17 @@ mod tests {
             at.mean_jacobian(&a, &mut m2, &mut j2);
             for i in 0..2 {
                 let tol = 1e-13 * (1.0 + scale[i]);
-                assert!((m1[i] - m2[i]).abs() <= tol, "out {i}: {m1:?} vs {m2:?}, tol {tol}");
+                assert!(
+                    (m1[i] - m2[i]).abs() <= tol,
+                    "out {i}: {m1:?} vs {m2:?}, tol {tol}"
+                );
                 for j in 0..2 {
                     let tol = tol * (1.0 + m.gp(i).inv_sq_lengthscales().iter().sum::<f64>());
                     let (u, v) = (j1[i * 2 + j], j2[i * 2 + j]);
-                    assert!((u - v).abs() <= tol, "out {i} act {j}: {u} vs {v}, tol {tol}");
+                    assert!(
+                        (u - v).abs() <= tol,
+                        "out {i} act {j}: {u} vs {v}, tol {tol}"
+                    );
                 }
             }
         }

@@ -87,9 +87,16 @@ impl Study for Optimisation {
         let mut grid_table = Table::default();
         let mut paths_table = Table::default();
         let mut queries_table = Table {
-            columns: ["target", "iteration", "grid_min", "rprop_cost", "gd_cost", "rprop_over_grid"]
-                .map(String::from)
-                .to_vec(),
+            columns: [
+                "target",
+                "iteration",
+                "grid_min",
+                "rprop_cost",
+                "gd_cost",
+                "rprop_over_grid",
+            ]
+            .map(String::from)
+            .to_vec(),
             ..Table::default()
         };
         for (k, t) in targets.iter().enumerate() {
