@@ -511,6 +511,12 @@ impl ExactGp {
         best
     }
 
+    /// The prior covariances `k(x, X_i)` (noise-free) of `x` with every training input, into
+    /// `out` (resized to N).
+    pub fn prior_cov(&self, x: &[f64], out: &mut Vec<f64>) {
+        self.kernel_row(x, out);
+    }
+
     /// Adds one sample with fixed hyperparameters: the factor is bordered by one row (O(N^2),
     /// [`super::linalg::cholesky_append`]), not refactorised. Falls back to a full factorisation
     /// with escalating jitter if the bordered factor is not positive definite (a duplicate input

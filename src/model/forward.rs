@@ -11,6 +11,42 @@ use crate::dynamics::{ActionResponse, AtState, Dynamics};
 use crate::gp::{DataScales, ExactGp, GpFitConfig, HyperBounds, Hyperparams, MeanSlice};
 use crate::optim::RpropConfig;
 
+/// Which training sample Algorithm 2 replaces when a poorly predicted sample lands close to the
+/// training set (some `k(x, X_i) / sf > tau_k`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ReplaceRule {
+    /// The most correlated sample, `arg max_i k(x, X_i)` ([Paper] Algorithm 2; default).
+    #[default]
+    Nearest,
+    /// Of the samples closer than `tau_k`, the one whose target differs most from the new
+    /// observation (ours, not the paper's). While the arm holds still after a change, the
+    /// nearest sample is the previous iteration's, already recorded under the change; this rule
+    /// removes a stale one instead.
+    MostConflicting,
+}
+
+impl ReplaceRule {
+    /// The sample to remove for a new observation `y`, given each training sample's correlation
+    /// `corr[i] = k(x, X_i) / sf` with the new input and its target `targets[i]`; `None` if no
+    /// correlation exceeds `tau_k` (the new sample is then only added). Ties: the first.
+    pub fn choose(self, corr: &[f64], targets: &[f64], y: f64, tau_k: f64) -> Option<usize> {
+        let close = (0..corr.len()).filter(|&i| corr[i] > tau_k);
+        let first_max = |score: &dyn Fn(usize) -> f64| {
+            close
+                .clone()
+                .fold(None, |best: Option<usize>, i| match best {
+                    Some(b) if score(b) >= score(i) => Some(b),
+                    _ => Some(i),
+                })
+        };
+        match self {
+            ReplaceRule::Nearest => first_max(&|i| corr[i]),
+            ReplaceRule::MostConflicting => first_max(&|i| (targets[i] - y).abs()),
+        }
+    }
+}
+
 /// Settings of the forward model. Defaults: the paper's where it gives one, else ours (said so).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -33,6 +69,9 @@ pub struct ForwardModelConfig {
     /// correlation in (0, 1)): the nearest training sample is replaced when
     /// `max_i k(x, X_i) / sf > tau_k` (default: 0.9, ours).
     pub tau_k: f64,
+    /// Which sample Algorithm 2 removes when the new one lands close to the training set
+    /// (default: [`ReplaceRule::Nearest`], the paper's).
+    pub replace: ReplaceRule,
     /// Training-set budget per output (default: 300, ours; the paper has none). When full, adding
     /// a sample that replaces nothing first evicts that output's **oldest** sample (FIFO): the
     /// world may have changed since it was recorded, and it keeps the newest experience.
@@ -66,6 +105,7 @@ impl Default for ForwardModelConfig {
             retest_every: 10,
             tau_q: 0.05,
             tau_k: 0.9,
+            replace: ReplaceRule::Nearest,
             max_samples: 300,
             fit_iters: 100,
             refit_iters: 20,
@@ -469,6 +509,7 @@ impl ForwardModel {
         };
         let mut changed = vec![false; n_out];
         let mut xr = Vec::with_capacity(n_in);
+        let mut kbuf = Vec::new();
         for i in 0..n_out {
             let cfg = &self.cfg;
             let om = &mut self.outputs[i];
@@ -484,8 +525,13 @@ impl ForwardModel {
                 output: self.output_names[i].clone(),
                 source,
             };
-            let (id, k_max) = om.gp.max_cov(&xr);
-            if k_max / om.gp.signal_var() > cfg.tau_k {
+            om.gp.prior_cov(&xr, &mut kbuf);
+            let sf = om.gp.signal_var();
+            kbuf.iter_mut().for_each(|k| *k /= sf);
+            let close = cfg
+                .replace
+                .choose(&kbuf, om.gp.train_targets(), y[i], cfg.tau_k);
+            if let Some(id) = close {
                 om.remove(id, n_in).map_err(wrap)?;
                 rep.replaced += 1;
             } else if om.n() >= cfg.max_samples {
@@ -914,6 +960,51 @@ mod tests {
                     );
                 }
             }
+        }
+    }
+
+    #[test]
+    fn replace_rules_pick_the_nearest_or_the_most_conflicting_close_sample() {
+        // correlations with the new input, and the samples' targets; the new target is 3.0
+        let corr = [0.95, 0.99, 0.2, 0.91, 0.99];
+        let targets = [0.1, 2.9, -5.0, 0.0, 3.0];
+        // nearest: the highest correlation (first of the tied 0.99s), whatever its target
+        assert_eq!(
+            ReplaceRule::Nearest.choose(&corr, &targets, 3.0, 0.9),
+            Some(1)
+        );
+        // most conflicting: of those above tau_k, the target furthest from 3.0 (sample 2 is
+        // further but not close)
+        assert_eq!(
+            ReplaceRule::MostConflicting.choose(&corr, &targets, 3.0, 0.9),
+            Some(3)
+        );
+        for rule in [ReplaceRule::Nearest, ReplaceRule::MostConflicting] {
+            assert_eq!(rule.choose(&corr, &targets, 3.0, 0.995), None);
+            assert_eq!(rule.choose(&[], &[], 3.0, 0.9), None);
+        }
+    }
+
+    #[test]
+    fn update_replaces_one_close_sample_under_either_rule() {
+        // The world changes at x = (0, 0): the target jumps by 3 (old targets are below 1.4).
+        // A poorly predicted sample close to the training set replaces one sample under either
+        // rule (which one is `choose`'s business, tested above).
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let x: Vec<Vec<f64>> = (0..30).map(|_| sample(&mut rng, 2)).collect();
+        let y: Vec<Vec<f64>> = x.iter().map(|r| vec![r[0].sin() + 0.5 * r[1]]).collect();
+        for rule in [ReplaceRule::Nearest, ReplaceRule::MostConflicting] {
+            let cfg = ForwardModelConfig {
+                replace: rule,
+                relevance: false,
+                ..Default::default()
+            };
+            let mut m = ForwardModel::fit(&x, &y, names("x", 2), names("y", 1), cfg).unwrap();
+            let rep = m.update(&[0.0, 0.0], &[3.0]).unwrap();
+            assert_eq!((rep.added, rep.replaced), (1, 1), "{rule:?}");
+            assert_eq!(m.n_samples(0), 30);
+            let changed = m.gp(0).train_targets().iter().filter(|&&t| t > 2.0).count();
+            assert_eq!(changed, 1, "{rule:?}");
         }
     }
 

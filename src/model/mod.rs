@@ -12,7 +12,7 @@
 mod forward;
 pub mod relevance;
 
-pub use forward::{ForwardModel, ForwardModelConfig, UpdateReport};
+pub use forward::{ForwardModel, ForwardModelConfig, ReplaceRule, UpdateReport};
 
 /// Errors of this module.
 #[derive(Debug, thiserror::Error)]
