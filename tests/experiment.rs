@@ -502,6 +502,41 @@ fn binary_run_errors_exit_2() {
     assert!(!d.path().join("fake").exists());
 }
 
+#[test]
+fn bad_nested_agent_setting_fails_before_the_run_naming_the_key() {
+    // A setting the optimiser, the model or the planner rejects is caught when the spec is
+    // resolved: exit 2, the key named, no panic, nothing written.
+    let d = tempfile::tempdir().unwrap();
+    let specs = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments");
+    for (set, names) in [
+        (
+            "agent.select.rprop.tol_value=-1",
+            ["params.agent.select", "tol_value"],
+        ),
+        ("agent.model.tau_k=2.0", ["params.agent.model", "tau_k"]),
+    ] {
+        let o = assert_cmd::Command::cargo_bin("sensorimotor")
+            .unwrap()
+            .args(["run", "adaptation", "--seed", "0", "--set", set])
+            .arg("--experiments")
+            .arg(&specs)
+            .arg("--out")
+            .arg(d.path())
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{set}: {err}");
+        for n in names {
+            assert!(err.contains(n), "{set}: `{n}` not in: {err}");
+        }
+        assert!(!err.contains("panicked"), "{set}: {err}");
+        assert!(
+            !d.path().join("adaptation").exists(),
+            "{set}: a run directory was written"
+        );
+    }
+}
+
 // ------------------------------------------------------------------ sweep
 
 fn sweep_opts(out: &Path) -> SweepOptions {

@@ -52,6 +52,17 @@ pub struct AgentConfig {
     pub overshoot_tolerance: f64,
 }
 
+impl AgentConfig {
+    /// Checks the forward-model, action-selection and planner settings, so a bad setting fails
+    /// before babbling with an error naming it (not mid-run).
+    pub fn validate(&self) -> crate::Result<()> {
+        self.model.validate()?;
+        self.select.validate()?;
+        self.planner.validate()?;
+        Ok(())
+    }
+}
+
 impl Default for AgentConfig {
     fn default() -> Self {
         Self {
@@ -196,6 +207,7 @@ impl Agent {
     /// Babbles `cfg.babble_samples` samples from the arm's current state (seeded) and fits the
     /// forward model ([Paper] Algorithm 1, lines 1–2).
     pub fn start(mut arm: Arm, cfg: AgentConfig, seed: u64) -> crate::Result<Agent> {
+        cfg.validate()?;
         let t0 = arm.time();
         let samples = arm.babble(cfg.babble_samples, seed)?;
         let babble_robot_s = arm.time() - t0;
