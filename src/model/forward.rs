@@ -59,7 +59,11 @@ pub struct ForwardModelConfig {
     pub relevance_threshold: f64,
     /// Every this many refits of an output, the refit considers its dropped inputs again (they
     /// restart at `lambda_j spread_j^2 = 0.01`), so a dropped input can come back when the data
-    /// say so; 0 = never (default: 10, ours).
+    /// say so; 0 = never, which is the paper's procedure (each refit considers only the inputs
+    /// kept at the previous one, [Paper] Sec. IV-D). Default: 10, ours. Measured on the default
+    /// specs (5 seeds): with 0, claim C5a passes (own-joint fraction 0.7–0.9 against 0–0.2) but
+    /// adaptation gets worse (C6b: 4 of 5 seeds do not re-acquire within 15 iterations, against
+    /// 3 of 5 over 10), and the payload test of the loop fails on its seed.
     pub retest_every: usize,
     /// Algorithm 2's prediction-error threshold `tau_q`, **relative to each output's RMS** over
     /// the initial training set (outputs have different units: `dq` vs `dqdot`): a sample is
