@@ -60,7 +60,8 @@ fn greedy_loop_reaches_half_radian_steps_on_the_shoulder_joints() {
 // forearm-roll and wrist joints (0.01-0.03 kg m^2, damping 0.1) reach the 3 rad/s limit within
 // tens of milliseconds under the paper's +-3 N m, so their response over a period is nearly a
 // step function of the torque, which the GP learned from 20 babbling samples does not capture to
-// 0.05 rad. With armature 0.2 kg m^2 added to those joints the same loop settles.
+// 0.05 rad. With armature 0.2 kg m^2 on those joints (`ArmConfig::armature`) every joint comes
+// within 0.1 rad in 2-3 iterations, but the forearm roll keeps a steady offset of up to 0.09 rad.
 #[test]
 #[ignore = "does not reproduce on the light wrist joints; see the comment above"]
 fn greedy_loop_reaches_half_radian_steps_on_all_five_pr2_joints() {

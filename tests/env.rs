@@ -695,3 +695,48 @@ fn samples_csv_is_written_atomically_with_a_header() {
     assert_eq!(lines.count(), 3);
     assert_eq!(std::fs::read_dir(p.parent().unwrap()).unwrap().count(), 1);
 }
+
+#[test]
+fn armature_setting_slows_a_light_joint_and_names_bad_joints() {
+    // Wrist roll alone, 0.3 N m from rest for one 0.5 s period: with 0.2 kg m^2 of armature
+    // (time constant I/b = 2 s instead of about 0.1 s) it moves far less than without.
+    let run = |armature: Option<f64>| {
+        let mut cfg = ArmConfig {
+            joints: vec!["r_wrist_roll_joint".into()],
+            ..ArmConfig::default()
+        };
+        if let Some(a) = armature {
+            cfg.armature.insert("r_wrist_roll_joint".into(), a);
+        }
+        let mut arm = Arm::from_file(common::pr2(), cfg).unwrap();
+        let dof = arm.joints()[0].dof_adr;
+        let armature_in_model = arm.model().dof_armature(dof);
+        let q0 = arm.state()[0];
+        let s = arm.step(&[0.3]).unwrap();
+        (s[0] - q0, s[1], armature_in_model)
+    };
+    let (dq0, v0, a0) = run(None);
+    let (dq1, v1, a1) = run(Some(0.2));
+    assert_eq!((a0, a1), (0.0, 0.2));
+    // without armature the joint reaches the steady speed tau/b = 3 rad/s within the period
+    assert!(v0 > 2.5, "v0 {v0}");
+    // with it: v = (tau/b)(1 - e^(-t b/I)) = 3 (1 - e^-0.25) = 0.66 rad/s
+    assert!((v1 - 0.66).abs() < 0.1, "v1 {v1}");
+    assert!(dq1 < 0.5 * dq0, "dq {dq1} vs {dq0}");
+
+    let mut cfg = ArmConfig::default();
+    cfg.armature.insert("r_wrist_rol_joint".into(), 0.2);
+    let e = Arm::from_file(common::pr2(), cfg).unwrap_err().to_string();
+    assert!(
+        e.contains("armature")
+            && e.contains("r_wrist_rol_joint")
+            && e.contains("r_wrist_roll_joint"),
+        "{e}"
+    );
+    let mut cfg = ArmConfig::default();
+    cfg.armature.insert("r_wrist_roll_joint".into(), -1.0);
+    assert!(Arm::from_file(common::pr2(), cfg)
+        .unwrap_err()
+        .to_string()
+        .contains("armature"));
+}

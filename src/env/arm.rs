@@ -67,6 +67,11 @@ pub struct ArmConfig {
     /// them. The motor-driven joints left out are locked at their home pose by joint equality
     /// constraints added to the model (see `env::lock`), and their actuators stay at zero.
     pub joints: Vec<String>,
+    /// Armature (reflected rotor inertia, kg·m² for hinges, kg for slides) to set on named
+    /// joints, replacing the model's value: a sensitivity knob, e.g. `armature =
+    /// { r_wrist_roll_joint = 0.2 }`. Default empty: the model's own values. (The PR2
+    /// description gives no rotor inertia; the committed model has none.)
+    pub armature: std::collections::BTreeMap<String, f64>,
 }
 
 impl Default for ArmConfig {
@@ -81,6 +86,7 @@ impl Default for ArmConfig {
             babble_range_margin_rad: 0.05,
             babble_max_redraws: 8,
             joints: Vec::new(),
+            armature: Default::default(),
         }
     }
 }
@@ -117,6 +123,11 @@ impl ArmConfig {
                 "babble_range_margin_rad",
                 format!("must be >= 0, got {}", self.babble_range_margin_rad),
             );
+        }
+        for (j, &a) in &self.armature {
+            if !(a.is_finite() && a >= 0.0) {
+                return bad("armature", format!("`{j}` = {a}: must be finite and >= 0"));
+            }
         }
         Ok(())
     }
@@ -257,8 +268,29 @@ impl Arm {
     }
 
     /// Builds the environment from a loaded model.
-    pub fn from_model(model: Model, cfg: ArmConfig) -> Result<Arm, EnvError> {
+    pub fn from_model(mut model: Model, cfg: ArmConfig) -> Result<Arm, EnvError> {
         cfg.validate()?;
+        for (name, &a) in &cfg.armature {
+            let j = model
+                .id(ObjType::Joint, name)
+                .filter(|&j| matches!(model.jnt_type(j), JointType::Hinge | JointType::Slide))
+                .ok_or_else(|| EnvError::Config {
+                    key: "armature",
+                    reason: format!(
+                        "`{name}` is not a hinge or slide joint of the model; valid joints: {}",
+                        (0..model.njnt())
+                            .filter(|&j| matches!(
+                                model.jnt_type(j),
+                                JointType::Hinge | JointType::Slide
+                            ))
+                            .filter_map(|j| model.name(ObjType::Joint, j))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                })?;
+            let dof = model.jnt_dofadr(j);
+            model.set_dof_armature(dof, a)?;
+        }
         let mut joints = controlled_joints(&model)?;
         if !cfg.joints.is_empty() {
             let motor: Vec<String> = joints.iter().map(|j| j.name.clone()).collect();

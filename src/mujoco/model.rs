@@ -521,6 +521,40 @@ impl Model {
                 *m.body_inertia.add(3 * b + k) = *v;
             }
         }
+        self.set_const()
+    }
+
+    /// Sets the armature (reflected rotor inertia, kg·m² or kg) of DoF `dof`, replacing the
+    /// compiled value, and recomputes the constants that depend on it (`mj_setConst`). Needs
+    /// exclusive access, as [`Model::set_body_mass`].
+    pub fn set_dof_armature(&mut self, dof: usize, armature: f64) -> Result<(), MjError> {
+        if dof >= self.nv() {
+            return Err(MjError::InvalidArgument(format!(
+                "dof {dof} is not a degree of freedom of this model (nv = {})",
+                self.nv()
+            )));
+        }
+        if !(armature.is_finite() && armature >= 0.0) {
+            return Err(MjError::InvalidArgument(format!(
+                "armature {armature} must be finite and >= 0"
+            )));
+        }
+        // SAFETY: exclusive access (&mut self); dof < nv checked.
+        unsafe {
+            *self.ptr.as_mut().dof_armature.add(dof) = armature;
+        }
+        self.set_const()
+    }
+
+    /// The armature of DoF `dof` (kg·m² or kg).
+    pub fn dof_armature(&self, dof: usize) -> f64 {
+        assert!(dof < self.nv(), "dof {dof} out of range");
+        // SAFETY: dof < nv.
+        unsafe { *self.raw().dof_armature.add(dof) }
+    }
+
+    /// `mj_setConst`: recomputes the compiled constants after a change of masses or armature.
+    fn set_const(&mut self) -> Result<(), MjError> {
         // mj_setConst needs a data for its computations.
         let ptr = self.ptr.as_ptr();
         // SAFETY: valid model; the data is freed below even on a MuJoCo error.
