@@ -129,6 +129,16 @@ fn goal5() -> (Vec<f64>, Vec<f64>) {
     )
 }
 
+/// Mean wall time of one call of `f` over 1000 calls (for the breakdown printed beside the
+/// criterion figures).
+fn mean_time(mut f: impl FnMut()) -> std::time::Duration {
+    let t = std::time::Instant::now();
+    for _ in 0..1000 {
+        f();
+    }
+    t.elapsed() / 1000
+}
+
 fn benches(c: &mut Criterion) {
     let sys = Coupled::new(5);
     let t0 = std::time::Instant::now();
@@ -157,30 +167,16 @@ fn benches(c: &mut Criterion) {
     });
     let seq = SelectConfig::default();
     let sel = select_action(&model, &s, &t, &bounds, &seq, &mut rng);
-    let t1 = std::time::Instant::now();
-    let mut m = vec![0.0; 10];
-    let mut jac = vec![0.0; 50];
-    for _ in 0..1000 {
-        model.predict_mean_action_jacobian(black_box(&s), black_box(&sel.action), &mut m, &mut jac);
-    }
-    let full = t1.elapsed() / 1000;
+    let (mut m, mut jac, mut var) = (vec![0.0; 10], vec![0.0; 50], vec![0.0; 10]);
+    let full = mean_time(|| {
+        model.predict_mean_action_jacobian(black_box(&s), black_box(&sel.action), &mut m, &mut jac)
+    });
     let at = model.at_state(&s);
-    let t2 = std::time::Instant::now();
-    for _ in 0..1000 {
-        at.mean_jacobian(black_box(&sel.action), &mut m, &mut jac);
-    }
-    let sliced = t2.elapsed() / 1000;
-    let t3 = std::time::Instant::now();
-    for _ in 0..1000 {
-        black_box(model.at_state(black_box(&s)));
-    }
-    let condition = t3.elapsed() / 1000;
-    let mut var = vec![0.0; 10];
-    let t4 = std::time::Instant::now();
-    for _ in 0..1000 {
-        model.predict_mean_var(black_box(&s), black_box(&sel.action), &mut m, &mut var);
-    }
-    let mean_var = t4.elapsed() / 1000;
+    let sliced = mean_time(|| at.mean_jacobian(black_box(&sel.action), &mut m, &mut jac));
+    let condition = mean_time(|| drop(black_box(model.at_state(black_box(&s)))));
+    let mean_var = mean_time(|| {
+        model.predict_mean_var(black_box(&s), black_box(&sel.action), &mut m, &mut var)
+    });
     eprintln!(
         "one selection uses {} objective evaluations (+1 mean/variance); one GP mean+Jacobian \
          evaluation takes {full:?} from scratch, {sliced:?} at a fixed state (Dynamics::at_state, \
@@ -224,40 +220,18 @@ fn benches(c: &mut Criterion) {
     let mut g = c.benchmark_group("rrt_star");
     g.sample_size(10);
     let mut seed = 100;
-    g.bench_function("j5_n200_default", |b| {
-        b.iter(|| {
-            seed += 1;
-            black_box(
-                plan(
-                    &model,
-                    &start,
-                    &goal,
-                    &bounds,
-                    &cs,
-                    &pcfg,
-                    &mut ChaCha8Rng::seed_from_u64(seed),
-                )
-                .expect("plan"),
-            )
-        })
-    });
-    g.bench_function("j5_closed_form_default", |b| {
-        b.iter(|| {
-            seed += 1;
-            black_box(
-                plan(
-                    &sys,
-                    &start,
-                    &goal,
-                    &bounds,
-                    &cs,
-                    &pcfg,
-                    &mut ChaCha8Rng::seed_from_u64(seed),
-                )
-                .expect("plan"),
-            )
-        })
-    });
+    for (name, m) in [
+        ("j5_n200_default", &model as &dyn Dynamics),
+        ("j5_closed_form_default", &sys as &dyn Dynamics),
+    ] {
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                seed += 1;
+                let mut rng = ChaCha8Rng::seed_from_u64(seed);
+                black_box(plan(m, &start, &goal, &bounds, &cs, &pcfg, &mut rng).expect("plan"))
+            })
+        });
+    }
     g.finish();
 }
 

@@ -56,9 +56,15 @@ impl AgentConfig {
     /// Checks the forward-model, action-selection and planner settings, so a bad setting fails
     /// before babbling with an error naming it (not mid-run).
     pub fn validate(&self) -> crate::Result<()> {
-        self.model.validate()?;
-        self.select.validate()?;
-        self.planner.validate()?;
+        self.check_sections().map_err(|(_, e)| e)
+    }
+
+    /// [`AgentConfig::validate`], also saying which section (`model`, `select`, `planner`) the
+    /// bad setting is in.
+    pub fn check_sections(&self) -> Result<(), (&'static str, crate::Error)> {
+        self.model.validate().map_err(|e| ("model", e.into()))?;
+        self.select.validate().map_err(|e| ("select", e.into()))?;
+        self.planner.validate().map_err(|e| ("planner", e.into()))?;
         Ok(())
     }
 }

@@ -13,11 +13,6 @@ use super::vexp::exp_in_place;
 use super::GpError;
 use crate::optim::{Minimizer, Report, Rprop, RpropConfig};
 
-thread_local! {
-    /// The kernel row of [`ExactGp::predict_mean`].
-    static MEAN_SCRATCH: std::cell::RefCell<Vec<f64>> = const { std::cell::RefCell::new(Vec::new()) };
-}
-
 const LN_2PI: f64 = 1.837_877_066_409_345_5;
 /// Jitter ladder: tried in order, relative to the mean diagonal of `K`, when `K` is not
 /// numerically positive definite.
@@ -434,15 +429,15 @@ impl ExactGp {
     /// Posterior mean at `x` ([Paper] Eq. 2): `k(x, X) alpha`. O(N D); allocates nothing after
     /// the first call on a thread. Bit-identical to the mean of [`ExactGp::predict_with`].
     pub fn predict_mean(&self, x: &[f64]) -> f64 {
-        MEAN_SCRATCH.with(|cell| {
-            let mut k = cell.borrow_mut();
-            self.kernel_row(x, &mut k);
-            dot(&k, &self.alpha)
+        super::with_scratch(|k| {
+            self.prior_cov(x, k);
+            dot(k, &self.alpha)
         })
     }
 
-    /// `out = k(x, X)` (resized to N), with one vectorised `exp` over all samples.
-    fn kernel_row(&self, x: &[f64], out: &mut Vec<f64>) {
+    /// The prior covariances `k(x, X_i)` (noise-free) of `x` with every training input, into
+    /// `out` (resized to N), with one vectorised `exp` over all samples.
+    pub fn prior_cov(&self, x: &[f64], out: &mut Vec<f64>) {
         let d = self.d;
         out.resize(self.y.len(), 0.0);
         for (i, k) in out.iter_mut().enumerate() {
@@ -479,7 +474,7 @@ impl ExactGp {
     /// `noise_std^2` for the variance of a new observation. `scratch` is resized to N.
     pub fn predict_with(&self, x: &[f64], scratch: &mut Vec<f64>) -> (f64, f64) {
         let n = self.y.len();
-        self.kernel_row(x, scratch);
+        self.prior_cov(x, scratch);
         let m = dot(scratch, &self.alpha);
         solve_lower_in_place(&self.l, n, scratch);
         let var = self.kernel.signal_var - dot(scratch, scratch);
@@ -496,25 +491,6 @@ impl ExactGp {
     pub fn predict_batch(&self, xs: &[Vec<f64>]) -> (Vec<f64>, Vec<f64>) {
         let mut s = Vec::with_capacity(self.y.len());
         xs.iter().map(|x| self.predict_with(x, &mut s)).unzip()
-    }
-
-    /// The largest prior covariance `max_i k(x, X_i)` (noise-free) and its index.
-    pub fn max_cov(&self, x: &[f64]) -> (usize, f64) {
-        let d = self.d;
-        let mut best = (0, f64::NEG_INFINITY);
-        for i in 0..self.y.len() {
-            let k = self.kernel.k(x, &self.x[i * d..(i + 1) * d]);
-            if k > best.1 {
-                best = (i, k);
-            }
-        }
-        best
-    }
-
-    /// The prior covariances `k(x, X_i)` (noise-free) of `x` with every training input, into
-    /// `out` (resized to N).
-    pub fn prior_cov(&self, x: &[f64], out: &mut Vec<f64>) {
-        self.kernel_row(x, out);
     }
 
     /// Adds one sample with fixed hyperparameters: the factor is bordered by one row (O(N^2),

@@ -86,3 +86,17 @@ pub enum GpError {
         len: usize,
     },
 }
+
+thread_local! {
+    static SCRATCH: std::cell::Cell<Vec<f64>> = const { std::cell::Cell::new(Vec::new()) };
+}
+
+/// Runs `f` on this thread's scratch vector (its length and contents are unspecified), so the
+/// prediction hot paths allocate nothing after their first call on a thread. The vector is taken
+/// out for the call, so a nested call gets a fresh one instead of a borrow conflict.
+pub(crate) fn with_scratch<R>(f: impl FnOnce(&mut Vec<f64>) -> R) -> R {
+    let mut v = SCRATCH.with(|c| c.take());
+    let r = f(&mut v);
+    SCRATCH.with(|c| c.set(v));
+    r
+}

@@ -23,10 +23,6 @@ pub struct MeanSlice {
     w: Vec<f64>,
 }
 
-thread_local! {
-    static SCRATCH: std::cell::RefCell<Vec<f64>> = const { std::cell::RefCell::new(Vec::new()) };
-}
-
 impl ExactGp {
     /// The posterior mean with every input except `free` fixed at its value in `x` (the values
     /// of `x` at `free` are ignored). `free` are distinct input indices, each `< dim()`.
@@ -88,17 +84,16 @@ impl MeanSlice {
     /// nothing after the first call on a thread.
     pub fn mean_grad(&self, u: &[f64], grad: &mut [f64]) -> f64 {
         assert_eq!(u.len(), self.dim(), "MeanSlice::mean_grad: input length");
-        SCRATCH.with(|cell| {
-            let mut e = cell.borrow_mut();
+        super::with_scratch(|e| {
             e.resize(self.n, 0.0);
             #[cfg(target_arch = "x86_64")]
             {
                 if super::linalg::simd_available() {
                     // SAFETY: the CPU supports AVX2 and FMA (checked above).
-                    return unsafe { self.mean_grad_avx2(u, grad, &mut e) };
+                    return unsafe { self.mean_grad_avx2(u, grad, e) };
                 }
             }
-            self.mean_grad_body::<false>(u, grad, &mut e)
+            self.mean_grad_body::<false>(u, grad, e)
         })
     }
 

@@ -31,19 +31,16 @@ impl ReplaceRule {
     /// `corr[i] = k(x, X_i) / sf` with the new input and its target `targets[i]`; `None` if no
     /// correlation exceeds `tau_k` (the new sample is then only added). Ties: the first.
     pub fn choose(self, corr: &[f64], targets: &[f64], y: f64, tau_k: f64) -> Option<usize> {
-        let close = (0..corr.len()).filter(|&i| corr[i] > tau_k);
-        let first_max = |score: &dyn Fn(usize) -> f64| {
-            close
-                .clone()
-                .fold(None, |best: Option<usize>, i| match best {
-                    Some(b) if score(b) >= score(i) => Some(b),
-                    _ => Some(i),
-                })
+        let score = |i: usize| match self {
+            ReplaceRule::Nearest => corr[i],
+            ReplaceRule::MostConflicting => (targets[i] - y).abs(),
         };
-        match self {
-            ReplaceRule::Nearest => first_max(&|i| corr[i]),
-            ReplaceRule::MostConflicting => first_max(&|i| (targets[i] - y).abs()),
-        }
+        (0..corr.len())
+            .filter(|&i| corr[i] > tau_k)
+            .fold(None, |best, i| match best {
+                Some(b) if score(b) >= score(i) => Some(b),
+                _ => Some(i),
+            })
     }
 }
 
@@ -659,10 +656,6 @@ fn input_at(s: &[f64], a: &[f64], c: usize) -> f64 {
     }
 }
 
-thread_local! {
-    static SCRATCH: std::cell::RefCell<Vec<f64>> = const { std::cell::RefCell::new(Vec::new()) };
-}
-
 impl ForwardModel {
     /// Runs `f` on output `om`'s kept inputs gathered from `(s, a)`, without allocating for up to
     /// `STACK_INPUTS` kept inputs.
@@ -756,10 +749,9 @@ impl Dynamics for ForwardModel {
         }
     }
     fn predict_mean_var(&self, s: &[f64], a: &[f64], mean: &mut [f64], var: &mut [f64]) {
-        SCRATCH.with(|cell| {
-            let mut scratch = cell.borrow_mut();
+        crate::gp::with_scratch(|scratch| {
             for (i, om) in self.outputs.iter().enumerate() {
-                let (m, v) = Self::with_kept(om, s, a, |x| om.gp.predict_with(x, &mut scratch));
+                let (m, v) = Self::with_kept(om, s, a, |x| om.gp.predict_with(x, scratch));
                 mean[i] = m;
                 var[i] = v;
             }

@@ -292,16 +292,8 @@ pub fn validate_agent(a: &AgentConfig) -> Result<(), String> {
     if !(a.replan_tolerance > 0.0) {
         return Err("params.agent.replan_tolerance must be > 0".into());
     }
-    a.model
-        .validate()
-        .map_err(|e| format!("params.agent.model: {e}"))?;
-    a.select
-        .validate()
-        .map_err(|e| format!("params.agent.select: {e}"))?;
-    a.planner
-        .validate()
-        .map_err(|e| format!("params.agent.planner: {e}"))?;
-    Ok(())
+    a.check_sections()
+        .map_err(|(section, e)| format!("params.agent.{section}: {e}"))
 }
 
 /// The common check of targets.
