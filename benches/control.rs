@@ -17,72 +17,11 @@ use sensorimotor::dynamics::Dynamics;
 use sensorimotor::model::{ForwardModel, ForwardModelConfig};
 use sensorimotor::plan::{plan, Constraint, NoOvershoot, RrtStarConfig, VelocityLimit};
 
-/// Coupled damped double integrators (semi-implicit Euler, `dt` = 0.1 s), as in tests/control.rs.
-struct Coupled {
-    n: usize,
-    dt: f64,
-    minv: Vec<f64>,
-    damping: f64,
-}
-
-impl Coupled {
-    fn new(n: usize) -> Self {
-        let mut minv = vec![0.0; n * n];
-        for j in 0..n {
-            for k in 0..n {
-                minv[j * n + k] = if j == k {
-                    1.0 / (1.0 + 0.2 * j as f64)
-                } else {
-                    0.05
-                };
-            }
-        }
-        Self {
-            n,
-            dt: 0.1,
-            minv,
-            damping: 0.5,
-        }
-    }
-}
-
-impl Dynamics for Coupled {
-    fn state_dim(&self) -> usize {
-        2 * self.n
-    }
-    fn action_dim(&self) -> usize {
-        self.n
-    }
-    fn predict_mean(&self, s: &[f64], a: &[f64], mean: &mut [f64]) {
-        let (n, dt) = (self.n, self.dt);
-        for j in 0..n {
-            let qdd =
-                (0..n).map(|k| self.minv[j * n + k] * a[k]).sum::<f64>() - self.damping * s[n + j];
-            mean[j] = dt * (s[n + j] + dt * qdd);
-            mean[n + j] = dt * qdd;
-        }
-    }
-    fn predict_mean_action_jacobian(
-        &self,
-        s: &[f64],
-        a: &[f64],
-        mean: &mut [f64],
-        jac: &mut [f64],
-    ) {
-        self.predict_mean(s, a, mean);
-        let (n, dt) = (self.n, self.dt);
-        for j in 0..n {
-            for k in 0..n {
-                jac[j * n + k] = dt * dt * self.minv[j * n + k];
-                jac[(n + j) * n + k] = dt * self.minv[j * n + k];
-            }
-        }
-    }
-    fn predict_mean_var(&self, s: &[f64], a: &[f64], mean: &mut [f64], var: &mut [f64]) {
-        self.predict_mean(s, a, mean);
-        var.iter_mut().for_each(|v| *v = 1e-4);
-    }
-}
+/// The closed-form systems of the integration tests (coupled damped double integrators,
+/// semi-implicit Euler, `dt` = 0.1 s).
+#[path = "../tests/systems.rs"]
+mod systems;
+use systems::Coupled;
 
 fn bounds5() -> Vec<(f64, f64)> {
     vec![

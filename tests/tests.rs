@@ -14,3 +14,5 @@ mod env;
 mod experiment;
 /// Gaussian process, optimisers and the forward model.
 mod gp;
+/// Closed-form dynamics for the control tests (also used by `benches/control.rs`).
+mod systems;
