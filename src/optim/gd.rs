@@ -2,7 +2,10 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{check, drive, LoopSettings, Minimizer, Objective, OptimError, Report, StepRule};
+use super::{
+    check, check_tolerances, drive, LoopSettings, Minimizer, Objective, OptimError, Report,
+    StepRule,
+};
 
 /// Settings of [`GradientDescent`]: `x <- x - learning_rate * g`, fixed rate.
 ///
@@ -46,19 +49,7 @@ impl GradientDescentConfig {
             self.learning_rate > 0.0,
             "must be > 0",
         )?;
-        check(
-            "tol_grad",
-            self.tol_grad,
-            self.tol_grad >= 0.0,
-            "must be >= 0",
-        )?;
-        check(
-            "tol_value",
-            self.tol_value,
-            self.tol_value >= 0.0,
-            "must be >= 0",
-        )?;
-        Ok(())
+        check_tolerances(self.tol_grad, self.tol_value)
     }
 }
 

@@ -184,6 +184,12 @@ pub(crate) fn drive(
     }
 }
 
+/// The stopping tolerances every optimiser has: both must be `>= 0`.
+pub(crate) fn check_tolerances(tol_grad: f64, tol_value: f64) -> Result<(), OptimError> {
+    check("tol_grad", tol_grad, tol_grad >= 0.0, "must be >= 0")?;
+    check("tol_value", tol_value, tol_value >= 0.0, "must be >= 0")
+}
+
 pub(crate) fn check(
     key: &'static str,
     value: f64,

@@ -2,7 +2,10 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{check, drive, LoopSettings, Minimizer, Objective, OptimError, Report, StepRule};
+use super::{
+    check, check_tolerances, drive, LoopSettings, Minimizer, Objective, OptimError, Report,
+    StepRule,
+};
 
 /// Settings of [`Rprop`] (variant **iRprop+**, [IH2000] Fig. 3 adapted to minimisation).
 ///
@@ -91,19 +94,7 @@ impl RpropConfig {
             self.eta_minus > 0.0 && self.eta_minus < 1.0,
             "must lie in (0, 1)",
         )?;
-        check(
-            "tol_grad",
-            self.tol_grad,
-            self.tol_grad >= 0.0,
-            "must be >= 0",
-        )?;
-        check(
-            "tol_value",
-            self.tol_value,
-            self.tol_value >= 0.0,
-            "must be >= 0",
-        )?;
-        Ok(())
+        check_tolerances(self.tol_grad, self.tol_value)
     }
 }
 
