@@ -82,7 +82,8 @@ fn pr2_loads_with_the_papers_five_joints() {
     assert_eq!(arm.payload(), 0.0);
     assert!(arm.load_warnings().is_empty(), "{:?}", arm.load_warnings());
     // Moving mass from the shoulder lift outward: 15.199 kg in the facts sheet, minus the gripper
-    // helpers (0.021 kg) we omit.
+    // helpers (0.021 kg) and the URDF's three 0.1 kg dummy links (removed, see the model's
+    // comment) we omit.
     let m = arm.model();
     let lift = m.require_id(ObjType::Body, "r_shoulder_lift_link").unwrap();
     let total: f64 = (1..m.nbody())
@@ -90,7 +91,7 @@ fn pr2_loads_with_the_papers_five_joints() {
         .map(|b| m.body_mass(b))
         .sum();
     assert!(
-        (total - (15.199 - 0.021)).abs() < 0.01,
+        (total - (15.199 - 0.021 - 0.3)).abs() < 0.01,
         "moving mass {total}"
     );
     let subtree = |name: &str| {
@@ -100,7 +101,36 @@ fn pr2_loads_with_the_papers_five_joints() {
             .map(|b| m.body_mass(b))
             .sum::<f64>()
     };
-    assert!((subtree("r_shoulder_pan_link") - (41.0 - 0.021)).abs() < 0.01);
+    assert!((subtree("r_shoulder_pan_link") - (41.0 - 0.021 - 0.3)).abs() < 0.01);
+    // The reflected rotor inertia of the facts sheet is each controlled joint's armature.
+    let armature: Vec<f64> = arm
+        .joints()
+        .iter()
+        .map(|j| m.dof_armature(j.dof_adr))
+        .collect();
+    assert_eq!(armature, [0.0550, 0.0529, 0.0283, 0.0250, 0.0250]);
+    // The safety controller per joint: k_velocity, and k_position with the soft limits.
+    let safety: Vec<(f64, f64, Option<[f64; 2]>)> = arm
+        .joints()
+        .iter()
+        .map(|j| {
+            (
+                j.safety.k_velocity,
+                j.safety.k_position,
+                j.safety.soft_limits,
+            )
+        })
+        .collect();
+    assert_eq!(
+        safety,
+        [
+            (10.0, 100.0, Some([-2.1354, 0.5646])),
+            (10.0, 100.0, Some([-0.3536, 1.2963])),
+            (1.0, 0.0, None),
+            (4.0, 20.0, Some([-2.0, -0.10])),
+            (2.0, 0.0, None),
+        ]
+    );
     assert!(
         (subtree("r_gripper_palm_link") - 1.0136).abs() < 1e-4,
         "gripper without helpers"
@@ -382,9 +412,14 @@ fn velocity_limit_holds_on_a_single_joint() {
         let s = arm.step(&[0.0, 0.0, 0.0, 0.0, 3.0]).unwrap();
         vmax = vmax.max(s[9].abs());
     }
-    // Steady state of b qd = -k_vel (qd - v_max): qd = k v_max / (k + b) = 2.97 rad/s.
-    // The clamp acts one timestep late, so the first approach overshoots by a few mrad/s.
-    assert!(vmax <= 3.0 + 0.01 && vmax > 2.9, "max speed {vmax}");
+    // Steady state of b qd = -k_vel (qd - v_max) with the wrist roll's k_vel = 2 and b = 0.1:
+    // qd = k v_max / (k + b) = 2.857 rad/s. The clamp acts one timestep late, so the first
+    // approach may overshoot by a few mrad/s.
+    let steady = 2.0 * 3.0 / 2.1;
+    assert!(
+        vmax <= steady + 0.01 && vmax > steady - 0.01,
+        "max speed {vmax}"
+    );
 }
 
 /// The PR2 safety controller's limit is soft: a joint pushed by a coupled joint exceeds it by
@@ -699,7 +734,7 @@ fn samples_csv_is_written_atomically_with_a_header() {
 #[test]
 fn armature_setting_slows_a_light_joint_and_names_bad_joints() {
     // Wrist roll alone, 0.3 N m from rest for one 0.5 s period: with 0.2 kg m^2 of armature
-    // (time constant I/b = 2 s instead of about 0.1 s) it moves far less than without.
+    // (time constant I/b = 2 s instead of 0.26 s with the model's 0.025) it moves far less.
     let run = |armature: Option<f64>| {
         let mut cfg = ArmConfig {
             joints: vec!["r_wrist_roll_joint".into()],
@@ -717,9 +752,10 @@ fn armature_setting_slows_a_light_joint_and_names_bad_joints() {
     };
     let (dq0, v0, a0) = run(None);
     let (dq1, v1, a1) = run(Some(0.2));
-    assert_eq!((a0, a1), (0.0, 0.2));
-    // without armature the joint reaches the steady speed tau/b = 3 rad/s within the period
-    assert!(v0 > 2.5, "v0 {v0}");
+    assert_eq!((a0, a1), (0.025, 0.2));
+    // with the model's armature (I = 0.0258 with the palm): v = 3 (1 - e^(-0.5 * 0.1 / 0.0258))
+    // = 2.57 rad/s, below the 2.857 rad/s where the safety controller (k_vel 2) starts to bite
+    assert!((v0 - 2.57).abs() < 0.05, "v0 {v0}");
     // with it: v = (tau/b)(1 - e^(-t b/I)) = 3 (1 - e^-0.25) = 0.66 rad/s
     assert!((v1 - 0.66).abs() < 0.1, "v1 {v1}");
     assert!(dq1 < 0.5 * dq0, "dq {dq1} vs {dq0}");

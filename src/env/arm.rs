@@ -37,15 +37,17 @@ pub struct ArmConfig {
     /// controller does (see `velocity_gain`); `None` switches it off. Default `Some(3.0)`
     /// ([Paper] Sec. IV-A: velocities within ±3 rad/s).
     pub velocity_limit_rad_s: Option<f64>,
-    /// `k_vel` of the shrinking effort bounds (N·m·s/rad): per joint and physics substep the
-    /// effort is clamped to `[max(lo, -k_vel (qd + v_max)), min(hi, -k_vel (qd - v_max))]`
-    /// (each bound itself kept inside `[lo, hi]`, the actuator's effort range), as in the PR2's
-    /// `pr2_mechanism` safety controller. Default 10, the PR2's `k_velocity` for the shoulder
-    /// pan and lift joints: the ±7 N·m bounds then shrink only above 2.3 rad/s and the ±3 N·m
-    /// bounds above 2.7 rad/s, so below that the action is untouched. The clamp is explicit in
-    /// time: keep `k_vel · timestep / I` below 1 (I = the joint's smallest effective inertia) to
-    /// avoid ringing; for the PR2 model (I ≈ 0.011 kg·m² on wrist roll, 1 ms timestep) it is 0.9.
+    /// `k_velocity` of the shrinking effort bounds (N·m·s/rad) for a joint that has no
+    /// [`JointSafety`] of its own (neither in `safety` nor in the model's
+    /// `<numeric name="safety:<joint>">`). Default 10, the PR2's `k_velocity` for the shoulder
+    /// pan and lift. See [`JointSafety`] for the controller; the clamp is explicit in time, so
+    /// keep `k_velocity · timestep / I` below 1 (I = the joint's smallest effective inertia).
     pub velocity_gain: f64,
+    /// The safety controller of named joints, replacing the model's
+    /// `<numeric name="safety:<joint>" data="k_velocity [k_position soft_lower soft_upper]">`
+    /// (default: empty, the model's values). E.g.
+    /// `safety = { r_wrist_flex_joint = { k_velocity = 4, k_position = 20, soft_limits = [-2.0, -0.1] } }`.
+    pub safety: std::collections::BTreeMap<String, JointSafety>,
     /// Cancel the weight of the arm's own bodies (every body moved by a controlled joint, except
     /// the payload body and its subtree) each physics substep, as the PR2's spring counterbalance does (and Gazebo's
     /// `turnGravityOff`): `qfrc_applied = -sum_b J_com(b)^T m_b g`. A payload still feels gravity.
@@ -72,6 +74,117 @@ pub struct ArmConfig {
     /// { r_wrist_roll_joint = 0.2 }`. Default empty: the model's own values. (The PR2
     /// description gives no rotor inertia; the committed model has none.)
     pub armature: std::collections::BTreeMap<String, f64>,
+    /// Dry joint friction (`frictionloss`, N·m for hinges, N for slides) to set on named joints,
+    /// replacing the model's value: a sensitivity knob, e.g. `frictionloss = {
+    /// r_forearm_roll_joint = 0.38 }`. Default empty: the model's own values. (No source gives the
+    /// PR2's joint friction, so the committed model has none; `../shared/pr2-right-arm.md` gives a
+    /// rough lower bound from the motors' no-load currents.)
+    pub frictionloss: std::collections::BTreeMap<String, f64>,
+}
+
+/// The PR2's joint safety controller (`pr2_mechanism_model`, `JointState::enforceLimits`),
+/// applied to the effort at every physics substep when a velocity limit is set: with `v_max` the
+/// velocity limit,
+///
+/// ```text
+/// v_hi = clamp(-k_position (q - soft_upper), -v_max, v_max)    (v_max without soft limits)
+/// v_lo = clamp(-k_position (q - soft_lower), -v_max, v_max)    (-v_max without soft limits)
+/// tau  = clamp(tau, clamp(-k_velocity (qd - v_lo), lo, hi), clamp(-k_velocity (qd - v_hi), lo, hi))
+/// ```
+///
+/// where `[lo, hi]` is the actuator's effort range. Below the velocity limit and inside the soft
+/// limits the action is untouched.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JointSafety {
+    /// Effort per unit of velocity excess (N·m·s/rad or N·s/m), > 0.
+    pub k_velocity: f64,
+    /// Velocity bound per unit of position past a soft limit (1/s), >= 0; 0 = no position bounds
+    /// (continuous joints). Needs `soft_limits` when > 0.
+    #[serde(default)]
+    pub k_position: f64,
+    /// `[soft_lower, soft_upper]` (rad or m), used with `k_position`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub soft_limits: Option<[f64; 2]>,
+}
+
+impl JointSafety {
+    /// Only a velocity gain.
+    pub fn velocity_only(k_velocity: f64) -> Self {
+        JointSafety {
+            k_velocity,
+            k_position: 0.0,
+            soft_limits: None,
+        }
+    }
+
+    /// From a model's `<numeric name="safety:<joint>">` data: `k_velocity`, or `k_velocity
+    /// k_position soft_lower soft_upper`.
+    fn from_numeric(joint: &str, data: &[f64]) -> Result<Self, EnvError> {
+        let s = match *data {
+            [kv] => JointSafety::velocity_only(kv),
+            [kv, kp, lo, hi] => JointSafety {
+                k_velocity: kv,
+                k_position: kp,
+                soft_limits: (kp > 0.0).then_some([lo, hi]),
+            },
+            _ => {
+                return Err(EnvError::Config {
+                    key: "safety",
+                    reason: format!(
+                        "the model's <numeric name=\"safety:{joint}\"> has {} numbers; give \
+                         `k_velocity` or `k_velocity k_position soft_lower soft_upper`",
+                        data.len()
+                    ),
+                })
+            }
+        };
+        s.validate(joint)?;
+        Ok(s)
+    }
+
+    fn validate(&self, joint: &str) -> Result<(), EnvError> {
+        let bad = |reason: String| {
+            Err(EnvError::Config {
+                key: "safety",
+                reason: format!("`{joint}`: {reason}"),
+            })
+        };
+        if !(self.k_velocity.is_finite() && self.k_velocity > 0.0) {
+            return bad(format!(
+                "k_velocity = {} must be finite and > 0 (N·m·s/rad)",
+                self.k_velocity
+            ));
+        }
+        if !(self.k_position.is_finite() && self.k_position >= 0.0) {
+            return bad(format!(
+                "k_position = {} must be finite and >= 0 (1/s)",
+                self.k_position
+            ));
+        }
+        match self.soft_limits {
+            None if self.k_position > 0.0 => {
+                bad("k_position > 0 needs soft_limits = [lower, upper]".into())
+            }
+            Some([lo, hi]) if !(lo.is_finite() && hi.is_finite() && lo < hi) => bad(format!(
+                "soft_limits = [{lo}, {hi}] must be finite with lower < upper"
+            )),
+            _ => Ok(()),
+        }
+    }
+
+    /// The effort (joint units) the controller lets through for effort `tau` at position `q` and
+    /// velocity `qd`, with velocity limit `vmax` and effort range `[lo, hi]`.
+    pub fn clamp(&self, tau: f64, q: f64, qd: f64, vmax: f64, lo: f64, hi: f64) -> f64 {
+        let (mut v_lo, mut v_hi) = (-vmax, vmax);
+        if let (Some([s_lo, s_hi]), true) = (self.soft_limits, self.k_position > 0.0) {
+            v_hi = (-self.k_position * (q - s_hi)).clamp(-vmax, vmax);
+            v_lo = (-self.k_position * (q - s_lo)).clamp(-vmax, vmax);
+        }
+        let upper = (-self.k_velocity * (qd - v_hi)).clamp(lo, hi);
+        let lower = (-self.k_velocity * (qd - v_lo)).clamp(lo, hi);
+        tau.clamp(lower, upper)
+    }
 }
 
 impl Default for ArmConfig {
@@ -80,6 +193,7 @@ impl Default for ArmConfig {
             control_period_s: 0.5,
             velocity_limit_rad_s: Some(3.0),
             velocity_gain: 10.0,
+            safety: Default::default(),
             gravity_compensation: true,
             payload_body: "payload".to_string(),
             home_keyframe: "home".to_string(),
@@ -87,6 +201,7 @@ impl Default for ArmConfig {
             babble_max_redraws: 8,
             joints: Vec::new(),
             armature: Default::default(),
+            frictionloss: Default::default(),
         }
     }
 }
@@ -129,6 +244,17 @@ impl ArmConfig {
                 return bad("armature", format!("`{j}` = {a}: must be finite and >= 0"));
             }
         }
+        for (j, &f) in &self.frictionloss {
+            if !(f.is_finite() && f >= 0.0) {
+                return bad(
+                    "frictionloss",
+                    format!("`{j}` = {f}: must be finite and >= 0 (N·m)"),
+                );
+            }
+        }
+        for (j, s) in &self.safety {
+            s.validate(j)?;
+        }
         Ok(())
     }
 }
@@ -165,6 +291,9 @@ pub struct JointInfo {
     pub dof_adr: usize,
     /// Joint effort per unit of control (`gainprm[0] * gear[0]`; 1 for a plain `<motor>`).
     pub effort_per_ctrl: f64,
+    /// The joint's safety controller (from the config, the model's `safety:<joint>` numeric, or
+    /// `velocity_gain`).
+    pub safety: JointSafety,
 }
 
 /// The simulated arm. `Send`: move it to a worker thread; each arm owns its model copy and data.
@@ -271,25 +400,12 @@ impl Arm {
     pub fn from_model(mut model: Model, cfg: ArmConfig) -> Result<Arm, EnvError> {
         cfg.validate()?;
         for (name, &a) in &cfg.armature {
-            let j = model
-                .id(ObjType::Joint, name)
-                .filter(|&j| matches!(model.jnt_type(j), JointType::Hinge | JointType::Slide))
-                .ok_or_else(|| EnvError::Config {
-                    key: "armature",
-                    reason: format!(
-                        "`{name}` is not a hinge or slide joint of the model; valid joints: {}",
-                        (0..model.njnt())
-                            .filter(|&j| matches!(
-                                model.jnt_type(j),
-                                JointType::Hinge | JointType::Slide
-                            ))
-                            .filter_map(|j| model.name(ObjType::Joint, j))
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    ),
-                })?;
-            let dof = model.jnt_dofadr(j);
+            let dof = model.jnt_dofadr(hinge_or_slide(&model, "armature", name)?);
             model.set_dof_armature(dof, a)?;
+        }
+        for (name, &f) in &cfg.frictionloss {
+            let dof = model.jnt_dofadr(hinge_or_slide(&model, "frictionloss", name)?);
+            model.set_dof_frictionloss(dof, f)?;
         }
         let mut joints = controlled_joints(&model)?;
         if !cfg.joints.is_empty() {
@@ -297,6 +413,7 @@ impl Arm {
             super::lock::joints_to_lock(&model, &cfg.joints, &motor)?;
             joints.retain(|j| cfg.joints.contains(&j.name));
         }
+        resolve_safety(&model, &cfg, &mut joints)?;
         let dt = model.timestep();
         let ratio = cfg.control_period_s / dt;
         let substeps = ratio.round();
@@ -498,22 +615,11 @@ impl Arm {
             if self.cfg.gravity_compensation {
                 self.compute_gravity_compensation()?;
             }
-            let qvel: Vec<f64> = self
-                .joints
-                .iter()
-                .map(|j| self.data.qvel()[j.dof_adr])
-                .collect();
-            let ctrl = self.data.ctrl_mut();
             for (i, j) in self.joints.iter().enumerate() {
-                let tau = clamp_effort(
-                    j,
-                    a[i],
-                    qvel[i],
-                    self.cfg.velocity_limit_rad_s,
-                    self.cfg.velocity_gain,
-                );
+                let (q, qd) = (self.data.qpos()[j.qpos_adr], self.data.qvel()[j.dof_adr]);
+                let tau = clamp_effort(j, a[i], q, qd, self.cfg.velocity_limit_rad_s);
                 sum_tau[i] += tau;
-                ctrl[j.actuator_id] = tau / j.effort_per_ctrl;
+                self.data.ctrl_mut()[j.actuator_id] = tau / j.effort_per_ctrl;
             }
             if rk4 {
                 self.data.step()?;
@@ -635,22 +741,85 @@ impl Arm {
     }
 }
 
-/// The effort (joint units) applied for action `a` at velocity `qd`: the action in effort units,
-/// clipped to the actuator's effort range and, with a velocity limit, to the PR2 safety
-/// controller's shrinking bounds.
-fn clamp_effort(j: &JointInfo, a: f64, qd: f64, vmax: Option<f64>, k: f64) -> f64 {
+/// The effort (joint units) applied for action `a` at position `q` and velocity `qd`: the action
+/// in effort units, clipped to the actuator's effort range and, with a velocity limit, by the
+/// joint's safety controller ([`JointSafety::clamp`]).
+fn clamp_effort(j: &JointInfo, a: f64, q: f64, qd: f64, vmax: Option<f64>) -> f64 {
     let s = j.effort_per_ctrl;
     let (e0, e1) = (s * j.action_bounds.0, s * j.action_bounds.1);
     let (lo, hi) = (e0.min(e1), e0.max(e1));
     let tau = (s * a).clamp(lo, hi);
     match vmax {
         None => tau,
-        Some(v) => {
-            let upper = (-k * (qd - v)).clamp(lo, hi);
-            let lower = (-k * (qd + v)).clamp(lo, hi);
-            tau.clamp(lower, upper)
+        Some(v) => j.safety.clamp(tau, q, qd, v, lo, hi),
+    }
+}
+
+/// The id of hinge or slide joint `name`, or an error for config key `key` listing the valid ones.
+fn hinge_or_slide(model: &Model, key: &'static str, name: &str) -> Result<usize, EnvError> {
+    let ok = |j: usize| matches!(model.jnt_type(j), JointType::Hinge | JointType::Slide);
+    model
+        .id(ObjType::Joint, name)
+        .filter(|&j| ok(j))
+        .ok_or_else(|| EnvError::Config {
+            key,
+            reason: format!(
+                "`{name}` is not a hinge or slide joint of the model; valid joints: {}",
+                (0..model.njnt())
+                    .filter(|&j| ok(j))
+                    .filter_map(|j| model.name(ObjType::Joint, j))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        })
+}
+
+/// Prefix of the model's `<numeric>` elements that carry a joint's safety controller.
+pub const SAFETY_NUMERIC_PREFIX: &str = "safety:";
+
+/// Each controlled joint's safety controller: `cfg.safety`, else the model's
+/// `safety:<joint>` numeric, else `cfg.velocity_gain` alone. A name in either that is not a
+/// controlled joint is an error (a typo would otherwise switch a joint's limits off silently).
+fn resolve_safety(
+    model: &Model,
+    cfg: &ArmConfig,
+    joints: &mut [JointInfo],
+) -> Result<(), EnvError> {
+    let motor: Vec<String> = controlled_joints(model)?
+        .into_iter()
+        .map(|j| j.name)
+        .collect();
+    let unknown = |name: &str, wher: &str| {
+        EnvError::Config {
+        key: "safety",
+        reason: format!(
+            "{wher} names `{name}`, which is not a motor-driven joint of the model; valid joints: {}",
+            motor.join(", ")
+        ),
+    }
+    };
+    for name in cfg.safety.keys() {
+        if !motor.contains(name) {
+            return Err(unknown(name, "the config"));
         }
     }
+    for n in model.numeric_names() {
+        if let Some(j) = n.strip_prefix(SAFETY_NUMERIC_PREFIX) {
+            if !motor.iter().any(|m| m == j) {
+                return Err(unknown(j, &format!("the model's <numeric name=\"{n}\">")));
+            }
+        }
+    }
+    for j in joints.iter_mut() {
+        j.safety = match cfg.safety.get(&j.name) {
+            Some(s) => s.clone(),
+            None => match model.numeric(&format!("{SAFETY_NUMERIC_PREFIX}{}", j.name)) {
+                Some(data) => JointSafety::from_numeric(&j.name, data)?,
+                None => JointSafety::velocity_only(cfg.velocity_gain),
+            },
+        };
+    }
+    Ok(())
 }
 
 /// The controlled joints: hinge/slide joints driven by motor actuators, in actuator order.
@@ -713,6 +882,7 @@ fn controlled_joints(m: &Model) -> Result<Vec<JointInfo>, EnvError> {
             qpos_adr: m.jnt_qposadr(jid),
             dof_adr: m.jnt_dofadr(jid),
             effort_per_ctrl,
+            safety: JointSafety::velocity_only(1.0),
         });
     }
     if out.is_empty() {
@@ -737,6 +907,7 @@ mod tests {
             qpos_adr: 0,
             dof_adr: 0,
             effort_per_ctrl: 1.0,
+            safety: JointSafety::velocity_only(10.0),
         }
     }
 
@@ -744,15 +915,75 @@ mod tests {
     fn effort_bounds_shrink_near_the_velocity_limit() {
         let j = joint();
         // Far below the limit: untouched.
-        assert_eq!(clamp_effort(&j, 3.0, 0.0, Some(3.0), 10.0), 3.0);
+        assert_eq!(clamp_effort(&j, 3.0, 0.0, 0.0, Some(3.0)), 3.0);
         // 2.8 rad/s: upper bound -10 (2.8 - 3) = 2.
-        assert!((clamp_effort(&j, 3.0, 2.8, Some(3.0), 10.0) - 2.0).abs() < 1e-12);
+        assert!((clamp_effort(&j, 3.0, 0.0, 2.8, Some(3.0)) - 2.0).abs() < 1e-12);
         // Above the limit: the effort brakes even for a positive action.
-        assert!(clamp_effort(&j, 3.0, 3.1, Some(3.0), 10.0) < 0.0);
+        assert!(clamp_effort(&j, 3.0, 0.0, 3.1, Some(3.0)) < 0.0);
         // Negative side symmetric.
-        assert!((clamp_effort(&j, -3.0, -2.8, Some(3.0), 10.0) + 2.0).abs() < 1e-12);
+        assert!((clamp_effort(&j, -3.0, 0.0, -2.8, Some(3.0)) + 2.0).abs() < 1e-12);
         // Off: only the action bounds.
-        assert_eq!(clamp_effort(&j, 5.0, 10.0, None, 10.0), 3.0);
+        assert_eq!(clamp_effort(&j, 5.0, 0.0, 10.0, None), 3.0);
+        // A smaller gain shrinks the bounds less: k = 1 at 2.8 rad/s leaves 0.2 N·m.
+        let j1 = JointInfo {
+            safety: JointSafety::velocity_only(1.0),
+            ..joint()
+        };
+        assert!((clamp_effort(&j1, 3.0, 0.0, 2.8, Some(3.0)) - 0.2).abs() < 1e-12);
+    }
+
+    #[test]
+    fn soft_limits_bound_the_velocity_toward_them() {
+        // The PR2 wrist flex: k_velocity 4, k_position 20, soft limits [-2.0, -0.1].
+        let j = JointInfo {
+            range: Some((-2.18, 0.0)),
+            safety: JointSafety {
+                k_velocity: 4.0,
+                k_position: 20.0,
+                soft_limits: Some([-2.0, -0.1]),
+            },
+            ..joint()
+        };
+        // Mid-range at rest: untouched both ways.
+        assert_eq!(clamp_effort(&j, 3.0, -1.0, 0.0, Some(3.0)), 3.0);
+        assert_eq!(clamp_effort(&j, -3.0, -1.0, 0.0, Some(3.0)), -3.0);
+        // 0.05 rad inside the upper soft limit: v_hi = 20 * 0.05 = 1 rad/s; at 0.5 rad/s the
+        // upper effort bound is 4 * (1 - 0.5) = 2.
+        assert!((clamp_effort(&j, 3.0, -0.15, 0.5, Some(3.0)) - 2.0).abs() < 1e-12);
+        // Past the upper soft limit at rest: v_hi = -20 * 0.05 = -1, so at least -4 pushes it back
+        // (clipped to the -3 effort bound) even for a positive action.
+        assert_eq!(clamp_effort(&j, 3.0, -0.05, 0.0, Some(3.0)), -3.0);
+        // Past the lower soft limit by 0.03 at rest: v_lo = 0.6, the effort is at least 2.4.
+        assert!((clamp_effort(&j, -3.0, -2.03, 0.0, Some(3.0)) - 2.4).abs() < 1e-9);
+        // A negative push there is lifted to 2.4; a larger positive one passes.
+        assert_eq!(clamp_effort(&j, 3.0, -2.03, 0.0, Some(3.0)), 3.0);
+    }
+
+    #[test]
+    fn safety_settings_are_checked() {
+        let bad = |s: JointSafety| s.validate("j").unwrap_err().to_string();
+        assert!(bad(JointSafety::velocity_only(0.0)).contains("k_velocity"));
+        let e = bad(JointSafety {
+            k_velocity: 1.0,
+            k_position: 10.0,
+            soft_limits: None,
+        });
+        assert!(e.contains("soft_limits"), "{e}");
+        let e = bad(JointSafety {
+            k_velocity: 1.0,
+            k_position: 10.0,
+            soft_limits: Some([0.5, -0.5]),
+        });
+        assert!(e.contains("lower < upper"), "{e}");
+        assert!(JointSafety::from_numeric("j", &[1.0, 2.0]).is_err());
+        assert_eq!(
+            JointSafety::from_numeric("j", &[4.0, 20.0, -2.0, -0.1]).unwrap(),
+            JointSafety {
+                k_velocity: 4.0,
+                k_position: 20.0,
+                soft_limits: Some([-2.0, -0.1]),
+            }
+        );
     }
 
     #[test]

@@ -28,6 +28,9 @@ pub enum ObjType {
     Sensor,
     /// `mjOBJ_KEY`
     Key,
+    /// `mjOBJ_NUMERIC` (`<custom><numeric>`: named arrays of numbers a model carries for its
+    /// user, e.g. per-joint controller settings)
+    Numeric,
 }
 
 impl ObjType {
@@ -40,6 +43,7 @@ impl ObjType {
             ObjType::Actuator => sys::mjtObj__mjOBJ_ACTUATOR,
             ObjType::Sensor => sys::mjtObj__mjOBJ_SENSOR,
             ObjType::Key => sys::mjtObj__mjOBJ_KEY,
+            ObjType::Numeric => sys::mjtObj__mjOBJ_NUMERIC,
         }) as i32
     }
 
@@ -53,6 +57,7 @@ impl ObjType {
             ObjType::Actuator => "actuator",
             ObjType::Sensor => "sensor",
             ObjType::Key => "keyframe",
+            ObjType::Numeric => "numeric",
         }
     }
 
@@ -65,6 +70,7 @@ impl ObjType {
             ObjType::Actuator => m.nu,
             ObjType::Sensor => m.nsensor,
             ObjType::Key => m.nkey,
+            ObjType::Numeric => m.nnumeric,
         }
     }
 }
@@ -411,6 +417,34 @@ impl Model {
         unsafe { *self.raw().dof_damping.add(i) }
     }
 
+    /// Dry friction of dof `i` (`frictionloss`, N·m or N).
+    pub fn dof_frictionloss(&self, i: usize) -> f64 {
+        assert!(i < self.nv(), "dof id out of range");
+        // SAFETY: nv entries; i checked.
+        unsafe { *self.raw().dof_frictionloss.add(i) }
+    }
+
+    /// Sets the dry friction (`frictionloss`, N·m or N) of dof `dof`. Needs exclusive access, as
+    /// [`Model::set_body_mass`]; nothing compiled depends on it.
+    pub fn set_dof_frictionloss(&mut self, dof: usize, friction: f64) -> Result<(), MjError> {
+        if dof >= self.nv() {
+            return Err(MjError::InvalidArgument(format!(
+                "dof {dof} is not a degree of freedom of this model (nv = {})",
+                self.nv()
+            )));
+        }
+        if !(friction.is_finite() && friction >= 0.0) {
+            return Err(MjError::InvalidArgument(format!(
+                "frictionloss {friction} must be finite and >= 0"
+            )));
+        }
+        // SAFETY: exclusive access (&mut self); dof < nv checked.
+        unsafe {
+            *self.ptr.as_mut().dof_frictionloss.add(dof) = friction;
+        }
+        Ok(())
+    }
+
     fn jnt_i32(&self, p: *const i32, j: usize) -> i32 {
         assert!(j < self.njnt(), "joint id out of range");
         // SAFETY: a joint array of njnt entries; j checked.
@@ -580,6 +614,25 @@ impl Model {
         let nq = self.nq();
         // SAFETY: key_qpos has nkey*nq entries; k checked.
         Some(unsafe { std::slice::from_raw_parts(self.raw().key_qpos.add(k * nq), nq) })
+    }
+
+    /// The numbers of the model's `<custom><numeric name="..">` element `name`, if present.
+    pub fn numeric(&self, name: &str) -> Option<&[f64]> {
+        let id = self.id(ObjType::Numeric, name)?;
+        let m = self.raw();
+        // SAFETY: id < nnumeric (from mj_name2id); numeric_adr/size index into numeric_data.
+        unsafe {
+            let adr = *m.numeric_adr.add(id) as usize;
+            let size = *m.numeric_size.add(id) as usize;
+            Some(slice(m.numeric_data.add(adr), size))
+        }
+    }
+
+    /// Names of the model's `<custom><numeric>` elements, in model order.
+    pub fn numeric_names(&self) -> Vec<String> {
+        (0..self.raw().nnumeric as usize)
+            .filter_map(|i| self.name(ObjType::Numeric, i))
+            .collect()
     }
 
     /// The reference configuration `qpos0` (nq values).
