@@ -25,7 +25,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::control::{select_action, SelectConfig};
+use crate::control::{try_select_action_warm, SelectConfig};
 use crate::dynamics::Dynamics;
 use crate::env::Arm;
 use crate::model::{ForwardModel, ForwardModelConfig};
@@ -324,14 +324,21 @@ impl Agent {
         let n = self.arm.n_joints();
         let s = self.arm.state();
         let t_sel = Instant::now();
-        let sel = select_action(
+        let previous = self
+            .records
+            .last()
+            .filter(|r| r.phase != Phase::Babble)
+            .map(|r| r.tau.clone());
+        let sel = try_select_action_warm(
             &self.model,
             &s,
             steer_to,
             &self.bounds,
             &self.cfg.select,
+            previous.as_deref(),
             &mut self.rng,
-        );
+        )
+        .map_err(|e| crate::Error::from(e))?;
         let select_s = t_sel.elapsed().as_secs_f64();
         let payload_kg = self.arm.payload();
         let s1 = self.arm.step(&sel.action)?;
@@ -414,7 +421,7 @@ impl Agent {
                 tolerance: self.cfg.overshoot_tolerance,
             }),
             Box::new(JointRanges {
-                ranges: self.arm.joints().iter().map(|j| j.range).collect(),
+                ranges: self.arm.joints().iter().map(|j| j.usable_range).collect(),
             }),
         ];
         if let Some(v) = self.arm.config().velocity_limit_rad_s {

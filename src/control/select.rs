@@ -24,6 +24,16 @@ pub enum OptimizerKind {
     GradientDescent,
 }
 
+/// A deterministic start of the search, tried besides the random ones (ours, not the paper's).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ExtraStart {
+    /// The zero action (clamped into the box): on a counterbalanced arm, letting go.
+    Zero,
+    /// The action of the previous decision (when the caller has one): what held the arm last.
+    Previous,
+}
+
 /// Parameters of action selection (SteerToState).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -35,6 +45,11 @@ pub struct SelectConfig {
     /// Random starts of the search; the deepest minimum wins (default: 3, [Paper] Sec. IV-C).
     /// `0` is treated as 1.
     pub starts: usize,
+    /// Deterministic starts besides the random ones (default: none, the paper's). With `zero`
+    /// (and `previous`), the chosen action's predicted cost is never worse than what Rprop finds
+    /// from letting go (or from repeating the last action), so the search cannot kick a joint
+    /// that rests on its target when all random starts end in worse local minima.
+    pub extra_starts: Vec<ExtraStart>,
     /// Iterations per start (overrides `rprop.max_iters` / `gd.max_iters`; default: 20,
     /// [Paper] Sec. IV-C).
     pub max_iters: usize,
@@ -66,6 +81,7 @@ impl Default for SelectConfig {
             position_weight: 1.0,
             velocity_weight: 0.1,
             starts: 3,
+            extra_starts: Vec::new(),
             max_iters: 20,
             optimizer: OptimizerKind::Rprop,
             rprop: RpropConfig {
@@ -355,8 +371,23 @@ pub fn try_select_action<D: Dynamics + ?Sized>(
     cfg: &SelectConfig,
     rng: &mut impl Rng,
 ) -> Result<Selection, ControlError> {
+    try_select_action_warm(model, s, target, bounds, cfg, None, rng)
+}
+
+/// [`try_select_action`] with the previous decision's action, the start of
+/// [`ExtraStart::Previous`] (ignored without it, or when `cfg.extra_starts` does not ask for it).
+/// The random starts come first and use the same random numbers as without extra starts.
+pub fn try_select_action_warm<D: Dynamics + ?Sized>(
+    model: &D,
+    s: &[f64],
+    target: &[f64],
+    bounds: &[(f64, f64)],
+    cfg: &SelectConfig,
+    previous: Option<&[f64]>,
+    rng: &mut impl Rng,
+) -> Result<Selection, ControlError> {
     check_dims(model, s, target, bounds)?;
-    let starts: Vec<Vec<f64>> = (0..cfg.starts.max(1))
+    let mut starts: Vec<Vec<f64>> = (0..cfg.starts.max(1))
         .map(|_| {
             bounds
                 .iter()
@@ -364,6 +395,13 @@ pub fn try_select_action<D: Dynamics + ?Sized>(
                 .collect()
         })
         .collect();
+    for e in &cfg.extra_starts {
+        match (e, previous) {
+            (ExtraStart::Zero, _) => starts.push(bounds.iter().map(|&(lo, hi)| 0.0f64.clamp(lo, hi)).collect()),
+            (ExtraStart::Previous, Some(p)) if p.len() == bounds.len() => starts.push(p.to_vec()),
+            (ExtraStart::Previous, _) => {}
+        }
+    }
     try_select_action_from(model, s, target, bounds, cfg, &starts)
 }
 

@@ -65,6 +65,12 @@ pub struct ArmConfig {
     /// Babbling: redraws of a random action that would take a joint out of its range before the
     /// sample falls back to a braking action. Default 8.
     pub babble_max_redraws: usize,
+    /// How babbling draws each joint's action (default: `uniform` in the bounds, the paper's
+    /// "random actions"). See [`BabbleDraw`].
+    pub babble_draw: BabbleDraw,
+    /// Smallest magnitude of a `log_uniform` draw, as a fraction of the bound on its side
+    /// (default: 0.01, two decades).
+    pub babble_min_fraction: f64,
     /// Controlled joints: a subset of the motor-driven joints, by name. Default empty: all of
     /// them. The motor-driven joints left out are locked at their home pose by joint equality
     /// constraints added to the model (see `env::lock`), and their actuators stay at zero.
@@ -80,6 +86,42 @@ pub struct ArmConfig {
     /// PR2's joint friction, so the committed model has none; `../shared/pr2-right-arm.md` gives a
     /// rough lower bound from the motors' no-load currents.)
     pub frictionloss: std::collections::BTreeMap<String, f64>,
+}
+
+/// How motor babbling draws an action per joint, from one uniform number `u` in [0, 1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BabbleDraw {
+    /// Uniform in the action bounds (default; [Paper] Algorithm 1's random actions).
+    #[default]
+    Uniform,
+    /// A random sign, then a magnitude log-uniform between `babble_min_fraction` and 1 of the
+    /// bound on that side (ours): every decade of torque gets the same share of the samples. On a
+    /// light joint that a few percent of its bound already drives to the velocity limit within a
+    /// period, uniform draws nearly all saturate, while the controller works with small torques.
+    LogUniform,
+}
+
+impl BabbleDraw {
+    /// The action in `[lo, hi]` for the uniform number `u` (`min_fraction` in (0, 1]).
+    pub fn action(self, u: f64, lo: f64, hi: f64, min_fraction: f64) -> f64 {
+        match self {
+            BabbleDraw::Uniform => lo + u * (hi - lo),
+            BabbleDraw::LogUniform => {
+                // The sides of 0 (clamped into the bounds); one side only if 0 is a bound.
+                let c = 0.0f64.clamp(lo, hi);
+                let (neg, pos) = (c - lo, hi - c);
+                let (side, v) = match (neg > 0.0, pos > 0.0) {
+                    (true, true) if u < 0.5 => (-neg, 2.0 * u),
+                    (true, true) => (pos, 2.0 * u - 1.0),
+                    (true, false) => (-neg, u),
+                    (false, true) => (pos, u),
+                    (false, false) => return c,
+                };
+                c + side * min_fraction.powf(v)
+            }
+        }
+    }
 }
 
 /// The PR2's joint safety controller (`pr2_mechanism_model`, `JointState::enforceLimits`),
@@ -199,6 +241,8 @@ impl Default for ArmConfig {
             home_keyframe: "home".to_string(),
             babble_range_margin_rad: 0.05,
             babble_max_redraws: 8,
+            babble_draw: BabbleDraw::Uniform,
+            babble_min_fraction: 0.01,
             joints: Vec::new(),
             armature: Default::default(),
             frictionloss: Default::default(),
@@ -231,6 +275,15 @@ impl ArmConfig {
             return bad(
                 "velocity_gain",
                 format!("must be positive (N·m·s/rad), got {}", self.velocity_gain),
+            );
+        }
+        if !(self.babble_min_fraction.is_finite()
+            && self.babble_min_fraction > 0.0
+            && self.babble_min_fraction <= 1.0)
+        {
+            return bad(
+                "babble_min_fraction",
+                format!("must lie in (0, 1], got {}", self.babble_min_fraction),
             );
         }
         if !(self.babble_range_margin_rad.is_finite() && self.babble_range_margin_rad >= 0.0) {
@@ -294,6 +347,11 @@ pub struct JointInfo {
     /// The joint's safety controller (from the config, the model's `safety:<joint>` numeric, or
     /// `velocity_gain`).
     pub safety: JointSafety,
+    /// The range the joint can be driven in: its safety controller's soft limits where it has them
+    /// (and a velocity limit switches the controller on), inside `range`; else `range`. Babbling,
+    /// targets and the planner's range constraint use it: the controller pushes the joint back
+    /// from beyond a soft limit, so that part of the range is not the task's.
+    pub usable_range: Option<(f64, f64)>,
 }
 
 /// The simulated arm. `Send`: move it to a worker thread; each arm owns its model copy and data.
@@ -728,6 +786,42 @@ impl Arm {
         Ok(())
     }
 
+    /// A second arm on the same current model (payload included), in the same state: scratch for
+    /// trying actions without touching this one (the true-model baseline, `super::TrueModel`).
+    pub fn fork(&self) -> Result<Arm, EnvError> {
+        let mut data = Data::new(Arc::clone(self.data.model_ref()))?;
+        data.copy_state_from(&self.data)?;
+        Ok(Arm {
+            cfg: self.cfg.clone(),
+            base_model: Arc::clone(&self.base_model),
+            data,
+            joints: self.joints.clone(),
+            home_qpos: self.home_qpos.clone(),
+            comp_bodies: self.comp_bodies.clone(),
+            payload_body: self.payload_body,
+            payload_kg: self.payload_kg,
+            substeps: self.substeps,
+            last_torque: self.last_torque.clone(),
+            jac: self.jac.clone(),
+            qfrc: self.qfrc.clone(),
+        })
+    }
+
+    /// Whether `other` simulates the same model object as this arm (payload changes make a new one).
+    pub fn same_model(&self, other: &Arm) -> bool {
+        Arc::ptr_eq(self.data.model_ref(), other.data.model_ref())
+    }
+
+    /// Sets the controlled joints' positions and velocities to `s = [q, qd]`, leaving every other
+    /// part of the simulation state as it is.
+    pub(crate) fn set_state(&mut self, s: &[f64]) {
+        let n = self.joints.len();
+        for (i, j) in self.joints.iter().enumerate() {
+            self.data.qpos_mut()[j.qpos_adr] = s[i];
+            self.data.qvel_mut()[j.dof_adr] = s[n + i];
+        }
+    }
+
     /// Saves the full simulation state (for trying an action and rolling it back).
     pub(crate) fn save(&self) -> (DataState, Vec<f64>) {
         (self.data.save_state(), self.last_torque.clone())
@@ -818,6 +912,13 @@ fn resolve_safety(
                 None => JointSafety::velocity_only(cfg.velocity_gain),
             },
         };
+        j.usable_range = match (j.safety.soft_limits, j.safety.k_position > 0.0) {
+            (Some([lo, hi]), true) if cfg.velocity_limit_rad_s.is_some() => match j.range {
+                Some((r0, r1)) => Some((lo.max(r0), hi.min(r1))),
+                None => Some((lo, hi)),
+            },
+            _ => j.range,
+        };
     }
     Ok(())
 }
@@ -883,6 +984,7 @@ fn controlled_joints(m: &Model) -> Result<Vec<JointInfo>, EnvError> {
             dof_adr: m.jnt_dofadr(jid),
             effort_per_ctrl,
             safety: JointSafety::velocity_only(1.0),
+            usable_range: m.jnt_range(jid),
         });
     }
     if out.is_empty() {
@@ -908,6 +1010,7 @@ mod tests {
             dof_adr: 0,
             effort_per_ctrl: 1.0,
             safety: JointSafety::velocity_only(10.0),
+            usable_range: None,
         }
     }
 

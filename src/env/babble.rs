@@ -76,7 +76,8 @@ impl Samples {
 impl Arm {
     /// Motor babbling from the current state: `n` control periods of seeded random actions,
     /// recorded as `(S, A, dS)`. Each action is drawn uniformly within the action bounds; if it
-    /// would take a ranged joint closer than `babble_range_margin_rad` to a limit (checked at every
+    /// would take a ranged joint closer than `babble_range_margin_rad` to a limit of its usable
+    /// range ([`super::JointInfo::usable_range`]: the soft limits where the joint has them; checked at every
     /// physics substep), the state is restored and the action redrawn, alternately opposite and
     /// halved in size, up to `babble_max_redraws` times; then a braking action (full effort against
     /// each joint's velocity), then no effort, each watched, and as a last resort no effort with
@@ -118,17 +119,18 @@ impl Arm {
                 .iter()
                 .enumerate()
                 .map(|(i, j)| {
-                    j.range.map(|(lo, hi)| {
+                    j.usable_range.map(|(lo, hi)| {
                         let q = s0[i];
                         ((lo + margin).min(q), (hi - margin).max(q))
                     })
                 })
                 .collect();
             let saved = self.save();
-            // Uniform draw in the bounds, one number per joint per sample (fixed RNG use).
+            // One uniform number per joint per sample (fixed RNG use), mapped by `babble_draw`.
+            let (draw, frac) = (self.config().babble_draw, self.config().babble_min_fraction);
             let u: Vec<f64> = bounds
                 .iter()
-                .map(|&(lo, hi)| lo + rng.gen::<f64>() * (hi - lo))
+                .map(|&(lo, hi)| draw.action(rng.gen::<f64>(), lo, hi, frac))
                 .collect();
             let mut accepted = None;
             for attempt in 0..=redraws {

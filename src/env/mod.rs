@@ -10,9 +10,11 @@
 mod arm;
 mod babble;
 mod lock;
+mod true_model;
 
-pub use arm::{Arm, ArmConfig, JointInfo, JointKind, PAYLOAD_MAX_KG};
+pub use arm::{Arm, ArmConfig, BabbleDraw, JointInfo, JointKind, JointSafety, PAYLOAD_MAX_KG, SAFETY_NUMERIC_PREFIX};
 pub use babble::Samples;
+pub use true_model::{TrueModel, FD_STEP_REL};
 
 use crate::mujoco::MjError;
 

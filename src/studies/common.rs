@@ -62,7 +62,9 @@ pub struct TargetsConfig {
     pub count: usize,
     /// Size of each seeded step from the previous target, per joint (rad; default: 0.5, the
     /// step of the reaching test). The sign is random; a step that would leave the
-    /// joint's range (less `margin`) goes the other way. Continuous joints have no range.
+    /// joint's usable range (less `margin`; the soft limits where its safety controller has them,
+    /// see [`crate::env::JointInfo::usable_range`]) goes the other way. Continuous joints have no
+    /// range.
     pub step: f64,
     /// Distance kept from the joint limits when drawing targets (rad; default: 0.15).
     pub margin: f64,
@@ -124,7 +126,7 @@ pub fn load_arm(input: &StudyInput, setup: &ArmSetup) -> crate::Result<Arm> {
 pub fn initial_pose(arm: &Arm) -> Vec<f64> {
     arm.joints()
         .iter()
-        .map(|j| match j.range {
+        .map(|j| match j.usable_range {
             None => 0.0,
             Some((lo, hi)) => {
                 if lo + 0.3 <= 0.0 && 0.0 <= hi - 0.3 {
@@ -151,7 +153,7 @@ pub fn make_targets(arm: &Arm, cfg: &TargetsConfig, seed: u64) -> Vec<Vec<f64>> 
         for (j, info) in arm.joints().iter().enumerate() {
             let sign = if rng.gen::<bool>() { 1.0 } else { -1.0 };
             let mut v = prev[j] + sign * cfg.step;
-            if let Some((lo, hi)) = info.range {
+            if let Some((lo, hi)) = info.usable_range {
                 let (lo, hi) = (lo + cfg.margin, hi - cfg.margin);
                 if v < lo || v > hi {
                     v = prev[j] - sign * cfg.step;

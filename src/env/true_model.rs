@@ -1,0 +1,182 @@
+//! [`TrueModel`]: the simulator itself as a [`Dynamics`], the baseline that separates what
+//! learning loses from what the controller's structure loses.
+//!
+//! `F(S, A)` is computed by doing what the arm does: from the arm's full simulation state with
+//! the controlled joints set to `S`, hold `A` for one control period on scratch data (a
+//! [`Arm::fork`]: the same model, payload, counterbalance and safety controller), and return
+//! `S_{t+1} - S`. The action Jacobian is by one-sided finite differences (MuJoCo 2.2.2's
+//! `mjd_transitionFD` linearises one physics step with the controls fixed, which misses the
+//! safety controller acting on the velocity inside the period). The predictive variance is 0.
+//! Every call is deterministic: the same state and action give the same bits, on any thread.
+
+use std::sync::Mutex;
+
+use rayon::prelude::*;
+
+use super::arm::Arm;
+use super::EnvError;
+use crate::dynamics::Dynamics;
+use crate::mujoco::DataState;
+
+/// Finite-difference step of the action Jacobian, as a fraction of each action's range. The
+/// simulation is deterministic, so the only noise is rounding (about 1e-13 of a state change);
+/// 1e-5 of a ±3 N·m range (6e-5 N·m) keeps that below 1e-8 relative while the truncation error of
+/// a smooth response stays of the same order.
+pub const FD_STEP_REL: f64 = 1e-5;
+
+/// The simulator as a one-step model (see the module docs).
+pub struct TrueModel {
+    /// Scratch arms on the current model; one is taken per rollout, so rollouts may run on
+    /// several threads at once.
+    pool: Mutex<Vec<Arm>>,
+    /// A fork kept as the template of new scratch arms.
+    template: Mutex<Arm>,
+    /// The full simulation state the rollouts start from (all joints, not only the controlled
+    /// ones).
+    base: (DataState, Vec<f64>),
+    bounds: Vec<(f64, f64)>,
+    n: usize,
+    /// Run the Jacobian's columns on rayon's pool (default true).
+    pub parallel: bool,
+}
+
+impl std::fmt::Debug for TrueModel {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("TrueModel")
+            .field("joints", &self.n)
+            .finish()
+    }
+}
+
+impl TrueModel {
+    /// The simulator of `arm` as it is now: its model (with the current payload) and its full
+    /// state, for the joints that are not controlled.
+    pub fn of(arm: &Arm) -> Result<TrueModel, EnvError> {
+        let template = arm.fork()?;
+        Ok(TrueModel {
+            pool: Mutex::new(Vec::new()),
+            base: arm.save(),
+            bounds: arm.action_bounds(),
+            n: arm.n_joints(),
+            template: Mutex::new(template),
+            parallel: true,
+        })
+    }
+
+    /// Follows `arm`: its current state, and its model if it changed (a new payload).
+    pub fn sync(&mut self, arm: &Arm) -> Result<(), EnvError> {
+        let same = {
+            let t = self.template.get_mut().unwrap_or_else(|e| e.into_inner());
+            t.same_model(arm)
+        };
+        if !same {
+            *self = TrueModel {
+                parallel: self.parallel,
+                ..TrueModel::of(arm)?
+            };
+        } else {
+            self.base = arm.save();
+        }
+        Ok(())
+    }
+
+    /// The state after holding `a` for one period from `s` (`2n` values into `out`); NaN if the
+    /// simulation fails there (a MuJoCo error or fault), which action selection treats as an
+    /// infinite cost.
+    pub fn rollout(&self, s: &[f64], a: &[f64], out: &mut [f64]) {
+        let mut arm = match self.pool.lock().unwrap_or_else(|e| e.into_inner()).pop() {
+            Some(arm) => arm,
+            None => {
+                let t = self.template.lock().unwrap_or_else(|e| e.into_inner());
+                match t.fork() {
+                    Ok(a) => a,
+                    Err(_) => {
+                        out.fill(f64::NAN);
+                        return;
+                    }
+                }
+            }
+        };
+        let ok = arm.restore(&self.base).is_ok() && {
+            arm.set_state(s);
+            let a = arm.clip_action(a);
+            arm.run_period(&a, None).is_ok()
+        };
+        if ok {
+            out.copy_from_slice(&arm.state());
+        } else {
+            out.fill(f64::NAN);
+        }
+        self.pool
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .push(arm);
+    }
+
+    fn delta(&self, s: &[f64], a: &[f64], out: &mut [f64]) {
+        self.rollout(s, a, out);
+        for (o, x) in out.iter_mut().zip(s) {
+            *o -= x;
+        }
+    }
+}
+
+impl Dynamics for TrueModel {
+    fn state_dim(&self) -> usize {
+        2 * self.n
+    }
+    fn action_dim(&self) -> usize {
+        self.n
+    }
+    fn predict_mean(&self, s: &[f64], a: &[f64], mean: &mut [f64]) {
+        self.delta(s, a, mean);
+    }
+    fn predict_mean_action_jacobian(
+        &self,
+        s: &[f64],
+        a: &[f64],
+        mean: &mut [f64],
+        jac: &mut [f64],
+    ) {
+        let (ns, na) = (2 * self.n, self.n);
+        // Column j: a one-sided difference, away from the bound a_j is closest to, so the
+        // perturbed action is never clipped.
+        let step = |j: usize| {
+            let (lo, hi) = self.bounds[j];
+            let h = FD_STEP_REL * (hi - lo).max(f64::MIN_POSITIVE);
+            if a[j] + h <= hi {
+                h
+            } else {
+                -h
+            }
+        };
+        let perturbed = |j: usize| -> Vec<f64> {
+            let mut ap = a.to_vec();
+            ap[j] += step(j);
+            let mut d = vec![0.0; ns];
+            self.delta(s, &ap, &mut d);
+            d
+        };
+        let at_a = || {
+            let mut m = vec![0.0; ns];
+            self.delta(s, a, &mut m);
+            m
+        };
+        let (base, cols): (Vec<f64>, Vec<Vec<f64>>) = if self.parallel {
+            rayon::join(at_a, || (0..na).into_par_iter().map(perturbed).collect())
+        } else {
+            (at_a(), (0..na).map(perturbed).collect())
+        };
+        mean.copy_from_slice(&base);
+        for (j, c) in cols.iter().enumerate() {
+            let h = step(j);
+            for i in 0..ns {
+                jac[i * na + j] = (c[i] - base[i]) / h;
+            }
+        }
+    }
+    fn predict_mean_var(&self, s: &[f64], a: &[f64], mean: &mut [f64], var: &mut [f64]) {
+        self.delta(s, a, mean);
+        var.fill(0.0);
+    }
+}
