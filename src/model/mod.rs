@@ -8,11 +8,37 @@
 //! - [`ForwardModel::update`] runs Algorithm 2 for one new sample on every output, then refits
 //!   (warm-started) the outputs whose training set changed.
 //! - [`ForwardModel`] implements [`crate::dynamics::Dynamics`] for action selection and planning.
+//!
+//! Files: `config.rs` (settings, [`ReplaceRule`]), `output.rs` (one output's GP, training set,
+//! relevance state, refit), `forward.rs` (the model: fit, Algorithm 2's update, accessors),
+//! `dynamics.rs` (the [`crate::dynamics::Dynamics`] impl and the response at a fixed state),
+//! `relevance.rs` (the relevance measure).
 
+mod config;
+mod dynamics;
 mod forward;
+mod output;
 pub mod relevance;
 
-pub use forward::{ForwardModel, ForwardModelConfig, ReplaceRule, UpdateReport};
+pub use config::{ForwardModelConfig, ReplaceRule};
+pub use forward::{ForwardModel, UpdateReport};
+
+/// Test helpers shared by this module's unit tests.
+#[cfg(test)]
+mod test_data {
+    use rand::Rng;
+    use rand_chacha::ChaCha8Rng;
+
+    /// `n` names `p0, p1, ..`.
+    pub fn names(p: &str, n: usize) -> Vec<String> {
+        (0..n).map(|i| format!("{p}{i}")).collect()
+    }
+
+    /// One row of `d` values uniform in [-1, 1).
+    pub fn sample(rng: &mut ChaCha8Rng, d: usize) -> Vec<f64> {
+        (0..d).map(|_| rng.gen_range(-1.0..1.0)).collect()
+    }
+}
 
 /// Errors of this module.
 #[derive(Debug, thiserror::Error)]

@@ -1,0 +1,208 @@
+//! [`ForwardModelConfig`] (the forward model's settings) and [`ReplaceRule`] (Algorithm 2's choice
+//! of the sample to replace).
+
+use serde::{Deserialize, Serialize};
+
+use super::ModelError;
+use crate::gp::{GpFitConfig, HyperBounds};
+use crate::optim::RpropConfig;
+
+/// Which training sample Algorithm 2 replaces when a poorly predicted sample lands close to the
+/// training set (some `k(x, X_i) / sf > tau_k`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ReplaceRule {
+    /// The most correlated sample, `arg max_i k(x, X_i)` ([Paper] Algorithm 2; default).
+    #[default]
+    Nearest,
+    /// Of the samples closer than `tau_k`, the one whose target differs most from the new
+    /// observation (ours, not the paper's). While the arm holds still after a change, the
+    /// nearest sample is the previous iteration's, already recorded under the change; this rule
+    /// removes a stale one instead.
+    MostConflicting,
+}
+
+impl ReplaceRule {
+    /// The sample to remove for a new observation `y`, given each training sample's correlation
+    /// `corr[i] = k(x, X_i) / sf` with the new input and its target `targets[i]`; `None` if no
+    /// correlation exceeds `tau_k` (the new sample is then only added). Ties: the first.
+    pub fn choose(self, corr: &[f64], targets: &[f64], y: f64, tau_k: f64) -> Option<usize> {
+        let score = |i: usize| match self {
+            ReplaceRule::Nearest => corr[i],
+            ReplaceRule::MostConflicting => (targets[i] - y).abs(),
+        };
+        (0..corr.len())
+            .filter(|&i| corr[i] > tau_k)
+            .fold(None, |best, i| match best {
+                Some(b) if score(b) >= score(i) => Some(b),
+                _ => Some(i),
+            })
+    }
+}
+
+/// Settings of the forward model. Defaults: the paper's where it gives one, else ours (said so).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ForwardModelConfig {
+    /// Relevance determination on (default: true, [Paper] Sec. III-A.2). Off: every GP keeps
+    /// every input.
+    pub relevance: bool,
+    /// Drop an input whose normalised sensitivity weight (see [`super::relevance`]) is below this,
+    /// unitless in [0, 1) (default: 0.01, ours; the paper says "a small threshold").
+    pub relevance_threshold: f64,
+    /// Every this many refits of an output, the refit considers its dropped inputs again (they
+    /// restart at `lambda_j spread_j^2 = 0.01`), so a dropped input can come back when the data
+    /// say so; 0 = never, which is the paper's procedure (each refit considers only the inputs
+    /// kept at the previous one, [Paper] Sec. IV-D). Default: 10, ours. Measured on the default
+    /// specs (5 seeds): with 0, claim C5a passes (own-joint fraction 0.7–0.9 against 0–0.2) but
+    /// adaptation gets worse (C6b: 4 of 5 seeds do not re-acquire within 15 iterations, against
+    /// 3 of 5 over 10), and the payload test of the loop fails on its seed.
+    pub retest_every: usize,
+    /// Algorithm 2's prediction-error threshold `tau_q`, **relative to each output's RMS** over
+    /// the initial training set (outputs have different units: `dq` vs `dqdot`): a sample is
+    /// learned when `|y - y_hat| > tau_q * rms(y)` (default: 0.05, ours; the paper gives no value).
+    pub tau_q: f64,
+    /// Algorithm 2's closeness threshold `tau_k`, **relative to the signal variance** (a
+    /// correlation in (0, 1)): the nearest training sample is replaced when
+    /// `max_i k(x, X_i) / sf > tau_k` (default: 0.9, ours).
+    pub tau_k: f64,
+    /// Which sample Algorithm 2 removes when the new one lands close to the training set
+    /// (default: [`ReplaceRule::Nearest`], the paper's).
+    pub replace: ReplaceRule,
+    /// Training-set budget per output (default: 300, ours; the paper has none). When full, adding
+    /// a sample that replaces nothing first evicts that output's **oldest** sample (FIFO): the
+    /// world may have changed since it was recorded, and it keeps the newest experience.
+    pub max_samples: usize,
+    /// Rprop iterations of the initial fit (default: 100).
+    pub fit_iters: usize,
+    /// Rprop iterations of each warm-started refit after an update (default: 20).
+    pub refit_iters: usize,
+    /// The hyperparameter optimiser (its `max_iters` is replaced by `fit_iters`/`refit_iters`;
+    /// default: iRprop+ with `step_init` 0.5 log-units, `tol_grad` 1e-4, `tol_value` 0.01 nats
+    /// over 5 iterations).
+    pub rprop: RpropConfig,
+    /// Hyperparameter bounds relative to the data's scales (default: [`HyperBounds::default`]).
+    pub bounds: HyperBounds,
+    /// Start noise variance as a fraction of `mean(y^2)` for a cold fit (default: 0.01).
+    pub start_noise_frac: f64,
+    /// Initial fits of up to this many samples also try a second start (see
+    /// [`GpFitConfig::polish_max_samples`]; default: 50; refits never do).
+    pub polish_max_samples: usize,
+    /// Refit an output even when its training set did not change in an update (default: false:
+    /// the objective is then identical and the warm start already sits at its optimum).
+    pub refit_unchanged: bool,
+}
+
+impl Default for ForwardModelConfig {
+    fn default() -> Self {
+        let gp = GpFitConfig::default();
+        ForwardModelConfig {
+            relevance: true,
+            relevance_threshold: 0.01,
+            retest_every: 10,
+            tau_q: 0.05,
+            tau_k: 0.9,
+            replace: ReplaceRule::Nearest,
+            max_samples: 300,
+            fit_iters: 100,
+            refit_iters: 20,
+            rprop: gp.rprop,
+            bounds: gp.bounds,
+            start_noise_frac: gp.start_noise_frac,
+            polish_max_samples: gp.polish_max_samples,
+            refit_unchanged: false,
+        }
+    }
+}
+
+impl ForwardModelConfig {
+    /// Checks every setting; the error names the field to fix.
+    pub fn validate(&self) -> Result<(), ModelError> {
+        let bad = |key: &'static str, reason: &str| {
+            Err(ModelError::InvalidConfig {
+                key,
+                reason: reason.to_string(),
+            })
+        };
+        if !(0.0..1.0).contains(&self.relevance_threshold) {
+            return bad("relevance_threshold", "must lie in [0, 1)");
+        }
+        if !(self.tau_q >= 0.0 && self.tau_q.is_finite()) {
+            return bad("tau_q", "must be finite and >= 0");
+        }
+        if !(self.tau_k > 0.0 && self.tau_k <= 1.0) {
+            return bad("tau_k", "must lie in (0, 1] (a correlation)");
+        }
+        if self.max_samples < 2 {
+            return bad("max_samples", "must be >= 2");
+        }
+        if !(self.start_noise_frac > 0.0 && self.start_noise_frac.is_finite()) {
+            return bad("start_noise_frac", "must be finite and > 0");
+        }
+        self.rprop
+            .validate()
+            .map_err(|e| ModelError::InvalidConfig {
+                key: "rprop",
+                reason: e.to_string(),
+            })?;
+        self.bounds
+            .validate()
+            .map_err(|e| ModelError::InvalidConfig {
+                key: "bounds",
+                reason: e.to_string(),
+            })?;
+        Ok(())
+    }
+
+    pub(super) fn gp_cfg(&self, iters: usize, polish: bool) -> GpFitConfig {
+        GpFitConfig {
+            bounds: self.bounds.clone(),
+            start_noise_frac: self.start_noise_frac,
+            polish_max_samples: if polish { self.polish_max_samples } else { 0 },
+            rprop: RpropConfig {
+                max_iters: iters,
+                ..self.rprop.clone()
+            },
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn config_validation_names_the_field() {
+        let e = ForwardModelConfig {
+            tau_k: 1.5,
+            ..Default::default()
+        }
+        .validate()
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("tau_k"), "{e}");
+        assert!(ForwardModelConfig::default().validate().is_ok());
+    }
+
+    #[test]
+    fn replace_rules_pick_the_nearest_or_the_most_conflicting_close_sample() {
+        // correlations with the new input, and the samples' targets; the new target is 3.0
+        let corr = [0.95, 0.99, 0.2, 0.91, 0.99];
+        let targets = [0.1, 2.9, -5.0, 0.0, 3.0];
+        // nearest: the highest correlation (first of the tied 0.99s), whatever its target
+        assert_eq!(
+            ReplaceRule::Nearest.choose(&corr, &targets, 3.0, 0.9),
+            Some(1)
+        );
+        // most conflicting: of those above tau_k, the target furthest from 3.0 (sample 2 is
+        // further but not close)
+        assert_eq!(
+            ReplaceRule::MostConflicting.choose(&corr, &targets, 3.0, 0.9),
+            Some(3)
+        );
+        for rule in [ReplaceRule::Nearest, ReplaceRule::MostConflicting] {
+            assert_eq!(rule.choose(&corr, &targets, 3.0, 0.995), None);
+            assert_eq!(rule.choose(&[], &[], 3.0, 0.9), None);
+        }
+    }
+}
