@@ -261,11 +261,11 @@ impl ExactGp {
         if rep.value.is_finite() && n <= cfg.polish_max_samples && d > 1 {
             // Small training sets have many local optima in which spurious inputs explain the
             // data. A second start: the optimum with every input of negligible sensitivity
-            // (< 1% of the strongest, see model::relevance) switched off (lambda at its lower
+            // (< 1% of the strongest, see gp::relevance) switched off (lambda at its lower
             // bound), then polished; the better optimum wins.
             let theta1 = obj.clamp(&rep.x);
             let gp1 = Self::from_flat(x.clone(), d, y.clone(), Hyperparams::from_log(&theta1))?;
-            let w = crate::model::relevance::sensitivity_weights(&gp1, &x, n);
+            let w = super::relevance::sensitivity_weights(&gp1, &x, n);
             if w.iter().any(|&wj| wj < 0.01) {
                 let mut t2 = theta1.clone();
                 for j in 0..d {

@@ -7,6 +7,7 @@
 //!   likelihood in log-hyperparameters from the data's own scales, and O(N^2) add/remove of one
 //!   sample with fixed hyperparameters.
 //! - [`LmlWorkspace`]: the log marginal likelihood and its analytic gradient ([RW2006] Eq. 5.9).
+//! - [`relevance`]: the scale-free sensitivity weights of relevance determination (Sec. III-A.2).
 //!
 //! Numerics: a `K` that does not factorise gets jitter from a ladder (`1e-10 .. 1e-3` of its mean
 //! diagonal); the amount used is [`ExactGp::jitter`]. Non-finite inputs and targets are rejected
@@ -18,6 +19,7 @@ mod hyper;
 mod kernel;
 mod likelihood;
 pub mod linalg;
+pub mod relevance;
 mod slice;
 mod vexp;
 
