@@ -50,6 +50,29 @@ pub struct AgentConfig {
     pub max_replans: usize,
     /// Overshoot tolerance of the planner's no-overshoot constraint (rad or m; default: 0.0).
     pub overshoot_tolerance: f64,
+    /// How Algorithm 2's threshold is scaled (default: [`LearnThreshold::Rms`], `model.tau_q`
+    /// times each output's RMS).
+    pub learn_threshold: LearnThreshold,
+    /// With `learn_threshold = "task"`: the position error (rad or m) the loop must resolve;
+    /// default 0.01, a fifth of the 0.05 rad reaching tolerance. See [`LearnThreshold::Task`].
+    pub learn_resolution: f64,
+}
+
+/// How the loop scales Algorithm 2's prediction-error threshold `tau_q`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LearnThreshold {
+    /// `model.tau_q` times each output's RMS over the babbling data (ours, the default until
+    /// 2026-12). The RMS of a light joint's outputs is inflated by its wandering while babbling, so
+    /// its dead band can exceed what the task resolves: a joint resting 0.06 rad off its target,
+    /// predicted on target, teaches the model nothing.
+    #[default]
+    Rms,
+    /// From the task (ours): output `i` learns when its prediction error costs more under the
+    /// action cost's weights `W` than a position error of `learn_resolution`, i.e. `|y_i - y_hat_i|
+    /// > learn_resolution * sqrt(w_position / w_i)` (0.01 rad for positions, 0.032 rad/s for
+    /// velocities with the paper's W). Chosen a priori from the tolerance, not by sweeping C3.
+    Task,
 }
 
 impl AgentConfig {
@@ -62,6 +85,16 @@ impl AgentConfig {
     /// [`AgentConfig::validate`], also saying which section (`model`, `select`, `planner`) the
     /// bad setting is in.
     pub fn check_sections(&self) -> Result<(), (&'static str, crate::Error)> {
+        if !(self.learn_resolution.is_finite() && self.learn_resolution > 0.0) {
+            return Err((
+                "learn_resolution",
+                crate::model::ModelError::InvalidConfig {
+                    key: "learn_resolution",
+                    reason: format!("{} must be finite and > 0 (rad)", self.learn_resolution),
+                }
+                .into(),
+            ));
+        }
         self.model.validate().map_err(|e| ("model", e.into()))?;
         self.select.validate().map_err(|e| ("select", e.into()))?;
         self.planner.validate().map_err(|e| ("planner", e.into()))?;
@@ -79,7 +112,33 @@ impl Default for AgentConfig {
             replan_tolerance: 0.05,
             max_replans: 5,
             overshoot_tolerance: 0.0,
+            learn_threshold: LearnThreshold::Rms,
+            learn_resolution: 0.01,
         }
+    }
+}
+
+impl AgentConfig {
+    /// The forward model's settings with the loop's thresholds filled in
+    /// ([`LearnThreshold::Task`]) for a state of `2 * n_joints` components.
+    pub fn model_config(&self, n_joints: usize) -> ForwardModelConfig {
+        let mut m = self.model.clone();
+        if self.learn_threshold == LearnThreshold::Task {
+            let w = self.select.weights(2 * n_joints);
+            let wp = self.select.position_weight;
+            m.tau_q_abs = w
+                .iter()
+                .map(|&wi| {
+                    if wi > 0.0 {
+                        self.learn_resolution * (wp / wi).sqrt()
+                    } else {
+                        // an output the cost ignores is never worth learning
+                        f64::MAX
+                    }
+                })
+                .collect();
+        }
+        m
     }
 }
 
@@ -231,7 +290,7 @@ impl Agent {
             &samples.ds,
             input_names(&joints),
             output_names(&joints),
-            cfg.model.clone(),
+            cfg.model_config(n),
         )?;
         let first_fit_s = start.elapsed().as_secs_f64();
         let bounds: Vec<(f64, f64)> = arm.joints().iter().map(|j| j.action_bounds).collect();

@@ -62,6 +62,10 @@ pub struct ForwardModelConfig {
     /// the initial training set (outputs have different units: `dq` vs `dqdot`): a sample is
     /// learned when `|y - y_hat| > tau_q * rms(y)` (default: 0.05, ours; the paper gives no value).
     pub tau_q: f64,
+    /// Algorithm 2's thresholds in each output's own units, one per output (default: empty, i.e.
+    /// `tau_q * rms`). When given, a sample is learned for output `i` when `|y_i - y_hat_i| >
+    /// tau_q_abs[i]`. The loop fills it from the task with `agent.learn_threshold = "task"`.
+    pub tau_q_abs: Vec<f64>,
     /// Algorithm 2's closeness threshold `tau_k`, **relative to the signal variance** (a
     /// correlation in (0, 1)): the nearest training sample is replaced when
     /// `max_i k(x, X_i) / sf > tau_k` (default: 0.9, ours).
@@ -101,6 +105,7 @@ impl Default for ForwardModelConfig {
             relevance_threshold: 0.01,
             retest_every: 10,
             tau_q: 0.05,
+            tau_q_abs: Vec::new(),
             tau_k: 0.9,
             replace: ReplaceRule::Nearest,
             max_samples: 300,
@@ -129,6 +134,9 @@ impl ForwardModelConfig {
         }
         if !(self.tau_q >= 0.0 && self.tau_q.is_finite()) {
             return bad("tau_q", "must be finite and >= 0");
+        }
+        if self.tau_q_abs.iter().any(|t| !(t.is_finite() && *t >= 0.0)) {
+            return bad("tau_q_abs", "every threshold must be finite and >= 0");
         }
         if !(self.tau_k > 0.0 && self.tau_k <= 1.0) {
             return bad("tau_k", "must lie in (0, 1] (a correlation)");

@@ -107,6 +107,15 @@ impl ForwardModel {
         }
         check_rows(x, n_in, "input", &input_names)?;
         check_rows(y, n_out, "output", &output_names)?;
+        if !cfg.tau_q_abs.is_empty() && cfg.tau_q_abs.len() != n_out {
+            return Err(ModelError::InvalidConfig {
+                key: "tau_q_abs",
+                reason: format!(
+                    "has {} thresholds for {n_out} outputs; give one per output or none",
+                    cfg.tau_q_abs.len()
+                ),
+            });
+        }
         if x.len() > cfg.max_samples {
             return Err(ModelError::InvalidConfig {
                 key: "max_samples",
@@ -188,7 +197,8 @@ impl ForwardModel {
             let y_hat = om.gp.predict_mean(&xr);
             let err = (y[i] - y_hat).abs();
             rep.abs_errors[i] = err;
-            if !(err > cfg.tau_q * om.y_rms) {
+            let threshold = cfg.tau_q_abs.get(i).copied().unwrap_or(cfg.tau_q * om.y_rms);
+            if !(err > threshold) {
                 continue;
             }
             let wrap = |source| ModelError::Gp {
