@@ -65,6 +65,8 @@ pub struct ArmConfig {
     /// Babbling: redraws of a random action that would take a joint out of its range before the
     /// sample falls back to a braking action. Default 8.
     pub babble_max_redraws: usize,
+    /// The order of those redraws (default: `alternate`). See [`BabbleRedraw`].
+    pub babble_redraw: BabbleRedraw,
     /// How babbling draws each joint's action (default: `uniform` in the bounds, the paper's
     /// "random actions"). See [`BabbleDraw`].
     pub babble_draw: BabbleDraw,
@@ -86,6 +88,21 @@ pub struct ArmConfig {
     /// PR2's joint friction, so the committed model has none; `../shared/pr2-right-arm.md` gives a
     /// rough lower bound from the motors' no-load currents.)
     pub frictionloss: std::collections::BTreeMap<String, f64>,
+}
+
+/// The order in which babbling redraws an action `u` that would take a joint out of its range.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BabbleRedraw {
+    /// `u, -u, u/2, -u/2, u/4, ...` (default until 2026-12). On a joint whose range is shorter
+    /// than one period of travel at the velocity limit (the PR2's wrist flex: 1.9 rad against
+    /// 1.5 rad per period), `-u` often pushes the joint into the limit it rests on, where the
+    /// safety controller holds it: a sample saying a large torque does nothing.
+    #[default]
+    Alternate,
+    /// `u, u/2, u/4, ...` then `-u, -u/2, ...` (ours): the drawn direction at a smaller
+    /// magnitude first, so a joint resting on a limit moves inward by a part of its range.
+    ShrinkFirst,
 }
 
 /// How motor babbling draws an action per joint, from one uniform number `u` in [0, 1).
@@ -241,6 +258,7 @@ impl Default for ArmConfig {
             home_keyframe: "home".to_string(),
             babble_range_margin_rad: 0.05,
             babble_max_redraws: 8,
+            babble_redraw: BabbleRedraw::Alternate,
             babble_draw: BabbleDraw::Uniform,
             babble_min_fraction: 0.01,
             joints: Vec::new(),

@@ -5,7 +5,7 @@ use std::path::Path;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::arm::{Arm, PeriodOutcome};
+use super::arm::{Arm, BabbleRedraw, PeriodOutcome};
 use super::EnvError;
 
 /// `(S, A, dS)` records: `s[i]` the state `[q, qd]` before sample `i`, `a[i]` the action held
@@ -133,9 +133,20 @@ impl Arm {
                 .map(|&(lo, hi)| draw.action(rng.gen::<f64>(), lo, hi, frac))
                 .collect();
             let mut accepted = None;
+            let shrink_first = self.config().babble_redraw == BabbleRedraw::ShrinkFirst;
             for attempt in 0..=redraws {
-                let scale = 0.5f64.powi((attempt / 2) as i32);
-                let sign = if attempt % 2 == 1 { -1.0 } else { 1.0 };
+                let (sign, halvings) = if shrink_first {
+                    // u, u/2, u/4, ... then -u, -u/2, ...
+                    let half = redraws.div_ceil(2) + 1;
+                    if attempt < half {
+                        (1.0, attempt)
+                    } else {
+                        (-1.0, attempt - half)
+                    }
+                } else {
+                    (if attempt % 2 == 1 { -1.0 } else { 1.0 }, attempt / 2)
+                };
+                let scale = 0.5f64.powi(halvings as i32);
                 let a: Vec<f64> = u.iter().map(|x| sign * scale * x).collect();
                 let a = self.clip_action(&a);
                 match self.run_period(&a, Some(&watch))? {

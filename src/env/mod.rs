@@ -12,7 +12,7 @@ mod babble;
 mod lock;
 mod true_model;
 
-pub use arm::{Arm, ArmConfig, BabbleDraw, JointInfo, JointKind, JointSafety, PAYLOAD_MAX_KG, SAFETY_NUMERIC_PREFIX};
+pub use arm::{Arm, ArmConfig, BabbleDraw, BabbleRedraw, JointInfo, JointKind, JointSafety, PAYLOAD_MAX_KG, SAFETY_NUMERIC_PREFIX};
 pub use babble::Samples;
 pub use true_model::{TrueModel, FD_STEP_REL};
 
