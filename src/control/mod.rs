@@ -13,8 +13,8 @@ pub mod select;
 pub mod squash;
 
 pub use select::{
-    action_cost, select_action, try_select_action, try_select_action_from, try_select_action_warm, ExtraStart, ActionObjective,
-    OptimizerKind, SelectConfig, Selection, StartReport,
+    action_cost, select_action, try_select_action, try_select_action_from, try_select_action_warm,
+    ActionObjective, ExtraStart, OptimizerKind, SelectConfig, Selection, StartReport,
 };
 pub use squash::Squash;
 

@@ -397,7 +397,12 @@ pub fn try_select_action_warm<D: Dynamics + ?Sized>(
         .collect();
     for e in &cfg.extra_starts {
         match (e, previous) {
-            (ExtraStart::Zero, _) => starts.push(bounds.iter().map(|&(lo, hi)| 0.0f64.clamp(lo, hi)).collect()),
+            (ExtraStart::Zero, _) => starts.push(
+                bounds
+                    .iter()
+                    .map(|&(lo, hi)| 0.0f64.clamp(lo, hi))
+                    .collect(),
+            ),
             (ExtraStart::Previous, Some(p)) if p.len() == bounds.len() => starts.push(p.to_vec()),
             (ExtraStart::Previous, _) => {}
         }

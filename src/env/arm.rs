@@ -675,10 +675,23 @@ impl Arm {
         a: &[f64],
         watch: Option<&[Option<(f64, f64)>]>,
     ) -> Result<PeriodOutcome, EnvError> {
+        self.run_substeps(self.substeps, watch, |i, _, _| a[i])
+    }
+
+    /// Runs `steps` physics substeps, the command of joint `i` (action units, before the bounds
+    /// and the safety controller) being `command(i, q_i, qd_i)` at each substep: a constant action
+    /// for [`Arm::step`], a feedback law for [`Arm::run_pid`]. Records the mean applied effort;
+    /// with `watch`, stops as soon as a joint leaves its interval.
+    pub(crate) fn run_substeps(
+        &mut self,
+        steps: usize,
+        watch: Option<&[Option<(f64, f64)>]>,
+        mut command: impl FnMut(usize, f64, f64) -> f64,
+    ) -> Result<PeriodOutcome, EnvError> {
         let n = self.joints.len();
         let mut sum_tau = vec![0.0; n];
         let rk4 = self.data.model().is_rk4();
-        for _ in 0..self.substeps {
+        for _ in 0..steps {
             if rk4 {
                 // mj_step1/mj_step2 do not support RK4: compute the positions ourselves, then a
                 // full mj_step (which recomputes them).
@@ -693,7 +706,8 @@ impl Arm {
             }
             for (i, j) in self.joints.iter().enumerate() {
                 let (q, qd) = (self.data.qpos()[j.qpos_adr], self.data.qvel()[j.dof_adr]);
-                let tau = clamp_effort(j, a[i], q, qd, self.cfg.velocity_limit_rad_s);
+                let a = command(i, q, qd).clamp(j.action_bounds.0, j.action_bounds.1);
+                let tau = clamp_effort(j, a, q, qd, self.cfg.velocity_limit_rad_s);
                 sum_tau[i] += tau;
                 self.data.ctrl_mut()[j.actuator_id] = tau / j.effort_per_ctrl;
             }
@@ -715,7 +729,7 @@ impl Arm {
                 }
             }
         }
-        let k = self.substeps as f64;
+        let k = steps.max(1) as f64;
         self.last_torque = sum_tau.into_iter().map(|t| t / k).collect();
         Ok(PeriodOutcome::Done)
     }
@@ -737,6 +751,11 @@ impl Arm {
         }
         self.data.qfrc_applied_mut().copy_from_slice(&self.qfrc);
         Ok(())
+    }
+
+    /// After a MuJoCo error mid-period: the home pose at time 0 (as [`Arm::step`] does).
+    pub(crate) fn reset_after_error(&mut self) {
+        self.reset_home();
     }
 
     /// Puts the arm in its home pose (keyframe or qpos0), at rest, time 0.

@@ -10,10 +10,15 @@
 mod arm;
 mod babble;
 mod lock;
+mod pid;
 mod true_model;
 
-pub use arm::{Arm, ArmConfig, BabbleDraw, BabbleRedraw, JointInfo, JointKind, JointSafety, PAYLOAD_MAX_KG, SAFETY_NUMERIC_PREFIX};
+pub use arm::{
+    Arm, ArmConfig, BabbleDraw, BabbleRedraw, JointInfo, JointKind, JointSafety, PAYLOAD_MAX_KG,
+    SAFETY_NUMERIC_PREFIX,
+};
 pub use babble::Samples;
+pub use pid::{PidGains, PidOutcome, PID_NUMERIC_PREFIX};
 pub use true_model::{TrueModel, FD_STEP_REL};
 
 use crate::mujoco::MjError;

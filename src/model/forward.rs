@@ -197,7 +197,11 @@ impl ForwardModel {
             let y_hat = om.gp.predict_mean(&xr);
             let err = (y[i] - y_hat).abs();
             rep.abs_errors[i] = err;
-            let threshold = cfg.tau_q_abs.get(i).copied().unwrap_or(cfg.tau_q * om.y_rms);
+            let threshold = cfg
+                .tau_q_abs
+                .get(i)
+                .copied()
+                .unwrap_or(cfg.tau_q * om.y_rms);
             if !(err > threshold) {
                 continue;
             }
