@@ -844,9 +844,35 @@ impl Arm {
         })
     }
 
-    /// Whether `other` simulates the same model object as this arm (payload changes make a new one).
-    pub fn same_model(&self, other: &Arm) -> bool {
-        Arc::ptr_eq(self.data.model_ref(), other.data.model_ref())
+    /// As [`Arm::fork`], simulating with a physics timestep `factor` times this arm's (and
+    /// `1/factor` as many substeps per control period; `factor` must divide the substeps): a
+    /// cheaper, approximate copy of the simulator for the true-model baseline.
+    pub fn fork_coarse(&self, factor: usize) -> Result<Arm, EnvError> {
+        if factor == 0 || self.substeps % factor != 0 {
+            return Err(EnvError::Config {
+                key: "true_model_step_factor",
+                reason: format!(
+                    "{factor} must be >= 1 and divide the {} physics steps of a control period",
+                    self.substeps
+                ),
+            });
+        }
+        let mut arm = self.fork()?;
+        if factor > 1 {
+            let mut m = self.data.model().try_clone()?;
+            m.set_timestep(self.timestep() * factor as f64)?;
+            let mut data = Data::new(Arc::new(m))?;
+            data.copy_state_from(&self.data)?;
+            arm.data = data;
+            arm.substeps = self.substeps / factor;
+        }
+        Ok(arm)
+    }
+
+    /// An identity of the model this arm simulates now: a payload change makes a new model, so
+    /// a new key.
+    pub fn model_key(&self) -> usize {
+        Arc::as_ptr(self.data.model_ref()) as usize
     }
 
     /// Sets the controlled joints' positions and velocities to `s = [q, qd]`, leaving every other

@@ -36,6 +36,10 @@ pub struct TrueModel {
     base: (DataState, Vec<f64>),
     bounds: Vec<(f64, f64)>,
     n: usize,
+    /// [`Arm::model_key`] of the arm followed.
+    source: usize,
+    /// Physics timestep of the rollouts as a multiple of the arm's (1: the simulator itself).
+    factor: usize,
     /// Run the Jacobian's columns on rayon's pool (default true).
     pub parallel: bool,
 }
@@ -52,27 +56,37 @@ impl TrueModel {
     /// The simulator of `arm` as it is now: its model (with the current payload) and its full
     /// state, for the joints that are not controlled.
     pub fn of(arm: &Arm) -> Result<TrueModel, EnvError> {
-        let template = arm.fork()?;
+        Self::with_step_factor(arm, 1)
+    }
+
+    /// As [`TrueModel::of`], the rollouts simulating with a physics timestep `factor` times the
+    /// arm's (`factor` must divide the arm's physics steps per control period): a cheaper,
+    /// approximate simulator, for when the exact one is too slow for a budget. 1 is exact.
+    pub fn with_step_factor(arm: &Arm, factor: usize) -> Result<TrueModel, EnvError> {
+        let template = arm.fork_coarse(factor)?;
         Ok(TrueModel {
             pool: Mutex::new(Vec::new()),
             base: arm.save(),
             bounds: arm.action_bounds(),
             n: arm.n_joints(),
+            source: arm.model_key(),
+            factor,
             template: Mutex::new(template),
             parallel: true,
         })
     }
 
+    /// The physics timestep of the rollouts as a multiple of the arm's (1: exact).
+    pub fn step_factor(&self) -> usize {
+        self.factor
+    }
+
     /// Follows `arm`: its current state, and its model if it changed (a new payload).
     pub fn sync(&mut self, arm: &Arm) -> Result<(), EnvError> {
-        let same = {
-            let t = self.template.get_mut().unwrap_or_else(|e| e.into_inner());
-            t.same_model(arm)
-        };
-        if !same {
+        if arm.model_key() != self.source {
             *self = TrueModel {
                 parallel: self.parallel,
-                ..TrueModel::of(arm)?
+                ..TrueModel::with_step_factor(arm, self.factor)?
             };
         } else {
             self.base = arm.save();

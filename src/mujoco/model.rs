@@ -329,6 +329,18 @@ impl Model {
     pub fn timestep(&self) -> f64 {
         self.raw().opt.timestep
     }
+    /// Sets the simulation timestep (s, finite and > 0). Needs exclusive access, as
+    /// [`Model::set_body_mass`].
+    pub fn set_timestep(&mut self, dt: f64) -> Result<(), MjError> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(MjError::InvalidArgument(format!(
+                "timestep {dt} must be finite and > 0"
+            )));
+        }
+        // SAFETY: exclusive access (&mut self).
+        unsafe { self.ptr.as_mut().opt.timestep = dt };
+        Ok(())
+    }
     /// Gravity vector (m/s²).
     pub fn gravity(&self) -> [f64; 3] {
         self.raw().opt.gravity
