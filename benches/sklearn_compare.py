@@ -1,134 +1,282 @@
 #!/usr/bin/env python3
-"""Compare `sensorimotor fit` with scikit-learn's GaussianProcessRegressor on the same data.
+"""Our `sensorimotor fit` against scikit-learn's GaussianProcessRegressor, on data it makes itself.
 
-Usage (from the crate root, after `cargo build --release`):
+The data are the one-step dynamics of a 5-joint arm, like the forward model's: 15 inputs
+`S = [q1..q5, qd1..qd5]`, `A = [tau1..tau5]`, 10 outputs `dS = [dq1..dq5, dqd1..dqd5]`,
 
-    python3 -m venv /tmp/skvenv && /tmp/skvenv/bin/pip install scikit-learn
-    /tmp/skvenv/bin/python benches/sklearn_compare.py [--n 20 100] [--restarts 4]
+    qdd_j = (tau_j - b_j qd_j - g_j sin(q_j + c_j q_{j+1})) / I_j,
+    dq_j = qd_j dt + qdd_j dt^2 / 2,   dqd_j = qdd_j dt,   dt = 0.05 s,
 
-For each N it writes one CSV of a 5-joint arm's one-step dynamics (15 inputs q, qd, tau; 10
-outputs dq, dqd; the same generator as benches/gp.rs, seeded), fits it with
+with the arm's constants (inertia I, damping b, gravity g, coupling c, torque range) drawn from the
+seed, so every seed is another arm. Each output depends on 2 to 4 of the 15 inputs; the others are
+irrelevant to it. Gaussian noise of std `--noise` (default 0.01) is added to the training targets;
+the held-out targets (`--test` samples, default 500) are noise-free, so the held-out RMSE measures
+the error of the learned function itself.
 
-- ours: `target/release/sensorimotor fit <csv> --no-relevance` (all 15 inputs, the same model
-  class as sklearn's), timing from the binary's `fit_seconds` (rayon over outputs, all cores), and
-  once more with RAYON_NUM_THREADS=1 (one core, like sklearn);
-- sklearn: ConstantKernel * RBF(one length scale per input) + WhiteKernel, zero mean
-  (normalize_y=False), from the same data-scaled start (sf = mean(y^2), l_j = std(x_j),
-  sn^2 = 0.01 mean(y^2)) inside the same bounds (sf/mean(y^2) in [1e-4, 1e4], sn^2/mean(y^2) in
-  [1e-10, 10], l_j/std(x_j) in [1e-2, 1e4]); timed as the sum over outputs; then again with
-  `--restarts` random restarts to get sklearn's best log marginal likelihood.
+Per seed, training-set size N and output, both sides fit one GP with the squared-exponential ARD
+kernel and white noise, zero prior mean, on the raw targets (so their log marginal likelihoods are
+the same quantity):
 
-Prints, per output, both log marginal likelihoods (nats, data in their own units) and the
-difference, and the time ratio.
+- ours: `sensorimotor fit` on that output alone, single-threaded (`RAYON_NUM_THREADS=1`), with the
+  default settings plus `--fit-args`; the LML compared is `log_marginal_likelihood_full` (before
+  relevance pruning), the RMSE is that of the model `fit` writes (pruned: what a user gets), through
+  `sensorimotor predict`; the time is the `fit_seconds` it reports.
+- scikit-learn: `ConstantKernel() * RBF(ones(15)) + WhiteKernel()` with scikit-learn's default
+  bounds (noise variance >= 1e-5, its default floor), `alpha` 1e-10, `normalize_y=False`, one
+  thread (OMP/OpenBLAS/MKL), in two variants: one start (`n_restarts_optimizer=0`) and
+  `--sk-restarts` random restarts (default 4, i.e. 5 starts). "Best" is the variant with the higher
+  LML; the time is `time.process_time()` of `fit`. scikit-learn's results are cached in `--cache`
+  (they do not depend on our code).
+
+Prints, per N: the LML gap (ours - scikit-learn's best; negative = ours lower) as min / median and
+how many outputs are more than 1 nat below; the held-out RMSE ratio (ours / scikit-learn's best) as
+median / geometric mean / max and how many outputs exceed 1.15; the speed ratio (scikit-learn's
+time / ours, median over outputs) against its best variant and against its one-start variant.
+
+Usage: python3 benches/sklearn_compare.py [--bin target/release/sensorimotor] [--seeds 1,2,3,4,5]
+       [--n 20,50,100,200,400] [--fit-args "--restarts 2"] [--json out.json]
+Needs numpy and scikit-learn (`pip install scikit-learn numpy`).
 """
+
 import argparse
-import warnings
+import csv
 import json
 import math
 import os
-import random
+import statistics
 import subprocess
 import sys
 import tempfile
 import time
-from pathlib import Path
 
-import numpy as np
-from sklearn.gaussian_process import GaussianProcessRegressor
-from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
+for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ[_v] = "1"
 
-ROOT = Path(__file__).resolve().parent.parent
-BIN = ROOT / "target" / "release" / "sensorimotor"
-J = 5
+import numpy as np  # noqa: E402
 
-
-def arm_data(n, seed):
-    rng = random.Random(seed)
-    dt = 0.05
-    inertia = [0.9, 0.7, 0.2, 0.15, 0.1]
-    damping = [0.5, 0.5, 0.2, 0.2, 0.1]
-    grav = [0.0, 2.0, 0.0, 0.5, 0.0]
-    tau_max = [7.0, 7.0, 3.0, 3.0, 3.0]
-    rows = []
-    for _ in range(n):
-        q = [rng.uniform(-1.5, 1.5) for _ in range(J)]
-        qd = [rng.uniform(-3.0, 3.0) for _ in range(J)]
-        tau = [rng.uniform(-tau_max[j], tau_max[j]) for j in range(J)]
-        qdd = [(tau[j] - damping[j] * qd[j] - grav[j] * math.sin(q[j])) / inertia[j] for j in range(J)]
-        dq = [qd[j] * dt + 0.5 * qdd[j] * dt * dt for j in range(J)]
-        dqd = [qdd[j] * dt for j in range(J)]
-        rows.append(q + qd + tau + dq + dqd)
-    return rows
+JOINTS = 5
+DT = 0.05
+INPUTS = [f"q{j}" for j in range(1, 6)] + [f"qd{j}" for j in range(1, 6)] + [f"tau{j}" for j in range(1, 6)]
+OUTPUTS = [f"dq{j}" for j in range(1, 6)] + [f"dqd{j}" for j in range(1, 6)]
 
 
-def names():
-    inputs = [f"{p}{j + 1}" for p in ["q", "qd", "tau"] for j in range(J)]
-    outputs = [f"{p}{j + 1}" for p in ["dq", "dqd"] for j in range(J)]
-    return inputs, outputs
+def arm(seed):
+    """The arm's constants for a seed."""
+    r = np.random.default_rng(1000 + seed)
+    return {
+        "inertia": r.uniform(0.1, 1.0, JOINTS),
+        "damping": r.uniform(0.1, 0.6, JOINTS),
+        "gravity": r.uniform(0.0, 2.5, JOINTS) * (r.uniform(size=JOINTS) < 0.7),
+        "coupling": np.append(r.uniform(0.0, 0.6, JOINTS - 1), 0.0),
+        "tau_max": r.uniform(2.0, 8.0, JOINTS),
+    }
 
 
-def ours(csv, inputs, outputs, out, threads=None):
-    env = dict(os.environ)
-    if threads:
-        env["RAYON_NUM_THREADS"] = str(threads)
-    cmd = [str(BIN), "fit", str(csv), "--inputs", ",".join(inputs), "--outputs", ",".join(outputs),
-           "--no-relevance", "--out", str(out)]
-    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, env=env)
-    return json.loads(Path(out).read_text())
+def sample(p, n, r):
+    """`n` samples `(x, f(x))` of arm `p`, noise-free."""
+    q = r.uniform(-1.5, 1.5, (n, JOINTS))
+    qd = r.uniform(-3.0, 3.0, (n, JOINTS))
+    tau = r.uniform(-1.0, 1.0, (n, JOINTS)) * p["tau_max"]
+    q_next = np.hstack([q[:, 1:], np.zeros((n, 1))])
+    grav = p["gravity"] * np.sin(q + p["coupling"] * q_next)
+    qdd = (tau - p["damping"] * qd - grav) / p["inertia"]
+    y = np.hstack([qd * DT + 0.5 * qdd * DT * DT, qdd * DT])
+    return np.hstack([q, qd, tau]), y
 
 
-def sklearn_fit(x, y, restarts, seed):
+def data(seed, n, n_test, noise):
+    """Training set (noisy targets) and held-out set (noise-free targets) for `(seed, n)`."""
+    p = arm(seed)
+    r = np.random.default_rng(seed * 7919 + n)
+    x, f = sample(p, n, r)
+    y = f + noise * r.standard_normal(f.shape)
+    xt, ft = sample(p, n_test, np.random.default_rng(seed * 7919 + 1))
+    return x, y, xt, ft
+
+
+def write_csv(path, header, rows):
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(header)
+        for row in rows:
+            w.writerow([repr(float(v)) for v in row])
+
+
+def rmse(a, b):
+    return float(np.sqrt(np.mean((np.asarray(a) - np.asarray(b)) ** 2)))
+
+
+def sklearn_kernel(variant, x, y):
+    """scikit-learn's kernel for a variant:
+
+    - "default": its default start and bounds (`ConstantKernel() * RBF(ones) + WhiteKernel()`,
+      every bound [1e-5, 1e5], so noise variance >= 1e-5: scikit-learn's default floor);
+    - "scaled": our data-scaled start (`sf = mean(y^2)`, `l_j = std(x_j)`, `sn^2 = 0.01 mean(y^2)`),
+      wide bounds relative to the data (`sf / mean(y^2)` in [1e-5, 1e5], `l_j / std(x_j)` in
+      [1e-3, 1e7]) and scikit-learn's default noise bounds [1e-5, 1e5];
+    - "interp" (for information, not a reference): the data-scaled start inside our former default
+      bounds, with the noise floor `sn^2 / mean(y^2) >= 1e-10` (`sf / mean(y^2)` in [1e-4, 1e4],
+      `l_j / std(x_j)` in [1e-2, 1e4]): with it scikit-learn also interpolates at small N.
+    """
+    from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
+
+    if variant == "default":
+        return ConstantKernel() * RBF(np.ones(x.shape[1])) + WhiteKernel()
     m2 = float(np.mean(y * y)) or 1.0
     spread = np.std(x, axis=0)
     spread[spread == 0] = 1.0
-    kernel = ConstantKernel(m2, (1e-4 * m2, 1e4 * m2)) * RBF(
+    if variant == "scaled":
+        return ConstantKernel(m2, (1e-5 * m2, 1e5 * m2)) * RBF(
+            spread.copy(), [(1e-3 * s, 1e7 * s) for s in spread]
+        ) + WhiteKernel(max(0.01 * m2, 2e-5), (1e-5, 1e5))
+    return ConstantKernel(m2, (1e-4 * m2, 1e4 * m2)) * RBF(
         spread.copy(), [(1e-2 * s, 1e4 * s) for s in spread]
     ) + WhiteKernel(0.01 * m2, (1e-10 * m2, 10.0 * m2))
-    gpr = GaussianProcessRegressor(kernel=kernel, normalize_y=False, n_restarts_optimizer=restarts,
-                                   random_state=seed)
-    t = time.perf_counter()
-    gpr.fit(x, y)
-    return time.perf_counter() - t, float(gpr.log_marginal_likelihood_value_)
+
+
+def fit_sklearn(x, y, xt, ft, variant, restarts, seed):
+    """One scikit-learn fit: LML, held-out RMSE, CPU seconds, and the fitted kernel."""
+    import warnings
+
+    from sklearn.exceptions import ConvergenceWarning
+    from sklearn.gaussian_process import GaussianProcessRegressor
+
+    gp = GaussianProcessRegressor(sklearn_kernel(variant, x, y), alpha=1e-10, normalize_y=False,
+                                  n_restarts_optimizer=restarts, random_state=seed)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        t = time.process_time()
+        gp.fit(x, y)
+        secs = time.process_time() - t
+    return {
+        "lml": float(gp.log_marginal_likelihood_value_),
+        "rmse": rmse(gp.predict(xt), ft),
+        "seconds": secs,
+        "kernel": str(gp.kernel_),
+    }
+
+
+VARIANTS = ("default", "scaled", "interp")
+REFERENCE = ("default", "scaled")
+
+
+def sklearn_results(seed, n, out, args, x, y, xt, ft):
+    """Every scikit-learn variant's result (cached): `<variant>_1` one start, `<variant>_R`
+    with `--sk-restarts` random restarts."""
+    import sklearn
+
+    res = {}
+    for variant in VARIANTS:
+        key = f"sk{sklearn.__version__}_{variant}_s{seed}_n{n}_{out}_r{args.sk_restarts}_noise{args.noise}_t{args.test}.json"
+        path = os.path.join(args.cache, key)
+        if os.path.exists(path):
+            with open(path) as fh:
+                res.update(json.load(fh))
+            continue
+        r = {
+            f"{variant}_1": fit_sklearn(x, y, xt, ft, variant, 0, seed),
+            f"{variant}_R": fit_sklearn(x, y, xt, ft, variant, args.sk_restarts, seed),
+        }
+        os.makedirs(args.cache, exist_ok=True)
+        with open(path, "w") as fh:
+            json.dump(r, fh)
+        res.update(r)
+    return res
+
+
+def fit_ours(args, tmp, j, x, y, xt):
+    train = os.path.join(tmp, "train.csv")
+    test = os.path.join(tmp, "test.csv")
+    model = os.path.join(tmp, f"model_{OUTPUTS[j]}.json")
+    pred = os.path.join(tmp, f"pred_{OUTPUTS[j]}.csv")
+    write_csv(train, INPUTS + [OUTPUTS[j]], np.hstack([x, y[:, j : j + 1]]))
+    write_csv(test, INPUTS, xt)
+    env = dict(os.environ, RAYON_NUM_THREADS="1")
+    cmd = [args.bin, "fit", train, "--inputs", ",".join(INPUTS), "--outputs", OUTPUTS[j], "--out", model]
+    cmd += args.fit_args.split()
+    subprocess.run(cmd, check=True, env=env, stdout=subprocess.DEVNULL)
+    subprocess.run([args.bin, "predict", model, test, "--out", pred], check=True, env=env, stdout=subprocess.DEVNULL)
+    with open(model) as fh:
+        m = json.load(fh)
+    o = m["outputs"][0]
+    with open(pred) as fh:
+        mean = [float(r[f"{OUTPUTS[j]}.mean"]) for r in csv.DictReader(fh)]
+    return {
+        "lml_full": o.get("log_marginal_likelihood_full", o["log_marginal_likelihood"]),
+        "lml": o["log_marginal_likelihood"],
+        "noise_std": o["noise_std"],
+        "kept": o["kept_inputs"],
+        "seconds": m["fit_seconds"],
+        "mean": mean,
+    }
 
 
 def main():
-    warnings.filterwarnings("ignore")  # sklearn warns when a bound is reached (noise at its floor)
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--n", type=int, nargs="+", default=[20, 100])
-    ap.add_argument("--restarts", type=int, default=4)
-    a = ap.parse_args()
-    if not BIN.exists():
-        sys.exit(f"{BIN} not found: run `cargo build --release` first")
-    inputs, outputs = names()
-    tmp = Path(tempfile.mkdtemp(prefix="sklearn_compare_"))
-    for n in a.n:
-        rows = arm_data(n, 42 + n)
-        csv = tmp / f"arm_n{n}.csv"
-        with open(csv, "w") as f:
-            f.write(",".join(inputs + outputs) + "\n")
-            for r in rows:
-                f.write(",".join(repr(v) for v in r) + "\n")
-        data = np.array(rows)
-        x, ys = data[:, :15], data[:, 15:]
-        m = ours(csv, inputs, outputs, tmp / f"ours_n{n}.json")
-        m1 = ours(csv, inputs, outputs, tmp / f"ours1_n{n}.json", threads=1)
-        t_sk, t_best = 0.0, 0.0
-        print(f"\n== N = {n}, 15 inputs, 10 outputs ==")
-        print(f"{'output':8} {'ours LML':>12} {'sklearn LML':>12} {'sk best LML':>12} {'ours - best':>12}")
-        worst = float("inf")
-        for i, o in enumerate(outputs):
-            ts, lml_sk = sklearn_fit(x, ys[:, i], 0, 0)
-            tb, lml_best = sklearn_fit(x, ys[:, i], a.restarts, 1)
-            lml_best = max(lml_best, lml_sk)
-            t_sk += ts
-            t_best += tb
-            lml_ours = m["outputs"][i]["log_marginal_likelihood"]
-            worst = min(worst, lml_ours - lml_best)
-            print(f"{o:8} {lml_ours:12.3f} {lml_sk:12.3f} {lml_best:12.3f} {lml_ours - lml_best:12.3f}")
-        print(f"ours (all cores): {m['fit_seconds'] * 1e3:.1f} ms; ours (1 thread): {m1['fit_seconds'] * 1e3:.1f} ms")
-        print(f"sklearn (same start, 1 run per output): {t_sk * 1e3:.1f} ms; with {a.restarts} restarts: {t_best * 1e3:.1f} ms")
-        print(f"ratio sklearn / ours: {t_sk / m['fit_seconds']:.1f}x (all cores), {t_sk / m1['fit_seconds']:.1f}x (1 thread)")
-        print(f"worst LML difference ours - sklearn best: {worst:.3f} nats")
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--bin", default="target/release/sensorimotor", help="the sensorimotor binary")
+    ap.add_argument("--seeds", default="1,2,3,4,5", help="data seeds (each is another arm)")
+    ap.add_argument("--n", default="20,50,100,200,400", help="training-set sizes")
+    ap.add_argument("--test", type=int, default=500, help="held-out samples (noise-free targets)")
+    ap.add_argument("--noise", type=float, default=0.01, help="std of the training targets' noise")
+    ap.add_argument("--sk-restarts", type=int, default=4, help="scikit-learn's n_restarts_optimizer")
+    ap.add_argument("--fit-args", default="", help="extra arguments to `sensorimotor fit`")
+    ap.add_argument("--cache", default=os.path.join(tempfile.gettempdir(), "sklearn_compare_cache"))
+    ap.add_argument("--json", help="write every per-output result here")
+    ap.add_argument("--sklearn-only", action="store_true", help="only fill the scikit-learn cache")
+    args = ap.parse_args()
+    if not os.path.exists(args.bin):
+        sys.exit(f"error: {args.bin} not found: build it with `cargo build --release` or pass --bin")
+    seeds = [int(s) for s in args.seeds.split(",")]
+    sizes = [int(s) for s in args.n.split(",")]
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for n in sizes:
+            for seed in seeds:
+                x, y, xt, ft = data(seed, n, args.test, args.noise)
+                for j, name in enumerate(OUTPUTS):
+                    sk = sklearn_results(seed, n, name, args, x, y[:, j], xt, ft[:, j])
+                    # scikit-learn's best: the restarted run (its first start is the one-start
+                    # run's, so its LML is at least as high) of the reference variant with the
+                    # higher LML
+                    best_key = max((f"{v}_R" for v in REFERENCE), key=lambda k: sk[k]["lml"])
+                    best = sk[best_key]
+                    one = sk[best_key.split("_")[0] + "_1"]
+                    interp = sk["interp_R"]
+                    if args.sklearn_only:
+                        continue
+                    ours = fit_ours(args, tmp, j, x, y, xt)
+                    rows.append({
+                        "n": n, "seed": seed, "output": name,
+                        "ours_lml_full": ours["lml_full"], "ours_lml": ours["lml"],
+                        "ours_rmse": rmse(ours["mean"], ft[:, j]), "ours_seconds": ours["seconds"],
+                        "ours_noise_std": ours["noise_std"], "ours_kept": ours["kept"],
+                        "sk_lml": best["lml"], "sk_rmse": best["rmse"], "sk_seconds": best["seconds"],
+                        "sk_best": best_key, "sk_interp_lml": interp["lml"], "sk_interp_rmse": interp["rmse"], "sk_one_lml": one["lml"], "sk_one_rmse": one["rmse"],
+                        "sk_one_seconds": one["seconds"], "sk_kernel": best["kernel"],
+                        "sk_all": {k: {"lml": v["lml"], "rmse": v["rmse"], "seconds": v["seconds"]} for k, v in sk.items()},
+                    })
+                print(f"# done N={n} seed={seed}", file=sys.stderr, flush=True)
+    if args.sklearn_only:
+        return
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump(rows, fh, indent=1)
+    print(f"{len(seeds)} seeds x 10 outputs per N; noise std {args.noise}; held-out {args.test} noise-free;"
+          f" scikit-learn {args.sk_restarts} restarts; ours `fit {args.fit_args}`")
+    print("| N | LML gap min / median (nats) | gaps < -1 nat | RMSE ratio median / geo-mean / max |"
+          " ratio > 1.15 | RMSE ours / sk (median) | speed vs sk best (median) | vs sk one start |")
+    print("|---|---|---|---|---|---|---|---|")
+    for n in sizes:
+        r = [row for row in rows if row["n"] == n]
+        gap = [row["ours_lml_full"] - row["sk_lml"] for row in r]
+        ratio = [row["ours_rmse"] / row["sk_rmse"] for row in r]
+        geo = math.exp(statistics.mean(math.log(v) for v in ratio))
+        sp = [row["sk_seconds"] / row["ours_seconds"] for row in r]
+        sp1 = [row["sk_one_seconds"] / row["ours_seconds"] for row in r]
+        print(f"| {n} | {min(gap):.2f} / {statistics.median(gap):.2f} | {sum(g < -1 for g in gap)} of {len(r)}"
+              f" | {statistics.median(ratio):.3f} / {geo:.3f} / {max(ratio):.2f} | {sum(v > 1.15 for v in ratio)}"
+              f" | {statistics.median(row['ours_rmse'] for row in r):.4f} / {statistics.median(row['sk_rmse'] for row in r):.4f}"
+              f" | {statistics.median(sp):.1f}x | {statistics.median(sp1):.1f}x |")
 
 
 if __name__ == "__main__":

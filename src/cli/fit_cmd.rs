@@ -7,7 +7,9 @@
 //! ```text
 //! { "fit_seconds": f64,
 //!   "inputs": [name..], "output_names": [name..],
-//!   "outputs": [ { "name", "log_marginal_likelihood", "signal_var" (sf), "noise_std" (sn),
+//!   "outputs": [ { "name", "log_marginal_likelihood" (the kept-input model's),
+//!                  "log_marginal_likelihood_full" (before relevance pruning, all inputs),
+//!                  "signal_var" (sf), "noise_std" (sn),
 //!                  "inv_sq_lengthscales": { input name: lambda }, "kept_inputs": [input name..],
 //!                  "n_samples", "jitter", "relevance_weights": { input name: weight } } .. ],
 //!   "model": <the ForwardModel: hyperparameters, training sets, settings> }
@@ -44,6 +46,44 @@ pub struct FitArgs {
     /// Keep every input (no relevance determination).
     #[arg(long)]
     pub no_relevance: bool,
+    /// Random starts of each output's hyperparameter fit beyond the data-scaled start and the
+    /// polish starts (a count, >= 0).
+    #[arg(long, value_name = "N", default_value_t = ForwardModelConfig::default().restarts)]
+    pub restarts: usize,
+    /// Rprop iteration budget of each start (iterations, >= 1; one iteration is one evaluation
+    /// of the log marginal likelihood and its gradient).
+    #[arg(long, value_name = "N", default_value_t = ForwardModelConfig::default().fit_iters,
+          value_parser = parse_max_iters)]
+    pub max_iters: usize,
+    /// Drop an input whose relevance weight (its sensitivity relative to the strongest input's,
+    /// unitless) is below this; in [0, 1), 0 keeps every input that matters at all.
+    #[arg(long, value_name = "W", default_value_t = ForwardModelConfig::default().relevance_threshold,
+          value_parser = parse_relevance_threshold)]
+    pub relevance_threshold: f64,
+    /// Seed of the random starts (an integer in [0, 2^64)); output i uses seed + i. The same
+    /// data and seed give the same model, bit for bit, whatever the thread count.
+    #[arg(long, value_name = "SEED", default_value_t = ForwardModelConfig::default().seed)]
+    pub seed: u64,
+}
+
+fn parse_max_iters(s: &str) -> Result<usize, String> {
+    match s.parse::<usize>() {
+        Ok(0) => Err("must be at least 1 (Rprop iterations per start)".into()),
+        Ok(v) => Ok(v),
+        Err(_) => Err(format!(
+            "`{s}` is not a whole number of iterations (e.g. 200)"
+        )),
+    }
+}
+
+fn parse_relevance_threshold(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if (0.0..1.0).contains(&v) => Ok(v),
+        Ok(v) => Err(format!(
+            "{v} is outside [0, 1): the threshold is a fraction of the strongest input's weight (e.g. 0.01)"
+        )),
+        Err(_) => Err(format!("`{s}` is not a number (e.g. 0.01)")),
+    }
 }
 
 #[derive(Debug, Args)]
@@ -62,6 +102,9 @@ pub struct PredictArgs {
 struct OutputSummary {
     name: String,
     log_marginal_likelihood: f64,
+    /// Before relevance pruning; absent in files written before it was recorded.
+    #[serde(default)]
+    log_marginal_likelihood_full: Option<f64>,
     signal_var: f64,
     noise_std: f64,
     inv_sq_lengthscales: BTreeMap<String, f64>,
@@ -101,6 +144,10 @@ pub fn run_fit(a: FitArgs) -> anyhow::Result<ExitCode> {
     let y = table.numeric(&a.outputs)?;
     let mut cfg = ForwardModelConfig {
         relevance: !a.no_relevance,
+        restarts: a.restarts,
+        fit_iters: a.max_iters,
+        relevance_threshold: a.relevance_threshold,
+        seed: a.seed,
         ..Default::default()
     };
     cfg.max_samples = cfg.max_samples.max(x.len());
@@ -116,6 +163,8 @@ pub fn run_fit(a: FitArgs) -> anyhow::Result<ExitCode> {
         let s = OutputSummary {
             name: name.clone(),
             log_marginal_likelihood: gp.log_marginal_likelihood(),
+            log_marginal_likelihood_full: Some(model.log_marginal_likelihood_full(i))
+                .filter(|v| v.is_finite()),
             signal_var: gp.signal_var(),
             noise_std: gp.noise_std(),
             inv_sq_lengthscales: a.inputs.iter().cloned().zip(lam.iter().cloned()).collect(),
@@ -129,10 +178,11 @@ pub fn run_fit(a: FitArgs) -> anyhow::Result<ExitCode> {
             relevance_weights: a.inputs.iter().cloned().zip(w.iter().cloned()).collect(),
         };
         println!(
-            "output {}: n_samples {}, log_marginal_likelihood {:.6}, sf {:.6e}, sn {:.6e}{}",
+            "output {}: n_samples {}, log_marginal_likelihood {:.6} (before pruning {:.6}), sf {:.6e}, sn {:.6e}{}",
             s.name,
             s.n_samples,
             s.log_marginal_likelihood,
+            model.log_marginal_likelihood_full(i),
             s.signal_var,
             s.noise_std,
             if s.jitter > 0.0 {

@@ -2,57 +2,19 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::hyper::{DataScales, HyperBounds, Hyperparams};
+use super::hyper::Hyperparams;
 use super::kernel::SqExpArd;
-use super::likelihood::{LmlWorkspace, NegLml};
 use super::linalg::{
     cholesky_append, cholesky_in_place, cholesky_remove, dot, solve_lower_in_place,
     solve_upper_t_in_place,
 };
 use super::vexp::exp_in_place;
 use super::GpError;
-use crate::optim::{Minimizer, Report, Rprop, RpropConfig};
 
 const LN_2PI: f64 = 1.837_877_066_409_345_5;
 /// Jitter ladder: tried in order, relative to the mean diagonal of `K`, when `K` is not
 /// numerically positive definite.
 const JITTER_LADDER: [f64; 8] = [1e-10, 1e-9, 1e-8, 1e-7, 1e-6, 1e-5, 1e-4, 1e-3];
-
-/// How [`ExactGp::fit`] trains the hyperparameters.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct GpFitConfig {
-    /// Bounds on the hyperparameters, relative to the data's scales (default: [`HyperBounds::default`]).
-    pub bounds: HyperBounds,
-    /// Start noise variance as a fraction of `mean(y^2)` (default: 0.01, i.e. `sn` = 10% of the
-    /// targets' RMS). Used only for a cold start.
-    pub start_noise_frac: f64,
-    /// The optimiser of `-log p(y | X)` in log-hyperparameters (default: iRprop+ with 100
-    /// iterations, `step_init` 0.5 log-units, `tol_grad` 1e-4 nats per log-unit, `tol_value`
-    /// 0.01 nats over 5 iterations; the other step parameters as [`RpropConfig::default`]).
-    pub rprop: RpropConfig,
-    /// Up to this many samples, a fit also tries a second start: its optimum with the inputs of
-    /// negligible sensitivity switched off, polished; the better optimum wins (default: 50; small
-    /// training sets have many local optima; 0 disables it).
-    pub polish_max_samples: usize,
-}
-
-impl Default for GpFitConfig {
-    fn default() -> Self {
-        GpFitConfig {
-            bounds: HyperBounds::default(),
-            start_noise_frac: 0.01,
-            polish_max_samples: 50,
-            rprop: RpropConfig {
-                max_iters: 100,
-                step_init: 0.5,
-                tol_grad: 1e-4,
-                tol_value: 1e-2,
-                ..Default::default()
-            },
-        }
-    }
-}
 
 /// An exact Gaussian process with a zero-mean prior and the [`SqExpArd`] kernel ([Paper] Sec.
 /// III-A.1, [RW2006] Alg. 2.1), holding its training set and the Cholesky factor of
@@ -71,10 +33,10 @@ impl Default for GpFitConfig {
 pub struct ExactGp {
     kernel: SqExpArd,
     noise_std: f64,
-    d: usize,
+    pub(super) d: usize,
     /// Training inputs, row-major `n x d`.
-    x: Vec<f64>,
-    y: Vec<f64>,
+    pub(super) x: Vec<f64>,
+    pub(super) y: Vec<f64>,
     /// Lower Cholesky factor of `K`, row-major `n x n`.
     l: Vec<f64>,
     /// `alpha = K^-1 y`.
@@ -131,7 +93,7 @@ pub(crate) fn flatten(rows: &[Vec<f64>], what: &'static str) -> Result<(Vec<f64>
     Ok((x, d))
 }
 
-fn check_finite(v: &[f64], d: usize, what: &'static str) -> Result<(), GpError> {
+pub(super) fn check_finite(v: &[f64], d: usize, what: &'static str) -> Result<(), GpError> {
     match v.iter().position(|t| !t.is_finite()) {
         Some(p) => Err(GpError::NonFinite {
             what,
@@ -203,111 +165,6 @@ impl ExactGp {
         };
         gp.factorize()?;
         Ok(gp)
-    }
-
-    /// Trains the hyperparameters by maximising the log marginal likelihood with Rprop, from the
-    /// data-scaled start ([`Hyperparams::data_scaled`]), and returns the GP and the optimiser's report.
-    pub fn fit(x: &[Vec<f64>], y: &[f64], cfg: &GpFitConfig) -> Result<(Self, Report), GpError> {
-        let (xf, d) = flatten(x, "training input")?;
-        Self::fit_flat(xf, d, y.to_vec(), None, cfg)
-    }
-
-    /// As [`ExactGp::fit`] with a row-major input matrix and an optional warm start.
-    pub fn fit_flat(
-        x: Vec<f64>,
-        d: usize,
-        y: Vec<f64>,
-        start: Option<&Hyperparams>,
-        cfg: &GpFitConfig,
-    ) -> Result<(Self, Report), GpError> {
-        cfg.bounds.validate()?;
-        let n = y.len();
-        if n == 0 {
-            return Err(GpError::Empty);
-        }
-        if x.len() != n * d {
-            return Err(GpError::DimensionMismatch {
-                what: "training inputs (rows x inputs)",
-                expected: n * d,
-                got: x.len(),
-            });
-        }
-        check_finite(&x, d.max(1), "training input")?;
-        check_finite(&y, 1, "training target")?;
-        let scales = DataScales::of(&x, d, &y);
-        let (lo, hi) = cfg.bounds.log_bounds(&scales);
-        let cold = Hyperparams::data_scaled(&scales, cfg.start_noise_frac).to_log();
-        let theta0 = match start {
-            Some(h) if h.is_valid() && h.inv_sq_lengthscales.len() == d => h.to_log(),
-            Some(h) if h.inv_sq_lengthscales.len() != d => {
-                return Err(GpError::DimensionMismatch {
-                    what: "warm-start inv_sq_lengthscales",
-                    expected: d,
-                    got: h.inv_sq_lengthscales.len(),
-                })
-            }
-            _ => cold.clone(),
-        };
-        let ws = LmlWorkspace::new(&x, n, d);
-        let mut obj = NegLml::new(ws, &y, lo, hi);
-        let theta0 = obj.clamp(&theta0);
-        let opt = Rprop(cfg.rprop.clone());
-        let mut rep = opt.minimize(&mut obj, &theta0);
-        if !rep.value.is_finite() && start.is_some() {
-            // the warm start is infeasible on the new data: start cold
-            let c = obj.clamp(&cold);
-            rep = opt.minimize(&mut obj, &c);
-        }
-        if rep.value.is_finite() && n <= cfg.polish_max_samples && d > 1 {
-            // Small training sets have many local optima in which spurious inputs explain the
-            // data. A second start: the optimum with every input of negligible sensitivity
-            // (< 1% of the strongest, see gp::relevance) switched off (lambda at its lower
-            // bound), then polished; the better optimum wins.
-            let theta1 = obj.clamp(&rep.x);
-            let gp1 = Self::from_flat(x.clone(), d, y.clone(), Hyperparams::from_log(&theta1))?;
-            let w = super::relevance::sensitivity_weights(&gp1, &x, n);
-            if w.iter().any(|&wj| wj < 0.01) {
-                let mut t2 = theta1.clone();
-                for j in 0..d {
-                    if w[j] < 0.01 {
-                        t2[2 + j] = obj.lo[2 + j];
-                    }
-                }
-                let rep2 = opt.minimize(&mut obj, &t2);
-                if rep2.value < rep.value {
-                    rep = Report {
-                        iters: rep.iters + rep2.iters,
-                        evals: rep.evals + rep2.evals,
-                        ..rep2
-                    };
-                } else {
-                    rep.iters += rep2.iters;
-                    rep.evals += rep2.evals;
-                }
-            }
-        }
-        let theta = if rep.value.is_finite() {
-            obj.clamp(&rep.x)
-        } else {
-            obj.clamp(&cold)
-        };
-        let gp = Self::from_flat(x, d, y, Hyperparams::from_log(&theta))?;
-        Ok((gp, rep))
-    }
-
-    /// Re-optimises the hyperparameters on the current training set, warm-started from the
-    /// current ones.
-    pub fn refit(&mut self, cfg: &GpFitConfig) -> Result<Report, GpError> {
-        let start = self.hyperparams();
-        let (gp, rep) = Self::fit_flat(
-            std::mem::take(&mut self.x),
-            self.d,
-            std::mem::take(&mut self.y),
-            Some(&start),
-            cfg,
-        )?;
-        *self = gp;
-        Ok(rep)
     }
 
     /// Replaces the hyperparameters (refactorises).
@@ -668,21 +525,5 @@ mod tests {
         let back: ExactGp = serde_json::from_str(&s).unwrap();
         assert_eq!(back.predict(&[0.1, 0.2]), gp.predict(&[0.1, 0.2]));
         assert_eq!(back.log_marginal_likelihood(), gp.log_marginal_likelihood());
-    }
-
-    #[test]
-    fn fit_improves_on_start_and_stays_in_bounds() {
-        let (x, y) = data(30, 2, 6);
-        let cfg = GpFitConfig::default();
-        let (xf, d) = flatten(&x, "x").unwrap();
-        let scales = DataScales::of(&xf, d, &y);
-        let start = ExactGp::new(&x, &y, Hyperparams::data_scaled(&scales, 0.01)).unwrap();
-        let (gp, rep) = ExactGp::fit(&x, &y, &cfg).unwrap();
-        assert!(gp.log_marginal_likelihood() > start.log_marginal_likelihood());
-        assert!((rep.value + gp.log_marginal_likelihood()).abs() < 1e-8);
-        let (lo, hi) = cfg.bounds.log_bounds(&scales);
-        for (t, (l, h)) in gp.hyperparams().to_log().iter().zip(lo.iter().zip(&hi)) {
-            assert!(*l - 1e-12 <= *t && *t <= *h + 1e-12);
-        }
     }
 }

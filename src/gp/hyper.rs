@@ -99,9 +99,10 @@ impl DataScales {
 /// - `sf / m2` in `[signal_var_rel_min, signal_var_rel_max]` (default `[1e-4, 1e4]`);
 /// - `sn^2 / m2` in `[noise_var_rel_min, noise_var_rel_max]` (default `[1e-10, 10]`): the lower
 ///   end is the noise floor that keeps `K` well conditioned;
-/// - `l_j / spread_j` in `[lengthscale_rel_min, lengthscale_rel_max]` (default `[1e-2, 1e4]`),
-///   i.e. `lambda_j spread_j^2` in `[1e-8, 1e4]`. A long upper end lets an irrelevant input's
-///   length scale run away (that is how relevance determination sees it).
+/// - `l_j / spread_j` in `[lengthscale_rel_min, lengthscale_rel_max]` (default `[1e-2, 1e6]`),
+///   i.e. `lambda_j spread_j^2` in `[1e-12, 1e4]`. A long upper end lets an irrelevant input's
+///   length scale run away (that is how relevance determination sees it); the former 1e4 capped
+///   real optima at N = 400 by up to 1.1 nats (scikit-learn's put irrelevant inputs near 1e-11).
 ///
 /// The optimiser works on the log-parameters clamped into these bounds; a component at a bound
 /// whose gradient points outwards gets gradient 0, so Rprop leaves it there.
@@ -118,7 +119,7 @@ pub struct HyperBounds {
     pub noise_var_rel_max: f64,
     /// Lower bound of `l_j / spread_j` (default: 1e-2).
     pub lengthscale_rel_min: f64,
-    /// Upper bound of `l_j / spread_j` (default: 1e4).
+    /// Upper bound of `l_j / spread_j` (default: 1e6; formerly 1e4).
     pub lengthscale_rel_max: f64,
 }
 
@@ -130,7 +131,7 @@ impl Default for HyperBounds {
             noise_var_rel_min: 1e-10,
             noise_var_rel_max: 10.0,
             lengthscale_rel_min: 1e-2,
-            lengthscale_rel_max: 1e4,
+            lengthscale_rel_max: 1e6,
         }
     }
 }

@@ -139,19 +139,46 @@ impl LmlWorkspace {
     }
 }
 
-/// The training objective: `-log p(y | X, theta)` on log-hyperparameters clamped into bounds.
+/// The training objective: `-log p(y | X, theta)`, plus `(ln sn - mean)^2 inv_var / 2` if a
+/// noise prior `(mean, inv_var)` on `theta[1] = ln sn` is given (the negative log of a normal
+/// prior, up to its constant), on log-hyperparameters clamped into bounds.
 pub(crate) struct NegLml<'a> {
     pub ws: LmlWorkspace,
     pub y: &'a [f64],
     pub lo: Vec<f64>,
     pub hi: Vec<f64>,
+    pub noise_prior: Option<(f64, f64)>,
     buf: Vec<f64>,
 }
 
 impl<'a> NegLml<'a> {
-    pub fn new(ws: LmlWorkspace, y: &'a [f64], lo: Vec<f64>, hi: Vec<f64>) -> Self {
+    pub fn new(
+        ws: LmlWorkspace,
+        y: &'a [f64],
+        lo: Vec<f64>,
+        hi: Vec<f64>,
+        noise_prior: Option<(f64, f64)>,
+    ) -> Self {
         let buf = vec![0.0; lo.len()];
-        NegLml { ws, y, lo, hi, buf }
+        NegLml {
+            ws,
+            y,
+            lo,
+            hi,
+            noise_prior,
+            buf,
+        }
+    }
+
+    /// The prior's penalty and its derivative in `ln sn` at `ln_sn` (0 without a prior).
+    pub fn prior_penalty(&self, ln_sn: f64) -> (f64, f64) {
+        match self.noise_prior {
+            Some((mean, inv_var)) => {
+                let r = ln_sn - mean;
+                (0.5 * r * r * inv_var, r * inv_var)
+            }
+            None => (0.0, 0.0),
+        }
     }
 
     /// `theta` clamped into the bounds.
@@ -178,6 +205,8 @@ impl Objective for NegLml<'_> {
         if !v.is_finite() {
             return f64::INFINITY;
         }
+        let (pen, dpen) = self.prior_penalty(self.buf[1]);
+        grad[1] -= dpen;
         for i in 0..x.len() {
             grad[i] = -grad[i];
             // at a bound with the descent direction pointing out: stop moving
@@ -185,7 +214,7 @@ impl Objective for NegLml<'_> {
                 grad[i] = 0.0;
             }
         }
-        -v
+        pen - v
     }
 }
 

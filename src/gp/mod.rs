@@ -15,6 +15,7 @@
 //! [`HyperBounds`] (relative to the data's scales) during training.
 
 mod exact;
+mod fit;
 mod hyper;
 mod kernel;
 mod likelihood;
@@ -23,7 +24,8 @@ pub mod relevance;
 mod slice;
 mod vexp;
 
-pub use exact::{ExactGp, GpFitConfig};
+pub use exact::ExactGp;
+pub use fit::{random_start, GpFitConfig, NoisePrior};
 pub use hyper::{DataScales, HyperBounds, Hyperparams};
 pub use kernel::SqExpArd;
 pub use likelihood::LmlWorkspace;

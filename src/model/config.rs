@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::ModelError;
-use crate::gp::{GpFitConfig, HyperBounds};
+use crate::gp::{GpFitConfig, HyperBounds, NoisePrior};
 use crate::optim::RpropConfig;
 
 /// Which training sample Algorithm 2 replaces when a poorly predicted sample lands close to the
@@ -73,7 +73,8 @@ pub struct ForwardModelConfig {
     /// a sample that replaces nothing first evicts that output's **oldest** sample (FIFO): the
     /// world may have changed since it was recorded, and it keeps the newest experience.
     pub max_samples: usize,
-    /// Rprop iterations of the initial fit (default: 100).
+    /// Rprop iterations of the initial fit, per start (default: 200, formerly 100: a budget that
+    /// rarely binds, as the fit stops once it gains under 0.01 nats in 5 iterations; >= 1).
     pub fit_iters: usize,
     /// Rprop iterations of each warm-started refit after an update (default: 20).
     pub refit_iters: usize,
@@ -85,9 +86,24 @@ pub struct ForwardModelConfig {
     pub bounds: HyperBounds,
     /// Start noise variance as a fraction of `mean(y^2)` for a cold fit (default: 0.01).
     pub start_noise_frac: f64,
-    /// Initial fits of up to this many samples also try a second start (see
-    /// [`GpFitConfig::polish_max_samples`]; default: 50; refits never do).
+    /// Initial fits of up to this many samples also run the polish starts (see
+    /// [`GpFitConfig::polish_max_samples`]; default: 100 000, every N; refits never do).
     pub polish_max_samples: usize,
+    /// The polish starts' sensitivity thresholds (see [`GpFitConfig::polish_thresholds`];
+    /// default: `[0.01, 0.05]`).
+    pub polish_thresholds: Vec<f64>,
+    /// Random starts of each output's initial fit beyond the data-scaled one (see
+    /// [`GpFitConfig::restarts`]; default: as there; refits never restart).
+    pub restarts: usize,
+    /// Seed of the random starts; output `i` uses `seed + i` (default: 0).
+    pub seed: u64,
+    /// Subsample rows of the random starts' screening (see [`GpFitConfig::screen_samples`]).
+    pub screen_samples: usize,
+    /// Rprop iterations of each screened start (see [`GpFitConfig::screen_iters`]).
+    pub screen_iters: usize,
+    /// The weak prior on each output's noise (see [`NoisePrior`]; default: on).
+    /// [`NoisePrior::off`] is the paper's plain likelihood.
+    pub noise_prior: NoisePrior,
     /// Refit an output even when its training set did not change in an update (default: false:
     /// the objective is then identical and the warm start already sits at its optimum).
     pub refit_unchanged: bool,
@@ -104,12 +120,18 @@ impl Default for ForwardModelConfig {
             tau_k: 0.9,
             replace: ReplaceRule::Nearest,
             max_samples: 300,
-            fit_iters: 100,
+            fit_iters: 200,
             refit_iters: 20,
             rprop: gp.rprop,
             bounds: gp.bounds,
             start_noise_frac: gp.start_noise_frac,
             polish_max_samples: gp.polish_max_samples,
+            polish_thresholds: gp.polish_thresholds,
+            restarts: gp.restarts,
+            seed: gp.seed,
+            screen_samples: gp.screen_samples,
+            screen_iters: gp.screen_iters,
+            noise_prior: gp.noise_prior,
             refit_unchanged: false,
         }
     }
@@ -136,29 +158,35 @@ impl ForwardModelConfig {
         if self.max_samples < 2 {
             return bad("max_samples", "must be >= 2");
         }
-        if !(self.start_noise_frac > 0.0 && self.start_noise_frac.is_finite()) {
-            return bad("start_noise_frac", "must be finite and > 0");
+        if self.fit_iters == 0 {
+            return bad("fit_iters", "must be >= 1 (Rprop iterations per start)");
         }
-        self.rprop
+        // the GP settings (start_noise_frac, rprop, bounds, polish_thresholds, noise_prior)
+        self.gp_cfg(self.fit_iters, 0)
             .validate()
-            .map_err(|e| ModelError::InvalidConfig {
-                key: "rprop",
-                reason: e.to_string(),
-            })?;
-        self.bounds
-            .validate()
-            .map_err(|e| ModelError::InvalidConfig {
-                key: "bounds",
-                reason: e.to_string(),
-            })?;
-        Ok(())
+            .map_err(|e| match e {
+                crate::gp::GpError::InvalidConfig { key, reason } => {
+                    ModelError::InvalidConfig { key, reason }
+                }
+                e => ModelError::InvalidConfig {
+                    key: "gp",
+                    reason: e.to_string(),
+                },
+            })
     }
 
-    pub(super) fn gp_cfg(&self, iters: usize, polish: bool) -> GpFitConfig {
+    /// The GP fit settings for `iters` Rprop iterations per start and random-start seed `seed`.
+    pub(super) fn gp_cfg(&self, iters: usize, seed: u64) -> GpFitConfig {
         GpFitConfig {
             bounds: self.bounds.clone(),
             start_noise_frac: self.start_noise_frac,
-            polish_max_samples: if polish { self.polish_max_samples } else { 0 },
+            polish_max_samples: self.polish_max_samples,
+            polish_thresholds: self.polish_thresholds.clone(),
+            restarts: self.restarts,
+            seed,
+            screen_samples: self.screen_samples,
+            screen_iters: self.screen_iters,
+            noise_prior: self.noise_prior.clone(),
             rprop: RpropConfig {
                 max_iters: iters,
                 ..self.rprop.clone()

@@ -131,6 +131,7 @@ impl ForwardModel {
                     (0..n_in).collect(),
                     None,
                     cfg.fit_iters,
+                    cfg.seed.wrapping_add(i as u64),
                     &cfg,
                 )
                 .map(|(om, _)| om)
@@ -287,6 +288,13 @@ impl ForwardModel {
     /// value it was dropped with).
     pub fn inv_sq_lengthscales_full(&self, output: usize) -> &[f64] {
         &self.outputs[output].lambda_full
+    }
+    /// Log marginal likelihood of output `output`'s last fit before relevance pruning (nats): for
+    /// the initial fit, that of the GP over all inputs; for a refit, over the inputs it
+    /// considered. NaN for a model loaded from a file that predates it. The kept-input model's is
+    /// `self.gp(output).log_marginal_likelihood()` (its hyperparameters frozen at the pruning).
+    pub fn log_marginal_likelihood_full(&self, output: usize) -> f64 {
+        self.outputs[output].lml_full.unwrap_or(f64::NAN)
     }
     /// The GP of output `output` (over its kept inputs).
     pub fn gp(&self, output: usize) -> &ExactGp {

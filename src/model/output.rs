@@ -25,6 +25,10 @@ pub(super) struct OutputModel {
     pub(super) y_rms: f64,
     /// Refits since dropped inputs were last reconsidered.
     pub(super) refits_since_retest: usize,
+    /// Log marginal likelihood of the last fit over the inputs it considered, before pruning (nats;
+    /// for the initial fit: over all inputs). `None` in models written before it was recorded.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub(super) lml_full: Option<f64>,
     /// The GP over the kept inputs (holds the targets).
     pub(super) gp: ExactGp,
 }
@@ -50,6 +54,7 @@ impl OutputModel {
         consider: Vec<usize>,
         start: Option<(&Hyperparams, &[f64])>,
         iters: usize,
+        seed: u64,
         cfg: &ForwardModelConfig,
     ) -> Result<(Self, f64), crate::gp::GpError> {
         let xs = gather_rows(&x, n_in, &consider);
@@ -63,9 +68,10 @@ impl OutputModel {
             consider.len(),
             y,
             warm.as_ref(),
-            &cfg.gp_cfg(iters, start.is_none()),
+            &cfg.gp_cfg(iters, seed),
         )?;
         let n = gp.n_samples();
+        let lml_full = Some(gp.log_marginal_likelihood());
         let w = sensitivity_weights(&gp, &xs, n);
         let mut lambda_full = match start {
             Some((_, l)) => l.to_vec(),
@@ -120,6 +126,7 @@ impl OutputModel {
             weights,
             y_rms,
             refits_since_retest: 0,
+            lml_full,
             gp,
         };
         Ok((om, y_rms))
@@ -167,6 +174,7 @@ impl OutputModel {
             consider,
             Some((&h, &lam)),
             cfg.refit_iters,
+            0, // a warm refit draws no random starts
             cfg,
         )?;
         om.y_rms = self.y_rms;
