@@ -387,6 +387,8 @@ pub struct Arm {
     payload_kg: f64,
     substeps: usize,
     last_torque: Vec<f64>,
+    /// Per joint: the safety controller cut the effort at some substep of the last period.
+    last_limited: Vec<bool>,
     jac: Vec<f64>,
     qfrc: Vec<f64>,
 }
@@ -402,6 +404,14 @@ impl std::fmt::Debug for Arm {
             .field("payload_kg", &self.payload_kg)
             .finish()
     }
+}
+
+/// A saved state of an [`Arm`]: the simulation and what the last period reported.
+#[derive(Debug, Clone)]
+pub(crate) struct Snapshot {
+    data: DataState,
+    torque: Vec<f64>,
+    limited: Vec<bool>,
 }
 
 /// What happened during one control period.
@@ -540,6 +550,7 @@ impl Arm {
             payload_kg,
             substeps: substeps as usize,
             last_torque: vec![0.0; n],
+            last_limited: vec![false; n],
             jac: vec![0.0; 3 * nv],
             qfrc: vec![0.0; nv],
         };
@@ -612,6 +623,11 @@ impl Arm {
     /// clamp (N·m or N; equals the action's units when `effort_per_ctrl` is 1, as in the PR2 model).
     pub fn last_applied_torque(&self) -> Vec<f64> {
         self.last_torque.clone()
+    }
+    /// Per joint: whether the safety controller (velocity limit, soft limits) cut the effort at
+    /// some physics substep of the last [`Arm::step`].
+    pub fn last_limited(&self) -> &[bool] {
+        &self.last_limited
     }
     /// The current payload mass (kg).
     pub fn payload(&self) -> f64 {
@@ -690,6 +706,7 @@ impl Arm {
     ) -> Result<PeriodOutcome, EnvError> {
         let n = self.joints.len();
         let mut sum_tau = vec![0.0; n];
+        let mut limited = vec![false; n];
         let rk4 = self.data.model().is_rk4();
         for _ in 0..steps {
             if rk4 {
@@ -708,6 +725,7 @@ impl Arm {
                 let (q, qd) = (self.data.qpos()[j.qpos_adr], self.data.qvel()[j.dof_adr]);
                 let a = command(i, q, qd).clamp(j.action_bounds.0, j.action_bounds.1);
                 let tau = clamp_effort(j, a, q, qd, self.cfg.velocity_limit_rad_s);
+                limited[i] |= tau != clamp_effort(j, a, q, qd, None);
                 sum_tau[i] += tau;
                 self.data.ctrl_mut()[j.actuator_id] = tau / j.effort_per_ctrl;
             }
@@ -731,6 +749,7 @@ impl Arm {
         }
         let k = steps.max(1) as f64;
         self.last_torque = sum_tau.into_iter().map(|t| t / k).collect();
+        self.last_limited = limited;
         Ok(PeriodOutcome::Done)
     }
 
@@ -839,6 +858,7 @@ impl Arm {
             payload_kg: self.payload_kg,
             substeps: self.substeps,
             last_torque: self.last_torque.clone(),
+            last_limited: self.last_limited.clone(),
             jac: self.jac.clone(),
             qfrc: self.qfrc.clone(),
         })
@@ -886,14 +906,19 @@ impl Arm {
     }
 
     /// Saves the full simulation state (for trying an action and rolling it back).
-    pub(crate) fn save(&self) -> (DataState, Vec<f64>) {
-        (self.data.save_state(), self.last_torque.clone())
+    pub(crate) fn save(&self) -> Snapshot {
+        Snapshot {
+            data: self.data.save_state(),
+            torque: self.last_torque.clone(),
+            limited: self.last_limited.clone(),
+        }
     }
 
     /// Restores a state from [`Arm::save`].
-    pub(crate) fn restore(&mut self, s: &(DataState, Vec<f64>)) -> Result<(), EnvError> {
-        self.data.restore_state(&s.0)?;
-        self.last_torque.clone_from(&s.1);
+    pub(crate) fn restore(&mut self, s: &Snapshot) -> Result<(), EnvError> {
+        self.data.restore_state(&s.data)?;
+        self.last_torque.clone_from(&s.torque);
+        self.last_limited.clone_from(&s.limited);
         Ok(())
     }
 }

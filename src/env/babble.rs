@@ -20,6 +20,9 @@ pub struct Samples {
     pub a: Vec<Vec<f64>>,
     /// State changes over the control period (`2n` values each).
     pub ds: Vec<Vec<f64>>,
+    /// Per sample and joint: the safety controller (velocity limit, soft limits) cut the effort
+    /// during the period (not written to the CSV).
+    pub limited: Vec<Vec<bool>>,
 }
 
 impl Samples {
@@ -186,6 +189,7 @@ impl Arm {
                 }
             };
             let s1 = self.state();
+            out.limited.push(self.last_limited().to_vec());
             out.ds
                 .push(s1.iter().zip(&s0).map(|(x, y)| x - y).collect());
             out.s.push(s0);

@@ -13,10 +13,9 @@ use std::sync::Mutex;
 
 use rayon::prelude::*;
 
-use super::arm::Arm;
+use super::arm::{Arm, Snapshot};
 use super::EnvError;
 use crate::dynamics::Dynamics;
-use crate::mujoco::DataState;
 
 /// Finite-difference step of the action Jacobian, as a fraction of each action's range. The
 /// simulation is deterministic, so the only noise is rounding (about 1e-13 of a state change);
@@ -33,7 +32,7 @@ pub struct TrueModel {
     template: Mutex<Arm>,
     /// The full simulation state the rollouts start from (all joints, not only the controlled
     /// ones).
-    base: (DataState, Vec<f64>),
+    base: Snapshot,
     bounds: Vec<(f64, f64)>,
     n: usize,
     /// [`Arm::model_key`] of the arm followed.
