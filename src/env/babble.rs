@@ -239,6 +239,7 @@ mod tests {
             s: vec![vec![0.1, -1e-300]],
             a: vec![vec![1.0 / 3.0]],
             ds: vec![vec![2.5, f64::MIN_POSITIVE]],
+            limited: vec![vec![false]],
         };
         let text = s.to_csv_string();
         let line = text.lines().nth(1).unwrap();
