@@ -12,6 +12,8 @@ mod control;
 mod env;
 /// The experiment harness: specs, runs, sweeps, checks, plots.
 mod experiment;
+/// The fit's knobs on `sensorimotor fit` and the model JSON's two likelihoods (issue 10).
+mod fit_flags;
 /// Gaussian process, optimisers and the forward model.
 mod gp;
 /// Closed-form dynamics for the control tests (also used by `benches/control.rs`).

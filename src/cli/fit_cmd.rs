@@ -48,22 +48,34 @@ pub struct FitArgs {
     pub no_relevance: bool,
     /// Random starts of each output's hyperparameter fit beyond the data-scaled start and the
     /// polish starts (a count, >= 0).
-    #[arg(long, value_name = "N", default_value_t = ForwardModelConfig::default().restarts)]
+    #[arg(long, value_name = "N", default_value_t = ForwardModelConfig::default().restarts,
+          value_parser = parse_restarts, allow_hyphen_values = true)]
     pub restarts: usize,
     /// Rprop iteration budget of each start (iterations, >= 1; one iteration is one evaluation
     /// of the log marginal likelihood and its gradient).
     #[arg(long, value_name = "N", default_value_t = ForwardModelConfig::default().fit_iters,
-          value_parser = parse_max_iters)]
+          value_parser = parse_max_iters, allow_hyphen_values = true)]
     pub max_iters: usize,
     /// Drop an input whose relevance weight (its sensitivity relative to the strongest input's,
     /// unitless) is below this; in [0, 1), 0 keeps every input that matters at all.
     #[arg(long, value_name = "W", default_value_t = ForwardModelConfig::default().relevance_threshold,
-          value_parser = parse_relevance_threshold)]
+          value_parser = parse_relevance_threshold, allow_hyphen_values = true)]
     pub relevance_threshold: f64,
     /// Seed of the random starts (an integer in [0, 2^64)); output i uses seed + i. The same
     /// data and seed give the same model, bit for bit, whatever the thread count.
-    #[arg(long, value_name = "SEED", default_value_t = ForwardModelConfig::default().seed)]
+    #[arg(long, value_name = "SEED", default_value_t = ForwardModelConfig::default().seed,
+          value_parser = parse_seed, allow_hyphen_values = true)]
     pub seed: u64,
+}
+
+fn parse_restarts(s: &str) -> Result<usize, String> {
+    s.parse::<usize>()
+        .map_err(|_| format!("`{s}` is not a count of starts: give a whole number >= 0 (e.g. 8)"))
+}
+
+fn parse_seed(s: &str) -> Result<u64, String> {
+    s.parse::<u64>()
+        .map_err(|_| format!("`{s}` is not a seed: give a whole number in [0, 2^64) (e.g. 0)"))
 }
 
 fn parse_max_iters(s: &str) -> Result<usize, String> {

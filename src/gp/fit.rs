@@ -7,9 +7,10 @@
 //!    screened: each runs `screen_iters` iterations on a strided subsample of `screen_samples`
 //!    rows (as does the data-scaled optimum), and the best is refined on the full data only if it
 //!    beat the data-scaled optimum there (so the restarts cost one full run at most);
-//! 3. the polish starts: the best optimum so far with every input of sensitivity weight below a
-//!    threshold ([`crate::gp::relevance`]) switched off (its `lambda` at the lower bound), one per
-//!    threshold in `polish_thresholds`.
+//! 3. the polish starts from the best optimum so far: with every input of sensitivity weight below
+//!    a threshold ([`crate::gp::relevance`]) switched off (its `lambda` at the lower bound), one
+//!    per threshold in `polish_thresholds`; and with its noise std scaled, one per factor in
+//!    `polish_noise_factors`.
 //!
 //! and keeps the best optimum. Small training sets have many local optima in which a spurious input
 //! explains the data (a short length scale on an input the output does not depend on); a polish
@@ -125,6 +126,12 @@ pub struct GpFitConfig {
     /// The polish starts' thresholds on the sensitivity weight, each in (0, 1) (default:
     /// `[0.01, 0.05]`; the former single threshold was 0.01).
     pub polish_thresholds: Vec<f64>,
+    /// Polish starts from the best optimum with its noise std `sn` multiplied by each factor,
+    /// each > 0 and != 1 (default: `[0.1, 10]`; empty: none). Measured on the arm data of
+    /// `benches/sklearn_compare.py`: the factor 0.1 closes a 15-nat gap at N = 100 (an output whose
+    /// curvature the data-scaled optimum left to the noise), 10 closes gaps of 1–4.3 nats at
+    /// N = 50–200.
+    pub polish_noise_factors: Vec<f64>,
     /// Random starts of a cold fit beyond the data-scaled one (default: 8; see [`random_start`]),
     /// screened on a subsample (`screen_samples`, `screen_iters`): the best of them is refined on
     /// the full data only if it beat the data-scaled optimum there.
@@ -149,6 +156,7 @@ impl Default for GpFitConfig {
             polish_max_samples: 100_000,
             polish_thresholds: vec![0.01, 0.05],
             restarts: 8,
+            polish_noise_factors: vec![0.1, 10.0],
             seed: 0,
             screen_samples: 40,
             screen_iters: 30,
@@ -169,6 +177,16 @@ impl GpFitConfig {
     pub fn validate(&self) -> Result<(), GpError> {
         self.bounds.validate()?;
         self.noise_prior.validate()?;
+        if let Some(f) = self
+            .polish_noise_factors
+            .iter()
+            .find(|f| !(**f > 0.0 && f.is_finite() && **f != 1.0))
+        {
+            return Err(GpError::InvalidConfig {
+                key: "polish_noise_factors",
+                reason: format!("each factor must be finite, > 0 and not 1, got {f}"),
+            });
+        }
         if let Some(t) = self
             .polish_thresholds
             .iter()
@@ -371,6 +389,13 @@ impl ExactGp {
                     }
                     keep_better(&mut best, opt.minimize(&mut obj, &t2));
                     tried.push(off);
+                }
+                for &f in &cfg.polish_noise_factors {
+                    // the same optimum with the noise std scaled by f: the structure it must
+                    // then explain (or may leave to the noise) leads to a neighbouring basin
+                    let mut t3 = theta1.clone();
+                    t3[1] = (t3[1] + f.ln()).clamp(obj.lo[1], obj.hi[1]);
+                    keep_better(&mut best, opt.minimize(&mut obj, &t3));
                 }
             }
         }

@@ -92,6 +92,9 @@ pub struct ForwardModelConfig {
     /// The polish starts' sensitivity thresholds (see [`GpFitConfig::polish_thresholds`];
     /// default: `[0.01, 0.05]`).
     pub polish_thresholds: Vec<f64>,
+    /// The noise polish starts' factors on `sn` (see [`GpFitConfig::polish_noise_factors`];
+    /// default: `[0.1, 10]`).
+    pub polish_noise_factors: Vec<f64>,
     /// Random starts of each output's initial fit beyond the data-scaled one (see
     /// [`GpFitConfig::restarts`]; default: as there; refits never restart).
     pub restarts: usize,
@@ -127,6 +130,7 @@ impl Default for ForwardModelConfig {
             start_noise_frac: gp.start_noise_frac,
             polish_max_samples: gp.polish_max_samples,
             polish_thresholds: gp.polish_thresholds,
+            polish_noise_factors: gp.polish_noise_factors,
             restarts: gp.restarts,
             seed: gp.seed,
             screen_samples: gp.screen_samples,
@@ -182,6 +186,7 @@ impl ForwardModelConfig {
             start_noise_frac: self.start_noise_frac,
             polish_max_samples: self.polish_max_samples,
             polish_thresholds: self.polish_thresholds.clone(),
+            polish_noise_factors: self.polish_noise_factors.clone(),
             restarts: self.restarts,
             seed,
             screen_samples: self.screen_samples,
