@@ -2,6 +2,9 @@
 //!
 //! - `gp_fit/n{N}_d15_out10`: a full [`ForwardModel::fit`] of 10 outputs (default settings:
 //!   relevance on, 100 Rprop iterations at most, rayon over outputs).
+//! - `gp_fit_one/n{N}_d15`: the same fit of one output (`dqd1`, its targets with Gaussian noise of
+//!   std 0.01 as in `benches/sklearn_compare.py`), N = 100, 200, 400: one output is one rayon task,
+//!   so this is one core's time, the figure to compare with scikit-learn's single-threaded fit.
 //! - `mean_jac/n{N}_d15_out10`: mean + action Jacobian of all 10 outputs for one query, after
 //!   relevance has pruned the inputs (the action-selection hot path).
 //! - `mean_var/n{N}_d15_out10`: mean + variance of all 10 outputs for one query (RRT*'s check).
@@ -83,6 +86,35 @@ fn bench_fit(c: &mut Criterion) {
     g.finish();
 }
 
+fn bench_fit_one(c: &mut Criterion) {
+    let mut g = c.benchmark_group("gp_fit_one");
+    g.sample_size(10);
+    for n in [100, 200, 400] {
+        let (x, y) = arm_data(n, 42);
+        let mut rng = ChaCha8Rng::seed_from_u64(43);
+        let noise = rand_distr::Normal::new(0.0, 0.01).expect("normal");
+        let y1: Vec<Vec<f64>> = y
+            .iter()
+            .map(|r| vec![r[JOINTS] + rng.sample(noise)])
+            .collect();
+        let (i, o) = names();
+        let cfg = ForwardModelConfig {
+            max_samples: n.max(300),
+            ..Default::default()
+        };
+        if n == 400 {
+            g.measurement_time(std::time::Duration::from_secs(20));
+        }
+        g.bench_function(format!("n{n}_d15"), |b| {
+            b.iter(|| {
+                ForwardModel::fit(&x, &y1, i.clone(), vec![o[JOINTS].clone()], cfg.clone())
+                    .expect("fit")
+            })
+        });
+    }
+    g.finish();
+}
+
 fn bench_predict(c: &mut Criterion) {
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     for n in [20, 100, 400] {
@@ -136,5 +168,11 @@ fn bench_rank_one(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, bench_fit, bench_predict, bench_rank_one);
+criterion_group!(
+    benches,
+    bench_fit,
+    bench_fit_one,
+    bench_predict,
+    bench_rank_one
+);
 criterion_main!(benches);

@@ -132,12 +132,23 @@ pub struct GpFitConfig {
     /// curvature the data-scaled optimum left to the noise), 10 closes gaps of 1–4.3 nats at
     /// N = 50–200.
     pub polish_noise_factors: Vec<f64>,
-    /// Random starts of a cold fit beyond the data-scaled one (default: 8; see [`random_start`]),
+    /// Random starts of a cold fit beyond the data-scaled one (default: 0; see [`random_start`]),
     /// screened on a subsample (`screen_samples`, `screen_iters`): the best of them is refined on
-    /// the full data only if it beat the data-scaled optimum there.
+    /// the full data only if it beat the data-scaled optimum there. Measured on the arm data of
+    /// `benches/sklearn_compare.py` (3 seeds): 8 close the last LML gap at N = 20 (2.2 to 0.9
+    /// nats) and lower the worst held-out RMSE ratio at N = 50 from 4.7 to 3.0, for 2 to 3 times
+    /// the fit time; the polish starts alone close the other gaps but one of 1.0 nat at N = 50.
     pub restarts: usize,
     /// Seed of the random starts (default: 0). The same data, settings and seed give the same fit.
     pub seed: u64,
+    /// Value tolerance of each start of a cold fit, nats over the optimiser's value window; if
+    /// larger than `rprop.tol_value`, the starts stop there (they only have to find their basins)
+    /// and the best is refined with `rprop`'s own tolerance, from its point with a tenth of the
+    /// initial step (default: 0.01 = `rprop.tol_value`: every start runs to `rprop`'s tolerance,
+    /// nothing is refined). Measured on the arm data of `benches/sklearn_compare.py` (3 seeds,
+    /// restarts 0): 0.2 takes a third fewer evaluations but leaves LML gaps of 1.2 and 1.7 nats at
+    /// N = 100 and 200 that the default closes.
+    pub start_tol_value: f64,
     /// Rows of the subsample on which the random starts are screened (default: 40; strided, so
     /// the screening costs little at any N).
     pub screen_samples: usize,
@@ -155,9 +166,10 @@ impl Default for GpFitConfig {
             start_noise_frac: 0.01,
             polish_max_samples: 100_000,
             polish_thresholds: vec![0.01, 0.05],
-            restarts: 8,
+            restarts: 0,
             polish_noise_factors: vec![0.1, 10.0],
             seed: 0,
+            start_tol_value: 0.01,
             screen_samples: 40,
             screen_iters: 30,
             noise_prior: NoisePrior::default(),
@@ -195,6 +207,12 @@ impl GpFitConfig {
             return Err(GpError::InvalidConfig {
                 key: "polish_thresholds",
                 reason: format!("each threshold must lie in (0, 1), got {t}"),
+            });
+        }
+        if !(self.start_tol_value >= 0.0 && self.start_tol_value.is_finite()) {
+            return Err(GpError::InvalidConfig {
+                key: "start_tol_value",
+                reason: format!("must be finite and >= 0, got {}", self.start_tol_value),
             });
         }
         if !(self.start_noise_frac > 0.0 && self.start_noise_frac.is_finite()) {
@@ -270,12 +288,12 @@ fn screen(
         let t0 = sub.clamp(&random_start(scales, &mut rng));
         let r = opt.minimize(&mut sub, &t0);
         work += r.iters;
-        if r.value.is_finite() && best.as_ref().map_or(true, |b| r.value < b.value) {
+        if r.value.is_finite() && best.as_ref().is_none_or(|b| r.value < b.value) {
             best = Some(r);
         }
     }
     let cand = best
-        .filter(|b| !(b.value >= base.value))
+        .filter(|b| b.value < base.value || !base.value.is_finite())
         .map(|b| sub.clamp(&b.x));
     (cand, work)
 }
@@ -348,13 +366,23 @@ impl ExactGp {
         };
         let mut obj = NegLml::new(ws, &y, lo, hi, prior);
         let warm = warm.map(|w| obj.clamp(&w));
-        let opt = Rprop(cfg.rprop.clone());
+        let fine = Rprop(cfg.rprop.clone());
+        // a cold fit's starts stop at the coarser start tolerance; the best is then refined
+        let coarse = warm.is_none() && cfg.start_tol_value > cfg.rprop.tol_value;
+        let opt = if coarse {
+            Rprop(RpropConfig {
+                tol_value: cfg.start_tol_value,
+                ..cfg.rprop.clone()
+            })
+        } else {
+            fine.clone()
+        };
         let mut best: Option<Report> = None;
         if let Some(w) = &warm {
-            keep_better(&mut best, opt.minimize(&mut obj, w));
+            keep_better(&mut best, fine.minimize(&mut obj, w));
         }
         let cold_fit = warm.is_none();
-        if best.as_ref().map_or(true, |b| !b.value.is_finite()) {
+        if best.as_ref().is_none_or(|b| !b.value.is_finite()) {
             // no warm start, or it is infeasible on the new data: start cold
             let c = obj.clamp(&cold);
             keep_better(&mut best, opt.minimize(&mut obj, &c));
@@ -397,6 +425,18 @@ impl ExactGp {
                     t3[1] = (t3[1] + f.ln()).clamp(obj.lo[1], obj.hi[1]);
                     keep_better(&mut best, opt.minimize(&mut obj, &t3));
                 }
+            }
+        }
+        if coarse {
+            if let Some(b) = best.as_ref().filter(|b| b.value.is_finite()) {
+                // refine from the best start's point with short first steps (it is near an
+                // optimum already)
+                let refine = Rprop(RpropConfig {
+                    step_init: (0.1 * cfg.rprop.step_init).max(cfg.rprop.step_min),
+                    ..cfg.rprop.clone()
+                });
+                let x0 = b.x.clone();
+                keep_better(&mut best, refine.minimize(&mut obj, &x0));
             }
         }
         let best = best.expect("at least one start ran");

@@ -100,6 +100,8 @@ pub struct ForwardModelConfig {
     pub restarts: usize,
     /// Seed of the random starts; output `i` uses `seed + i` (default: 0).
     pub seed: u64,
+    /// Value tolerance of each start of an initial fit (see [`GpFitConfig::start_tol_value`]).
+    pub start_tol_value: f64,
     /// Subsample rows of the random starts' screening (see [`GpFitConfig::screen_samples`]).
     pub screen_samples: usize,
     /// Rprop iterations of each screened start (see [`GpFitConfig::screen_iters`]).
@@ -133,6 +135,7 @@ impl Default for ForwardModelConfig {
             polish_noise_factors: gp.polish_noise_factors,
             restarts: gp.restarts,
             seed: gp.seed,
+            start_tol_value: gp.start_tol_value,
             screen_samples: gp.screen_samples,
             screen_iters: gp.screen_iters,
             noise_prior: gp.noise_prior,
@@ -189,6 +192,7 @@ impl ForwardModelConfig {
             polish_noise_factors: self.polish_noise_factors.clone(),
             restarts: self.restarts,
             seed,
+            start_tol_value: self.start_tol_value,
             screen_samples: self.screen_samples,
             screen_iters: self.screen_iters,
             noise_prior: self.noise_prior.clone(),
