@@ -43,6 +43,7 @@ import csv
 import json
 import math
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -194,7 +195,10 @@ def fit_ours(args, tmp, j, x, y, xt):
     env = dict(os.environ, RAYON_NUM_THREADS="1")
     cmd = [args.bin, "fit", train, "--inputs", ",".join(INPUTS), "--outputs", OUTPUTS[j], "--out", model]
     cmd += args.fit_args.split()
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     subprocess.run(cmd, check=True, env=env, stdout=subprocess.DEVNULL)
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     subprocess.run([args.bin, "predict", model, test, "--out", pred], check=True, env=env, stdout=subprocess.DEVNULL)
     with open(model) as fh:
         m = json.load(fh)
@@ -206,7 +210,8 @@ def fit_ours(args, tmp, j, x, y, xt):
         "lml": o["log_marginal_likelihood"],
         "noise_std": o["noise_std"],
         "kept": o["kept_inputs"],
-        "seconds": m["fit_seconds"],
+        "seconds": cpu,
+        "wall_fit_seconds": m["fit_seconds"],
         "mean": mean,
     }
 
@@ -249,6 +254,7 @@ def main():
                         "n": n, "seed": seed, "output": name,
                         "ours_lml_full": ours["lml_full"], "ours_lml": ours["lml"],
                         "ours_rmse": rmse(ours["mean"], ft[:, j]), "ours_seconds": ours["seconds"],
+                        "ours_wall_fit_seconds": ours["wall_fit_seconds"],
                         "ours_noise_std": ours["noise_std"], "ours_kept": ours["kept"],
                         "sk_lml": best["lml"], "sk_rmse": best["rmse"], "sk_seconds": best["seconds"],
                         "sk_best": best_key, "sk_interp_lml": interp["lml"], "sk_interp_rmse": interp["rmse"], "sk_one_lml": one["lml"], "sk_one_rmse": one["rmse"],
