@@ -417,20 +417,9 @@ impl ExactGp {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::gp::test_data::data;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
-
-    fn data(n: usize, d: usize, seed: u64) -> (Vec<Vec<f64>>, Vec<f64>) {
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let x: Vec<Vec<f64>> = (0..n)
-            .map(|_| (0..d).map(|_| rng.gen_range(-2.0..2.0)).collect())
-            .collect();
-        let y = x
-            .iter()
-            .map(|r| r[0].sin() + 0.5 * r[d - 1] + 0.01 * rng.gen_range(-1.0..1.0))
-            .collect();
-        (x, y)
-    }
 
     fn hyp(d: usize) -> Hyperparams {
         Hyperparams {

@@ -468,20 +468,9 @@ impl ExactGp {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::gp::test_data::data;
     use crate::optim::Objective;
     use approx::assert_relative_eq;
-
-    fn data(n: usize, d: usize, seed: u64) -> (Vec<Vec<f64>>, Vec<f64>) {
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let x: Vec<Vec<f64>> = (0..n)
-            .map(|_| (0..d).map(|_| rng.gen_range(-2.0..2.0)).collect())
-            .collect();
-        let y = x
-            .iter()
-            .map(|r| r[0].sin() + 0.5 * r[d - 1] + 0.01 * rng.gen_range(-1.0..1.0))
-            .collect();
-        (x, y)
-    }
 
     #[test]
     fn fit_improves_on_start_and_stays_in_bounds() {

@@ -7,6 +7,8 @@
 //!   likelihood in log-hyperparameters from the data's own scales, and O(N^2) add/remove of one
 //!   sample with fixed hyperparameters.
 //! - [`LmlWorkspace`]: the log marginal likelihood and its analytic gradient ([RW2006] Eq. 5.9).
+//! - [`GpFitConfig`] (`fit.rs`): training from several starts (data-scaled, polish, optional
+//!   seeded random starts) under an optional weak prior on the noise ([`NoisePrior`]).
 //! - [`relevance`]: the scale-free sensitivity weights of relevance determination (Sec. III-A.2).
 //!
 //! Numerics: a `K` that does not factorise gets jitter from a ladder (`1e-10 .. 1e-3` of its mean
@@ -89,6 +91,27 @@ pub enum GpError {
         /// Number of samples.
         len: usize,
     },
+}
+
+/// Test data shared by this module's unit tests.
+#[cfg(test)]
+mod test_data {
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// `n` rows of `d` inputs uniform in [-2, 2) and targets `sin(x_0) + x_{d-1} / 2` plus
+    /// uniform noise of half-width 0.01.
+    pub fn data(n: usize, d: usize, seed: u64) -> (Vec<Vec<f64>>, Vec<f64>) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let x: Vec<Vec<f64>> = (0..n)
+            .map(|_| (0..d).map(|_| rng.gen_range(-2.0..2.0)).collect())
+            .collect();
+        let y = x
+            .iter()
+            .map(|r| r[0].sin() + 0.5 * r[d - 1] + 0.01 * rng.gen_range(-1.0..1.0))
+            .collect();
+        (x, y)
+    }
 }
 
 thread_local! {
