@@ -96,11 +96,16 @@ pub struct ForwardModelConfig {
     /// The polish starts' sensitivity thresholds (see [`GpFitConfig::polish_thresholds`];
     /// default: `[0.01, 0.05]`).
     pub polish_thresholds: Vec<f64>,
+    /// The noise polish starts' factors on `sn` (see [`GpFitConfig::polish_noise_factors`];
+    /// default: `[0.1, 10]`).
+    pub polish_noise_factors: Vec<f64>,
     /// Random starts of each output's initial fit beyond the data-scaled one (see
     /// [`GpFitConfig::restarts`]; default: as there; refits never restart).
     pub restarts: usize,
     /// Seed of the random starts; output `i` uses `seed + i` (default: 0).
     pub seed: u64,
+    /// Value tolerance of each start of an initial fit (see [`GpFitConfig::start_tol_value`]).
+    pub start_tol_value: f64,
     /// Subsample rows of the random starts' screening (see [`GpFitConfig::screen_samples`]).
     pub screen_samples: usize,
     /// Rprop iterations of each screened start (see [`GpFitConfig::screen_iters`]).
@@ -132,8 +137,10 @@ impl Default for ForwardModelConfig {
             start_noise_frac: gp.start_noise_frac,
             polish_max_samples: gp.polish_max_samples,
             polish_thresholds: gp.polish_thresholds,
+            polish_noise_factors: gp.polish_noise_factors,
             restarts: gp.restarts,
             seed: gp.seed,
+            start_tol_value: gp.start_tol_value,
             screen_samples: gp.screen_samples,
             screen_iters: gp.screen_iters,
             noise_prior: gp.noise_prior,
@@ -190,8 +197,10 @@ impl ForwardModelConfig {
             start_noise_frac: self.start_noise_frac,
             polish_max_samples: self.polish_max_samples,
             polish_thresholds: self.polish_thresholds.clone(),
+            polish_noise_factors: self.polish_noise_factors.clone(),
             restarts: self.restarts,
             seed,
+            start_tol_value: self.start_tol_value,
             screen_samples: self.screen_samples,
             screen_iters: self.screen_iters,
             noise_prior: self.noise_prior.clone(),
