@@ -25,11 +25,15 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::control::{select_action, SelectConfig};
+use crate::control::{select_action_checked, SelectConfig};
 use crate::dynamics::Dynamics;
 use crate::env::Arm;
+use crate::error::SettingError;
 use crate::model::{ForwardModel, ForwardModelConfig};
-use crate::plan::{plan, Constraint, JointRanges, NoOvershoot, Plan, RrtStarConfig, VelocityLimit};
+use crate::plan::{
+    plan_checked, Constraint, JointRanges, NoOvershoot, Plan, RrtStarConfig, VelocityLimit,
+};
+use crate::util::{Checked, Validate};
 
 /// Settings of the loop. Defaults are the paper's (Sec. IV-A).
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -52,19 +56,46 @@ pub struct AgentConfig {
     pub overshoot_tolerance: f64,
 }
 
-impl AgentConfig {
-    /// Checks the forward-model, action-selection and planner settings, so a bad setting fails
-    /// before babbling with an error naming it (not mid-run).
-    pub fn validate(&self) -> crate::Result<()> {
-        self.check_sections().map_err(|(_, e)| e)
-    }
+impl Validate for AgentConfig {
+    type Error = SettingError;
 
-    /// [`AgentConfig::validate`], also saying which section (`model`, `select`, `planner`) the
-    /// bad setting is in.
-    pub fn check_sections(&self) -> Result<(), (&'static str, crate::Error)> {
-        self.model.validate().map_err(|e| ("model", e.into()))?;
-        self.select.validate().map_err(|e| ("select", e.into()))?;
-        self.planner.validate().map_err(|e| ("planner", e.into()))?;
+    /// Checks the loop's own settings, then each section's (`model`, `select`, `planner`), so a
+    /// bad setting fails before babbling with an error naming it (not mid-run). The key is
+    /// relative to the agent settings (`select.rprop.tol_value`).
+    fn validate(&self) -> Result<(), SettingError> {
+        if self.babble_samples < 2 {
+            return Err(SettingError::rule(
+                "babble_samples",
+                format!("= {}: must be at least 2", self.babble_samples),
+            ));
+        }
+        if self.select.starts == 0 {
+            return Err(SettingError::rule("select.starts", "= 0: must be at least 1"));
+        }
+        if !(self.replan_tolerance > 0.0) {
+            return Err(SettingError::rule("replan_tolerance", "must be > 0"));
+        }
+        // The model runs `fit_iters` Rprop iterations for the first fit and `refit_iters` for
+        // each refit; its `rprop.max_iters` is never read, so a value there is a mistake.
+        let default_iters = ForwardModelConfig::default().rprop.max_iters;
+        if self.model.rprop.max_iters != default_iters {
+            return Err(SettingError::rule(
+                "model.rprop.max_iters",
+                format!(
+                    "= {} has no effect: the first fit runs `model.fit_iters` and each refit `model.refit_iters` iterations; set those (and leave this at {default_iters})",
+                    self.model.rprop.max_iters
+                ),
+            ));
+        }
+        self.model
+            .validate()
+            .map_err(|e| SettingError::of(e).under("model"))?;
+        self.select
+            .validate()
+            .map_err(|e| SettingError::of(e).under("select"))?;
+        self.planner
+            .validate()
+            .map_err(|e| SettingError::of(e).under("planner"))?;
         Ok(())
     }
 }
@@ -181,7 +212,7 @@ pub struct Agent {
     /// The learned forward model.
     pub model: ForwardModel,
     /// Settings.
-    pub cfg: AgentConfig,
+    pub cfg: Checked<AgentConfig>,
     /// Every iteration so far, babbling included.
     pub records: Vec<Record>,
     /// Robot time of the babbling, s.
@@ -189,6 +220,9 @@ pub struct Agent {
     /// Wall time of the first fit, s.
     pub first_fit_s: f64,
     rng: ChaCha8Rng,
+    // The sections the hot paths use, checked with `cfg`.
+    select: Checked<SelectConfig>,
+    planner: Checked<RrtStarConfig>,
     schedule: Vec<(f64, f64)>,
     bounds: Vec<(f64, f64)>,
     iterations: usize,
@@ -212,8 +246,7 @@ pub fn output_names(joints: &[String]) -> Vec<String> {
 impl Agent {
     /// Babbles `cfg.babble_samples` samples from the arm's current state (seeded) and fits the
     /// forward model ([Paper] Algorithm 1, lines 1–2).
-    pub fn start(mut arm: Arm, cfg: AgentConfig, seed: u64) -> crate::Result<Agent> {
-        cfg.validate()?;
+    pub fn start(mut arm: Arm, cfg: Checked<AgentConfig>, seed: u64) -> crate::Result<Agent> {
         let t0 = arm.time();
         let samples = arm.babble(cfg.babble_samples, seed)?;
         let babble_robot_s = arm.time() - t0;
@@ -269,6 +302,8 @@ impl Agent {
         Ok(Agent {
             arm,
             model,
+            select: Checked::part_of_checked(cfg.select.clone()),
+            planner: Checked::part_of_checked(cfg.planner.clone()),
             cfg,
             records,
             babble_robot_s,
@@ -324,14 +359,14 @@ impl Agent {
         let n = self.arm.n_joints();
         let s = self.arm.state();
         let t_sel = Instant::now();
-        let sel = select_action(
+        let sel = select_action_checked(
             &self.model,
             &s,
             steer_to,
             &self.bounds,
-            &self.cfg.select,
+            &self.select,
             &mut self.rng,
-        );
+        )?;
         let select_s = t_sel.elapsed().as_secs_f64();
         let payload_kg = self.arm.payload();
         let s1 = self.arm.step(&sel.action)?;
@@ -397,13 +432,13 @@ impl Agent {
         let s = self.arm.state();
         let goal = goal_state(target_q);
         let constraints = self.constraints();
-        Ok(plan(
+        Ok(plan_checked(
             &self.model,
             &s,
             &goal,
             &self.bounds,
             &constraints,
-            &self.cfg.planner,
+            &self.planner,
             &mut self.rng,
         )?)
     }

@@ -1,5 +1,5 @@
 //! `list`, `run`, `sweep`, `merge`, `check`, `plot`: thin glue from clap to
-//! [`sensorimotor::experiment`]; the studies come from [`Registry::builtin`].
+//! [`sensorimotor::experiment`]; the studies come from [`registry`].
 //! Exit codes: 0 pass, 1 a claim failed / a regression / a failed sweep cell, 2 error.
 
 use std::path::PathBuf;
@@ -131,6 +131,11 @@ pub struct PlotArgs {
     pub joint: Option<String>,
 }
 
+/// The studies the program runs: the paper's ([`sensorimotor::studies`]).
+fn registry() -> Registry {
+    sensorimotor::studies::register(Registry::new())
+}
+
 fn code(o: runner::Outcome) -> ExitCode {
     ExitCode::from(o.exit_code())
 }
@@ -146,7 +151,7 @@ pub fn run_list(a: ListArgs) -> anyhow::Result<ExitCode> {
 }
 
 pub fn run_run(a: RunArgs) -> anyhow::Result<ExitCode> {
-    let registry = Registry::builtin();
+    let registry = registry();
     let model = absolute_model(a.model)?;
     let opts = RunOptions {
         experiments_dir: a.experiments,
@@ -168,7 +173,7 @@ pub fn run_run(a: RunArgs) -> anyhow::Result<ExitCode> {
 }
 
 pub fn run_sweep(a: SweepArgs) -> anyhow::Result<ExitCode> {
-    let registry = Registry::builtin();
+    let registry = registry();
     let model = absolute_model(a.model)?;
     let opts = SweepOptions {
         axes: a.set,
@@ -193,7 +198,7 @@ pub fn run_merge(a: MergeArgs) -> anyhow::Result<ExitCode> {
 }
 
 pub fn run_check(a: CheckArgs) -> anyhow::Result<ExitCode> {
-    let registry = Registry::builtin();
+    let registry = registry();
     let update = a.update
         || std::env::var("UPDATE_BASELINES")
             .map(|v| v == "1")

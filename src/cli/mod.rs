@@ -1,10 +1,32 @@
 //! Command-line definition (clap derive) and dispatch. Each area's subcommands live in their own
 //! file: `model_cmd.rs` (model info, babble), `fit_cmd.rs` (fit, predict), `exp_cmd.rs` (list, run,
-//! sweep, merge, check, plot).
+//! sweep, merge, check, plot). The binary is where the studies meet the harness: `exp_cmd.rs`
+//! fills the [`sensorimotor::experiment::Registry`] with [`sensorimotor::studies`].
+//!
+//! Output to stdout goes through this module's `println!`, which returns the write error instead
+//! of panicking: a closed pipe (`sensorimotor fit ... | head`) is then an `io::Error` of kind
+//! `BrokenPipe` in the error's chain, and ends the program with 0 (ripgrep's convention).
 
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+
+/// `println!` for the commands: writes a line to stdout and returns (`?`) the write error, in a
+/// function that returns `anyhow::Result` (std's `println!` panics on a closed pipe).
+macro_rules! println {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        writeln!(std::io::stdout().lock(), $($arg)*)?;
+    }};
+}
+
+/// `print!`, likewise.
+macro_rules! print {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        write!(std::io::stdout().lock(), $($arg)*)?;
+    }};
+}
 
 mod exp_cmd;
 mod fit_cmd;
@@ -65,29 +87,15 @@ pub fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    // A closed pipe (`sensorimotor fit ... | head`) is not an error (ripgrep's convention): the
-    // panic that `println!` raises on EPIPE is silenced here and ends the program with 0.
-    let previous = std::panic::take_hook();
-    std::panic::set_hook(Box::new(move |info| {
-        if !is_broken_pipe(info.payload()) {
-            previous(info);
-        }
-    }));
-    match std::panic::catch_unwind(move || dispatch(cli.command)) {
-        Ok(code) => code,
-        Err(payload) if is_broken_pipe(&*payload) => ExitCode::SUCCESS,
-        Err(payload) => std::panic::resume_unwind(payload),
-    }
+    dispatch(cli.command)
 }
 
-/// Whether a panic payload is the standard library's "failed printing to stdout: Broken pipe".
-fn is_broken_pipe(payload: &(dyn std::any::Any + Send)) -> bool {
-    let msg = payload
-        .downcast_ref::<String>()
-        .map(String::as_str)
-        .or_else(|| payload.downcast_ref::<&str>().copied())
-        .unwrap_or("");
-    msg.contains("Broken pipe")
+/// Whether an error is a write to a closed pipe (anywhere in its chain).
+fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        c.downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    })
 }
 
 fn dispatch(command: Command) -> ExitCode {
@@ -105,6 +113,8 @@ fn dispatch(command: Command) -> ExitCode {
     };
     match result {
         Ok(code) => code,
+        // A closed pipe is not an error (ripgrep's convention).
+        Err(e) if is_broken_pipe(&e) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
             ExitCode::from(2)

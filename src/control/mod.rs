@@ -13,8 +13,8 @@ pub mod select;
 pub mod squash;
 
 pub use select::{
-    action_cost, select_action, try_select_action, try_select_action_from, ActionObjective,
-    OptimizerKind, SelectConfig, Selection, StartReport,
+    action_cost, select_action, select_action_checked, try_select_action, try_select_action_from,
+    ActionObjective, OptimizerKind, SelectConfig, Selection, StartReport,
 };
 pub use squash::Squash;
 
@@ -45,6 +45,15 @@ pub enum ControlError {
     /// The optimiser's settings are invalid.
     #[error(transparent)]
     Optim(#[from] crate::optim::OptimError),
+    /// A setting of the chosen optimiser's section (`rprop`, `gd`) is invalid.
+    #[error("invalid `{section}` setting")]
+    Optimiser {
+        /// The section of [`SelectConfig`].
+        section: &'static str,
+        /// The optimiser's error.
+        #[source]
+        source: crate::optim::OptimError,
+    },
     /// A configuration value is out of range.
     #[error("invalid `{key}`: {reason}")]
     InvalidConfig {

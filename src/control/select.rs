@@ -12,6 +12,7 @@ use crate::dynamics::{ActionResponse, Dynamics};
 use crate::optim::{
     GradientDescent, GradientDescentConfig, Minimizer, Objective, Report, Rprop, RpropConfig,
 };
+use crate::util::{Checked, Validate};
 
 /// Which optimiser minimises the action cost.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -95,16 +96,23 @@ impl SelectConfig {
                 });
             }
         }
-        match self.optimizer {
-            OptimizerKind::Rprop => self.rprop.validate()?,
-            OptimizerKind::GradientDescent => self.gd.validate()?,
-        }
-        Ok(())
+        let (section, checked) = match self.optimizer {
+            OptimizerKind::Rprop => ("rprop", self.rprop.validate()),
+            OptimizerKind::GradientDescent => ("gd", self.gd.validate()),
+        };
+        checked.map_err(|source| ControlError::Optimiser { section, source })
     }
 
     /// The diagonal of `W` for a state of length `state_dim`.
     pub fn weights(&self, state_dim: usize) -> Vec<f64> {
         state_weights(state_dim, self.position_weight, self.velocity_weight)
+    }
+}
+
+impl Validate for SelectConfig {
+    type Error = ControlError;
+    fn validate(&self) -> Result<(), ControlError> {
+        SelectConfig::validate(self)
     }
 }
 
@@ -355,6 +363,31 @@ pub fn try_select_action<D: Dynamics + ?Sized>(
     cfg: &SelectConfig,
     rng: &mut impl Rng,
 ) -> Result<Selection, ControlError> {
+    cfg.validate()?;
+    select_unchecked(model, s, target, bounds, cfg, rng)
+}
+
+/// [`try_select_action`] with settings checked once by the caller: the loop's and the planner's
+/// hot path (one call per control step and per tree extension).
+pub fn select_action_checked<D: Dynamics + ?Sized>(
+    model: &D,
+    s: &[f64],
+    target: &[f64],
+    bounds: &[(f64, f64)],
+    cfg: &Checked<SelectConfig>,
+    rng: &mut impl Rng,
+) -> Result<Selection, ControlError> {
+    select_unchecked(model, s, target, bounds, cfg, rng)
+}
+
+fn select_unchecked<D: Dynamics + ?Sized>(
+    model: &D,
+    s: &[f64],
+    target: &[f64],
+    bounds: &[(f64, f64)],
+    cfg: &SelectConfig,
+    rng: &mut impl Rng,
+) -> Result<Selection, ControlError> {
     check_dims(model, s, target, bounds)?;
     let starts: Vec<Vec<f64>> = (0..cfg.starts.max(1))
         .map(|_| {
@@ -364,7 +397,7 @@ pub fn try_select_action<D: Dynamics + ?Sized>(
                 .collect()
         })
         .collect();
-    try_select_action_from(model, s, target, bounds, cfg, &starts)
+    select_from(model, s, target, bounds, cfg, &starts)
 }
 
 /// One start: the optimiser from `a0` (its own objective and scratch, so starts can run in
@@ -427,8 +460,20 @@ pub fn try_select_action_from<D: Dynamics + ?Sized>(
     cfg: &SelectConfig,
     initial_actions: &[Vec<f64>],
 ) -> Result<Selection, ControlError> {
-    check_dims(model, s, target, bounds)?;
     cfg.validate()?;
+    select_from(model, s, target, bounds, cfg, initial_actions)
+}
+
+/// The search from given initial actions, with settings the caller checked.
+fn select_from<D: Dynamics + ?Sized>(
+    model: &D,
+    s: &[f64],
+    target: &[f64],
+    bounds: &[(f64, f64)],
+    cfg: &SelectConfig,
+    initial_actions: &[Vec<f64>],
+) -> Result<Selection, ControlError> {
+    check_dims(model, s, target, bounds)?;
     if initial_actions.is_empty() {
         return Err(ControlError::InvalidConfig {
             key: "starts".into(),

@@ -133,6 +133,13 @@ impl ArmConfig {
     }
 }
 
+impl crate::util::Validate for ArmConfig {
+    type Error = EnvError;
+    fn validate(&self) -> Result<(), EnvError> {
+        ArmConfig::validate(self)
+    }
+}
+
 /// Kind of a controlled joint.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum JointKind {

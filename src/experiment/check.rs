@@ -325,9 +325,7 @@ pub fn format_rows(rows: &[&Row]) -> String {
 /// (or, with `update`, writes the baseline). [`Outcome::Fail`] on a regression.
 pub fn check(registry: &Registry, opts: &CheckOptions, out: &mut dyn Write) -> Result<Outcome> {
     if opts.run.seed.is_some() || !opts.run.overrides.is_empty() || opts.run.model.is_some() {
-        return Err(ExperimentError::Sweep(
-            "check runs the default experiments: no --seed, --set or --model".into(),
-        ));
+        return Err(ExperimentError::CheckTakesDefaults);
     }
     let dir = &opts.run.experiments_dir;
     let specs: Vec<Spec> = if opts.only.is_empty() {

@@ -68,7 +68,8 @@ impl Comparison {
 }
 
 /// A claim as declared in a spec (`[claims.<ID>]`).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct ClaimSpec {
     /// What the claim asserts, in words.
     pub description: String,
@@ -77,6 +78,7 @@ pub struct ClaimSpec {
     /// `value <comparison> threshold` passes.
     pub comparison: Comparison,
     /// Where in the paper (figure, section), if given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub paper: Option<String>,
 }
 

@@ -1,26 +1,33 @@
 //! The experiment harness: named experiments (spec files), runs with claims, sweeps over
 //! parameter grids, regression checks against a committed baseline, and the paper's figures.
 //!
-//! The harness knows nothing about arms or GPs: it talks to the paper's studies through the
-//! [`study::Study`] contract and finds them through a [`Registry`]. File formats and the run
-//! directory layout are documented in `docs/FORMATS.md`.
+//! The harness knows nothing about arms or GPs: it talks to studies through the
+//! [`study::Study`] contract and finds them in a [`Registry`] that the program fills (it never
+//! names a study itself). File formats and the run directory layout are documented in
+//! `docs/FORMATS.md`.
 //!
 //! | file | job |
 //! |---|---|
-//! | [`spec`] | `experiments/<name>.toml`: parse, validate, merge defaults < file < `--set` |
+//! | [`study`] | the [`study::Study`] contract: typed params, checked once; what a run returns |
+//! | [`registry`] | name → study |
+//! | [`spec`] | `experiments/<name>.toml` as a serde type, the checks serde cannot make |
+//! | [`overrides`] | defaults < file < `--set`, on TOML values |
 //! | [`claims`] | thresholds and comparisons from the spec applied to the studies' values |
 //! | [`table`] | CSV writing ([`study::Table`]) and reading (for `plot`, `check`, `merge`) |
 //! | [`provenance`] | git revision, MuJoCo version, host, time stamps, spec hash |
-//! | [`runner`] | `list` and `run`: run directories, atomic publication, the claims table |
+//! | [`runner`] | `list` and `run`: prepare (resolve + check), run the seeds, the claims table |
+//! | [`run_dir`] | run directories: reserve an id, write a seed's files, publish atomically |
 //! | [`sweep`] | `sweep` and `merge`: grids, shards, resumable cell files, summaries |
 //! | [`check`] | `check`: compare with `results/baseline/`, `--update` to refresh it |
-//! | [`plot`] | `plot`: Figs. 3-8 as SVG and PNG |
+//! | [`plot`] | `plot`: Figs. 3-8 as SVG and PNG, one file per figure |
 
 pub mod check;
 pub mod claims;
+pub mod overrides;
 pub mod plot;
 pub mod provenance;
 pub mod registry;
+pub mod run_dir;
 pub mod runner;
 pub mod spec;
 pub mod study;
@@ -29,19 +36,20 @@ pub mod table;
 
 pub use claims::{ClaimResult, ClaimSpec, Comparison};
 pub use registry::Registry;
-pub use runner::{Outcome, RunOptions, RunReport};
+pub use runner::{Outcome, Prepared, RunOptions, RunReport};
 pub use spec::{ResolvedSpec, Spec};
 
 use std::path::PathBuf;
 
-/// Errors of the experiment harness. Each message names what is wrong and how to fix it.
+/// Errors of the experiment harness. Each message names what is wrong and how to fix it; the
+/// cause, where there is one, is the error's `source()` (the CLI prints the chain on one line).
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum ExperimentError {
-    /// A spec file (or `--set`) has a key that does not exist.
+    /// A `--set` names a key that does not exist.
     #[error("{origin}: unknown key `{key}`; valid keys here: {}", valid.join(", "))]
     UnknownKey {
-        /// Where the key was found (spec file, `--set`).
+        /// Where the key was given (`--set`).
         origin: String,
         /// The full dotted key.
         key: String,
@@ -66,12 +74,58 @@ pub enum ExperimentError {
         /// The parser's message.
         message: String,
     },
+    /// A spec file does not have the spec's shape (an unknown key, a wrong type, a missing key).
+    #[error("{origin}: `{key}`")]
+    SpecSchema {
+        /// The spec file.
+        origin: String,
+        /// Where (dotted; `.` for the top level).
+        key: String,
+        /// The deserialiser's error (names the valid keys or the expected type).
+        #[source]
+        source: TomlError,
+    },
     /// `--set` is not of the form `key=value`.
     #[error("--set `{arg}`: expected KEY=VALUE (e.g. `--set control.starts=5`)")]
     BadOverride {
         /// The argument as given.
         arg: String,
     },
+    /// A sweep axis has no values.
+    #[error("--set `{arg}`: no values (expected KEY=V1,V2,...)")]
+    EmptyAxis {
+        /// The argument as given.
+        arg: String,
+    },
+    /// `--seeds` is not a range or list of distinct seeds.
+    #[error("--seeds `{arg}`: {reason}")]
+    BadSeeds {
+        /// The argument as given.
+        arg: String,
+        /// What is wrong.
+        reason: &'static str,
+    },
+    /// `--shard` is not `K/N` with `1 <= K <= N`.
+    #[error("--shard `{arg}`: expected K/N with 1 <= K <= N, e.g. `2/8`")]
+    BadShard {
+        /// The argument as given.
+        arg: String,
+    },
+    /// `--jobs 0`.
+    #[error("--jobs must be at least 1")]
+    NoJobs,
+    /// The worker threads could not be started.
+    #[error("could not start {jobs:?} worker threads")]
+    ThreadPool {
+        /// `--jobs` (None: all cores).
+        jobs: Option<usize>,
+        /// Rayon's error.
+        #[source]
+        source: rayon::ThreadPoolBuildError,
+    },
+    /// `check` was given per-run options.
+    #[error("check runs the default experiments: no --seed, --set or --model")]
+    CheckTakesDefaults,
     /// No experiment of that name in the experiments directory.
     #[error("unknown experiment `{name}` in {dir}; available: {}; or give a path to a .toml spec", if available.is_empty() { "(none)".to_string() } else { available.join(", ") })]
     UnknownExperiment {
@@ -92,23 +146,46 @@ pub enum ExperimentError {
         /// The registered studies.
         available: Vec<String>,
     },
-    /// The study rejected the resolved `[params]`.
-    #[error("experiment `{experiment}`: invalid [params]: {message}")]
+    /// A study's defaults do not serialise to TOML (a bug in the study's params type).
+    #[error("study `{study}`: its default params do not serialise to TOML")]
+    DefaultParams {
+        /// The study.
+        study: String,
+        /// The serialiser's error.
+        #[source]
+        source: toml::ser::Error,
+    },
+    /// The resolved `[params]` do not deserialise, or the study's check rejected them.
+    #[error("experiment `{experiment}`: `params.{key}`")]
     InvalidParams {
         /// The experiment.
         experiment: String,
-        /// The study's message (names the key and the valid values).
-        message: String,
+        /// The dotted key, relative to `[params]`.
+        key: String,
+        /// What is wrong (names the valid keys or values).
+        #[source]
+        source: study::ParamsCause,
     },
     /// A study failed (returned an error or panicked) on one seed.
-    #[error("experiment `{experiment}`, seed {seed}: {message}")]
+    #[error("experiment `{experiment}`, seed {seed}")]
     StudyFailed {
         /// The experiment.
         experiment: String,
         /// The seed.
         seed: u64,
-        /// The error or panic message.
-        message: String,
+        /// The error or the panic.
+        #[source]
+        source: study::SeedFailure,
+    },
+    /// A study returned a table whose name cannot be a file name.
+    #[error("experiment `{experiment}`, seed {seed}: table name `{name}` is not a plain file name (letters, digits, `_`, `-`; not `trajectory` or `metrics`)")]
+    BadTableName {
+        /// The experiment.
+        experiment: String,
+        /// The seed.
+        seed: u64,
+        /// The table's name.
+        name: String,
     },
     /// File I/O failed.
     #[error("{context} {}: {error}", path.display())]
@@ -128,9 +205,27 @@ pub enum ExperimentError {
         /// What is wrong.
         message: String,
     },
-    /// A sweep argument (`--seeds`, `--shard`, an axis) is invalid.
-    #[error("{0}")]
-    Sweep(String),
+    /// A result could not be serialised (a bug: every record type serialises).
+    #[error("serialising {what}")]
+    Serialise {
+        /// What (`claims.json`, a cell file, ...).
+        what: &'static str,
+        /// The serialiser's error.
+        #[source]
+        source: SerialiseError,
+    },
+    /// `merge` was given shards of different experiments.
+    #[error("merge: {} holds experiment `{first_experiment}` but {} holds `{second_experiment}`", first.display(), second.display())]
+    MixedExperiments {
+        /// One shard directory.
+        first: PathBuf,
+        /// Its experiment.
+        first_experiment: String,
+        /// The other.
+        second: PathBuf,
+        /// Its experiment.
+        second_experiment: String,
+    },
     /// Merging shards found two different results for the same cell and seed.
     #[error("merge conflict: cell {cell} seed {seed} differs between {} and {} (were the shards run from different code or specs?)", first.display(), second.display())]
     MergeConflict {
@@ -156,9 +251,40 @@ pub enum ExperimentError {
     Plot {
         /// The figure (`fig3` ...).
         figure: String,
-        /// What went wrong.
+        /// What went wrong (the drawing backend's message).
         message: String,
     },
+}
+
+/// A TOML deserialiser's error, shown as its one-line message (its `Display` adds the key path
+/// on further lines, which the harness's error already names).
+#[derive(Debug)]
+pub struct TomlError(pub toml::de::Error);
+
+impl std::fmt::Display for TomlError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.0.message().trim())
+    }
+}
+
+impl std::error::Error for TomlError {}
+
+/// A serialiser's error.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum SerialiseError {
+    /// JSON.
+    #[error(transparent)]
+    Json(#[from] serde_json::Error),
+    /// TOML.
+    #[error(transparent)]
+    Toml(#[from] toml::ser::Error),
+    /// CSV.
+    #[error(transparent)]
+    Csv(#[from] csv::Error),
+    /// Writing into memory.
+    #[error(transparent)]
+    Io(#[from] std::io::Error),
 }
 
 impl ExperimentError {
@@ -185,13 +311,31 @@ pub(crate) fn read_file(path: &std::path::Path) -> Result<String> {
     std::fs::read_to_string(path).map_err(|e| ExperimentError::io("reading", path, e))
 }
 
-/// Turns a caught panic payload into a message.
-pub(crate) fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
-    if let Some(s) = payload.downcast_ref::<&str>() {
-        format!("panicked: {s}")
-    } else if let Some(s) = payload.downcast_ref::<String>() {
-        format!("panicked: {s}")
-    } else {
-        "panicked (no message)".to_string()
+/// JSON of a record, or [`ExperimentError::Serialise`].
+pub(crate) fn to_json<T: serde::Serialize>(what: &'static str, value: &T) -> Result<Vec<u8>> {
+    serde_json::to_vec_pretty(value).map_err(|e| ExperimentError::Serialise {
+        what,
+        source: e.into(),
+    })
+}
+
+/// TOML of a record, or [`ExperimentError::Serialise`].
+pub(crate) fn to_toml<T: serde::Serialize>(what: &'static str, value: &T) -> Result<String> {
+    toml::to_string(value).map_err(|e| ExperimentError::Serialise {
+        what,
+        source: e.into(),
+    })
+}
+
+/// The error and its sources on one line, `: `-joined (what the CLI prints; the `error` column
+/// of a failed sweep cell).
+pub fn error_chain(e: &dyn std::error::Error) -> String {
+    let mut s = e.to_string();
+    let mut cur = e.source();
+    while let Some(c) = cur {
+        s.push_str(": ");
+        s.push_str(&c.to_string());
+        cur = c.source();
     }
+    s
 }

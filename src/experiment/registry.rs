@@ -1,42 +1,42 @@
-//! Where the harness finds studies: the crate's own ([`Registry::builtin`], i.e.
-//! [`crate::studies`]) or an injected set (tests register fake studies).
+//! Where the harness finds studies by name. The harness never names a study: the program that
+//! assembles the binary fills the registry (`Registry::new().with(Learning)...`), and tests fill
+//! it with their own.
 
-use super::study::Study;
+use std::sync::Arc;
 
-type LookupFn<'a> = dyn Fn(&str) -> Option<Box<dyn Study>> + Send + Sync + 'a;
+use super::study::{AnyStudy, Erased, Study};
 
-/// A name → study lookup, plus the list of names (for error messages and `list`).
-pub struct Registry<'a> {
+/// A name → study lookup, in registration order (for error messages and `list`).
+#[derive(Default, Clone)]
+pub struct Registry {
+    studies: Vec<Arc<dyn AnyStudy>>,
     names: Vec<String>,
-    lookup: Box<LookupFn<'a>>,
 }
 
-impl<'a> Registry<'a> {
-    /// A registry from a list of names and a lookup function.
-    pub fn new(
-        names: Vec<String>,
-        lookup: impl Fn(&str) -> Option<Box<dyn Study>> + Send + Sync + 'a,
-    ) -> Self {
-        Registry {
-            names,
-            lookup: Box::new(lookup),
-        }
+impl Registry {
+    /// An empty registry.
+    pub fn new() -> Self {
+        Self::default()
     }
 
-    /// The studies of this crate ([`crate::studies::names`], [`crate::studies::lookup`]).
-    pub fn builtin() -> Registry<'static> {
-        Registry::new(
-            crate::studies::names()
-                .iter()
-                .map(|s| s.to_string())
-                .collect(),
-            crate::studies::lookup,
-        )
+    /// The registry with `study` added under [`Study::NAME`] (a name given twice: the last one
+    /// wins).
+    pub fn with<S: Study>(mut self, study: S) -> Self {
+        let erased: Arc<dyn AnyStudy> = Arc::new(Erased(Arc::new(study)));
+        match self.names.iter().position(|n| n == S::NAME) {
+            Some(i) => self.studies[i] = erased,
+            None => {
+                self.names.push(S::NAME.to_string());
+                self.studies.push(erased);
+            }
+        }
+        self
     }
 
     /// The study of that name.
-    pub fn get(&self, name: &str) -> Option<Box<dyn Study>> {
-        (self.lookup)(name)
+    pub fn get(&self, name: &str) -> Option<Arc<dyn AnyStudy>> {
+        let i = self.names.iter().position(|n| n == name)?;
+        Some(Arc::clone(&self.studies[i]))
     }
 
     /// The registered names.
@@ -45,7 +45,7 @@ impl<'a> Registry<'a> {
     }
 }
 
-impl std::fmt::Debug for Registry<'_> {
+impl std::fmt::Debug for Registry {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Registry")
             .field("names", &self.names)

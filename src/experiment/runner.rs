@@ -1,31 +1,22 @@
-//! `list` and `run`: resolve a spec, run its study on every seed (in parallel), evaluate the
-//! claims, and publish the run directory atomically.
-//!
-//! Layout (see `docs/FORMATS.md`):
-//! ```text
-//! DIR/<experiment>/<run-id>/
-//!     spec.resolved.toml   provenance.toml   metrics.csv (one row per seed)   claims.json
-//!     seed-<n>/trajectory.csv   seed-<n>/<table>.csv   seed-<n>/metrics.csv (one row)
-//! ```
-//! Everything is written into `DIR/<experiment>/.<run-id>.partial/` (each file through
-//! [`crate::util::write_atomic`]) and renamed to `<run-id>` at the end: a failed or interrupted
-//! run leaves at most a hidden `.partial` directory, never a half-written run, and a run id is
-//! never reused.
+//! `list` and `run`: prepare a spec (resolve its `[params]`, let its study check them), run the
+//! study on every seed (in parallel), evaluate the claims, and publish the run directory
+//! atomically ([`super::run_dir`]).
 
 use std::collections::BTreeMap;
 use std::io::Write;
-use std::panic::AssertUnwindSafe;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::time::{Instant, SystemTime};
 
 use rayon::prelude::*;
 
 use super::claims::{self, ClaimResult, SeedClaims};
 use super::provenance::{self, Provenance};
+use super::run_dir;
 use super::spec::{self, ResolvedSpec, Spec};
-use super::study::{RunOutput, Study, StudyInput};
+use super::study::{self, PreparedStudy, RunCtx, RunOutput, SeedFailure};
 use super::table;
-use super::{panic_message, write_file, ExperimentError, Registry, Result};
+use super::{to_json, to_toml, write_file, ExperimentError, Registry, Result};
 
 /// What a run command concluded (errors are the `Err` side: exit code 2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -149,27 +140,53 @@ pub fn list(dir: &Path, out: &mut dyn Write) -> Result<()> {
     Ok(())
 }
 
-/// Looks up a spec's study.
-pub fn study_for(spec: &Spec, registry: &Registry) -> Result<Box<dyn Study>> {
-    registry
+/// A spec ready to run: its resolved `[params]` and its study holding them, deserialised and
+/// checked once.
+#[derive(Clone)]
+pub struct Prepared {
+    /// The resolved spec (what `spec.resolved.toml` records).
+    pub resolved: ResolvedSpec,
+    /// The study with its checked params.
+    pub study: Arc<dyn PreparedStudy>,
+}
+
+impl std::fmt::Debug for Prepared {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Prepared")
+            .field("resolved", &self.resolved)
+            .finish_non_exhaustive()
+    }
+}
+
+/// Prepares a spec: looks its study up, resolves `[params]` (the study's defaults < the spec's
+/// `[params]` < `overrides`), then deserialises and checks them. Nothing runs; an unknown key or
+/// a bad value is an error naming the key.
+pub fn prepare(spec: &Spec, registry: &Registry, overrides: &[String]) -> Result<Prepared> {
+    let study = registry
         .get(&spec.study)
         .ok_or_else(|| ExperimentError::UnknownStudy {
             experiment: spec.name.clone(),
             study: spec.study.clone(),
             available: registry.names().to_vec(),
-        })
-}
-
-/// Runs a study once, turning an error or a panic into a message.
-pub fn run_study_once(
-    study: &dyn Study,
-    input: &StudyInput,
-) -> std::result::Result<RunOutput, String> {
-    match std::panic::catch_unwind(AssertUnwindSafe(|| study.run(input))) {
-        Ok(Ok(out)) => Ok(out),
-        Ok(Err(e)) => Err(e.to_string()),
-        Err(p) => Err(panic_message(p.as_ref())),
-    }
+        })?;
+    let defaults = study
+        .default_params()
+        .map_err(|source| ExperimentError::DefaultParams {
+            study: spec.study.clone(),
+            source,
+        })?;
+    let resolved = spec.resolve(&defaults, overrides)?;
+    let prepared = study.prepare(&resolved.spec.params).map_err(|e| {
+        ExperimentError::InvalidParams {
+            experiment: spec.name.clone(),
+            key: e.key,
+            source: e.cause,
+        }
+    })?;
+    Ok(Prepared {
+        resolved,
+        study: prepared,
+    })
 }
 
 /// Builds a rayon pool with `jobs` threads (None: rayon's default, all cores).
@@ -177,105 +194,80 @@ pub(crate) fn pool(jobs: Option<usize>) -> Result<rayon::ThreadPool> {
     let mut b = rayon::ThreadPoolBuilder::new();
     if let Some(j) = jobs {
         if j == 0 {
-            return Err(ExperimentError::Sweep("--jobs must be at least 1".into()));
+            return Err(ExperimentError::NoJobs);
         }
         b = b.num_threads(j);
     }
-    b.build().map_err(|e| {
-        ExperimentError::Sweep(format!("could not start {jobs:?} worker threads: {e}"))
-    })
+    b.build()
+        .map_err(|source| ExperimentError::ThreadPool { jobs, source })
 }
 
-/// The `StudyInput` for one seed.
-pub fn study_input(resolved: &ResolvedSpec, seed: u64, opts: &RunOptions) -> StudyInput {
-    StudyInput {
-        experiment: resolved.spec.name.clone(),
-        params: toml::Value::Table(resolved.spec.params.clone()),
+/// The context of one seed.
+pub(crate) fn ctx<'a>(experiment: &'a str, seed: u64, opts: &'a RunOptions) -> RunCtx<'a> {
+    RunCtx {
+        experiment,
         seed,
-        model_override: opts.model.clone(),
-        base_dir: opts.base_dir.clone(),
+        model_override: opts.model.as_deref(),
+        base_dir: &opts.base_dir,
     }
 }
 
-fn seeds_label(seeds: &[u64]) -> String {
-    match seeds {
-        [s] => format!("s{s}"),
-        [first, .., last] if seeds.windows(2).all(|w| w[1] == w[0] + 1) => {
-            format!("s{first}-{last}")
-        }
-        _ => format!("n{}", seeds.len()),
-    }
-}
-
-/// Reserves a fresh run id under `exp_dir`: creates `.<id>.partial` (atomic: `create_dir` fails
-/// if it exists) for an id whose final directory does not exist either.
-fn reserve(exp_dir: &Path, base: &str) -> Result<(String, PathBuf)> {
-    std::fs::create_dir_all(exp_dir).map_err(|e| ExperimentError::io("creating", exp_dir, e))?;
-    for k in 1..10_000u32 {
-        let id = if k == 1 {
-            base.to_string()
-        } else {
-            format!("{base}-{k}")
-        };
-        if exp_dir.join(&id).exists() {
-            continue;
-        }
-        let partial = exp_dir.join(format!(".{id}.partial"));
-        match std::fs::create_dir(&partial) {
-            Ok(()) => return Ok((id, partial)),
-            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
-            Err(e) => return Err(ExperimentError::io("creating", &partial, e)),
-        }
-    }
-    Err(ExperimentError::io(
-        "reserving a run directory in",
-        exp_dir,
-        std::io::Error::other("10000 run ids with this stamp already exist"),
-    ))
-}
-
-/// Writes one seed's files into `dir/seed-<n>/`.
-fn write_seed(dir: &Path, seed: u64, out: &RunOutput) -> Result<()> {
-    let sd = dir.join(format!("seed-{seed}"));
-    if !out.trajectory.columns.is_empty() {
-        write_file(
-            &sd.join("trajectory.csv"),
-            &table::table_to_csv("trajectory", &out.trajectory)?,
-        )?;
-    }
-    for (name, t) in &out.tables {
-        let ok = !name.is_empty()
-            && name
-                .chars()
-                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
-            && name != "trajectory"
-            && name != "metrics";
-        if !ok {
-            return Err(ExperimentError::StudyFailed {
-                experiment: String::new(),
-                seed,
-                message: format!(
-                    "table name `{name}` is not a plain file name (letters, digits, `_`, `-`; not `trajectory` or `metrics`)"
-                ),
-            });
-        }
-        write_file(
-            &sd.join(format!("{name}.csv")),
-            &table::table_to_csv(name, t)?,
-        )?;
-    }
-    write_file(
-        &sd.join("metrics.csv"),
-        &table::rows_to_csv(&["seed"], &[(vec![seed.to_string()], out.metrics.clone())])?,
-    )
-}
-
-/// Runs one resolved experiment and publishes its run directory. Seeds run in parallel.
-pub fn run_resolved(
-    resolved: &ResolvedSpec,
-    study: &dyn Study,
+/// Runs every seed on the pool; the first failure (in seed order) is the error.
+fn run_seeds(
+    prepared: &Prepared,
+    seeds: &[u64],
     opts: &RunOptions,
-) -> Result<RunReport> {
+) -> Result<Vec<(u64, RunOutput)>> {
+    let name = &prepared.resolved.spec.name;
+    let outputs: Vec<(u64, std::result::Result<RunOutput, SeedFailure>)> =
+        pool(opts.jobs)?.install(|| {
+            seeds
+                .par_iter()
+                .map(|&s| {
+                    let r = study::run_seed(prepared.study.as_ref(), &ctx(name, s, opts));
+                    (s, r)
+                })
+                .collect()
+        });
+    outputs
+        .into_iter()
+        .map(|(seed, r)| {
+            r.map(|o| (seed, o))
+                .map_err(|source| ExperimentError::StudyFailed {
+                    experiment: name.clone(),
+                    seed,
+                    source,
+                })
+        })
+        .collect()
+}
+
+/// The claims over the seeds; a claim value the spec does not declare is reported and ignored.
+fn evaluate_claims(spec: &Spec, ok: &[(u64, RunOutput)]) -> Vec<ClaimResult> {
+    for (seed, o) in ok {
+        for id in o.claim_values.keys() {
+            if !spec.claims.contains_key(id) {
+                eprintln!(
+                    "warning: {} seed {seed}: the study measured claim {id}, which the spec does not declare (ignored)",
+                    spec.name
+                );
+            }
+        }
+    }
+    let seed_claims: Vec<SeedClaims> = ok
+        .iter()
+        .map(|(seed, o)| SeedClaims {
+            seed: *seed,
+            values: o.claim_values.clone(),
+            notes: o.claim_notes.clone(),
+        })
+        .collect();
+    claims::evaluate(&spec.claims, &seed_claims)
+}
+
+/// Runs one prepared experiment and publishes its run directory. Seeds run in parallel.
+pub fn run_prepared(prepared: &Prepared, opts: &RunOptions) -> Result<RunReport> {
+    let resolved = &prepared.resolved;
     let spec = &resolved.spec;
     let seeds: Vec<u64> = match opts.seed {
         Some(s) => vec![s],
@@ -287,63 +279,19 @@ pub fn run_resolved(
     let base_id = format!(
         "{}-{}-{}",
         provenance::compact_stamp(start),
-        seeds_label(&seeds),
+        run_dir::seeds_label(&seeds),
         &hash[..8]
     );
     let exp_dir = opts.out.join(&spec.name);
-    let (mut run_id, partial) = reserve(&exp_dir, &base_id)?;
+    let (mut run_id, partial) = run_dir::reserve(&exp_dir, &base_id)?;
     let result = (|| -> Result<RunReport> {
-        let pool = pool(opts.jobs)?;
-        let outputs: Vec<(u64, std::result::Result<RunOutput, String>)> = pool.install(|| {
-            seeds
-                .par_iter()
-                .map(|&s| (s, run_study_once(study, &study_input(resolved, s, opts))))
-                .collect()
-        });
-        let mut ok = Vec::with_capacity(outputs.len());
-        for (seed, r) in outputs {
-            match r {
-                Ok(o) => ok.push((seed, o)),
-                Err(message) => {
-                    return Err(ExperimentError::StudyFailed {
-                        experiment: spec.name.clone(),
-                        seed,
-                        message,
-                    })
-                }
-            }
-        }
+        // The seeds, then their files.
+        let ok = run_seeds(prepared, &seeds, opts)?;
         for (seed, o) in &ok {
-            write_seed(&partial, *seed, o).map_err(|e| match e {
-                ExperimentError::StudyFailed { seed, message, .. } => {
-                    ExperimentError::StudyFailed {
-                        experiment: spec.name.clone(),
-                        seed,
-                        message,
-                    }
-                }
-                e => e,
-            })?;
+            run_dir::write_seed(&partial, &spec.name, *seed, o)?;
         }
-        let seed_claims: Vec<SeedClaims> = ok
-            .iter()
-            .map(|(seed, o)| SeedClaims {
-                seed: *seed,
-                values: o.claim_values.clone(),
-                notes: o.claim_notes.clone(),
-            })
-            .collect();
-        for (seed, o) in &ok {
-            for id in o.claim_values.keys() {
-                if !spec.claims.contains_key(id) {
-                    eprintln!(
-                        "warning: {} seed {seed}: the study measured claim {id}, which the spec does not declare (ignored)",
-                        spec.name
-                    );
-                }
-            }
-        }
-        let claims = claims::evaluate(&spec.claims, &seed_claims);
+        // The run-level files: metrics, claims, the resolved spec.
+        let claims = evaluate_claims(spec, &ok);
         let metrics: Vec<(u64, BTreeMap<String, f64>)> =
             ok.iter().map(|(s, o)| (*s, o.metrics.clone())).collect();
         let rows: Vec<(Vec<String>, BTreeMap<String, f64>)> = metrics
@@ -354,13 +302,12 @@ pub fn run_resolved(
             &partial.join("metrics.csv"),
             &table::rows_to_csv(&["seed"], &rows)?,
         )?;
-        let json = serde_json::to_vec_pretty(&claims)
-            .map_err(|e| ExperimentError::Sweep(format!("serialising claims: {e}")))?;
-        write_file(&partial.join("claims.json"), &json)?;
+        write_file(&partial.join("claims.json"), &to_json("claims.json", &claims)?)?;
         write_file(
             &partial.join("spec.resolved.toml"),
             resolved.to_toml_string().as_bytes(),
         )?;
+        // Provenance, and publication under a name no other run has taken.
         let (git_revision, git_dirty) = provenance::git_revision(&opts.base_dir);
         let mut prov = Provenance {
             experiment: spec.name.clone(),
@@ -382,40 +329,20 @@ pub fn run_resolved(
             overrides: resolved.overrides.clone(),
             model_override: opts.model.as_ref().map(|p| p.display().to_string()),
         };
-        let write_prov = |prov: &Provenance| -> Result<()> {
-            let text = toml::to_string(prov)
-                .map_err(|e| ExperimentError::Sweep(format!("serialising provenance: {e}")))?;
-            write_file(&partial.join("provenance.toml"), text.as_bytes())
-        };
-        write_prov(&prov)?;
-        // Publish: rename onto a name that does not exist (a concurrent run may have taken ours).
-        let mut k = 1u32;
-        loop {
-            let final_dir = exp_dir.join(&run_id);
-            if !final_dir.exists() {
-                match std::fs::rename(&partial, &final_dir) {
-                    Ok(()) => {
-                        return Ok(RunReport {
-                            experiment: spec.name.clone(),
-                            run_dir: final_dir,
-                            claims,
-                            metrics,
-                            provenance: prov,
-                        })
-                    }
-                    Err(e) if final_dir.exists() => {
-                        let _ = e;
-                    }
-                    Err(e) => {
-                        return Err(ExperimentError::io("publishing the run as", &final_dir, e))
-                    }
-                }
-            }
-            k += 1;
-            run_id = format!("{base_id}-r{k}");
-            prov.run_id = run_id.clone();
-            write_prov(&prov)?;
-        }
+        let prov_path = partial.join("provenance.toml");
+        write_file(&prov_path, to_toml("provenance.toml", &prov)?.as_bytes())?;
+        let run_dir = run_dir::publish(&partial, &exp_dir, &base_id, &mut run_id, |id| {
+            prov.run_id = id.to_string();
+            write_file(&prov_path, to_toml("provenance.toml", &prov)?.as_bytes())
+        })?;
+        prov.run_id = run_id.clone();
+        Ok(RunReport {
+            experiment: spec.name.clone(),
+            run_dir,
+            claims,
+            metrics,
+            provenance: prov,
+        })
     })();
     if result.is_err() {
         let _ = std::fs::remove_dir_all(&partial);
@@ -423,11 +350,9 @@ pub fn run_resolved(
     result
 }
 
-/// Resolves a spec against its study and runs it (one experiment).
+/// Prepares a spec and runs it (one experiment).
 pub fn run_spec(spec: &Spec, registry: &Registry, opts: &RunOptions) -> Result<RunReport> {
-    let study = study_for(spec, registry)?;
-    let resolved = spec::resolve_with_study(spec, study.as_ref(), &opts.overrides)?;
-    run_resolved(&resolved, study.as_ref(), opts)
+    run_prepared(&prepare(spec, registry, &opts.overrides)?, opts)
 }
 
 /// The specs a `run`/`check` target names: `all` (every spec in the experiments directory, in
@@ -471,8 +396,8 @@ pub fn print_report(r: &RunReport, out: &mut dyn Write) {
     }
 }
 
-/// `sensorimotor run <name|all|path.toml>`: resolves and validates every named spec first (a bad
-/// spec stops everything before anything runs), then runs each, printing its claims table.
+/// `sensorimotor run <name|all|path.toml>`: prepares every named spec first (a bad spec stops
+/// everything before anything runs), then runs each, printing its claims table.
 /// Returns [`Outcome::Fail`] if any claim failed.
 pub fn run_target(
     target: &str,
@@ -480,17 +405,14 @@ pub fn run_target(
     opts: &RunOptions,
     out: &mut dyn Write,
 ) -> Result<Outcome> {
-    let specs = specs_for_target(target, &opts.experiments_dir)?;
-    let mut prepared = Vec::with_capacity(specs.len());
-    for s in &specs {
-        let study = study_for(s, registry)?;
-        let resolved = spec::resolve_with_study(s, study.as_ref(), &opts.overrides)?;
-        prepared.push((resolved, study));
-    }
+    let prepared = specs_for_target(target, &opts.experiments_dir)?
+        .iter()
+        .map(|s| prepare(s, registry, &opts.overrides))
+        .collect::<Result<Vec<_>>>()?;
     let mut outcome = Outcome::Pass;
     let t0 = Instant::now();
-    for (resolved, study) in &prepared {
-        let r = run_resolved(resolved, study.as_ref(), opts)?;
+    for p in &prepared {
+        let r = run_prepared(p, opts)?;
         print_report(&r, out);
         if !r.passed() {
             outcome = Outcome::Fail;
@@ -512,7 +434,7 @@ pub fn run_target(
     Ok(outcome)
 }
 
-/// `run --print-spec`: the resolved spec(s) as TOML, without running.
+/// `run --print-spec`: the resolved spec(s) as TOML, without running (each checked by its study).
 pub fn print_resolved(
     target: &str,
     registry: &Registry,
@@ -520,9 +442,8 @@ pub fn print_resolved(
     out: &mut dyn Write,
 ) -> Result<()> {
     for s in specs_for_target(target, &opts.experiments_dir)? {
-        let study = study_for(&s, registry)?;
-        let r = spec::resolve_with_study(&s, study.as_ref(), &opts.overrides)?;
-        let _ = writeln!(out, "{}", r.to_toml_string());
+        let p = prepare(&s, registry, &opts.overrides)?;
+        let _ = writeln!(out, "{}", p.resolved.to_toml_string());
     }
     Ok(())
 }
@@ -530,24 +451,6 @@ pub fn print_resolved(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn seed_labels() {
-        assert_eq!(seeds_label(&[3]), "s3");
-        assert_eq!(seeds_label(&[0, 1, 2, 3, 4]), "s0-4");
-        assert_eq!(seeds_label(&[0, 2, 5]), "n3");
-    }
-
-    #[test]
-    fn reserve_never_reuses_an_id() {
-        let d = tempfile::tempdir().unwrap();
-        let (a, pa) = reserve(d.path(), "x").unwrap();
-        let (b, _) = reserve(d.path(), "x").unwrap();
-        assert_ne!(a, b);
-        std::fs::rename(&pa, d.path().join(&a)).unwrap();
-        let (c, _) = reserve(d.path(), "x").unwrap();
-        assert!(c != a && c != b);
-    }
 
     #[test]
     fn exit_codes() {

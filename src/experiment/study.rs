@@ -1,13 +1,55 @@
 //! The contract between the experiment harness and the studies that run the paper's experiments.
 //!
 //! The harness (specs, overrides, run directories, claims, sweeps, checks, plots) knows nothing
-//! about arms or GPs; a [`Study`] knows nothing about files. A spec's `[params]` table is the
-//! study's typed configuration: the harness merges defaults < spec file < `--set` on a
-//! `toml::Value`, the study deserialises it (`deny_unknown_fields`) and validates ranges, so a
-//! typo or an out-of-range value is an error that names the key.
+//! about arms or GPs; a [`Study`] knows nothing about files. A study declares its `[params]` as
+//! a serde type whose `Default` is the paper's settings; the harness merges defaults < spec file
+//! < `--set` once, deserialises the result (`deny_unknown_fields`, the failing key named), and
+//! lets the study check it once ([`Study::check`]), before any seed runs. Every seed then gets
+//! the same checked value.
+//!
+//! Adding a study is a params type, a `check` and a `run`:
+//!
+//! ```
+//! use serde::{Deserialize, Serialize};
+//! use sensorimotor::error::SettingError;
+//! use sensorimotor::experiment::study::{RunCtx, RunOutput, Study, StudyError};
+//!
+//! #[derive(Debug, Clone, Default, Serialize, Deserialize)]
+//! #[serde(default, deny_unknown_fields)]
+//! struct Params {
+//!     gain: f64,
+//! }
+//!
+//! struct Demo;
+//! impl Study for Demo {
+//!     const NAME: &'static str = "demo";
+//!     type Params = Params;
+//!     type Checked = Params;
+//!     fn check(&self, p: Params) -> Result<Params, SettingError> {
+//!         if p.gain < 0.0 {
+//!             return Err(SettingError::rule("gain", "must be >= 0"));
+//!         }
+//!         Ok(p)
+//!     }
+//!     fn run(&self, p: &Params, ctx: &RunCtx) -> Result<RunOutput, StudyError> {
+//!         let mut out = RunOutput::default();
+//!         out.metrics.insert("err".into(), p.gain * ctx.seed as f64);
+//!         Ok(out)
+//!     }
+//! }
+//! let registry = sensorimotor::experiment::Registry::new().with(Demo);
+//! assert_eq!(registry.names(), ["demo"]);
+//! ```
 
 use std::collections::BTreeMap;
-use std::path::PathBuf;
+use std::fmt;
+use std::path::Path;
+use std::sync::Arc;
+
+use serde::de::DeserializeOwned;
+use serde::Serialize;
+
+use crate::error::SettingError;
 
 /// One cell of a [`Table`].
 #[derive(Debug, Clone, PartialEq)]
@@ -29,19 +71,17 @@ pub struct Table {
     pub rows: Vec<Vec<Cell>>,
 }
 
-/// What a study is given for one run.
-#[derive(Debug, Clone)]
-pub struct StudyInput {
+/// What a study is given for one seed, besides its checked params.
+#[derive(Debug, Clone, Copy)]
+pub struct RunCtx<'a> {
     /// Experiment name (from the spec).
-    pub experiment: String,
-    /// The resolved `[params]` table (defaults < spec < `--set`).
-    pub params: toml::Value,
+    pub experiment: &'a str,
     /// The run's seed.
     pub seed: u64,
     /// `--model other.xml`: run the same study on another MJCF arm.
-    pub model_override: Option<PathBuf>,
-    /// Directory that relative paths in `params` (e.g. the model) are resolved against.
-    pub base_dir: PathBuf,
+    pub model_override: Option<&'a Path>,
+    /// Directory that relative paths in the params (e.g. the model) are resolved against.
+    pub base_dir: &'a Path,
 }
 
 /// What a study returns from one run. Claim *values* come from the study; thresholds and
@@ -49,7 +89,7 @@ pub struct StudyInput {
 #[derive(Debug, Clone, Default)]
 pub struct RunOutput {
     /// One row per loop iteration; columns at least `time`, `phase`, per controlled joint
-    /// `q.<j>`, `qd.<j>`, `tau.<j>`, `target.<j>`, and `decide_s`.
+    /// `q.<j>`, `qd.<j>`, `tau.<j>`, `target.<j>`, and `decide_s` (names in [`columns`]).
     pub trajectory: Table,
     /// Further tables written as `<name>.csv` next to `trajectory.csv` (see `docs/FORMATS.md`).
     pub tables: BTreeMap<String, Table>,
@@ -62,13 +102,224 @@ pub struct RunOutput {
     pub claim_notes: BTreeMap<String, String>,
 }
 
+/// The column names of `trajectory.csv` (`docs/FORMATS.md`), shared by the studies that write
+/// it and the figures that read it.
+pub mod columns {
+    /// Robot time at the end of the iteration, s.
+    pub const TIME: &str = "time";
+    /// `babble`, `control` or `plan`.
+    pub const PHASE: &str = "phase";
+    /// The largest absolute prediction error of the iteration.
+    pub const PRED_ERR: &str = "pred_err";
+    /// Mean training-set size over the outputs.
+    pub const MODEL_SIZE: &str = "model_size";
+    /// Samples added so far.
+    pub const ADDED: &str = "added";
+    /// Samples replaced so far (Algorithm 2).
+    pub const REPLACED: &str = "replaced";
+    /// Payload in the gripper, kg.
+    pub const PAYLOAD_KG: &str = "payload_kg";
+    /// Decision time (update + refit + selection), s.
+    pub const DECIDE_S: &str = "decide_s";
+    /// Wall time of Algorithm 2's sample update, s.
+    pub const UPDATE_S: &str = "update_s";
+    /// Wall time of the refit, s.
+    pub const REFIT_S: &str = "refit_s";
+    /// Wall time of action selection, s.
+    pub const SELECT_S: &str = "select_s";
+    /// Wall time of planning, s.
+    pub const PLAN_S: &str = "plan_s";
+    /// Per-joint columns: `<prefix>.<joint>`.
+    pub const Q: &str = "q";
+    /// Joint velocity.
+    pub const QD: &str = "qd";
+    /// Commanded torque.
+    pub const TAU: &str = "tau";
+    /// Target position.
+    pub const TARGET: &str = "target";
+    /// Predicted next position.
+    pub const PRED_Q: &str = "pred_q";
+    /// Predicted next velocity.
+    pub const PRED_QD: &str = "pred_qd";
+    /// Per-output column: inputs kept, `kept.<output>`.
+    pub const KEPT: &str = "kept";
+
+    /// The per-joint column `<prefix>.<joint>`.
+    pub fn joint(prefix: &str, joint: &str) -> String {
+        format!("{prefix}.{joint}")
+    }
+}
+
+/// Why one seed of a study failed.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum StudyError {
+    /// The library failed (MuJoCo, the arm, the model, planning).
+    #[error(transparent)]
+    Library(#[from] crate::Error),
+    /// The params do not fit the arm the run loaded (e.g. a 2-joint study on 5 joints).
+    #[error("`params.{key}`: {reason}")]
+    Unfit {
+        /// The dotted key, relative to `[params]`.
+        key: String,
+        /// What does not fit, and what would.
+        reason: String,
+    },
+}
+
+macro_rules! library_errors {
+    ($($t:ty),*) => {$(
+        impl From<$t> for StudyError {
+            fn from(e: $t) -> Self {
+                StudyError::Library(e.into())
+            }
+        }
+    )*};
+}
+library_errors!(
+    crate::env::EnvError,
+    crate::model::ModelError,
+    crate::control::ControlError,
+    crate::plan::PlanError,
+    crate::mujoco::MjError
+);
+
 /// A runnable study: one of the paper's experiments.
-pub trait Study: Send + Sync {
-    /// The study's default `[params]` (the paper's settings).
-    fn default_params(&self) -> toml::Value;
-    /// Checks a resolved `[params]` table: unknown keys and out-of-range values are errors naming
-    /// the key and the valid values.
-    fn validate(&self, params: &toml::Value) -> Result<(), String>;
-    /// Runs once with the given seed.
-    fn run(&self, input: &StudyInput) -> crate::Result<RunOutput>;
+pub trait Study: Send + Sync + 'static {
+    /// The name a spec's `study = "..."` gives.
+    const NAME: &'static str;
+    /// The `[params]` table as a type: `#[serde(default, deny_unknown_fields)]`, `Default` the
+    /// paper's settings.
+    type Params: Serialize + DeserializeOwned + Default;
+    /// What every seed's `run` is given: the params after [`Study::check`] (typically with each
+    /// component's settings as a [`crate::util::Checked`] value).
+    type Checked: Send + Sync + 'static;
+    /// Checks the params once, before any seed runs: each component's own check, then the rules
+    /// that involve several. The error's key is relative to `[params]` (`arm.env.control_period_s`).
+    fn check(&self, params: Self::Params) -> Result<Self::Checked, SettingError>;
+    /// Runs one seed.
+    fn run(&self, params: &Self::Checked, ctx: &RunCtx) -> Result<RunOutput, StudyError>;
+}
+
+/// What the harness holds of a study: its defaults as TOML and a way to deserialise and check a
+/// resolved `[params]` table (the type-erased side of [`Study`], so one [`super::Registry`]
+/// holds studies of different params types).
+pub trait AnyStudy: Send + Sync {
+    /// The study's name.
+    fn name(&self) -> &'static str;
+    /// The default `[params]`.
+    fn default_params(&self) -> Result<toml::Table, toml::ser::Error>;
+    /// Deserialises and checks a resolved `[params]` table.
+    fn prepare(&self, params: &toml::Table) -> Result<Arc<dyn PreparedStudy>, ParamsError>;
+}
+
+/// A study with its checked params: what runs each seed.
+pub trait PreparedStudy: Send + Sync {
+    /// Runs one seed.
+    fn run(&self, ctx: &RunCtx) -> Result<RunOutput, StudyError>;
+}
+
+/// Why a resolved `[params]` table was rejected, and where.
+#[derive(Debug, thiserror::Error)]
+#[error("`params.{key}`")]
+pub struct ParamsError {
+    /// The dotted key, relative to `[params]`.
+    pub key: String,
+    /// What is wrong.
+    #[source]
+    pub cause: ParamsCause,
+}
+
+/// What is wrong with a `[params]` key.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ParamsCause {
+    /// It does not deserialise (an unknown key, a wrong type): the deserialiser's message names
+    /// the valid keys or the expected type.
+    #[error(transparent)]
+    Schema(super::TomlError),
+    /// The study's check rejected it.
+    #[error(transparent)]
+    Check(crate::error::SettingCause),
+}
+
+/// Why one seed failed.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum SeedFailure {
+    /// The study returned an error.
+    #[error(transparent)]
+    Error(#[from] StudyError),
+    /// The study panicked (a bug); the panic's message.
+    #[error("panicked: {0}")]
+    Panic(String),
+}
+
+impl SeedFailure {
+    /// From a caught panic's payload.
+    pub fn from_panic(payload: &(dyn std::any::Any + Send)) -> Self {
+        let msg = if let Some(s) = payload.downcast_ref::<&str>() {
+            s.to_string()
+        } else if let Some(s) = payload.downcast_ref::<String>() {
+            s.clone()
+        } else {
+            "(no message)".to_string()
+        };
+        SeedFailure::Panic(msg)
+    }
+}
+
+/// Runs one seed, catching a panic as [`SeedFailure::Panic`].
+pub fn run_seed(study: &dyn PreparedStudy, ctx: &RunCtx) -> Result<RunOutput, SeedFailure> {
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| study.run(ctx))) {
+        Ok(r) => r.map_err(SeedFailure::from),
+        Err(p) => Err(SeedFailure::from_panic(p.as_ref())),
+    }
+}
+
+/// The [`AnyStudy`] of a [`Study`].
+pub(crate) struct Erased<S>(pub(crate) Arc<S>);
+
+struct Prepared<S: Study> {
+    study: Arc<S>,
+    params: S::Checked,
+}
+
+impl<S: Study> PreparedStudy for Prepared<S> {
+    fn run(&self, ctx: &RunCtx) -> Result<RunOutput, StudyError> {
+        self.study.run(&self.params, ctx)
+    }
+}
+
+impl<S: Study> AnyStudy for Erased<S> {
+    fn name(&self) -> &'static str {
+        S::NAME
+    }
+
+    fn default_params(&self) -> Result<toml::Table, toml::ser::Error> {
+        toml::Table::try_from(S::Params::default())
+    }
+
+    fn prepare(&self, params: &toml::Table) -> Result<Arc<dyn PreparedStudy>, ParamsError> {
+        let value = toml::Value::Table(params.clone());
+        let typed: S::Params =
+            serde_path_to_error::deserialize(value).map_err(|e| ParamsError {
+                key: e.path().to_string(),
+                cause: ParamsCause::Schema(super::TomlError(e.into_inner())),
+            })?;
+        let checked = self.0.check(typed).map_err(|e| ParamsError {
+            key: e.key,
+            cause: ParamsCause::Check(e.source),
+        })?;
+        Ok(Arc::new(Prepared {
+            study: Arc::clone(&self.0),
+            params: checked,
+        }))
+    }
+}
+
+impl fmt::Debug for dyn PreparedStudy {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str("PreparedStudy")
+    }
 }

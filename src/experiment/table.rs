@@ -26,13 +26,18 @@ fn cell_string(c: &Cell) -> String {
 
 fn csv_bytes(header: &[String], rows: impl Iterator<Item = Vec<String>>) -> Result<Vec<u8>> {
     let mut w = csv::Writer::from_writer(Vec::new());
-    let err = |e: csv::Error| ExperimentError::Sweep(format!("writing CSV: {e}"));
+    let err = |e: csv::Error| ExperimentError::Serialise {
+        what: "a CSV table",
+        source: e.into(),
+    };
     w.write_record(header).map_err(err)?;
     for r in rows {
         w.write_record(&r).map_err(err)?;
     }
-    w.into_inner()
-        .map_err(|e| ExperimentError::Sweep(format!("writing CSV: {e}")))
+    w.into_inner().map_err(|e| ExperimentError::Serialise {
+        what: "a CSV table",
+        source: e.into_error().into(),
+    })
 }
 
 /// A [`Table`] as CSV bytes. Rows with the wrong number of cells are an error naming the table.

@@ -13,7 +13,7 @@ pub mod sampler;
 pub mod tree;
 
 pub use constraints::{Constraint, JointRanges, NoOvershoot, VelocityLimit};
-pub use rrt_star::{in_goal, plan, Metric, RrtStarConfig};
+pub use rrt_star::{in_goal, plan, plan_checked, Metric, RrtStarConfig};
 pub use sampler::{EllipsoidSampler, SamplerParams};
 pub use tree::{Plan, PlanStats, TreeNode};
 

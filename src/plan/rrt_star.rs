@@ -80,8 +80,9 @@ use super::constraints::{first_violated, Constraint};
 use super::sampler::{EllipsoidSampler, SamplerParams};
 use super::tree::{Plan, PlanStats, TreeNode};
 use super::PlanError;
-use crate::control::{try_select_action, SelectConfig};
+use crate::control::{select_action_checked, SelectConfig};
 use crate::dynamics::Dynamics;
+use crate::util::{Checked, Validate};
 
 /// Parameters of RRT* (PlanPathToGoal). Distances are in the [`Metric`] (metric units: rad for
 /// positions, `sqrt(velocity_weight / position_weight)` s times rad/s for velocities).
@@ -230,6 +231,27 @@ impl RrtStarConfig {
         self.select.validate().map_err(PlanError::from)
     }
 
+    /// The action selections the planner steers with, derived from `select` once per plan:
+    /// extending toward a sample (`extend_starts`), the cheaper re-steering of choose-parent and
+    /// rewiring (`rewire_starts`, `rewire_max_iters`), and the goal connection (its velocity
+    /// weight).
+    fn steering(&self) -> Result<Steering, PlanError> {
+        let mut extend = self.select.clone();
+        extend.record_paths = false;
+        extend.starts = self.extend_starts.max(1);
+        let mut cheap = self.select.clone();
+        cheap.starts = self.rewire_starts.max(1);
+        cheap.max_iters = self.rewire_max_iters.max(1);
+        cheap.record_paths = false;
+        let mut connect = cheap.clone();
+        connect.velocity_weight = self.goal_connect_velocity_weight;
+        Ok(Steering {
+            extend: extend.checked()?,
+            cheap: cheap.checked()?,
+            connect: connect.checked()?,
+        })
+    }
+
     /// `k(n)` of the radius rule.
     pub fn neighbours(&self, n: usize, d: usize) -> usize {
         let n = n.max(2) as f64;
@@ -237,6 +259,20 @@ impl RrtStarConfig {
             (self.k_factor * std::f64::consts::E * (1.0 + 1.0 / d.max(1) as f64) * n.ln()).ceil();
         (k as usize).min(self.max_neighbours)
     }
+}
+
+impl Validate for RrtStarConfig {
+    type Error = PlanError;
+    fn validate(&self) -> Result<(), PlanError> {
+        RrtStarConfig::validate(self)
+    }
+}
+
+/// The checked action-selection settings of one plan ([`RrtStarConfig::steering`]).
+struct Steering {
+    extend: Checked<SelectConfig>,
+    cheap: Checked<SelectConfig>,
+    connect: Checked<SelectConfig>,
 }
 
 /// The planner's metric: `d(x, y) = sqrt(sum_i w_i (x_i - y_i)^2)`, `w` the steering weights.
@@ -278,7 +314,6 @@ struct Planner<'a, D: Dynamics + ?Sized> {
     bounds: &'a [(f64, f64)],
     constraints: &'a [Box<dyn Constraint>],
     cfg: &'a RrtStarConfig,
-    cheap: SelectConfig,
     metric: Metric,
     tree: Vec<TreeNode>,
     stats: PlanStats,
@@ -311,11 +346,11 @@ impl<D: Dynamics + ?Sized> Planner<'_, D> {
         &mut self,
         from: usize,
         to: &[f64],
-        cfg: &SelectConfig,
+        cfg: &Checked<SelectConfig>,
         rng: &mut impl Rng,
     ) -> Result<Option<Edge>, PlanError> {
         self.stats.steers += 1;
-        let sel = try_select_action(
+        let sel = select_action_checked(
             self.model,
             &self.tree[from].state,
             to,
@@ -460,7 +495,7 @@ impl<D: Dynamics + ?Sized> Planner<'_, D> {
     fn connect(
         &mut self,
         from: usize,
-        cfg: &SelectConfig,
+        cfg: &Checked<SelectConfig>,
         rng: &mut impl Rng,
     ) -> Result<Option<usize>, PlanError> {
         let (tp, tv) = (self.cfg.goal_tolerance_pos, self.cfg.goal_tolerance_vel);
@@ -469,7 +504,7 @@ impl<D: Dynamics + ?Sized> Planner<'_, D> {
         let mut state = self.tree[from].state.clone();
         for _ in 0..self.cfg.goal_connect_steps.min(room) {
             self.stats.steers += 1;
-            let sel = try_select_action(self.model, &state, self.goal, self.bounds, cfg, rng)?;
+            let sel = select_action_checked(self.model, &state, self.goal, self.bounds, cfg, rng)?;
             self.stats.model_evals += sel.iterations + 1;
             let variance = sel.predicted_var.iter().cloned().fold(0.0, f64::max);
             if (variance.is_nan() || variance > self.cfg.max_variance)
@@ -533,7 +568,70 @@ pub fn plan<D: Dynamics + ?Sized>(
     cfg: &RrtStarConfig,
     rng: &mut impl Rng,
 ) -> Result<Plan, PlanError> {
-    cfg.validate()?;
+    let cfg = cfg.clone().checked()?;
+    plan_checked(model, start, goal, bounds, constraints, &cfg, rng)
+}
+
+/// [`plan`] with settings the caller checked once (the loop replans with the same settings).
+pub fn plan_checked<D: Dynamics + ?Sized>(
+    model: &D,
+    start: &[f64],
+    goal: &[f64],
+    bounds: &[(f64, f64)],
+    constraints: &[Box<dyn Constraint>],
+    cfg: &Checked<RrtStarConfig>,
+    rng: &mut impl Rng,
+) -> Result<Plan, PlanError> {
+    let cfg: &RrtStarConfig = cfg;
+    check_inputs(model, start, goal, bounds, constraints)?;
+    let steering = cfg.steering()?;
+    let mut p = Planner::new(model, start, goal, bounds, constraints, cfg);
+    let mut sampler = EllipsoidSampler::new(
+        start,
+        goal,
+        &p.metric.w,
+        SamplerParams {
+            goal_bias: cfg.goal_bias,
+            goal_density: cfg.goal_density,
+            minor_ratio: cfg.ellipse_minor_ratio,
+            min_semi_axis: cfg.ellipse_min_semi_axis,
+        },
+    );
+    let mut goal_node = p.in_goal(start).then_some(0);
+    let mut x_rand = vec![0.0; start.len()];
+    while goal_node.is_none()
+        && p.tree.len() < cfg.max_nodes
+        && p.stats.iterations < cfg.max_iterations
+    {
+        p.stats.iterations += 1;
+        // 1. Sample (reject constraint violations).
+        if !p.sample(&mut sampler, rng, &mut x_rand) {
+            continue;
+        }
+        // 2-4. Nearest, steer, choose the parent among the k nearest of S_new.
+        let Some((new, near_set)) = p.extend(&x_rand, &steering, rng)? else {
+            continue;
+        };
+        // 5. Rewire the near nodes through S_new.
+        p.rewire(new, &near_set, &steering.cheap, rng)?;
+        // 6. Goal.
+        if p.in_goal(&p.tree[new].state) {
+            goal_node = Some(new);
+        } else if p.metric.dist(&p.tree[new].state, goal) <= cfg.goal_connect_radius {
+            goal_node = p.connect(new, &steering.connect, rng)?;
+        }
+    }
+    Ok(p.finish(goal_node))
+}
+
+/// The dimensions of the inputs, and a goal that some constraint rules out.
+fn check_inputs<D: Dynamics + ?Sized>(
+    model: &D,
+    start: &[f64],
+    goal: &[f64],
+    bounds: &[(f64, f64)],
+    constraints: &[Box<dyn Constraint>],
+) -> Result<(), PlanError> {
     let (ns, na) = (model.state_dim(), model.action_dim());
     for (what, expected, got) in [
         ("start", ns, start.len()),
@@ -553,93 +651,96 @@ pub fn plan<D: Dynamics + ?Sized>(
             name: c.name().to_string(),
         });
     }
-    let metric = Metric {
-        w: cfg.select.weights(ns),
-    };
-    let mut cheap = cfg.select.clone();
-    cheap.starts = cfg.rewire_starts.max(1);
-    cheap.max_iters = cfg.rewire_max_iters.max(1);
-    cheap.record_paths = false;
-    let mut steer_cfg = cfg.select.clone();
-    steer_cfg.record_paths = false;
-    steer_cfg.starts = cfg.extend_starts.max(1);
-    let mut p = Planner {
-        model,
-        start,
-        goal,
-        bounds,
-        constraints,
-        cfg,
-        cheap,
-        metric,
-        tree: vec![TreeNode {
-            state: start.to_vec(),
-            parent: None,
-            action: Vec::new(),
-            cost: 0.0,
-            variance: 0.0,
-            edge_cost: 0.0,
-            children: Vec::new(),
-        }],
-        stats: PlanStats::default(),
-    };
-    let mut sampler = EllipsoidSampler::new(
-        start,
-        goal,
-        &p.metric.w,
-        SamplerParams {
-            goal_bias: cfg.goal_bias,
-            goal_density: cfg.goal_density,
-            minor_ratio: cfg.ellipse_minor_ratio,
-            min_semi_axis: cfg.ellipse_min_semi_axis,
-        },
-    );
-    let tol = (cfg.goal_tolerance_pos, cfg.goal_tolerance_vel);
-    let mut goal_node = if in_goal(start, goal, tol.0, tol.1) {
-        Some(0)
-    } else {
-        None
-    };
-    let mut x_rand = vec![0.0; ns];
-    let cheap = p.cheap.clone();
-    let mut connect_cfg = p.cheap.clone();
-    connect_cfg.velocity_weight = cfg.goal_connect_velocity_weight;
-    while goal_node.is_none()
-        && p.tree.len() < cfg.max_nodes
-        && p.stats.iterations < cfg.max_iterations
-    {
-        p.stats.iterations += 1;
-        // 1. Sample (reject constraint violations).
-        let mut found = false;
-        for _ in 0..cfg.sample_attempts.max(1) {
-            sampler.sample(rng, &mut x_rand);
-            if first_violated(constraints, start, goal, &x_rand).is_none() {
-                found = true;
-                break;
+    Ok(())
+}
+
+impl<'a, D: Dynamics + ?Sized> Planner<'a, D> {
+    /// A tree holding only the root, `start`.
+    fn new(
+        model: &'a D,
+        start: &'a [f64],
+        goal: &'a [f64],
+        bounds: &'a [(f64, f64)],
+        constraints: &'a [Box<dyn Constraint>],
+        cfg: &'a RrtStarConfig,
+    ) -> Self {
+        Planner {
+            model,
+            start,
+            goal,
+            bounds,
+            constraints,
+            cfg,
+            metric: Metric {
+                w: cfg.select.weights(start.len()),
+            },
+            tree: vec![TreeNode {
+                state: start.to_vec(),
+                parent: None,
+                action: Vec::new(),
+                cost: 0.0,
+                variance: 0.0,
+                edge_cost: 0.0,
+                children: Vec::new(),
+            }],
+            stats: PlanStats::default(),
+        }
+    }
+
+    fn in_goal(&self, state: &[f64]) -> bool {
+        in_goal(
+            state,
+            self.goal,
+            self.cfg.goal_tolerance_pos,
+            self.cfg.goal_tolerance_vel,
+        )
+    }
+
+    /// Step 1: draws into `x_rand` until a sample satisfies the constraints, at most
+    /// `sample_attempts` times; false if none did.
+    fn sample(
+        &mut self,
+        sampler: &mut EllipsoidSampler,
+        rng: &mut impl Rng,
+        x_rand: &mut [f64],
+    ) -> bool {
+        for _ in 0..self.cfg.sample_attempts.max(1) {
+            sampler.sample(rng, x_rand);
+            if first_violated(self.constraints, self.start, self.goal, x_rand).is_none() {
+                return true;
             }
-            p.stats.rejected_samples += 1;
+            self.stats.rejected_samples += 1;
         }
-        if !found {
-            continue;
-        }
-        // 2-3. Nearest, steer.
-        let near = p.nearest(&x_rand);
-        let Some(mut best) = p.steer(near, &x_rand, &steer_cfg, rng)? else {
-            continue;
+        false
+    }
+
+    /// Steps 2-4: steers the nearest node toward `x_rand`, then lets the `k` nearest nodes of the
+    /// arrival compete as its parent; adds the node. Returns it with its near set (for the
+    /// rewire), or None if the arrival is inadmissible.
+    fn extend(
+        &mut self,
+        x_rand: &[f64],
+        steering: &Steering,
+        rng: &mut impl Rng,
+    ) -> Result<Option<(usize, Vec<usize>)>, PlanError> {
+        let near = self.nearest(x_rand);
+        let Some(mut best) = self.steer(near, x_rand, &steering.extend, rng)? else {
+            return Ok(None);
         };
         let mut best_parent = near;
-        let mut best_cost = p.tree[near].cost + best.cost;
+        let mut best_cost = self.tree[near].cost + best.cost;
         let target = best.arrival.clone();
-        // 4. Choose parent among the k nearest of S_new.
-        let k = cfg.neighbours(p.tree.len() + 1, ns);
-        let near_set = p.k_nearest(&target, k, near);
+        let k = self.cfg.neighbours(self.tree.len() + 1, self.start.len());
+        let near_set = self.k_nearest(&target, k, near);
         for &j in &near_set {
-            if p.tree[j].cost + cfg.time_weight >= best_cost {
+            if self.tree[j].cost + self.cfg.time_weight >= best_cost {
                 continue;
             }
-            if let Some(e) = p.steer(j, &target, &cheap, rng)? {
-                let c = p.tree[j].cost + e.cost;
-                if p.metric.dist(&e.arrival, &target) <= cfg.rewire_tolerance && c < best_cost {
+            if let Some(e) = self.steer(j, &target, &steering.cheap, rng)? {
+                let c = self.tree[j].cost + e.cost;
+                if self.metric.dist(&e.arrival, &target) <= self.cfg.rewire_tolerance
+                    && c < best_cost
+                {
                     best_cost = c;
                     best_parent = j;
                     best = e;
@@ -647,56 +748,67 @@ pub fn plan<D: Dynamics + ?Sized>(
             }
         }
         if best_parent != near {
-            p.stats.parent_changes += 1;
+            self.stats.parent_changes += 1;
         }
-        let new = p.add_node(best_parent, best);
-        // 5. Rewire the near nodes through S_new.
-        for &j in &near_set {
-            if j == best_parent
-                || p.tree[new].cost + cfg.time_weight >= p.tree[j].cost
-                || p.is_ancestor(j, new)
+        Ok(Some((self.add_node(best_parent, best), near_set)))
+    }
+
+    /// Step 5: each near node that `new` could reach more cheaply takes it as parent.
+    fn rewire(
+        &mut self,
+        new: usize,
+        near_set: &[usize],
+        cheap: &Checked<SelectConfig>,
+        rng: &mut impl Rng,
+    ) -> Result<(), PlanError> {
+        let parent = self.tree[new].parent;
+        for &j in near_set {
+            if Some(j) == parent
+                || self.tree[new].cost + self.cfg.time_weight >= self.tree[j].cost
+                || self.is_ancestor(j, new)
             {
                 continue;
             }
-            let to = p.tree[j].state.clone();
-            if let Some(e) = p.steer(new, &to, &cheap, rng)? {
-                let c = p.tree[new].cost + e.cost;
-                if p.metric.dist(&e.arrival, &to) <= cfg.rewire_tolerance && c < p.tree[j].cost {
-                    if p.reparent(j, new, e) {
-                        p.stats.rewires += 1;
+            let to = self.tree[j].state.clone();
+            if let Some(e) = self.steer(new, &to, cheap, rng)? {
+                let c = self.tree[new].cost + e.cost;
+                if self.metric.dist(&e.arrival, &to) <= self.cfg.rewire_tolerance
+                    && c < self.tree[j].cost
+                {
+                    if self.reparent(j, new, e) {
+                        self.stats.rewires += 1;
                     } else {
-                        p.stats.rejected_rewires += 1;
+                        self.stats.rejected_rewires += 1;
                     }
                 }
             }
         }
-        // 6. Goal.
-        if in_goal(&p.tree[new].state, goal, tol.0, tol.1) {
-            goal_node = Some(new);
-        } else if p.metric.dist(&p.tree[new].state, goal) <= cfg.goal_connect_radius {
-            goal_node = p.connect(new, &connect_cfg, rng)?;
+        Ok(())
+    }
+
+    /// The plan: the path to the goal node, or to the node nearest the goal (ties: the cheaper).
+    fn finish(self, goal_node: Option<usize>) -> Plan {
+        let (end, reached_goal) = match goal_node {
+            Some(g) => (g, true),
+            None => {
+                let mut best = (f64::INFINITY, f64::INFINITY, 0);
+                for (i, n) in self.tree.iter().enumerate() {
+                    let d = self.metric.dist2(&n.state, self.goal);
+                    if d < best.0 || (d == best.0 && n.cost < best.1) {
+                        best = (d, n.cost, i);
+                    }
+                }
+                (best.2, false)
+            }
+        };
+        let path = self.backtrack(end);
+        Plan {
+            path,
+            tree: self.tree,
+            reached_goal,
+            stats: self.stats,
         }
     }
-    let (end, reached_goal) = match goal_node {
-        Some(g) => (g, true),
-        None => {
-            let mut best = (f64::INFINITY, f64::INFINITY, 0);
-            for (i, n) in p.tree.iter().enumerate() {
-                let d = p.metric.dist2(&n.state, goal);
-                if d < best.0 || (d == best.0 && n.cost < best.1) {
-                    best = (d, n.cost, i);
-                }
-            }
-            (best.2, false)
-        }
-    };
-    let path = p.backtrack(end);
-    Ok(Plan {
-        path,
-        tree: p.tree,
-        reached_goal,
-        stats: p.stats,
-    })
 }
 
 #[cfg(test)]

@@ -5,9 +5,10 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::common::{self, ArmSetup, TargetsConfig};
+use super::common::{self, ArmSetup, Loop, TargetsConfig};
 use crate::agent::{Agent, AgentConfig};
-use crate::experiment::study::{RunOutput, Study, StudyInput};
+use crate::error::SettingError;
+use crate::experiment::study::{RunCtx, RunOutput, Study, StudyError};
 
 /// `[params]` of `adaptation`.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -48,38 +49,59 @@ impl Default for AdaptationParams {
 /// The `adaptation` study.
 pub struct Adaptation;
 
-impl Study for Adaptation {
-    fn default_params(&self) -> toml::Value {
-        common::to_value(&AdaptationParams::default())
-    }
+/// The checked `[params]` of `adaptation`.
+#[derive(Debug, Clone)]
+pub struct AdaptationRun {
+    /// The loop's settings.
+    pub run: Loop,
+    /// Payload, kg.
+    pub payload_kg: f64,
+    /// See [`AdaptationParams::hold_iterations`].
+    pub hold_iterations: usize,
+    /// See [`AdaptationParams::torque_window`].
+    pub torque_window: usize,
+}
 
-    fn validate(&self, params: &toml::Value) -> Result<(), String> {
-        let p: AdaptationParams = common::parse_params(params)?;
-        common::validate_loop(&p.agent, &p.targets)?;
+impl Study for Adaptation {
+    const NAME: &'static str = "adaptation";
+    type Params = AdaptationParams;
+    type Checked = AdaptationRun;
+
+    fn check(&self, p: AdaptationParams) -> Result<AdaptationRun, SettingError> {
         if !(0.0..=2.0).contains(&p.payload_kg) {
-            return Err(format!(
-                "params.payload_kg = {}: must be within 0..=2 kg",
-                p.payload_kg
+            return Err(SettingError::rule(
+                "payload_kg",
+                format!("= {}: must be within 0..=2 kg", p.payload_kg),
             ));
         }
-        if p.targets.explicit.len() != 2 && (p.targets.explicit.len() != 0 || p.targets.count != 2)
+        if p.targets.explicit.len() != 2 && (!p.targets.explicit.is_empty() || p.targets.count != 2)
         {
-            return Err("params.targets: the adaptation study needs exactly two targets".into());
+            return Err(SettingError::rule(
+                "targets",
+                "the adaptation study needs exactly two targets",
+            ));
         }
         if p.torque_window == 0 || p.torque_window > p.hold_iterations {
-            return Err("params.torque_window must be within 1..=hold_iterations".into());
+            return Err(SettingError::rule(
+                "torque_window",
+                "must be within 1..=hold_iterations",
+            ));
         }
-        Ok(())
+        Ok(AdaptationRun {
+            run: common::check_loop(p.arm, p.agent, p.targets)?,
+            payload_kg: p.payload_kg,
+            hold_iterations: p.hold_iterations,
+            torque_window: p.torque_window,
+        })
     }
 
-    fn run(&self, input: &StudyInput) -> crate::Result<RunOutput> {
-        let p: AdaptationParams = common::parse_params(&input.params).map_err(super::bad_params)?;
-        let arm = common::load_arm(input, &p.arm)?;
-        let mut agent = Agent::start(arm, p.agent.clone(), input.seed)?;
-        let targets = common::make_targets(&agent.arm, &p.targets, input.seed);
+    fn run(&self, p: &AdaptationRun, ctx: &RunCtx) -> Result<RunOutput, StudyError> {
+        let arm = common::load_arm(ctx, &p.run.arm)?;
+        let mut agent = Agent::start(arm, p.run.agent.clone(), ctx.seed)?;
+        let targets = common::make_targets(&agent.arm, &p.run.targets, ctx.seed);
         let (a, b) = (&targets[0], &targets[1]);
-        let tol = p.targets.tolerance;
-        let it = p.targets.iterations;
+        let tol = p.run.targets.tolerance;
+        let it = p.run.targets.iterations;
         // Before: A, B, hold B.
         agent.go_to(a, it, tol)?;
         agent.go_to(b, it, tol)?;

@@ -1,4 +1,5 @@
-//! What the studies share: the arm set-up from `[params]`, targets, and the tables they write.
+//! What the studies share: the arm set-up from `[params]`, targets, the check of the loop's
+//! settings, and the tables they write.
 
 use std::path::{Path, PathBuf};
 
@@ -8,7 +9,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::agent::{Agent, AgentConfig, Record};
 use crate::env::{Arm, ArmConfig};
-use crate::experiment::study::{Cell, StudyInput, Table};
+use crate::error::SettingError;
+use crate::experiment::study::columns as col;
+use crate::experiment::study::{Cell, RunCtx, Table};
+use crate::util::{Checked, Validate};
 
 /// The arm a study runs on.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -86,31 +90,99 @@ impl Default for TargetsConfig {
     }
 }
 
+impl Validate for TargetsConfig {
+    type Error = SettingError;
+    fn validate(&self) -> Result<(), SettingError> {
+        let t = self;
+        if t.explicit.is_empty() && t.count == 0 {
+            return Err(SettingError::rule(
+                "count",
+                "= 0 with no explicit targets: give at least one",
+            ));
+        }
+        if t.iterations == 0 {
+            return Err(SettingError::rule("iterations", "must be at least 1"));
+        }
+        if !(t.tolerance > 0.0) {
+            return Err(SettingError::rule("tolerance", "must be > 0"));
+        }
+        if !(t.step > 0.0) {
+            return Err(SettingError::rule("step", "must be > 0"));
+        }
+        Ok(())
+    }
+}
+
+impl TargetsConfig {
+    /// How many targets a run visits.
+    pub fn len(&self) -> usize {
+        if self.explicit.is_empty() {
+            self.count
+        } else {
+            self.explicit.len()
+        }
+    }
+
+    /// Whether there are none (never, once checked).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// The settings every study's loop runs with, each checked by its component: the arm's
+/// environment (`params.arm.env`), the agent (`params.agent`) and the targets
+/// (`params.targets`).
+#[derive(Debug, Clone)]
+pub struct Loop {
+    /// The arm (its `env` checked).
+    pub arm: ArmSetup,
+    /// The agent's settings.
+    pub agent: Checked<AgentConfig>,
+    /// The targets.
+    pub targets: Checked<TargetsConfig>,
+}
+
+/// Checks the loop's settings once; the error's key is relative to `[params]`.
+pub fn check_loop(
+    arm: ArmSetup,
+    agent: AgentConfig,
+    targets: TargetsConfig,
+) -> Result<Loop, SettingError> {
+    arm.env
+        .validate()
+        .map_err(|e| SettingError::of(e).under("env").under("arm"))?;
+    Ok(Loop {
+        arm,
+        agent: agent.checked().map_err(|e| e.under("agent"))?,
+        targets: targets.checked().map_err(|e| e.under("targets"))?,
+    })
+}
+
 /// Resolves the model path of a study (the `--model` override wins).
-pub fn model_path(input: &StudyInput, setup: &ArmSetup) -> PathBuf {
-    match &input.model_override {
-        Some(p) => p.clone(),
+pub fn model_path(ctx: &RunCtx, setup: &ArmSetup) -> PathBuf {
+    match ctx.model_override {
+        Some(p) => p.to_path_buf(),
         None => {
             let p = Path::new(&setup.model);
             if p.is_absolute() {
                 p.to_path_buf()
             } else {
-                input.base_dir.join(p)
+                ctx.base_dir.join(p)
             }
         }
     }
 }
 
 /// Loads the arm of a study and puts it at its initial pose.
-pub fn load_arm(input: &StudyInput, setup: &ArmSetup) -> crate::Result<Arm> {
-    let path = model_path(input, setup);
+pub fn load_arm(ctx: &RunCtx, setup: &ArmSetup) -> crate::Result<Arm> {
+    let path = model_path(ctx, setup);
     let mut cfg = setup.env.clone();
     // With --model on another arm, the spec's joint subset (PR2 names) does not apply.
-    if input.model_override.is_none() && !setup.joints.is_empty() {
+    if ctx.model_override.is_none() && !setup.joints.is_empty() {
         cfg.joints = setup.joints.clone();
     }
     let mut arm = Arm::from_file(&path, cfg)?;
-    let q0 = if setup.initial_q.is_empty() || input.model_override.is_some() {
+    let q0 = if setup.initial_q.is_empty() || ctx.model_override.is_some() {
         initial_pose(&arm)
     } else {
         setup.initial_q.clone()
@@ -173,28 +245,35 @@ pub fn joint_names(arm: &Arm) -> Vec<String> {
 
 /// The agent's records as `trajectory.csv` (format in `docs/FORMATS.md`).
 pub fn trajectory_table(joints: &[String], outputs: &[String], recs: &[Record]) -> Table {
-    let mut columns = vec!["time".to_string(), "phase".to_string()];
+    let mut columns = vec![col::TIME.to_string(), col::PHASE.to_string()];
     for j in joints {
-        for p in ["q", "qd", "tau", "target", "pred_q", "pred_qd"] {
-            columns.push(format!("{p}.{j}"));
+        for p in [
+            col::Q,
+            col::QD,
+            col::TAU,
+            col::TARGET,
+            col::PRED_Q,
+            col::PRED_QD,
+        ] {
+            columns.push(col::joint(p, j));
         }
     }
     for c in [
-        "pred_err",
-        "model_size",
-        "added",
-        "replaced",
-        "payload_kg",
-        "decide_s",
-        "update_s",
-        "refit_s",
-        "select_s",
-        "plan_s",
+        col::PRED_ERR,
+        col::MODEL_SIZE,
+        col::ADDED,
+        col::REPLACED,
+        col::PAYLOAD_KG,
+        col::DECIDE_S,
+        col::UPDATE_S,
+        col::REFIT_S,
+        col::SELECT_S,
+        col::PLAN_S,
     ] {
         columns.push(c.to_string());
     }
     for o in outputs {
-        columns.push(format!("kept.{o}"));
+        columns.push(col::joint(col::KEPT, o));
     }
     let rows = recs
         .iter()
@@ -259,56 +338,4 @@ pub fn percentile(v: &[f64], p: f64) -> f64 {
     s.sort_by(f64::total_cmp);
     let rank = ((p / 100.0) * s.len() as f64).ceil().max(1.0) as usize;
     s[rank.min(s.len()) - 1]
-}
-
-/// Parses a study's typed params from the resolved `[params]` value, naming the bad key.
-pub fn parse_params<T: serde::de::DeserializeOwned>(params: &toml::Value) -> Result<T, String> {
-    let s = toml::to_string(params).map_err(|e| format!("params: {e}"))?;
-    toml::from_str::<T>(&s).map_err(|e| format!("params: {}", e.message().trim()))
-}
-
-/// Serialises a study's default params.
-pub fn to_value<T: Serialize>(p: &T) -> toml::Value {
-    toml::Value::try_from(p).expect("study params serialise to TOML")
-}
-
-/// The check every study makes: the loop's settings and the targets.
-pub fn validate_loop(agent: &AgentConfig, targets: &TargetsConfig) -> Result<(), String> {
-    validate_agent(agent)?;
-    validate_targets(targets)
-}
-
-/// The common check of the agent settings.
-pub fn validate_agent(a: &AgentConfig) -> Result<(), String> {
-    if a.babble_samples < 2 {
-        return Err(format!(
-            "params.agent.babble_samples = {}: must be at least 2",
-            a.babble_samples
-        ));
-    }
-    if a.select.starts == 0 {
-        return Err("params.agent.select.starts = 0: must be at least 1".into());
-    }
-    if !(a.replan_tolerance > 0.0) {
-        return Err("params.agent.replan_tolerance must be > 0".into());
-    }
-    a.check_sections()
-        .map_err(|(section, e)| format!("params.agent.{section}: {e}"))
-}
-
-/// The common check of targets.
-pub fn validate_targets(t: &TargetsConfig) -> Result<(), String> {
-    if t.explicit.is_empty() && t.count == 0 {
-        return Err("params.targets.count = 0 with no explicit targets: give at least one".into());
-    }
-    if t.iterations == 0 {
-        return Err("params.targets.iterations must be at least 1".into());
-    }
-    if !(t.tolerance > 0.0) {
-        return Err("params.targets.tolerance must be > 0".into());
-    }
-    if !(t.step > 0.0) {
-        return Err("params.targets.step must be > 0".into());
-    }
-    Ok(())
 }

@@ -5,9 +5,10 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::common::{self, ArmSetup, TargetsConfig};
+use super::common::{self, ArmSetup, Loop, TargetsConfig};
 use crate::agent::{Agent, AgentConfig};
-use crate::experiment::study::{RunOutput, Study, StudyInput};
+use crate::error::SettingError;
+use crate::experiment::study::{RunCtx, RunOutput, Study, StudyError};
 
 /// `[params]` of `learning`.
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
@@ -25,21 +26,19 @@ pub struct LearningParams {
 pub struct Learning;
 
 impl Study for Learning {
-    fn default_params(&self) -> toml::Value {
-        common::to_value(&LearningParams::default())
+    const NAME: &'static str = "learning";
+    type Params = LearningParams;
+    type Checked = Loop;
+
+    fn check(&self, p: LearningParams) -> Result<Loop, SettingError> {
+        common::check_loop(p.arm, p.agent, p.targets)
     }
 
-    fn validate(&self, params: &toml::Value) -> Result<(), String> {
-        let p: LearningParams = common::parse_params(params)?;
-        common::validate_loop(&p.agent, &p.targets)
-    }
-
-    fn run(&self, input: &StudyInput) -> crate::Result<RunOutput> {
-        let p: LearningParams = common::parse_params(&input.params).map_err(super::bad_params)?;
-        let arm = common::load_arm(input, &p.arm)?;
+    fn run(&self, p: &Loop, ctx: &RunCtx) -> Result<RunOutput, StudyError> {
+        let arm = common::load_arm(ctx, &p.arm)?;
         let period = arm.control_period();
-        let mut agent = Agent::start(arm, p.agent.clone(), input.seed)?;
-        let targets = common::make_targets(&agent.arm, &p.targets, input.seed);
+        let mut agent = Agent::start(arm, p.agent.clone(), ctx.seed)?;
+        let targets = common::make_targets(&agent.arm, &p.targets, ctx.seed);
         let mut out = RunOutput::default();
         let mut worst_settle = 0usize;
         let mut unsettled = 0usize;

@@ -11,7 +11,7 @@
 //! | `adaptation` | Sec. IV-E, Fig. 6 | C6a, C6b, C6c |
 //! | `planning` | Sec. IV-F, Figs. 7, 8 | C7a, C7b, C7c |
 
-use crate::experiment::study::Study;
+use crate::experiment::Registry;
 
 pub mod adaptation;
 pub mod common;
@@ -19,6 +19,12 @@ pub mod learning;
 pub mod optimisation;
 pub mod planning;
 pub mod relevance;
+
+pub use adaptation::Adaptation;
+pub use learning::Learning;
+pub use optimisation::Optimisation;
+pub use planning::Planning;
+pub use relevance::Relevance;
 
 /// Names of the studies, in `sensorimotor list` order.
 pub fn names() -> &'static [&'static str] {
@@ -31,19 +37,21 @@ pub fn names() -> &'static [&'static str] {
     ]
 }
 
-/// The study of that name.
-pub fn lookup(name: &str) -> Option<Box<dyn Study>> {
-    Some(match name {
-        "learning" => Box::new(learning::Learning),
-        "optimisation" => Box::new(optimisation::Optimisation),
-        "relevance" => Box::new(relevance::Relevance),
-        "adaptation" => Box::new(adaptation::Adaptation),
-        "planning" => Box::new(planning::Planning),
-        _ => return None,
-    })
+/// `registry` with the paper's studies added, in [`names`] order.
+pub fn register(registry: Registry) -> Registry {
+    registry
+        .with(Learning)
+        .with(Optimisation)
+        .with(Relevance)
+        .with(Adaptation)
+        .with(Planning)
 }
 
-/// A study's params that do not fit the run (e.g. a 2-joint study on a 5-joint selection).
-pub(crate) fn bad_params(message: String) -> crate::Error {
-    crate::Error::Study(message)
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn registered_in_list_order() {
+        let r = super::register(crate::experiment::Registry::new());
+        assert_eq!(r.names(), super::names());
+    }
 }

@@ -8,10 +8,12 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::common::{self, ArmSetup, TargetsConfig};
+use super::common::{self, ArmSetup, Loop, TargetsConfig};
 use crate::agent::{goal_state, Agent, AgentConfig};
-use crate::control::{action_cost, select_action, OptimizerKind};
-use crate::experiment::study::{Cell, RunOutput, Study, StudyInput, Table};
+use crate::control::{action_cost, select_action_checked, OptimizerKind, SelectConfig};
+use crate::error::SettingError;
+use crate::experiment::study::{Cell, RunCtx, RunOutput, Study, StudyError, Table};
+use crate::util::{Checked, Validate};
 
 /// `[params]` of `optimisation`.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -45,175 +47,248 @@ impl Default for OptimisationParams {
 /// The `optimisation` study.
 pub struct Optimisation;
 
-impl Study for Optimisation {
-    fn default_params(&self) -> toml::Value {
-        common::to_value(&OptimisationParams::default())
-    }
+/// The checked `[params]` of `optimisation`: the loop, and the two optimisers compared, each
+/// the loop's action selection with its `optimizer` set.
+#[derive(Debug, Clone)]
+pub struct OptimisationRun {
+    /// The loop's settings.
+    pub run: Loop,
+    /// See [`OptimisationParams::grid_points`].
+    pub grid_points: usize,
+    /// Rprop, as the loop runs it.
+    pub rprop: Checked<SelectConfig>,
+    /// The same, keeping each start's path (the first query, Fig. 4).
+    pub rprop_recording: Checked<SelectConfig>,
+    /// Gradient descent from the same starts with the same budget (C4b).
+    pub gd: Checked<SelectConfig>,
+}
 
-    fn validate(&self, params: &toml::Value) -> Result<(), String> {
-        let p: OptimisationParams = common::parse_params(params)?;
-        common::validate_loop(&p.agent, &p.targets)?;
+impl Study for Optimisation {
+    const NAME: &'static str = "optimisation";
+    type Params = OptimisationParams;
+    type Checked = OptimisationRun;
+
+    fn check(&self, p: OptimisationParams) -> Result<OptimisationRun, SettingError> {
         if p.grid_points < 5 {
-            return Err(format!(
-                "params.grid_points = {}: must be at least 5",
-                p.grid_points
+            return Err(SettingError::rule(
+                "grid_points",
+                format!("= {}: must be at least 5", p.grid_points),
             ));
         }
-        Ok(())
+        let with = |optimizer, record_paths| {
+            let mut c = p.agent.select.clone();
+            c.optimizer = optimizer;
+            c.record_paths = record_paths;
+            c.checked()
+                .map_err(|e| SettingError::of(e).under("agent.select"))
+        };
+        Ok(OptimisationRun {
+            rprop: with(OptimizerKind::Rprop, false)?,
+            rprop_recording: with(OptimizerKind::Rprop, true)?,
+            gd: with(OptimizerKind::GradientDescent, false)?,
+            grid_points: p.grid_points,
+            run: common::check_loop(p.arm, p.agent, p.targets)?,
+        })
     }
 
-    fn run(&self, input: &StudyInput) -> crate::Result<RunOutput> {
-        let p: OptimisationParams =
-            common::parse_params(&input.params).map_err(super::bad_params)?;
-        let arm = common::load_arm(input, &p.arm)?;
+    fn run(&self, p: &OptimisationRun, ctx: &RunCtx) -> Result<RunOutput, StudyError> {
+        let arm = common::load_arm(ctx, &p.run.arm)?;
         if arm.n_joints() != 2 {
-            return Err(super::bad_params(format!(
-                "optimisation needs a 2-joint setting (params.arm.joints), the arm has {} controlled joints",
-                arm.n_joints()
-            )));
+            return Err(StudyError::Unfit {
+                key: "arm.joints".into(),
+                reason: format!(
+                    "optimisation needs a 2-joint setting, the arm has {} controlled joints",
+                    arm.n_joints()
+                ),
+            });
         }
-        let mut agent = Agent::start(arm, p.agent.clone(), input.seed)?;
-        let targets = common::make_targets(&agent.arm, &p.targets, input.seed);
+        let mut agent = Agent::start(arm, p.run.agent.clone(), ctx.seed)?;
+        let targets = common::make_targets(&agent.arm, &p.run.targets, ctx.seed);
         let bounds: Vec<(f64, f64)> = agent.arm.joints().iter().map(|j| j.action_bounds).collect();
         let joints = common::joint_names(&agent.arm);
-        let mut rprop_cfg = p.agent.select.clone();
-        rprop_cfg.optimizer = OptimizerKind::Rprop;
-        let mut gd_cfg = p.agent.select.clone();
-        gd_cfg.optimizer = OptimizerKind::GradientDescent;
-        let mut grid_ratio_worst = 0.0f64;
-        let mut ratios = Vec::new();
-        let (mut sum_rprop, mut sum_gd, mut rprop_wins, mut queries) = (0.0, 0.0, 0usize, 0usize);
-        let mut out = RunOutput::default();
-        let mut grid_table = Table::default();
-        let mut paths_table = Table::default();
-        let mut queries_table = Table {
-            columns: [
-                "target",
-                "iteration",
-                "grid_min",
-                "rprop_cost",
-                "gd_cost",
-                "rprop_over_grid",
-            ]
-            .map(String::from)
-            .to_vec(),
-            ..Table::default()
-        };
+        let mut q = Queries::default();
         for (k, t) in targets.iter().enumerate() {
-            for it in 0..p.targets.iterations {
+            for it in 0..p.run.targets.iterations {
                 let s = agent.arm.state();
                 let goal = goal_state(t);
-                // Dense grid over the action box.
-                let g = p.grid_points;
-                let mut grid_min = f64::INFINITY;
                 let first_query = k == 0 && it == 0;
-                for i0 in 0..g {
-                    for i1 in 0..g {
-                        let a = [
-                            lerp(bounds[0], i0 as f64 / (g - 1) as f64),
-                            lerp(bounds[1], i1 as f64 / (g - 1) as f64),
-                        ];
-                        let c = action_cost(&agent.model, &s, &goal, &a, &rprop_cfg);
-                        grid_min = grid_min.min(c);
-                        if first_query {
-                            grid_table
-                                .rows
-                                .push(vec![Cell::F(a[0]), Cell::F(a[1]), Cell::F(c)]);
-                        }
-                    }
-                }
+                // Dense grid over the action box (kept as a table for the first query, Fig. 4).
+                let grid = first_query.then_some(&mut q.grid);
+                let grid_min = cost_grid(&agent.model, &s, &goal, &bounds, p, grid);
                 // Same starts for both optimisers: the same seeded stream.
-                let qseed = input
+                let qseed = ctx
                     .seed
                     .wrapping_mul(1_000_003)
-                    .wrapping_add(queries as u64);
-                let mut rec_cfg = rprop_cfg.clone();
-                rec_cfg.record_paths = first_query;
-                let r = select_action(
-                    &agent.model,
-                    &s,
-                    &goal,
-                    &bounds,
-                    &rec_cfg,
-                    &mut ChaCha8Rng::seed_from_u64(qseed),
-                );
-                let d = select_action(
-                    &agent.model,
-                    &s,
-                    &goal,
-                    &bounds,
-                    &gd_cfg,
-                    &mut ChaCha8Rng::seed_from_u64(qseed),
-                );
+                    .wrapping_add(q.queries as u64);
+                let rprop = if first_query {
+                    &p.rprop_recording
+                } else {
+                    &p.rprop
+                };
+                let select = |cfg| {
+                    let mut rng = ChaCha8Rng::seed_from_u64(qseed);
+                    select_action_checked(&agent.model, &s, &goal, &bounds, cfg, &mut rng)
+                };
+                let r = select(rprop)?;
+                let d = select(&p.gd)?;
                 if first_query {
-                    for (si, st) in r.starts.iter().enumerate() {
-                        for (ii, (a, c)) in st.path.iter().enumerate() {
-                            paths_table.rows.push(vec![
-                                Cell::I(si as i64),
-                                Cell::I(ii as i64),
-                                Cell::F(a[0]),
-                                Cell::F(a[1]),
-                                Cell::F(*c),
-                            ]);
-                        }
-                    }
+                    q.record_paths(&r);
                 }
-                let ratio = r.cost / grid_min.max(1e-12);
-                grid_ratio_worst = grid_ratio_worst.max(ratio);
-                ratios.push(ratio);
-                queries_table.rows.push(vec![
-                    Cell::I(k as i64),
-                    Cell::I(it as i64),
-                    Cell::F(grid_min),
-                    Cell::F(r.cost),
-                    Cell::F(d.cost),
-                    Cell::F(ratio),
-                ]);
-                sum_rprop += r.cost;
-                sum_gd += d.cost;
-                if r.cost <= d.cost {
-                    rprop_wins += 1;
-                }
-                queries += 1;
+                q.add(k, it, grid_min, r.cost, d.cost);
                 // Move on with the Rprop action, as the loop does (one greedy iteration).
-                agent.go_to(t, 1, p.targets.tolerance)?;
+                agent.go_to(t, 1, p.run.targets.tolerance)?;
             }
         }
-        grid_table.columns = vec![
-            format!("a.{}", joints[0]),
-            format!("a.{}", joints[1]),
-            "cost".into(),
-        ];
-        paths_table.columns = vec![
-            "start".into(),
-            "iter".into(),
-            format!("a.{}", joints[0]),
-            format!("a.{}", joints[1]),
-            "cost".into(),
-        ];
-        out.tables.insert("cost_grid".into(), grid_table);
-        out.tables.insert("rprop_paths".into(), paths_table);
-        out.tables.insert("queries".into(), queries_table);
-        let gd_over_rprop = sum_gd / sum_rprop.max(1e-300);
-        let m = &mut out.metrics;
-        m.insert("queries".into(), queries as f64);
-        m.insert("rprop_over_grid_worst".into(), grid_ratio_worst);
-        m.insert(
-            "rprop_over_grid_mean".into(),
-            super::learning::mean(&ratios),
-        );
-        m.insert("rprop_cost_mean".into(), sum_rprop / queries as f64);
-        m.insert("gd_cost_mean".into(), sum_gd / queries as f64);
-        m.insert("gd_over_rprop_cost".into(), gd_over_rprop);
-        m.insert("rprop_win_rate".into(), rprop_wins as f64 / queries as f64);
-        out.claim_values.insert("C4a".into(), grid_ratio_worst);
-        out.claim_values.insert("C4b".into(), gd_over_rprop);
+        let mut out = q.finish(&joints);
         out.trajectory = common::trajectory_table(
             &joints,
             &crate::agent::output_names(&joints),
             &agent.records,
         );
         Ok(out)
+    }
+}
+
+/// The minimum of the action cost over a `grid_points`² grid of the action box; every grid
+/// point is pushed onto `table` when one is given.
+fn cost_grid(
+    model: &crate::model::ForwardModel,
+    s: &[f64],
+    goal: &[f64],
+    bounds: &[(f64, f64)],
+    p: &OptimisationRun,
+    mut table: Option<&mut Table>,
+) -> f64 {
+    let g = p.grid_points;
+    let mut grid_min = f64::INFINITY;
+    for i0 in 0..g {
+        for i1 in 0..g {
+            let a = [
+                lerp(bounds[0], i0 as f64 / (g - 1) as f64),
+                lerp(bounds[1], i1 as f64 / (g - 1) as f64),
+            ];
+            let c = action_cost(model, s, goal, &a, &p.rprop);
+            grid_min = grid_min.min(c);
+            if let Some(t) = table.as_deref_mut() {
+                t.rows.push(vec![Cell::F(a[0]), Cell::F(a[1]), Cell::F(c)]);
+            }
+        }
+    }
+    grid_min
+}
+
+/// What the queries measured, and the tables of Fig. 4.
+struct Queries {
+    grid: Table,
+    paths: Table,
+    table: Table,
+    ratios: Vec<f64>,
+    ratio_worst: f64,
+    sum_rprop: f64,
+    sum_gd: f64,
+    rprop_wins: usize,
+    queries: usize,
+}
+
+impl Default for Queries {
+    fn default() -> Self {
+        Queries {
+            grid: Table::default(),
+            paths: Table::default(),
+            table: Table {
+                columns: [
+                    "target",
+                    "iteration",
+                    "grid_min",
+                    "rprop_cost",
+                    "gd_cost",
+                    "rprop_over_grid",
+                ]
+                .map(String::from)
+                .to_vec(),
+                ..Table::default()
+            },
+            ratios: Vec::new(),
+            ratio_worst: 0.0,
+            sum_rprop: 0.0,
+            sum_gd: 0.0,
+            rprop_wins: 0,
+            queries: 0,
+        }
+    }
+}
+
+impl Queries {
+    /// Each start's path of the first query (Fig. 4).
+    fn record_paths(&mut self, r: &crate::control::Selection) {
+        for (si, st) in r.starts.iter().enumerate() {
+            for (ii, (a, c)) in st.path.iter().enumerate() {
+                self.paths.rows.push(vec![
+                    Cell::I(si as i64),
+                    Cell::I(ii as i64),
+                    Cell::F(a[0]),
+                    Cell::F(a[1]),
+                    Cell::F(*c),
+                ]);
+            }
+        }
+    }
+
+    /// One query: the grid's minimum and the two optimisers' costs.
+    fn add(&mut self, target: usize, iteration: usize, grid_min: f64, rprop: f64, gd: f64) {
+        let ratio = rprop / grid_min.max(1e-12);
+        self.ratio_worst = self.ratio_worst.max(ratio);
+        self.ratios.push(ratio);
+        self.table.rows.push(vec![
+            Cell::I(target as i64),
+            Cell::I(iteration as i64),
+            Cell::F(grid_min),
+            Cell::F(rprop),
+            Cell::F(gd),
+            Cell::F(ratio),
+        ]);
+        self.sum_rprop += rprop;
+        self.sum_gd += gd;
+        if rprop <= gd {
+            self.rprop_wins += 1;
+        }
+        self.queries += 1;
+    }
+
+    /// The tables, metrics and claim values.
+    fn finish(mut self, joints: &[String]) -> RunOutput {
+        self.grid.columns = vec![
+            format!("a.{}", joints[0]),
+            format!("a.{}", joints[1]),
+            "cost".into(),
+        ];
+        self.paths.columns = vec![
+            "start".into(),
+            "iter".into(),
+            format!("a.{}", joints[0]),
+            format!("a.{}", joints[1]),
+            "cost".into(),
+        ];
+        let mut out = RunOutput::default();
+        out.tables.insert("cost_grid".into(), self.grid);
+        out.tables.insert("rprop_paths".into(), self.paths);
+        out.tables.insert("queries".into(), self.table);
+        let n = self.queries as f64;
+        let gd_over_rprop = self.sum_gd / self.sum_rprop.max(1e-300);
+        let m = &mut out.metrics;
+        m.insert("queries".into(), n);
+        m.insert("rprop_over_grid_worst".into(), self.ratio_worst);
+        m.insert(
+            "rprop_over_grid_mean".into(),
+            super::learning::mean(&self.ratios),
+        );
+        m.insert("rprop_cost_mean".into(), self.sum_rprop / n);
+        m.insert("gd_cost_mean".into(), self.sum_gd / n);
+        m.insert("gd_over_rprop_cost".into(), gd_over_rprop);
+        m.insert("rprop_win_rate".into(), self.rprop_wins as f64 / n);
+        out.claim_values.insert("C4a".into(), self.ratio_worst);
+        out.claim_values.insert("C4b".into(), gd_over_rprop);
+        out
     }
 }
 

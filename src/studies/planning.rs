@@ -5,9 +5,10 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::common::{self, ArmSetup, TargetsConfig};
+use super::common::{self, ArmSetup, Loop, TargetsConfig};
 use crate::agent::{Agent, AgentConfig};
-use crate::experiment::study::{Cell, RunOutput, Study, StudyInput, Table};
+use crate::error::SettingError;
+use crate::experiment::study::{Cell, RunCtx, RunOutput, Study, StudyError, Table};
 
 /// `[params]` of `planning`.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -42,33 +43,47 @@ impl Default for PlanningParams {
 /// The `planning` study.
 pub struct Planning;
 
+/// The checked `[params]` of `planning`.
+#[derive(Debug, Clone)]
+pub struct PlanningRun {
+    /// The loop's settings.
+    pub run: Loop,
+    /// See [`PlanningParams::warmup_targets`].
+    pub warmup_targets: usize,
+}
+
 impl Study for Planning {
-    fn default_params(&self) -> toml::Value {
-        common::to_value(&PlanningParams::default())
-    }
+    const NAME: &'static str = "planning";
+    type Params = PlanningParams;
+    type Checked = PlanningRun;
 
-    fn validate(&self, params: &toml::Value) -> Result<(), String> {
-        let p: PlanningParams = common::parse_params(params)?;
-        common::validate_loop(&p.agent, &p.targets)?;
-        if p.warmup_targets >= p.targets.count.max(p.targets.explicit.len()) {
-            return Err("params.warmup_targets must be smaller than the number of targets".into());
+    fn check(&self, p: PlanningParams) -> Result<PlanningRun, SettingError> {
+        let run = common::check_loop(p.arm, p.agent, p.targets)?;
+        if p.warmup_targets >= run.targets.count.max(run.targets.explicit.len()) {
+            return Err(SettingError::rule(
+                "warmup_targets",
+                "must be smaller than the number of targets",
+            ));
         }
-        Ok(())
+        Ok(PlanningRun {
+            run,
+            warmup_targets: p.warmup_targets,
+        })
     }
 
-    fn run(&self, input: &StudyInput) -> crate::Result<RunOutput> {
-        let p: PlanningParams = common::parse_params(&input.params).map_err(super::bad_params)?;
+    fn run(&self, pr: &PlanningRun, ctx: &RunCtx) -> Result<RunOutput, StudyError> {
+        let p = &pr.run;
         let mut out = RunOutput::default();
         let mut overshoot = [0.0f64; 2];
         let mut worst_settle = [0usize; 2];
         let mut tree = None;
         let mut plan_s = Vec::new();
         for (k, planned) in [false, true].into_iter().enumerate() {
-            let arm = common::load_arm(input, &p.arm)?;
-            let mut agent = Agent::start(arm, p.agent.clone(), input.seed)?;
-            let targets = common::make_targets(&agent.arm, &p.targets, input.seed);
+            let arm = common::load_arm(ctx, &p.arm)?;
+            let mut agent = Agent::start(arm, p.agent.clone(), ctx.seed)?;
+            let targets = common::make_targets(&agent.arm, &p.targets, ctx.seed);
             for (i, t) in targets.iter().enumerate() {
-                if i < p.warmup_targets {
+                if i < pr.warmup_targets {
                     agent.go_to(t, p.targets.iterations, p.targets.tolerance)?;
                     continue;
                 }

@@ -6,9 +6,11 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::common::{self, ArmSetup, TargetsConfig};
+use super::common::{self, ArmSetup, Loop, TargetsConfig};
 use crate::agent::{Agent, AgentConfig, Phase};
-use crate::experiment::study::{RunOutput, Study, StudyInput, Table};
+use crate::error::SettingError;
+use crate::experiment::study::{RunCtx, RunOutput, Study, StudyError, Table};
+use crate::util::{Checked, Validate};
 
 /// `[params]` of `relevance`.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -45,30 +47,51 @@ impl Default for RelevanceParams {
 /// The `relevance` study.
 pub struct Relevance;
 
+/// The checked `[params]` of `relevance`.
+#[derive(Debug, Clone)]
+pub struct RelevanceRun {
+    /// The loop's settings (relevance determination on).
+    pub run: Loop,
+    /// The same agent with relevance determination off (part (b)).
+    pub agent_without: Checked<AgentConfig>,
+    /// See [`RelevanceParams::compare_joints`].
+    pub compare_joints: Vec<String>,
+    /// See [`RelevanceParams::snapshot_iterations`].
+    pub snapshot_iterations: Vec<usize>,
+}
+
 impl Study for Relevance {
-    fn default_params(&self) -> toml::Value {
-        common::to_value(&RelevanceParams::default())
-    }
+    const NAME: &'static str = "relevance";
+    type Params = RelevanceParams;
+    type Checked = RelevanceRun;
 
-    fn validate(&self, params: &toml::Value) -> Result<(), String> {
-        let p: RelevanceParams = common::parse_params(params)?;
-        common::validate_loop(&p.agent, &p.targets)?;
+    fn check(&self, p: RelevanceParams) -> Result<RelevanceRun, SettingError> {
         if !p.agent.model.relevance {
-            return Err("params.agent.model.relevance = false: this study compares with and without; keep it true".into());
+            return Err(SettingError::rule(
+                "agent.model.relevance",
+                "= false: this study compares with and without; keep it true",
+            ));
         }
-        Ok(())
+        let mut without = p.agent.clone();
+        without.model.relevance = false;
+        Ok(RelevanceRun {
+            agent_without: without.checked().map_err(|e| e.under("agent"))?,
+            run: common::check_loop(p.arm, p.agent, p.targets)?,
+            compare_joints: p.compare_joints,
+            snapshot_iterations: p.snapshot_iterations,
+        })
     }
 
-    fn run(&self, input: &StudyInput) -> crate::Result<RunOutput> {
-        let p: RelevanceParams = common::parse_params(&input.params).map_err(super::bad_params)?;
+    fn run(&self, pr: &RelevanceRun, ctx: &RunCtx) -> Result<RunOutput, StudyError> {
+        let p = &pr.run;
         let mut out = RunOutput::default();
 
         // (a) Convergence of the kept inputs on all joints, with ARD snapshots.
-        let arm = common::load_arm(input, &p.arm)?;
-        let mut agent = Agent::start(arm, p.agent.clone(), input.seed)?;
-        let targets = common::make_targets(&agent.arm, &p.targets, input.seed);
+        let arm = common::load_arm(ctx, &p.arm)?;
+        let mut agent = Agent::start(arm, p.agent.clone(), ctx.seed)?;
+        let targets = common::make_targets(&agent.arm, &p.targets, ctx.seed);
         let mut ard = Table::default();
-        let snaps = &p.snapshot_iterations;
+        let snaps = &pr.snapshot_iterations;
         let mut snapshot_fractions = Vec::new();
         if snaps.contains(&0) {
             common::ard_rows(&agent, 0, &mut ard);
@@ -101,16 +124,19 @@ impl Study for Relevance {
 
         // (b) With against without relevance determination, same seed and targets.
         let mut setup = p.arm.clone();
-        setup.joints = p.compare_joints.clone();
+        setup.joints = pr.compare_joints.clone();
         let mut iae = [0.0f64; 2];
         let mut worst_settle = [0usize; 2];
         let mut decide_mean = [0.0f64; 2];
         for (k, relevance) in [true, false].into_iter().enumerate() {
-            let mut cfg = p.agent.clone();
-            cfg.model.relevance = relevance;
-            let arm = common::load_arm(input, &setup)?;
-            let mut a = Agent::start(arm, cfg, input.seed)?;
-            let targets = common::make_targets(&a.arm, &p.targets, input.seed);
+            let cfg = if relevance {
+                p.agent.clone()
+            } else {
+                pr.agent_without.clone()
+            };
+            let arm = common::load_arm(ctx, &setup)?;
+            let mut a = Agent::start(arm, cfg, ctx.seed)?;
+            let targets = common::make_targets(&a.arm, &p.targets, ctx.seed);
             for t in &targets {
                 let m = a.go_to(t, p.targets.iterations, p.targets.tolerance)?;
                 worst_settle[k] =

@@ -1,4 +1,8 @@
-//! Small helpers shared by every module: atomic file writes.
+//! Small helpers shared by every module: atomic file writes, checked values ([`Checked`]).
+
+mod checked;
+
+pub use checked::{Checked, Validate};
 
 use std::io::Write;
 use std::path::Path;

@@ -1,0 +1,214 @@
+//! The precedence `study defaults` < the spec's `[params]` < `--set key=value` (ripgrep's "last
+//! one wins"), on TOML values, done once for every study.
+//!
+//! `--set` keys are relative to `[params]`: `--set control.starts=5` sets `params.control.starts`
+//! (a leading `params.` is accepted and stripped). A `--set` key must already exist in the merged
+//! defaults + file table; the value is parsed as a TOML literal (number, bool, string, array,
+//! inline table) and falls back to a plain string, so `--set model=other.xml` works unquoted.
+
+use toml::Value;
+
+use super::{ExperimentError, Result};
+
+/// `defaults` < `file` < `overrides` (`key=value` arguments, applied in order).
+pub fn resolve(
+    defaults: &toml::Table,
+    file: &toml::Table,
+    overrides: &[String],
+) -> Result<toml::Table> {
+    let mut params = defaults.clone();
+    merge_tables(&mut params, file);
+    for arg in overrides {
+        let (key, value) = parse_override(arg)?;
+        set_path(&mut params, &key, value)?;
+    }
+    Ok(params)
+}
+
+fn invalid(origin: &str, key: impl Into<String>, reason: impl Into<String>) -> ExperimentError {
+    ExperimentError::InvalidKey {
+        origin: origin.to_string(),
+        key: key.into(),
+        reason: reason.into(),
+    }
+}
+
+/// The TOML type name of a value (for error messages).
+pub fn type_name(v: &Value) -> &'static str {
+    match v {
+        Value::String(_) => "a string",
+        Value::Integer(_) => "an integer",
+        Value::Float(_) => "a float",
+        Value::Boolean(_) => "a boolean",
+        Value::Datetime(_) => "a datetime",
+        Value::Array(_) => "an array",
+        Value::Table(_) => "a table",
+    }
+}
+
+/// Deep-merges `over` into `base`: tables merge key by key, anything else is replaced.
+pub fn merge_tables(base: &mut toml::Table, over: &toml::Table) {
+    for (k, v) in over {
+        match (base.get_mut(k), v) {
+            (Some(Value::Table(b)), Value::Table(o)) => merge_tables(b, o),
+            _ => {
+                base.insert(k.clone(), v.clone());
+            }
+        }
+    }
+}
+
+/// Parses a `--set` value as a TOML literal (number, bool, string, array, inline table);
+/// anything that is not a TOML literal is taken as a plain string.
+pub fn parse_value(s: &str) -> Value {
+    let s = s.trim();
+    let doc = format!("v = {s}");
+    match doc.parse::<toml::Table>() {
+        Ok(mut t) => t
+            .remove("v")
+            .unwrap_or_else(|| Value::String(s.to_string())),
+        Err(_) => Value::String(s.to_string()),
+    }
+}
+
+/// Splits `key=value` and parses the value ([`parse_value`]). A leading `params.` is stripped.
+pub fn parse_override(arg: &str) -> Result<(String, Value)> {
+    let (key, value) = arg
+        .split_once('=')
+        .ok_or_else(|| ExperimentError::BadOverride {
+            arg: arg.to_string(),
+        })?;
+    let key = normalise_key(key.trim());
+    if key.is_empty() || key.split('.').any(|p| p.is_empty()) {
+        return Err(ExperimentError::BadOverride {
+            arg: arg.to_string(),
+        });
+    }
+    Ok((key, parse_value(value)))
+}
+
+/// Strips a leading `params.` from a `--set` key.
+pub fn normalise_key(key: &str) -> String {
+    key.strip_prefix("params.").unwrap_or(key).to_string()
+}
+
+/// Sets the dotted `key` (relative to `[params]`) in `params`. The key must exist; the value
+/// must have the existing value's type (an integer is accepted for a float).
+pub fn set_path(params: &mut toml::Table, key: &str, value: Value) -> Result<()> {
+    let origin = "--set";
+    let parts: Vec<&str> = key.split('.').collect();
+    let mut table = params;
+    for (i, part) in parts.iter().enumerate() {
+        let so_far = parts[..=i].join(".");
+        let valid: Vec<String> = table.keys().cloned().collect();
+        let Some(slot) = table.get_mut(*part) else {
+            return Err(ExperimentError::UnknownKey {
+                origin: origin.to_string(),
+                key: format!("params.{so_far}"),
+                valid: if valid.is_empty() {
+                    vec!["(none)".to_string()]
+                } else {
+                    valid
+                },
+            });
+        };
+        if i + 1 == parts.len() {
+            *slot = coerce(origin, &format!("params.{key}"), slot, value)?;
+            return Ok(());
+        }
+        match slot {
+            Value::Table(t) => table = t,
+            other => {
+                return Err(invalid(
+                    origin,
+                    format!("params.{so_far}"),
+                    format!(
+                        "is {} (`{other}`), not a table, so `{key}` does not exist",
+                        type_name(other)
+                    ),
+                ))
+            }
+        }
+    }
+    Ok(())
+}
+
+fn coerce(origin: &str, key: &str, old: &Value, new: Value) -> Result<Value> {
+    match (old, new) {
+        (Value::Float(_), Value::Integer(i)) => Ok(Value::Float(i as f64)),
+        (Value::Table(_), v @ Value::Table(_)) => Ok(v),
+        (o, n) if std::mem::discriminant(o) == std::mem::discriminant(&n) => Ok(n),
+        (o, n) => Err(invalid(
+            origin,
+            key,
+            format!(
+                "expected {} (like `{o}`), got {} `{n}`",
+                type_name(o),
+                type_name(&n)
+            ),
+        )),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn table(text: &str) -> toml::Table {
+        text.parse().unwrap()
+    }
+
+    #[test]
+    fn precedence_defaults_file_set() {
+        let defaults = table("gain = 1.0\nrate = 7\n[control]\nstarts = 1\niters = 20\n");
+        let file = table("gain = 2.0\n[control]\nstarts = 3\n");
+        let p = resolve(
+            &defaults,
+            &file,
+            &["control.iters=40".into(), "params.rate=9".into()],
+        )
+        .unwrap();
+        assert_eq!(p["gain"].as_float(), Some(2.0)); // file over default
+        assert_eq!(p["control"]["starts"].as_integer(), Some(3)); // file over default
+        assert_eq!(p["control"]["iters"].as_integer(), Some(40)); // --set over default
+        assert_eq!(p["rate"].as_integer(), Some(9));
+        // Last --set wins; integers become floats for float keys.
+        let p = resolve(&defaults, &file, &["gain=3".into(), "gain=4".into()]).unwrap();
+        assert_eq!(p["gain"].as_float(), Some(4.0));
+    }
+
+    #[test]
+    fn set_unknown_key_names_key_and_valid_keys() {
+        let defaults = table("gain = 1.0\n[control]\nstarts = 1\niters = 20\n");
+        let file = toml::Table::new();
+        let err = |set: &str| {
+            resolve(&defaults, &file, &[set.to_string()])
+                .unwrap_err()
+                .to_string()
+        };
+        let e = err("control.strats=2");
+        assert!(e.contains("params.control.strats"), "{e}");
+        assert!(e.contains("iters") && e.contains("starts"), "{e}");
+        let e = err("gain.x=2");
+        assert!(e.contains("not a table"), "{e}");
+        let e = err("gain=fast");
+        assert!(e.contains("params.gain") && e.contains("float"), "{e}");
+        assert!(resolve(&defaults, &file, &["gain".into()]).is_err());
+    }
+
+    #[test]
+    fn set_values_are_toml_literals_with_string_fallback() {
+        assert_eq!(parse_value("5"), Value::Integer(5));
+        assert_eq!(parse_value("2.5"), Value::Float(2.5));
+        assert_eq!(parse_value("true"), Value::Boolean(true));
+        assert_eq!(parse_value("\"a b\""), Value::String("a b".into()));
+        assert_eq!(
+            parse_value("models/x.xml"),
+            Value::String("models/x.xml".into())
+        );
+        assert_eq!(
+            parse_value("[1, 2]"),
+            Value::Array(vec![Value::Integer(1), Value::Integer(2)])
+        );
+    }
+}

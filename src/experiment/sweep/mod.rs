@@ -1,0 +1,416 @@
+//! `sweep` and `merge`: an experiment over the cartesian product of `--set key=v1,v2` axes ×
+//! seeds, in parallel (rayon), resumable, shardable.
+//!
+//! Layout of a sweep directory (default `sweeps/<experiment>/`):
+//! ```text
+//! sweep.toml             experiment, axes, seeds, shard, grid size
+//! spec.resolved.toml     the base spec (before the axes)
+//! cells/<cell>-<hash>-seed<s>.json   one finished (cell, seed), written atomically
+//! summary.csv            one row per (cell, seed) of this share
+//! aggregate.csv          one row per cell: mean, std, 95% t-interval per metric, claim pass rate
+//! ```
+//! A rerun skips every (cell, seed) whose cell file exists with the same resolved-spec hash
+//! (failed ones too, unless `retry_failed`). A failing cell (error or panic) is recorded with its
+//! message and the sweep goes on. `--shard K/N` takes the items whose index (cell-major, then
+//! seed) satisfies `index % N == K - 1`.
+
+mod cells;
+mod grid;
+mod merge;
+mod summary;
+
+pub use cells::{cell_file_name, CellClaim, CellRecord, CellStatus};
+pub use grid::{cell_key, grid, in_shard, parse_axis, parse_seeds, parse_shard};
+pub use merge::{merge, merge_command, MergeReport};
+pub use summary::{mean_std_ci, t975, write_summaries};
+
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use toml::Value;
+
+use super::claims::{self, SeedClaims};
+use super::runner::{self, Outcome, Prepared, RunOptions};
+use super::spec::{self, Spec};
+use super::study::{self, RunOutput, SeedFailure};
+use super::{error_chain, to_json, to_toml, write_file, ExperimentError, Registry, Result};
+
+/// Options of `sensorimotor sweep`.
+#[derive(Debug, Clone)]
+pub struct SweepOptions {
+    /// Grid axes: `key=v1,v2,...` (keys relative to `[params]`, like `--set`).
+    pub axes: Vec<String>,
+    /// Seeds (each cell runs every seed).
+    pub seeds: Vec<u64>,
+    /// Worker threads (None: all cores).
+    pub jobs: Option<usize>,
+    /// Output directory (None: `sweeps/<experiment>`).
+    pub out: Option<PathBuf>,
+    /// `(K, N)`: run the K-th (1-based) of N shares.
+    pub shard: Option<(usize, usize)>,
+    /// Rerun cells recorded as failed.
+    pub retry_failed: bool,
+    /// Show the progress bar (on stderr; indicatif hides it when stderr is not a terminal).
+    pub progress: bool,
+    /// `--model other.xml`.
+    pub model: Option<PathBuf>,
+    /// Directory relative paths in `[params]` resolve against.
+    pub base_dir: PathBuf,
+}
+
+impl Default for SweepOptions {
+    fn default() -> Self {
+        SweepOptions {
+            axes: Vec::new(),
+            seeds: vec![0, 1, 2, 3, 4],
+            jobs: None,
+            out: None,
+            shard: None,
+            retry_failed: false,
+            progress: true,
+            model: None,
+            base_dir: std::env::current_dir().unwrap_or_else(|_| PathBuf::from(".")),
+        }
+    }
+}
+
+/// What a sweep did.
+#[derive(Debug, Clone)]
+pub struct SweepReport {
+    /// The sweep directory.
+    pub dir: PathBuf,
+    /// Every record of this share, in grid order.
+    pub records: Vec<CellRecord>,
+    /// Items run now.
+    pub ran: usize,
+    /// Items skipped because a cell file existed.
+    pub skipped: usize,
+    /// Items recorded as failed (now or before).
+    pub failed: usize,
+}
+
+/// `sweep.toml`: what a sweep directory holds.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct SweepMeta {
+    /// Experiment name.
+    pub experiment: String,
+    /// Axes as given (`key=v1,v2`).
+    pub axes: Vec<String>,
+    /// Seeds.
+    pub seeds: Vec<u64>,
+    /// `K/N`, or empty for the whole grid.
+    pub shard: String,
+    /// Cells in the whole grid.
+    pub cells: usize,
+    /// (cell, seed) items in the whole grid.
+    pub total_items: usize,
+    /// Items in this share.
+    pub share_items: usize,
+    /// Hash of the base resolved spec.
+    pub base_spec_hash: String,
+}
+
+/// One cell of the grid, prepared (resolved and checked by its study).
+struct GridCell {
+    /// Canonical key ([`cell_key`]).
+    key: String,
+    /// The axes' values.
+    values: BTreeMap<String, Value>,
+    /// The spec with the cell's values set.
+    prepared: Prepared,
+}
+
+/// One (cell, seed) still to run.
+struct Todo {
+    /// Position in this share's items.
+    pos: usize,
+    /// Index of the cell.
+    cell: usize,
+    seed: u64,
+    /// Its cell file.
+    path: PathBuf,
+}
+
+/// Runs a sweep of one experiment.
+pub fn sweep(spec: &Spec, registry: &Registry, opts: &SweepOptions) -> Result<SweepReport> {
+    // Prepare every cell before anything runs: a bad axis stops everything.
+    let base = runner::prepare(spec, registry, &[])?;
+    let axes: Vec<(String, Vec<Value>)> = opts
+        .axes
+        .iter()
+        .map(|a| parse_axis(a))
+        .collect::<Result<_>>()?;
+    if opts.seeds.is_empty() {
+        return Err(ExperimentError::BadSeeds {
+            arg: String::new(),
+            reason: "no seeds",
+        });
+    }
+    let cells = grid(&axes)
+        .into_iter()
+        .map(|values| {
+            let sets: Vec<String> = values.iter().map(|(k, v)| format!("{k}={v}")).collect();
+            Ok(GridCell {
+                key: cell_key(&values),
+                prepared: runner::prepare(spec, registry, &sets)?,
+                values,
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    // The sweep directory and what it holds.
+    let dir = opts
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("sweeps").join(&spec.name));
+    let cells_dir = dir.join("cells");
+    std::fs::create_dir_all(&cells_dir)
+        .map_err(|e| ExperimentError::io("creating", &cells_dir, e))?;
+    let n_seeds = opts.seeds.len();
+    let total = cells.len() * n_seeds;
+    let items: Vec<(usize, usize)> = (0..total)
+        .filter(|&i| in_shard(i, opts.shard))
+        .map(|i| (i / n_seeds, i % n_seeds))
+        .collect();
+    let meta = SweepMeta {
+        experiment: spec.name.clone(),
+        axes: opts.axes.clone(),
+        seeds: opts.seeds.clone(),
+        shard: opts
+            .shard
+            .map(|(k, n)| format!("{k}/{n}"))
+            .unwrap_or_default(),
+        cells: cells.len(),
+        total_items: total,
+        share_items: items.len(),
+        base_spec_hash: base.resolved.hash(),
+    };
+    write_file(&dir.join("sweep.toml"), to_toml("sweep.toml", &meta)?.as_bytes())?;
+    write_file(
+        &dir.join("spec.resolved.toml"),
+        base.resolved.to_toml_string().as_bytes(),
+    )?;
+    // Resume: the items whose cell file already holds this cell's result.
+    let (mut done, todo) = finished(&cells, &items, &cells_dir, opts);
+    let skipped = done.len();
+    // Run the rest in parallel, each written to its cell file as it finishes.
+    let pb = progress_bar(opts.progress, todo.len(), &spec.name);
+    let failed_now = AtomicUsize::new(0);
+    let run_opts = RunOptions {
+        model: opts.model.clone(),
+        base_dir: opts.base_dir.clone(),
+        ..RunOptions::default()
+    };
+    let new: Vec<Result<(usize, CellRecord)>> = runner::pool(opts.jobs)?.install(|| {
+        todo.par_iter()
+            .map(|t| {
+                let rec = run_cell(&spec.name, &cells[t.cell], t, &run_opts);
+                if rec.status != CellStatus::Ok {
+                    let f = failed_now.fetch_add(1, Ordering::Relaxed) + 1;
+                    pb.set_message(format!("{f} failed"));
+                }
+                write_file(&t.path, &to_json("a cell file", &rec)?)?;
+                pb.inc(1);
+                Ok((t.pos, rec))
+            })
+            .collect()
+    });
+    pb.finish_and_clear();
+    let ran = new.len();
+    for r in new {
+        let (pos, rec) = r?;
+        done.insert(pos, rec);
+    }
+    let records: Vec<CellRecord> = done.into_values().collect();
+    let failed = records
+        .iter()
+        .filter(|r| r.status != CellStatus::Ok)
+        .count();
+    write_summaries(&dir, &records)?;
+    Ok(SweepReport {
+        dir,
+        records,
+        ran,
+        skipped,
+        failed,
+    })
+}
+
+/// Splits this share's items into those a cell file already records (same cell key, seed and
+/// resolved-spec hash; a failed one only without `retry_failed`) and those still to run.
+fn finished(
+    cells: &[GridCell],
+    items: &[(usize, usize)],
+    cells_dir: &Path,
+    opts: &SweepOptions,
+) -> (BTreeMap<usize, CellRecord>, Vec<Todo>) {
+    let mut done = BTreeMap::new();
+    let mut todo = Vec::new();
+    for (pos, &(ci, si)) in items.iter().enumerate() {
+        let c = &cells[ci];
+        let seed = opts.seeds[si];
+        let path = cells_dir.join(cell_file_name(&c.key, seed));
+        match cells::read_record(&path) {
+            Some(rec)
+                if rec.spec_hash == c.prepared.resolved.hash()
+                    && rec.cell == c.key
+                    && rec.seed == seed
+                    && (rec.status == CellStatus::Ok || !opts.retry_failed) =>
+            {
+                done.insert(pos, rec);
+            }
+            _ => todo.push(Todo {
+                pos,
+                cell: ci,
+                seed,
+                path,
+            }),
+        }
+    }
+    (done, todo)
+}
+
+/// The progress bar on stderr (hidden when not asked for; indicatif hides it when stderr is not
+/// a terminal).
+fn progress_bar(show: bool, len: usize, prefix: &str) -> indicatif::ProgressBar {
+    let pb = if show {
+        indicatif::ProgressBar::with_draw_target(
+            Some(len as u64),
+            indicatif::ProgressDrawTarget::stderr(),
+        )
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "{prefix} [{elapsed_precise}] {wide_bar} {pos}/{len} cells (eta {eta}) {msg}",
+    ) {
+        pb.set_style(style);
+    }
+    pb.set_prefix(prefix.to_string());
+    pb
+}
+
+/// Runs one (cell, seed) and records it: its metrics and claims, or its failure.
+fn run_cell(experiment: &str, cell: &GridCell, t: &Todo, opts: &RunOptions) -> CellRecord {
+    let t0 = Instant::now();
+    let prepared = &cell.prepared;
+    let out = study::run_seed(
+        prepared.study.as_ref(),
+        &runner::ctx(experiment, t.seed, opts),
+    );
+    let claim_specs = &prepared.resolved.spec.claims;
+    let (status, error, metrics, claims) = match out {
+        Ok(o) => {
+            let (metrics, claims) = measured(&o, t.seed, claim_specs);
+            (CellStatus::Ok, None, metrics, claims)
+        }
+        Err(e) => (CellStatus::Error, Some(failure_message(&e)), BTreeMap::new(), {
+            let failed = CellClaim {
+                value: None,
+                passed: false,
+            };
+            claim_specs
+                .keys()
+                .map(|id| (id.clone(), failed.clone()))
+                .collect()
+        }),
+    };
+    CellRecord {
+        experiment: experiment.to_string(),
+        cell_index: t.cell,
+        cell: cell.key.clone(),
+        params: cell
+            .values
+            .iter()
+            .map(|(k, v)| (k.clone(), v.to_string()))
+            .collect(),
+        seed: t.seed,
+        spec_hash: prepared.resolved.hash(),
+        status,
+        error,
+        metrics,
+        claims,
+        duration_s: t0.elapsed().as_secs_f64(),
+    }
+}
+
+type Measured = (
+    BTreeMap<String, Option<f64>>,
+    BTreeMap<String, CellClaim>,
+);
+
+/// A cell's metrics (non-finite as None) and its claims evaluated on its one seed.
+fn measured(
+    o: &RunOutput,
+    seed: u64,
+    claim_specs: &BTreeMap<String, claims::ClaimSpec>,
+) -> Measured {
+    let metrics = o
+        .metrics
+        .iter()
+        .map(|(k, v)| (k.clone(), summary::finite(*v)))
+        .collect();
+    let sc = SeedClaims {
+        seed,
+        values: o.claim_values.clone(),
+        notes: o.claim_notes.clone(),
+    };
+    let claims = claims::evaluate(claim_specs, &[sc])
+        .into_iter()
+        .map(|c| {
+            (
+                c.id,
+                CellClaim {
+                    value: c.value,
+                    passed: c.passed,
+                },
+            )
+        })
+        .collect();
+    (metrics, claims)
+}
+
+/// The `error` of a failed cell: the failure and its causes on one line.
+fn failure_message(e: &SeedFailure) -> String {
+    error_chain(e)
+}
+
+/// `sensorimotor sweep`: runs and prints a one-line summary. [`Outcome::Fail`] if a cell failed.
+pub fn sweep_command(
+    target: &str,
+    dir: &Path,
+    registry: &Registry,
+    opts: &SweepOptions,
+    out: &mut dyn Write,
+) -> Result<Outcome> {
+    let spec = Spec::load(&spec::locate(target, dir)?)?;
+    let r = sweep(&spec, registry, opts)?;
+    let _ = writeln!(
+        out,
+        "{}: {} items ({} run now, {} reused from cell files), {} failed -> {}",
+        spec.name,
+        r.records.len(),
+        r.ran,
+        r.skipped,
+        r.failed,
+        r.dir.display()
+    );
+    for rec in r.records.iter().filter(|r| r.status != CellStatus::Ok) {
+        let _ = writeln!(
+            out,
+            "  failed: {} seed {}: {}",
+            rec.cell,
+            rec.seed,
+            rec.error.as_deref().unwrap_or("")
+        );
+    }
+    Ok(if r.failed == 0 {
+        Outcome::Pass
+    } else {
+        Outcome::Fail
+    })
+}
