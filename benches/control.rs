@@ -180,14 +180,14 @@ fn benches(c: &mut Criterion) {
 /// physics. Prints the p50/p99 of the decision over every iteration and p99 / control period
 /// (target: p99 under 10% of the period).
 fn decision(c: &mut Criterion) {
-    use sensorimotor::agent::{Agent, AgentConfig};
+    use sensorimotor::agent::Agent;
     use sensorimotor::env::{Arm, ArmConfig};
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models/pr2_right_arm.xml");
     let mut arm = Arm::from_file(&path, ArmConfig::default()).expect("PR2 model");
     let q0 = sensorimotor::studies::common::initial_pose(&arm);
     arm.reset(&q0).expect("reset");
     let period = arm.control_period();
-    let mut agent = Agent::start(arm, AgentConfig::default(), 0).expect("babble + fit");
+    let mut agent = Agent::start(arm, Default::default(), 0).expect("babble + fit");
     let targets = sensorimotor::studies::common::make_targets(
         &agent.arm,
         &sensorimotor::studies::common::TargetsConfig::default(),

@@ -1,6 +1,6 @@
 //! The closed loop of Algorithm 1 on the simulated PR2 arm (issue 4, item 5).
 
-use sensorimotor::agent::{Agent, AgentConfig, Phase};
+use sensorimotor::agent::{Agent, Phase};
 use sensorimotor::env::{Arm, ArmConfig};
 
 use crate::common;
@@ -36,7 +36,7 @@ fn step_target(arm: &Arm, step: f64) -> Vec<f64> {
 
 fn reach_steps(joints: &[&str], seed: u64) {
     let arm = pr2(joints);
-    let mut agent = Agent::start(arm, AgentConfig::default(), seed).unwrap();
+    let mut agent = Agent::start(arm, Default::default(), seed).unwrap();
     for k in 0..2 {
         let sign = if k == 0 { 1.0 } else { -1.0 };
         let t = step_target(&agent.arm, sign * 0.5);
@@ -71,7 +71,7 @@ fn greedy_loop_reaches_half_radian_steps_on_all_five_pr2_joints() {
 #[test]
 fn planned_control_reaches_the_target_without_overshoot() {
     let joints = ["r_shoulder_pan_joint", "r_shoulder_lift_joint"];
-    let mut agent = Agent::start(pr2(&joints), AgentConfig::default(), 2).unwrap();
+    let mut agent = Agent::start(pr2(&joints), Default::default(), 2).unwrap();
     // Warm up the model with one greedy move, then the planned move.
     let t0 = step_target(&agent.arm, 0.5);
     agent.go_to(&t0, FEW_ITERATIONS, TOLERANCE).unwrap();
@@ -89,7 +89,7 @@ fn planned_control_reaches_the_target_without_overshoot() {
 #[test]
 fn payload_added_mid_run_is_detected_and_the_target_reacquired() {
     let joints = ["r_shoulder_pan_joint", "r_shoulder_lift_joint"];
-    let mut agent = Agent::start(pr2(&joints), AgentConfig::default(), 3).unwrap();
+    let mut agent = Agent::start(pr2(&joints), Default::default(), 3).unwrap();
     let t = step_target(&agent.arm, 0.5);
     agent.go_to(&t, FEW_ITERATIONS, TOLERANCE).unwrap();
     let replaced_before = agent.model.total_replaced();
@@ -112,7 +112,7 @@ fn payload_added_mid_run_is_detected_and_the_target_reacquired() {
 fn same_seed_gives_the_same_records() {
     let run = |seed| {
         let joints = ["r_shoulder_pan_joint", "r_shoulder_lift_joint"];
-        let mut agent = Agent::start(pr2(&joints), AgentConfig::default(), seed).unwrap();
+        let mut agent = Agent::start(pr2(&joints), Default::default(), seed).unwrap();
         let t = step_target(&agent.arm, 0.5);
         agent.go_to(&t, 6, TOLERANCE).unwrap();
         agent

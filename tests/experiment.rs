@@ -3,122 +3,20 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Arc;
+use std::sync::atomic::Ordering;
 
 use sensorimotor::experiment::check::{self, CheckOptions};
 use sensorimotor::experiment::plot::{self, PlotOptions};
 use sensorimotor::experiment::runner::{self, exit_code, Outcome, RunOptions};
-use sensorimotor::experiment::study::{Cell, RunOutput, Study, StudyInput, Table};
 use sensorimotor::experiment::sweep::{self, SweepOptions};
 use sensorimotor::experiment::table::Csv;
-use sensorimotor::experiment::{ExperimentError, Registry, Spec};
+use sensorimotor::experiment::{error_chain, ExperimentError, Registry, Spec};
 
 use crate::common;
+use crate::fake_study::Fake;
 
-/// A fake study: metric `err = 0.1 * gain + 0.01 * seed + offset`, claim C1 = err, C4 = starts.
-/// `control.starts == 7` returns an error, `== 13` panics, `fail_seed` errors on that seed.
-#[derive(Clone, Default)]
-struct Fake {
-    offset: f64,
-    fail_seed: Option<u64>,
-    calls: Arc<AtomicUsize>,
-}
-
-impl Study for Fake {
-    fn default_params(&self) -> toml::Value {
-        toml::from_str("gain = 1.0\nlabel = \"x\"\n[control]\nstarts = 1\niters = 20\n").unwrap()
-    }
-    fn validate(&self, params: &toml::Value) -> Result<(), String> {
-        let starts = params["control"]["starts"]
-            .as_integer()
-            .ok_or("control.starts: expected an integer")?;
-        if starts < 1 {
-            return Err(format!(
-                "control.starts = {starts}: must be >= 1 (valid: 1, 2, ...)"
-            ));
-        }
-        for k in params.as_table().unwrap().keys() {
-            if !["gain", "label", "control"].contains(&k.as_str()) {
-                return Err(format!("unknown key `{k}`; valid: gain, label, control"));
-            }
-        }
-        Ok(())
-    }
-    fn run(&self, input: &StudyInput) -> sensorimotor::Result<RunOutput> {
-        self.calls.fetch_add(1, Ordering::SeqCst);
-        let p = &input.params;
-        let gain = p["gain"].as_float().unwrap();
-        let starts = p["control"]["starts"].as_integer().unwrap();
-        if starts == 13 {
-            panic!("unlucky starts");
-        }
-        if starts == 7 || self.fail_seed == Some(input.seed) {
-            return Err(sensorimotor::Error::Io {
-                context: "fake study".into(),
-                source: std::io::Error::other("boom"),
-            });
-        }
-        let err = 0.1 * gain + 0.01 * input.seed as f64 + self.offset;
-        let mut out = RunOutput {
-            trajectory: Table {
-                columns: [
-                    "time",
-                    "phase",
-                    "q.j1",
-                    "qd.j1",
-                    "tau.j1",
-                    "target.j1",
-                    "decide_s",
-                ]
-                .map(String::from)
-                .to_vec(),
-                rows: (0..20)
-                    .map(|i| {
-                        let t = i as f64 * 0.1;
-                        vec![
-                            Cell::F(t),
-                            Cell::S(if i < 5 { "babble" } else { "control" }.into()),
-                            Cell::F(t.sin()),
-                            Cell::F(t.cos()),
-                            Cell::F(0.5 * t),
-                            Cell::F(0.8),
-                            Cell::F(1e-3),
-                        ]
-                    })
-                    .collect(),
-            },
-            ..RunOutput::default()
-        };
-        out.tables.insert(
-            "ard".into(),
-            Table {
-                columns: ["iteration", "output", "input", "weight"]
-                    .map(String::from)
-                    .to_vec(),
-                rows: vec![vec![
-                    Cell::I(0),
-                    Cell::S("dq.j1".into()),
-                    Cell::S("qd.j1".into()),
-                    Cell::F(1.0),
-                ]],
-            },
-        );
-        out.metrics.insert("err".into(), err);
-        out.metrics.insert("starts".into(), starts as f64);
-        out.metrics
-            .insert("wall_s".into(), 0.001 * (input.seed as f64 + 1.0));
-        out.claim_values.insert("C1".into(), err);
-        out.claim_values.insert("C4".into(), starts as f64);
-        out.claim_notes.insert("C1".into(), "fake note".into());
-        Ok(out)
-    }
-}
-
-fn registry(f: Fake) -> Registry<'static> {
-    Registry::new(vec!["fake".into()], move |n| {
-        (n == "fake").then(|| Box::new(f.clone()) as Box<dyn Study>)
-    })
+fn registry(f: Fake) -> Registry {
+    Registry::new().with(f)
 }
 
 fn specs_dir() -> PathBuf {
@@ -159,9 +57,10 @@ fn spec_unknown_top_level_key_names_key_and_valid_keys() {
         "x",
         "name = \"x\"\ndescription = \"d\"\nseed = [1,2,3,4,5]\n",
     );
+    // The spec is a serde type: the unknown key is serde's error, the cause of `SpecSchema`.
     let e = Spec::load(&p).unwrap_err();
-    assert!(matches!(e, ExperimentError::UnknownKey { .. }));
-    let m = e.to_string();
+    assert!(matches!(e, ExperimentError::SpecSchema { .. }), "{e}");
+    let m = error_chain(&e);
     assert!(
         m.contains("`seed`") && m.contains("seeds") && m.contains("claims") && m.contains("x.toml"),
         "{m}"
@@ -192,14 +91,14 @@ fn spec_out_of_range_param_is_rejected_by_validate_naming_the_key() {
 #[test]
 fn spec_precedence_defaults_file_set() {
     let spec = Spec::load(&specs_dir().join("fake.toml")).unwrap();
-    let study = Fake::default();
-    let r = sensorimotor::experiment::spec::resolve_with_study(
+    let reg = registry(Fake::default());
+    let r = runner::prepare(
         &spec,
-        &study,
+        &reg,
         &["control.iters=40".into(), "params.label=y".into()],
     )
     .unwrap();
-    let p = &r.spec.params;
+    let p = &r.resolved.spec.params;
     assert_eq!(p["gain"].as_float(), Some(2.0), "file over default");
     assert_eq!(
         p["control"]["starts"].as_integer(),
@@ -212,10 +111,9 @@ fn spec_precedence_defaults_file_set() {
         "--set over default"
     );
     assert_eq!(p["label"].as_str(), Some("y"));
-    let r = sensorimotor::experiment::spec::resolve_with_study(&spec, &study, &["gain=5".into()])
-        .unwrap();
+    let r = runner::prepare(&spec, &reg, &["gain=5".into()]).unwrap();
     assert_eq!(
-        r.spec.params["gain"].as_float(),
+        r.resolved.spec.params["gain"].as_float(),
         Some(5.0),
         "--set over file"
     );
@@ -451,7 +349,8 @@ fn a_failing_seed_leaves_no_run_dir_and_runs_never_overwrite() {
         },
     )
     .unwrap_err();
-    assert!(e.to_string().contains("panicked: unlucky starts"), "{e}");
+    // The panic is the error's cause (its source), not part of its own message.
+    assert!(error_chain(&e).contains("panicked: unlucky starts"), "{e}");
     assert_eq!(run_dirs(&d.path().join("fake")).len(), 2);
 }
 

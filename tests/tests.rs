@@ -12,6 +12,8 @@ mod control;
 mod env;
 /// The experiment harness: specs, runs, sweeps, checks, plots.
 mod experiment;
+/// A study defined outside the crate (the harness's tests run it).
+mod fake_study;
 /// Gaussian process, optimisers and the forward model.
 mod gp;
 /// Closed-form dynamics for the control tests (also used by `benches/control.rs`).

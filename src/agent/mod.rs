@@ -70,7 +70,10 @@ impl Validate for AgentConfig {
             ));
         }
         if self.select.starts == 0 {
-            return Err(SettingError::rule("select.starts", "= 0: must be at least 1"));
+            return Err(SettingError::rule(
+                "select.starts",
+                "= 0: must be at least 1",
+            ));
         }
         if !(self.replan_tolerance > 0.0) {
             return Err(SettingError::rule("replan_tolerance", "must be > 0"));

@@ -176,13 +176,14 @@ pub fn prepare(spec: &Spec, registry: &Registry, overrides: &[String]) -> Result
             source,
         })?;
     let resolved = spec.resolve(&defaults, overrides)?;
-    let prepared = study.prepare(&resolved.spec.params).map_err(|e| {
-        ExperimentError::InvalidParams {
-            experiment: spec.name.clone(),
-            key: e.key,
-            source: e.cause,
-        }
-    })?;
+    let prepared =
+        study
+            .prepare(&resolved.spec.params)
+            .map_err(|e| ExperimentError::InvalidParams {
+                experiment: spec.name.clone(),
+                key: e.key,
+                source: e.cause,
+            })?;
     Ok(Prepared {
         resolved,
         study: prepared,
@@ -219,8 +220,8 @@ fn run_seeds(
     opts: &RunOptions,
 ) -> Result<Vec<(u64, RunOutput)>> {
     let name = &prepared.resolved.spec.name;
-    let outputs: Vec<(u64, std::result::Result<RunOutput, SeedFailure>)> =
-        pool(opts.jobs)?.install(|| {
+    let outputs: Vec<(u64, std::result::Result<RunOutput, SeedFailure>)> = pool(opts.jobs)?
+        .install(|| {
             seeds
                 .par_iter()
                 .map(|&s| {
@@ -302,7 +303,10 @@ pub fn run_prepared(prepared: &Prepared, opts: &RunOptions) -> Result<RunReport>
             &partial.join("metrics.csv"),
             &table::rows_to_csv(&["seed"], &rows)?,
         )?;
-        write_file(&partial.join("claims.json"), &to_json("claims.json", &claims)?)?;
+        write_file(
+            &partial.join("claims.json"),
+            &to_json("claims.json", &claims)?,
+        )?;
         write_file(
             &partial.join("spec.resolved.toml"),
             resolved.to_toml_string().as_bytes(),

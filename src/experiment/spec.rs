@@ -189,7 +189,11 @@ fn tolerance(origin: &str, key: &str, t: &ToleranceFile, base: Tolerance) -> Res
     for (k, v, slot) in [("abs", t.abs, &mut out.abs), ("rel", t.rel, &mut out.rel)] {
         if let Some(x) = v {
             if !(x >= 0.0 && x.is_finite()) {
-                return Err(invalid(origin, format!("{key}.{k}"), "must be a finite number >= 0"));
+                return Err(invalid(
+                    origin,
+                    format!("{key}.{k}"),
+                    "must be a finite number >= 0",
+                ));
             }
             *slot = x;
         }
@@ -237,7 +241,11 @@ impl SpecFile {
         };
         for (id, c) in &self.claims {
             if !c.threshold.is_finite() {
-                return Err(invalid(origin, format!("claims.{id}.threshold"), "must be finite"));
+                return Err(invalid(
+                    origin,
+                    format!("claims.{id}.threshold"),
+                    "must be finite",
+                ));
             }
         }
         let mut check = CheckSpec::default();
@@ -293,11 +301,13 @@ impl Spec {
                     origin: origin.clone(),
                     message: e.message().to_string(),
                 })?;
-        let file: SpecFile = serde_path_to_error::deserialize(toml::Value::Table(table))
-            .map_err(|e| ExperimentError::SpecSchema {
-                origin: origin.clone(),
-                key: e.path().to_string(),
-                source: super::TomlError(e.into_inner()),
+        let file: SpecFile =
+            serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
+                ExperimentError::SpecSchema {
+                    origin: origin.clone(),
+                    key: e.path().to_string(),
+                    source: super::TomlError(e.into_inner()),
+                }
             })?;
         file.into_spec(&origin, source)
     }
@@ -523,9 +533,15 @@ skip = true
         let e = err("name = \"x\"\ndescription = \"d\"\nseeds = \"0..5\"\n");
         assert!(e.contains("`seeds`") && e.contains("sequence"), "{e}");
         let e = err("name = \"x\"\ndescription = \"d\"\n[claims.C1]\ndescription = \"d\"\nthreshold = \"1\"\ncomparison = \"<\"\n");
-        assert!(e.contains("claims.C1.threshold") && e.contains("f64"), "{e}");
+        assert!(
+            e.contains("claims.C1.threshold") && e.contains("f64"),
+            "{e}"
+        );
         let e = err("name = \"x\"\ndescription = \"d\"\n[claims.C1]\ndescription = \"d\"\nthreshold = 1\ncomparison = \"=\"\n");
-        assert!(e.contains("claims.C1.comparison") && e.contains("`<=`"), "{e}");
+        assert!(
+            e.contains("claims.C1.comparison") && e.contains("`<=`"),
+            "{e}"
+        );
         let e = err("name = \"x\"\ndescription = \"d\"\n[check.tolerance.m]\nabsolute = 1\n");
         assert!(
             e.contains("check.tolerance.m") && e.contains("absolute") && e.contains("rel"),
@@ -544,11 +560,20 @@ skip = true
         let e = err("name = \"x\"\ndescription = \"d\"\nseeds = [1, 2, 3, 4, 1]\n");
         assert!(e.contains("twice"), "{e}");
         let e = err("name = \"a b\"\ndescription = \"d\"\n");
-        assert!(e.contains("`name`") && e.contains("not a valid name"), "{e}");
+        assert!(
+            e.contains("`name`") && e.contains("not a valid name"),
+            "{e}"
+        );
         let e = err("name = \"x\"\ndescription = \"d\"\n[check.tolerance.m]\nabs = -1\n");
-        assert!(e.contains("check.tolerance.m.abs") && e.contains(">= 0"), "{e}");
+        assert!(
+            e.contains("check.tolerance.m.abs") && e.contains(">= 0"),
+            "{e}"
+        );
         let e = err("name = \"x\"\ndescription = \"d\"\n[claims.C1]\ndescription = \"d\"\nthreshold = inf\ncomparison = \"<\"\n");
-        assert!(e.contains("claims.C1.threshold") && e.contains("finite"), "{e}");
+        assert!(
+            e.contains("claims.C1.threshold") && e.contains("finite"),
+            "{e}"
+        );
     }
 
     #[test]

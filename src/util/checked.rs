@@ -93,7 +93,7 @@ mod tests {
 
     #[test]
     fn only_values_that_pass_are_checked() {
-        assert_eq!(Positive(1.0).checked().map(|c| c.0), Ok(1.0));
+        assert_eq!(Positive(1.0).checked().map(|c| c.0 .0), Ok(1.0));
         assert_eq!(Positive(-1.0).checked(), Err("-1 < 0".to_string()));
         let c: Checked<Positive> = Default::default();
         assert_eq!(*c, Positive(0.0));

@@ -160,7 +160,6 @@ pub fn in_shard(index: usize, shard: Option<(usize, usize)>) -> bool {
     }
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -222,5 +221,4 @@ mod tests {
             assert_eq!(owners.len(), 1);
         }
     }
-
 }

@@ -110,7 +110,11 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeReport> {
 /// failed cells.
 pub fn merge_command(inputs: &[PathBuf], out_dir: &Path, out: &mut dyn Write) -> Result<Outcome> {
     let r = merge(inputs, out_dir)?;
-    let failed = r.records.iter().filter(|r| r.status != CellStatus::Ok).count();
+    let failed = r
+        .records
+        .iter()
+        .filter(|r| r.status != CellStatus::Ok)
+        .count();
     let _ = writeln!(
         out,
         "merged {} items from {} shard(s) ({} identical duplicates dropped, {} failed){} -> {}",
@@ -134,4 +138,3 @@ pub fn merge_command(inputs: &[PathBuf], out_dir: &Path, out: &mut dyn Write) ->
         Outcome::Fail
     })
 }
-

@@ -189,7 +189,10 @@ pub fn sweep(spec: &Spec, registry: &Registry, opts: &SweepOptions) -> Result<Sw
         share_items: items.len(),
         base_spec_hash: base.resolved.hash(),
     };
-    write_file(&dir.join("sweep.toml"), to_toml("sweep.toml", &meta)?.as_bytes())?;
+    write_file(
+        &dir.join("sweep.toml"),
+        to_toml("sweep.toml", &meta)?.as_bytes(),
+    )?;
     write_file(
         &dir.join("spec.resolved.toml"),
         base.resolved.to_toml_string().as_bytes(),
@@ -308,16 +311,21 @@ fn run_cell(experiment: &str, cell: &GridCell, t: &Todo, opts: &RunOptions) -> C
             let (metrics, claims) = measured(&o, t.seed, claim_specs);
             (CellStatus::Ok, None, metrics, claims)
         }
-        Err(e) => (CellStatus::Error, Some(failure_message(&e)), BTreeMap::new(), {
-            let failed = CellClaim {
-                value: None,
-                passed: false,
-            };
-            claim_specs
-                .keys()
-                .map(|id| (id.clone(), failed.clone()))
-                .collect()
-        }),
+        Err(e) => (
+            CellStatus::Error,
+            Some(failure_message(&e)),
+            BTreeMap::new(),
+            {
+                let failed = CellClaim {
+                    value: None,
+                    passed: false,
+                };
+                claim_specs
+                    .keys()
+                    .map(|id| (id.clone(), failed.clone()))
+                    .collect()
+            },
+        ),
     };
     CellRecord {
         experiment: experiment.to_string(),
@@ -338,10 +346,7 @@ fn run_cell(experiment: &str, cell: &GridCell, t: &Todo, opts: &RunOptions) -> C
     }
 }
 
-type Measured = (
-    BTreeMap<String, Option<f64>>,
-    BTreeMap<String, CellClaim>,
-);
+type Measured = (BTreeMap<String, Option<f64>>, BTreeMap<String, CellClaim>);
 
 /// A cell's metrics (non-finite as None) and its claims evaluated on its one seed.
 fn measured(

@@ -173,5 +173,4 @@ mod tests {
         assert_eq!((m, s, n), (2.0, 1.0, 3));
         assert!((hi - m - 4.303 / 3f64.sqrt()).abs() < 1e-9 && (m - lo - (hi - m)).abs() < 1e-12);
     }
-
 }
