@@ -247,11 +247,18 @@ pub enum ExperimentError {
         dir: PathBuf,
     },
     /// Drawing a figure failed.
-    #[error("plot {figure}: {message}")]
+    #[error("plot {figure}")]
     Plot {
         /// The figure (`fig3` ...).
         figure: String,
-        /// What went wrong (the drawing backend's message).
+        /// The drawing backend's error.
+        #[source]
+        source: plot::DrawError,
+    },
+    /// No TrueType font to draw text with.
+    #[error("plot: {message}")]
+    NoFont {
+        /// Which files were tried, and how to fix it.
         message: String,
     },
 }

@@ -109,6 +109,8 @@ pub mod columns {
     pub const TIME: &str = "time";
     /// `babble`, `control` or `plan`.
     pub const PHASE: &str = "phase";
+    /// The `phase` of a motor-babbling row (shaded in the figures).
+    pub const BABBLE: &str = "babble";
     /// The largest absolute prediction error of the iteration.
     pub const PRED_ERR: &str = "pred_err";
     /// Mean training-set size over the outputs.

@@ -339,3 +339,13 @@ pub fn percentile(v: &[f64], p: f64) -> f64 {
     let rank = ((p / 100.0) * s.len() as f64).ceil().max(1.0) as usize;
     s[rank.min(s.len()) - 1]
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_babbling_phase_is_the_one_the_figures_shade() {
+        assert_eq!(crate::agent::Phase::Babble.as_str(), col::BABBLE);
+    }
+}

@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 use super::common::{self, ArmSetup, Loop, TargetsConfig};
 use crate::agent::{Agent, AgentConfig};
 use crate::error::SettingError;
+use crate::experiment::study::columns as col;
 use crate::experiment::study::{Cell, RunCtx, RunOutput, Study, StudyError, Table};
 
 /// `[params]` of `planning`.
@@ -146,9 +147,9 @@ fn tree_table(joints: &[String], plan: &crate::plan::Plan) -> Table {
         .map(String::from)
         .to_vec();
     for j in joints {
-        columns.push(format!("q.{j}"));
-        columns.push(format!("qd.{j}"));
-        columns.push(format!("tau.{j}"));
+        columns.push(col::joint(col::Q, j));
+        columns.push(col::joint(col::QD, j));
+        columns.push(col::joint(col::TAU, j));
     }
     let on_path: std::collections::HashSet<usize> = plan.path.iter().copied().collect();
     let rows = plan

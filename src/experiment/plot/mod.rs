@@ -1,0 +1,189 @@
+//! `plot`: the paper's figures (Figs. 3-8) from a run directory's CSVs, as SVG and PNG.
+//!
+//! Drawn with `plotters` (SVG backend + bitmap backend, PNG encoded with `image`). Text goes
+//! through plotters' `ab_glyph` feature with a TrueType font read at run time
+//! (`$SENSORIMOTOR_FONT`, else Debian's `fonts-dejavu-core` `DejaVuSans.ttf`, else a few common
+//! paths), so the build needs no system font library (fontconfig/freetype) and the binary embeds
+//! no font. A figure whose CSV is absent is skipped; the report says which were drawn.
+//! The CSV formats are in `docs/FORMATS.md`.
+
+mod fig3;
+mod fig4;
+mod fig5;
+mod fig6;
+mod fig7;
+mod fig8;
+mod style;
+mod traj;
+
+pub use style::{ensure_font, viridis, DrawError, FONT_CANDIDATES};
+
+use std::path::{Path, PathBuf};
+
+use fig3::Fig3;
+use fig6::Fig6;
+use fig7::Fig7;
+use style::render;
+use traj::Traj;
+
+use super::study::columns as col;
+use super::{ExperimentError, Result};
+
+/// Options of `sensorimotor plot`.
+#[derive(Debug, Clone, Default)]
+pub struct PlotOptions {
+    /// Which seed's CSVs to draw (default: the lowest seed in the run).
+    pub seed: Option<u64>,
+    /// Output directory (default: `<csv dir>/figures`).
+    pub out: Option<PathBuf>,
+    /// Joint for Fig. 8 (default: the first `q.` column of `tree.csv`).
+    pub joint: Option<String>,
+}
+
+/// What `plot` drew.
+#[derive(Debug, Clone, Default)]
+pub struct PlotReport {
+    /// The directory the CSVs were read from.
+    pub data_dir: PathBuf,
+    /// Files written (SVG and PNG per figure).
+    pub files: Vec<PathBuf>,
+    /// Figures drawn.
+    pub drawn: Vec<String>,
+    /// Figures skipped, with why.
+    pub skipped: Vec<(String, String)>,
+}
+
+/// The directory holding a run's CSVs: `dir` itself if it has any of them, else its
+/// `seed-<n>/` (the requested seed, or the lowest).
+pub fn data_dir(dir: &Path, seed: Option<u64>) -> Result<PathBuf> {
+    const FILES: [&str; 6] = [
+        "trajectory.csv",
+        "cost_grid.csv",
+        "ard.csv",
+        "trajectory_no_relevance.csv",
+        "tree.csv",
+        "rprop_paths.csv",
+    ];
+    if let Some(s) = seed {
+        let d = dir.join(format!("seed-{s}"));
+        if d.is_dir() {
+            return Ok(d);
+        }
+        return Err(ExperimentError::io(
+            "plotting",
+            &d,
+            std::io::Error::new(
+                std::io::ErrorKind::NotFound,
+                "no such seed directory in this run",
+            ),
+        ));
+    }
+    if FILES.iter().any(|f| dir.join(f).is_file()) {
+        return Ok(dir.to_path_buf());
+    }
+    let rd =
+        std::fs::read_dir(dir).map_err(|e| ExperimentError::io("reading run directory", dir, e))?;
+    let mut seeds: Vec<u64> = rd
+        .filter_map(|e| e.ok())
+        .filter_map(|e| {
+            e.file_name()
+                .to_str()
+                .and_then(|n| n.strip_prefix("seed-"))
+                .and_then(|n| n.parse().ok())
+        })
+        .collect();
+    seeds.sort_unstable();
+    match seeds.first() {
+        Some(s) => Ok(dir.join(format!("seed-{s}"))),
+        None => Err(ExperimentError::io(
+            "plotting",
+            dir,
+            std::io::Error::new(std::io::ErrorKind::NotFound, "neither CSVs nor seed-<n>/ directories here; give a run directory written by `sensorimotor run`"),
+        )),
+    }
+}
+
+/// `sensorimotor plot <run-dir>`: draws every figure whose CSVs are present.
+pub fn plot(dir: &Path, opts: &PlotOptions) -> Result<PlotReport> {
+    let data = data_dir(dir, opts.seed)?;
+    let out = opts.out.clone().unwrap_or_else(|| data.join("figures"));
+    let mut rep = PlotReport {
+        data_dir: data.clone(),
+        ..Default::default()
+    };
+    let need_font = ["trajectory.csv", "cost_grid.csv", "ard.csv", "tree.csv"]
+        .iter()
+        .any(|f| data.join(f).is_file());
+    if need_font {
+        ensure_font()?;
+    }
+    let done = |rep: &mut PlotReport, name: &str, files: Vec<PathBuf>| {
+        rep.drawn.push(name.to_string());
+        rep.files.extend(files);
+    };
+    let traj_path = data.join("trajectory.csv");
+    let traj = if traj_path.is_file() {
+        Some(Traj::read(&traj_path)?)
+    } else {
+        None
+    };
+    match &traj {
+        Some(t) => {
+            let f = render(&Fig3(t), "fig3", &out)?;
+            done(&mut rep, "fig3", f);
+            if t.csv.index(col::PAYLOAD_KG).is_some()
+                && t.csv
+                    .f64s(col::PAYLOAD_KG)
+                    .is_some_and(|p| p.iter().any(|x| *x > 0.0))
+            {
+                let f = render(&Fig6(t), "fig6", &out)?;
+                done(&mut rep, "fig6", f);
+            } else {
+                rep.skipped.push((
+                    "fig6".into(),
+                    "trajectory.csv has no rows with payload_kg > 0".into(),
+                ));
+            }
+        }
+        None => {
+            rep.skipped
+                .push(("fig3".into(), "no trajectory.csv".into()));
+            rep.skipped
+                .push(("fig6".into(), "no trajectory.csv".into()));
+        }
+    }
+    match fig4::read(&data)? {
+        Some(f4) => {
+            let f = render(&f4, "fig4", &out)?;
+            done(&mut rep, "fig4", f);
+        }
+        None => rep.skipped.push(("fig4".into(), "no cost_grid.csv".into())),
+    }
+    match fig5::read(&data)? {
+        Some(f5) => {
+            let f = render(&f5, "fig5", &out)?;
+            done(&mut rep, "fig5", f);
+        }
+        None => rep.skipped.push(("fig5".into(), "no ard.csv".into())),
+    }
+    let nr = data.join("trajectory_no_relevance.csv");
+    match (&traj, nr.is_file()) {
+        (Some(t), true) => {
+            let b = Traj::read(&nr)?;
+            let f = render(&Fig7(t, &b), "fig7", &out)?;
+            done(&mut rep, "fig7", f);
+        }
+        _ => rep.skipped.push((
+            "fig7".into(),
+            "needs trajectory.csv and trajectory_no_relevance.csv".into(),
+        )),
+    }
+    match fig8::read(&data, opts.joint.as_deref())? {
+        Some(f8) => {
+            let f = render(&f8, "fig8", &out)?;
+            done(&mut rep, "fig8", f);
+        }
+        None => rep.skipped.push(("fig8".into(), "no tree.csv".into())),
+    }
+    Ok(rep)
+}

@@ -1,0 +1,382 @@
+//! What the figures share: the font, colours, panels of lines, colour bars, and the `Figure`
+//! contract with its SVG + PNG rendering.
+
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+use plotters::coord::Shift;
+use plotters::element::DashedPathElement;
+use plotters::prelude::*;
+
+use crate::experiment::{write_file, ExperimentError, Result};
+
+/// A drawing error: plotters' errors are generic over the backend (SVG, bitmap), so a figure
+/// drawn on either returns this.
+#[derive(Debug)]
+pub struct DrawError(Box<dyn std::error::Error + Send + Sync>);
+
+impl std::fmt::Display for DrawError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.0.fmt(f)
+    }
+}
+
+impl std::error::Error for DrawError {}
+
+pub(super) type R = std::result::Result<(), DrawError>;
+
+/// `?` for the backends' errors: into a [`DrawError`].
+pub(super) trait Str<T> {
+    fn s(self) -> std::result::Result<T, DrawError>;
+}
+impl<T, E: std::error::Error + Send + Sync + 'static> Str<T> for std::result::Result<T, E> {
+    fn s(self) -> std::result::Result<T, DrawError> {
+        self.map_err(|e| DrawError(Box::new(e)))
+    }
+}
+
+pub(super) const FONT: &str = "sans-serif";
+
+/// Candidate font files, in order (after `$SENSORIMOTOR_FONT`).
+pub const FONT_CANDIDATES: [&str; 5] = [
+    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
+    "/usr/share/fonts/TTF/DejaVuSans.ttf",
+    "/usr/share/fonts/dejavu/DejaVuSans.ttf",
+    "/usr/share/fonts/dejavu-sans-fonts/DejaVuSans.ttf",
+    "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
+];
+
+/// Registers the TrueType font plotters draws text with (once per process).
+pub fn ensure_font() -> Result<()> {
+    static DONE: OnceLock<std::result::Result<String, String>> = OnceLock::new();
+    let r = DONE.get_or_init(|| {
+        let mut paths: Vec<PathBuf> = Vec::new();
+        if let Ok(p) = std::env::var("SENSORIMOTOR_FONT") {
+            paths.push(PathBuf::from(p));
+        }
+        paths.extend(FONT_CANDIDATES.iter().map(PathBuf::from));
+        for p in &paths {
+            if let Ok(bytes) = std::fs::read(p) {
+                // plotters keeps fonts for the whole process: leaking the bytes once is intended.
+                let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+                let ok = ["sans-serif", "serif", "monospace"]
+                    .iter()
+                    .all(|f| plotters::style::register_font(f, FontStyle::Normal, bytes).is_ok());
+                if ok {
+                    return Ok(p.display().to_string());
+                }
+            }
+        }
+        Err(format!(
+            "no usable TrueType font found (tried $SENSORIMOTOR_FONT and {}); install one (`apt-get install fonts-dejavu-core`) or set SENSORIMOTOR_FONT=/path/to/font.ttf",
+            FONT_CANDIDATES.join(", ")
+        ))
+    });
+    r.as_ref()
+        .map(|_| ())
+        .map_err(|m| ExperimentError::NoFont { message: m.clone() })
+}
+
+pub(super) const PALETTE: [RGBColor; 10] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
+];
+
+pub(super) fn pick(i: usize) -> RGBColor {
+    PALETTE[i % PALETTE.len()]
+}
+
+/// Viridis-like colour map on `[0, 1]` (piecewise linear through 6 viridis samples).
+pub fn viridis(t: f64) -> RGBColor {
+    const P: [(f64, f64, f64); 6] = [
+        (68.0, 1.0, 84.0),
+        (65.0, 68.0, 135.0),
+        (42.0, 120.0, 142.0),
+        (34.0, 168.0, 132.0),
+        (122.0, 209.0, 81.0),
+        (253.0, 231.0, 37.0),
+    ];
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let x = t * (P.len() - 1) as f64;
+    let i = (x.floor() as usize).min(P.len() - 2);
+    let f = x - i as f64;
+    let l = |a: f64, b: f64| (a + (b - a) * f).round() as u8;
+    RGBColor(
+        l(P[i].0, P[i + 1].0),
+        l(P[i].1, P[i + 1].1),
+        l(P[i].2, P[i + 1].2),
+    )
+}
+
+/// White → dark blue on `[0, 1]` (for normalised ARD weights).
+pub(super) fn blues(t: f64) -> RGBColor {
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let l = |a: f64, b: f64| (a + (b - a) * t).round() as u8;
+    RGBColor(l(247.0, 8.0), l(251.0, 48.0), l(255.0, 107.0))
+}
+
+pub(super) fn range<'a>(xs: impl Iterator<Item = &'a f64>) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for &x in xs {
+        if x.is_finite() {
+            lo = lo.min(x);
+            hi = hi.max(x);
+        }
+    }
+    if lo > hi {
+        return (0.0, 1.0);
+    }
+    if lo == hi {
+        return (lo - 0.5, hi + 0.5);
+    }
+    let pad = 0.05 * (hi - lo);
+    (lo - pad, hi + pad)
+}
+
+/// Splits a polyline at non-finite points.
+pub(super) fn segments(xs: &[f64], ys: &[f64]) -> Vec<Vec<(f64, f64)>> {
+    let mut out = vec![];
+    let mut cur = vec![];
+    for (x, y) in xs.iter().zip(ys) {
+        if x.is_finite() && y.is_finite() {
+            cur.push((*x, *y));
+        } else if !cur.is_empty() {
+            out.push(std::mem::take(&mut cur));
+        }
+    }
+    if !cur.is_empty() {
+        out.push(cur);
+    }
+    out
+}
+
+/// Contiguous spans of `x` where `mask` holds.
+pub(super) fn spans(x: &[f64], mask: &[bool]) -> Vec<(f64, f64)> {
+    let mut out = vec![];
+    let mut start: Option<usize> = None;
+    for i in 0..x.len() {
+        match (mask[i], start) {
+            (true, None) => start = Some(i),
+            (false, Some(s)) => {
+                out.push((x[s], x[i]));
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    if let Some(s) = start {
+        out.push((x[s], x[x.len() - 1]));
+    }
+    out
+}
+
+pub(super) struct Line {
+    pub(super) label: String,
+    pub(super) x: Vec<f64>,
+    pub(super) y: Vec<f64>,
+    pub(super) color: RGBColor,
+    pub(super) dashed: bool,
+}
+
+pub(super) struct Panel<'a> {
+    pub(super) title: String,
+    pub(super) xlabel: &'a str,
+    pub(super) ylabel: &'a str,
+    pub(super) lines: Vec<Line>,
+    pub(super) shade: Vec<(f64, f64)>,
+    pub(super) shade_color: RGBAColor,
+    pub(super) yrange: Option<(f64, f64)>,
+}
+
+pub(super) fn draw_panel<DB: DrawingBackend<ErrorType: 'static>>(
+    area: &DrawingArea<DB, Shift>,
+    p: &Panel,
+) -> R {
+    let (x0, x1) = range(p.lines.iter().flat_map(|l| l.x.iter()));
+    let (y0, y1) = p
+        .yrange
+        .unwrap_or_else(|| range(p.lines.iter().flat_map(|l| l.y.iter())));
+    let mut chart = ChartBuilder::on(area)
+        .caption(&p.title, (FONT, 20))
+        .margin(8)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .s()?;
+    chart
+        .configure_mesh()
+        .x_desc(p.xlabel)
+        .y_desc(p.ylabel)
+        .label_style((FONT, 13))
+        .draw()
+        .s()?;
+    let sc = p.shade_color;
+    chart
+        .draw_series(
+            p.shade
+                .iter()
+                .map(|&(a, b)| Rectangle::new([(a, y0), (b, y1)], sc.filled())),
+        )
+        .s()?;
+    let mut labelled = false;
+    for l in &p.lines {
+        let c = l.color;
+        let style = ShapeStyle::from(&c).stroke_width(2);
+        for (k, seg) in segments(&l.x, &l.y).into_iter().enumerate() {
+            let anno = if l.dashed {
+                chart
+                    .draw_series(DashedLineSeries::new(seg, 8, 5, style))
+                    .s()?
+            } else {
+                chart.draw_series(LineSeries::new(seg, style)).s()?
+            };
+            if k == 0 && !l.label.is_empty() {
+                labelled = true;
+                let anno = anno.label(l.label.clone());
+                if l.dashed {
+                    anno.legend(move |(x, y)| {
+                        DashedPathElement::new(vec![(x, y), (x + 24, y)], 6, 3, c.stroke_width(2))
+                    });
+                } else {
+                    anno.legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(2))
+                    });
+                }
+            }
+        }
+    }
+    if labelled {
+        chart
+            .configure_series_labels()
+            .label_font((FONT, 12))
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .s()?;
+    }
+    Ok(())
+}
+
+pub(super) fn draw_colorbar<DB: DrawingBackend<ErrorType: 'static>>(
+    area: &DrawingArea<DB, Shift>,
+    lo: f64,
+    hi: f64,
+    label: &str,
+    cmap: fn(f64) -> RGBColor,
+) -> R {
+    let (lo, hi) = if lo < hi {
+        (lo, hi)
+    } else {
+        (lo - 0.5, lo + 0.5)
+    };
+    let mut chart = ChartBuilder::on(area)
+        .margin_top(40)
+        .margin_bottom(50)
+        .margin_right(10)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..1.0, lo..hi)
+        .s()?;
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .disable_x_axis()
+        .y_desc(label)
+        .label_style((FONT, 12))
+        .draw()
+        .s()?;
+    let n = 100;
+    chart
+        .draw_series((0..n).map(|i| {
+            let a = lo + (hi - lo) * i as f64 / n as f64;
+            let b = lo + (hi - lo) * (i + 1) as f64 / n as f64;
+            Rectangle::new(
+                [(0.0, a), (1.0, b)],
+                cmap((i as f64 + 0.5) / n as f64).filled(),
+            )
+        }))
+        .s()?;
+    Ok(())
+}
+
+/// A figure that can be drawn on any plotters backend.
+pub(super) trait Figure {
+    fn size(&self) -> (u32, u32);
+    fn draw<DB: DrawingBackend<ErrorType: 'static>>(&self, root: &DrawingArea<DB, Shift>) -> R;
+}
+
+pub(super) fn render(fig: &impl Figure, name: &str, out: &Path) -> Result<Vec<PathBuf>> {
+    let (w, h) = fig.size();
+    let err = |source: DrawError| ExperimentError::Plot {
+        figure: name.to_string(),
+        source,
+    };
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
+        root.fill(&WHITE).s().map_err(err)?;
+        fig.draw(&root).map_err(err)?;
+        root.present().s().map_err(err)?;
+    }
+    let mut rgb = vec![0u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+        root.fill(&WHITE).s().map_err(err)?;
+        fig.draw(&root).map_err(err)?;
+        root.present().s().map_err(err)?;
+    }
+    let mut png = Vec::new();
+    {
+        use image::ImageEncoder;
+        image::codecs::png::PngEncoder::new(&mut png)
+            .write_image(&rgb, w, h, image::ColorType::Rgb8)
+            .s()
+            .map_err(err)?;
+    }
+    let svg_path = out.join(format!("{name}.svg"));
+    let png_path = out.join(format!("{name}.png"));
+    write_file(&svg_path, svg.as_bytes())?;
+    write_file(&png_path, &png)?;
+    Ok(vec![svg_path, png_path])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spans_and_segments() {
+        let x = [0.0, 1.0, 2.0, 3.0, 4.0];
+        assert_eq!(
+            spans(&x, &[false, true, true, false, true]),
+            vec![(1.0, 3.0), (4.0, 4.0)]
+        );
+        let s = segments(&x, &[1.0, f64::NAN, 2.0, 3.0, 4.0]);
+        assert_eq!(s.len(), 2);
+        assert_eq!(s[1].len(), 3);
+    }
+
+    #[test]
+    fn colour_maps_are_bounded() {
+        assert_eq!(viridis(0.0), RGBColor(68, 1, 84));
+        assert_eq!(viridis(1.0), RGBColor(253, 231, 37));
+        assert_eq!(viridis(f64::NAN), viridis(0.0));
+        assert_eq!(blues(2.0), blues(1.0));
+    }
+}
