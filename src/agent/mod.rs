@@ -543,8 +543,8 @@ impl Agent {
         let recs = &self.records[self.records.len().saturating_sub(k)..];
         let mut m = vec![0.0; n];
         for r in recs {
-            for j in 0..n {
-                m[j] += r.tau[j] / recs.len() as f64;
+            for (mj, tau) in m.iter_mut().zip(&r.tau) {
+                *mj += tau / recs.len() as f64;
             }
         }
         m
@@ -563,7 +563,7 @@ impl Agent {
 /// The goal state of a move: the target positions at rest.
 pub fn goal_state(target_q: &[f64]) -> Vec<f64> {
     let mut g = target_q.to_vec();
-    g.extend(std::iter::repeat(0.0).take(target_q.len()));
+    g.extend(std::iter::repeat_n(0.0, target_q.len()));
     g
 }
 

@@ -175,7 +175,7 @@ pub enum ExperimentError {
         seed: u64,
         /// The error or the panic.
         #[source]
-        source: study::SeedFailure,
+        source: Box<study::SeedFailure>,
     },
     /// A study returned a table whose name cannot be a file name.
     #[error("experiment `{experiment}`, seed {seed}: table name `{name}` is not a plain file name (letters, digits, `_`, `-`; not `trajectory` or `metrics`)")]
@@ -266,7 +266,7 @@ pub enum ExperimentError {
 /// A TOML deserialiser's error, shown as its one-line message (its `Display` adds the key path
 /// on further lines, which the harness's error already names).
 #[derive(Debug)]
-pub struct TomlError(pub toml::de::Error);
+pub struct TomlError(pub Box<toml::de::Error>);
 
 impl std::fmt::Display for TomlError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {

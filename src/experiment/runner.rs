@@ -237,7 +237,7 @@ fn run_seeds(
                 .map_err(|source| ExperimentError::StudyFailed {
                     experiment: name.clone(),
                     seed,
-                    source,
+                    source: Box::new(source),
                 })
         })
         .collect()

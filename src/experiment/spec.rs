@@ -306,7 +306,7 @@ impl Spec {
                 ExperimentError::SpecSchema {
                     origin: origin.clone(),
                     key: e.path().to_string(),
-                    source: super::TomlError(e.into_inner()),
+                    source: super::TomlError(Box::new(e.into_inner())),
                 }
             })?;
         file.into_spec(&origin, source)

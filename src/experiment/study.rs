@@ -307,7 +307,7 @@ impl<S: Study> AnyStudy for Erased<S> {
         let typed: S::Params =
             serde_path_to_error::deserialize(value).map_err(|e| ParamsError {
                 key: e.path().to_string(),
-                cause: ParamsCause::Schema(super::TomlError(e.into_inner())),
+                cause: ParamsCause::Schema(super::TomlError(Box::new(e.into_inner()))),
             })?;
         let checked = self.0.check(typed).map_err(|e| ParamsError {
             key: e.key,

@@ -1,19 +1,21 @@
 //! RRT* planning (PlanPathToGoal, [Paper] Sec. III-C, IV-F).
 //!
-//! - [`rrt_star`]: the planner ([`plan`], [`RrtStarConfig`]), its metric, radius rule and edge
-//!   cost;
+//! - [`rrt_star`]: the planner ([`plan`]), its metric, radius rule and edge cost;
+//! - [`config`]: its settings ([`RrtStarConfig`]), checked once per plan;
 //! - [`sampler`]: the ellipsoid sampler, denser near the goal;
 //! - [`constraints`]: pluggable state predicates ([`NoOvershoot`], [`VelocityLimit`],
 //!   [`JointRanges`]);
 //! - [`tree`]: the tree's nodes and the returned [`Plan`].
 
+pub mod config;
 pub mod constraints;
 pub mod rrt_star;
 pub mod sampler;
 pub mod tree;
 
+pub use config::RrtStarConfig;
 pub use constraints::{Constraint, JointRanges, NoOvershoot, VelocityLimit};
-pub use rrt_star::{in_goal, plan, plan_checked, Metric, RrtStarConfig};
+pub use rrt_star::{in_goal, plan, plan_checked, Metric};
 pub use sampler::{EllipsoidSampler, SamplerParams};
 pub use tree::{Plan, PlanStats, TreeNode};
 

@@ -214,7 +214,7 @@ pub fn make_targets(arm: &Arm, cfg: &TargetsConfig, seed: u64) -> Vec<Vec<f64>> 
     if !cfg.explicit.is_empty() {
         return cfg.explicit.clone();
     }
-    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x7a29_e7_0000_0003);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x007a_29e7_0000_0003);
     let n = arm.n_joints();
     let mut prev = arm.state()[..n].to_vec();
     let mut out = Vec::with_capacity(cfg.count);
