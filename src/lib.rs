@@ -7,8 +7,10 @@
 //! Data flows one way: MJCF model → [`mujoco`] (FFI + safe wrapper) → [`env`] (the simulated arm:
 //! controlled joints, control period, counterbalance, payload, babbling) → [`model`] (one
 //! [`gp`] per output, relevance determination, Algorithm 2) → [`control`] (action selection,
-//! Eqs. 6–8) and [`plan`] (RRT*) → back to [`env`]; [`experiment`] watches the loop, asserts the
-//! paper's claims and writes metrics.
+//! Eqs. 6–8) and [`plan`] (RRT*) → back to [`env`]; [`agent`] closes the loop (Algorithm 1).
+//! [`studies`] run the paper's experiments on the loop; [`experiment`] is the harness that runs
+//! any [`experiment::study::Study`] (specs, seeds, claims, sweeps, checks, plots) without naming
+//! one: the binary registers the studies with it.
 //!
 //! | paper | item |
 //! |---|---|
@@ -18,7 +20,8 @@
 //! | Sec. III-A.2 relevance determination, Algorithm 2 | [`model`] |
 //! | Eqs. (6)–(8) action selection (SteerToState) | [`control`] |
 //! | Sec. III-C RRT* (PlanPathToGoal) | [`plan`] |
-//! | Algorithm 1 (the loop) | [`control`] loop, [`experiment`] |
+//! | Algorithm 1 (the loop) | [`agent`] |
+//! | Sec. IV, the experiments | [`studies`] |
 //!
 //! # References
 //! - **[Paper]** A. Ghadirzadeh, J. Bütepage, D. Kragic, M. Björkman. Self-learning and adaptation
