@@ -34,10 +34,6 @@
 //! - **[KF2011]** S. Karaman, E. Frazzoli. Sampling-based algorithms for optimal motion planning.
 //!   IJRR 30(7), 2011.
 
-// `!(x > 0.0)` is how a check rejects NaN along with the out-of-range values; clippy would have
-// it spelled through `partial_cmp`, which reads worse.
-#![allow(clippy::neg_cmp_op_on_partial_ord)]
-
 pub mod agent;
 pub mod control;
 pub mod data;
