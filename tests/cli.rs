@@ -58,6 +58,28 @@ mod babble {
     }
 
     #[test]
+    fn a_closed_stdout_is_not_an_error() {
+        // The reader goes away before the program writes: the write fails with EPIPE, which the
+        // program recognises by its io::ErrorKind and ends with 0, silently.
+        use std::process::{Command, Stdio};
+        let mut child = Command::new(assert_cmd::cargo::cargo_bin("sensorimotor"))
+            .args(["model", "info"])
+            .arg(common::pr2())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stdout.take());
+        let out = child.wait_with_output().unwrap();
+        assert_eq!(out.status.code(), Some(0), "{out:?}");
+        assert!(
+            out.stderr.is_empty(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+
+    #[test]
     fn model_info_on_the_second_arm() {
         let out = bin()
             .args(["model", "info"])

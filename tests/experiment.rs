@@ -13,7 +13,7 @@ use sensorimotor::experiment::table::Csv;
 use sensorimotor::experiment::{error_chain, ExperimentError, Registry, Spec};
 
 use crate::common;
-use crate::fake_study::Fake;
+use crate::fake_study::{Constant, Fake};
 
 fn registry(f: Fake) -> Registry {
     Registry::new().with(f)
@@ -139,7 +139,87 @@ fn spec_bad_set_key_names_key_and_valid_keys() {
     );
 }
 
+#[test]
+fn spec_unknown_params_key_names_the_full_key_and_the_valid_ones() {
+    let d = tempfile::tempdir().unwrap();
+    let p = write_spec(
+        d.path(),
+        "bad",
+        "name = \"bad\"\ndescription = \"d\"\nstudy = \"fake\"\n[params.control]\nstrats = 2\n",
+    );
+    let e = runner::run_target(
+        p.to_str().unwrap(),
+        &registry(Fake::default()),
+        &opts(d.path()),
+        &mut Vec::new(),
+    )
+    .unwrap_err();
+    assert!(
+        matches!(&e, ExperimentError::InvalidParams { key, .. } if key == "control.strats"),
+        "{e}"
+    );
+    let m = error_chain(&e);
+    assert!(
+        m.contains("`params.control.strats`") && m.contains("starts") && m.contains("iters"),
+        "{m}"
+    );
+    let e = runner::run_target(
+        "fake",
+        &registry(Fake::default()),
+        &RunOptions {
+            overrides: vec!["gain=\"high\"".into()],
+            ..opts(d.path())
+        },
+        &mut Vec::new(),
+    )
+    .unwrap_err();
+    assert!(error_chain(&e).contains("params.gain"), "{e}");
+}
+
 // ------------------------------------------------------------------ run
+
+#[test]
+fn params_are_checked_once_and_shared_by_every_seed() {
+    let d = tempfile::tempdir().unwrap();
+    let f = Fake::default();
+    let spec = Spec::load(&specs_dir().join("fake.toml")).unwrap();
+    runner::run_spec(&spec, &registry(f.clone()), &opts(d.path())).unwrap();
+    assert_eq!(f.calls.load(Ordering::SeqCst), 5, "five seeds ran");
+    assert_eq!(
+        f.checks.load(Ordering::SeqCst),
+        1,
+        "the params were checked once"
+    );
+}
+
+#[test]
+fn one_registry_holds_studies_with_different_params() {
+    let d = tempfile::tempdir().unwrap();
+    let reg = Registry::new().with(Fake::default()).with(Constant);
+    assert_eq!(reg.names(), ["fake", "constant"]);
+    let constant = write_spec(
+        d.path(),
+        "constant",
+        "name = \"constant\"\ndescription = \"d\"\n[params]\nvalue = 2.5\n",
+    );
+    let r = runner::run_spec(
+        &Spec::load(&constant).unwrap(),
+        &reg,
+        &RunOptions {
+            overrides: vec!["value=4".into()],
+            ..opts(d.path())
+        },
+    )
+    .unwrap();
+    assert!(r.metrics.iter().all(|(_, m)| m["value"] == 4.0), "{r:?}");
+    let fake = runner::run_spec(
+        &Spec::load(&specs_dir().join("fake.toml")).unwrap(),
+        &reg,
+        &opts(d.path()),
+    )
+    .unwrap();
+    assert!(fake.passed());
+}
 
 #[test]
 fn run_writes_every_file_of_the_layout() {
@@ -413,6 +493,16 @@ fn bad_nested_agent_setting_fails_before_the_run_naming_the_key() {
             ["params.agent.select", "tol_value"],
         ),
         ("agent.model.tau_k=2.0", ["params.agent.model", "tau_k"]),
+        // The arm's environment is checked before a seed starts, with its full key.
+        (
+            "arm.env.control_period_s=-1",
+            ["params.arm.env.control_period_s", "positive"],
+        ),
+        // Never read by the model: an error, not silently ignored.
+        (
+            "agent.model.rprop.max_iters=5",
+            ["params.agent.model.rprop.max_iters", "refit_iters"],
+        ),
     ] {
         let o = assert_cmd::Command::cargo_bin("sensorimotor")
             .unwrap()

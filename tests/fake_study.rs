@@ -19,6 +19,8 @@ pub struct Fake {
     pub fail_seed: Option<u64>,
     /// Seeds run so far.
     pub calls: Arc<AtomicUsize>,
+    /// Checks so far (one per prepared spec, whatever the number of seeds).
+    pub checks: Arc<AtomicUsize>,
 }
 
 /// The fake study's `[params]`.
@@ -68,6 +70,7 @@ impl Study for Fake {
     type Checked = FakeParams;
 
     fn check(&self, p: FakeParams) -> Result<FakeParams, SettingError> {
+        self.checks.fetch_add(1, Ordering::SeqCst);
         let starts = p.control.starts;
         if starts < 1 {
             return Err(SettingError::rule(
@@ -143,6 +146,33 @@ impl Study for Fake {
         out.claim_values.insert("C1".into(), err);
         out.claim_values.insert("C4".into(), starts as f64);
         out.claim_notes.insert("C1".into(), "fake note".into());
+        Ok(out)
+    }
+}
+
+/// A second study with params of another type, to share a registry with [`Fake`].
+pub struct Constant;
+
+/// `[params]` of [`Constant`].
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ConstantParams {
+    /// The metric `value` it reports on every seed.
+    pub value: f64,
+}
+
+impl Study for Constant {
+    const NAME: &'static str = "constant";
+    type Params = ConstantParams;
+    type Checked = f64;
+
+    fn check(&self, p: ConstantParams) -> Result<f64, SettingError> {
+        Ok(p.value)
+    }
+
+    fn run(&self, value: &f64, _ctx: &RunCtx) -> Result<RunOutput, StudyError> {
+        let mut out = RunOutput::default();
+        out.metrics.insert("value".into(), *value);
         Ok(out)
     }
 }

@@ -522,3 +522,63 @@ fn select_from<D: Dynamics + ?Sized>(
         starts: reports,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    /// `dS = (a, a)`: one joint whose velocity and position both move with the action.
+    struct Linear;
+    impl Dynamics for Linear {
+        fn state_dim(&self) -> usize {
+            2
+        }
+        fn action_dim(&self) -> usize {
+            1
+        }
+        fn predict_mean(&self, _s: &[f64], a: &[f64], m: &mut [f64]) {
+            m.fill(0.1 * a[0]);
+        }
+        fn predict_mean_action_jacobian(&self, s: &[f64], a: &[f64], m: &mut [f64], j: &mut [f64]) {
+            self.predict_mean(s, a, m);
+            j.fill(0.1);
+        }
+        fn predict_mean_var(&self, s: &[f64], a: &[f64], m: &mut [f64], v: &mut [f64]) {
+            self.predict_mean(s, a, m);
+            v.fill(0.0);
+        }
+    }
+
+    #[test]
+    fn checked_settings_select_exactly_what_the_checking_entry_does() {
+        let cfg = SelectConfig::default();
+        let checked = cfg.clone().checked().unwrap();
+        let (s, t, b) = ([0.0, 0.0], [0.3, 0.0], [(-3.0, 3.0)]);
+        let mut r1 = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let mut r2 = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let a = try_select_action(&Linear, &s, &t, &b, &cfg, &mut r1).unwrap();
+        let c = select_action_checked(&Linear, &s, &t, &b, &checked, &mut r2).unwrap();
+        assert_eq!(a.action, c.action);
+        assert_eq!(a.cost, c.cost);
+    }
+
+    #[test]
+    fn bad_settings_fail_the_check_naming_the_section() {
+        let mut cfg = SelectConfig::default();
+        cfg.rprop.tol_value = -1.0;
+        let e = cfg.checked().unwrap_err();
+        assert!(
+            matches!(
+                e,
+                ControlError::Optimiser {
+                    section: "rprop",
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        let key = crate::Error::from(e).setting_key();
+        assert_eq!(key.as_deref(), Some("rprop.tol_value"));
+    }
+}

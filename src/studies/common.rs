@@ -348,4 +348,46 @@ mod tests {
     fn the_babbling_phase_is_the_one_the_figures_shade() {
         assert_eq!(crate::agent::Phase::Babble.as_str(), col::BABBLE);
     }
+
+    /// The key of the first setting `check_loop` rejects, relative to `[params]`.
+    fn rejected(f: impl FnOnce(&mut ArmSetup, &mut AgentConfig, &mut TargetsConfig)) -> String {
+        let (mut arm, mut agent, mut targets) = Default::default();
+        f(&mut arm, &mut agent, &mut targets);
+        check_loop(arm, agent, targets).unwrap_err().key
+    }
+
+    #[test]
+    fn check_loop_names_the_full_key_of_each_component() {
+        let (arm, agent, targets) = Default::default();
+        assert!(check_loop(arm, agent, targets).is_ok());
+        let cases: [(
+            &str,
+            fn(&mut ArmSetup, &mut AgentConfig, &mut TargetsConfig),
+        ); 8] = [
+            ("arm.env.control_period_s", |a, _, _| {
+                a.env.control_period_s = -1.0
+            }),
+            ("arm.env.velocity_gain", |a, _, _| {
+                a.env.velocity_gain = f64::NAN
+            }),
+            ("agent.babble_samples", |_, g, _| g.babble_samples = 1),
+            ("agent.model.tau_k", |_, g, _| g.model.tau_k = 2.0),
+            ("agent.model.rprop.max_iters", |_, g, _| {
+                g.model.rprop.max_iters = 5
+            }),
+            ("agent.select.rprop.tol_value", |_, g, _| {
+                g.select.rprop.tol_value = -1.0
+            }),
+            ("agent.planner.goal_bias", |_, g, _| {
+                g.planner.goal_bias = 2.0
+            }),
+            ("targets.tolerance", |_, _, t| t.tolerance = 0.0),
+        ];
+        for (key, f) in cases {
+            assert_eq!(rejected(f), key);
+        }
+        // The planner's own action selection, one level further down.
+        let k = rejected(|_, g, _| g.planner.select.position_weight = -1.0);
+        assert!(k.starts_with("agent.planner."), "{k}");
+    }
 }
