@@ -26,7 +26,8 @@ pub struct ArmSetup {
     /// Initial pose of the controlled joints (empty: the model's reference pose clamped into
     /// range, see [`initial_pose`]).
     pub initial_q: Vec<f64>,
-    /// The simulated arm: control period, velocity limit, counterbalance.
+    /// The simulated arm: control period, velocity limit, counterbalance. Its `joints` must stay
+    /// empty: the controlled joints are `joints` above (one owner).
     pub env: ArmConfig,
 }
 
@@ -151,6 +152,14 @@ pub fn check_loop(
     arm.env
         .validate()
         .map_err(|e| SettingError::of(e).under("env").under("arm"))?;
+    // One owner for the controlled joints: `arm.joints` (the environment's own list is what the
+    // study passes to the arm).
+    if !arm.env.joints.is_empty() {
+        return Err(SettingError::rule(
+            "arm.env.joints",
+            "set the controlled joints with `params.arm.joints` and leave this empty",
+        ));
+    }
     Ok(Loop {
         arm,
         agent: agent.checked().map_err(|e| e.under("agent"))?,
@@ -383,6 +392,13 @@ mod tests {
             }),
             ("targets.tolerance", |_, _, t| t.tolerance = 0.0),
         ];
+        for (key, f) in cases {
+            assert_eq!(rejected(f), key);
+        }
+        let cases: [(
+            &str,
+            fn(&mut ArmSetup, &mut AgentConfig, &mut TargetsConfig),
+        ); 1] = [("arm.env.joints", |a, _, _| a.env.joints = vec!["j".into()])];
         for (key, f) in cases {
             assert_eq!(rejected(f), key);
         }
