@@ -235,9 +235,10 @@ fn load_baseline(dir: &Path, experiment: &str) -> Result<(SeedMetrics, Vec<Claim
     let metrics = metrics_by_seed(&Csv::read(&m)?);
     let cpath = d.join("claims.json");
     let claims = if cpath.is_file() {
-        serde_json::from_str(&read_file(&cpath)?).map_err(|e| ExperimentError::Malformed {
+        serde_json::from_str(&read_file(&cpath)?).map_err(|source| ExperimentError::BadJson {
             path: cpath.clone(),
-            message: format!("not a claims.json written by `run`: {e}"),
+            what: "a claims.json written by `run`",
+            source,
         })?
     } else {
         Vec::new()

@@ -205,6 +205,26 @@ pub enum ExperimentError {
         /// What is wrong.
         message: String,
     },
+    /// A JSON file written by the harness (a cell file, `claims.json`) could not be read back.
+    #[error("{}: not {what}", path.display())]
+    BadJson {
+        /// The file.
+        path: PathBuf,
+        /// What it should be (`a cell file`, `a claims.json written by `run``).
+        what: &'static str,
+        /// The parser's error.
+        #[source]
+        source: serde_json::Error,
+    },
+    /// A CSV file could not be parsed.
+    #[error("{}: not a CSV table", path.display())]
+    BadCsv {
+        /// The file.
+        path: PathBuf,
+        /// The parser's error.
+        #[source]
+        source: csv::Error,
+    },
     /// A result could not be serialised (a bug: every record type serialises).
     #[error("serialising {what}")]
     Serialise {

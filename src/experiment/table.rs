@@ -111,26 +111,21 @@ impl Csv {
     /// Reads a CSV file.
     pub fn read(path: &Path) -> Result<Csv> {
         let text = super::read_file(path)?;
-        Csv::parse(&text).map_err(|message| ExperimentError::Malformed {
+        Csv::parse(&text).map_err(|source| ExperimentError::BadCsv {
             path: path.to_path_buf(),
-            message,
+            source,
         })
     }
 
     /// Parses CSV text.
-    pub fn parse(text: &str) -> std::result::Result<Csv, String> {
+    pub fn parse(text: &str) -> std::result::Result<Csv, csv::Error> {
         let mut r = csv::ReaderBuilder::new()
             .has_headers(true)
             .from_reader(text.as_bytes());
-        let columns = r
-            .headers()
-            .map_err(|e| e.to_string())?
-            .iter()
-            .map(|s| s.trim().to_string())
-            .collect();
+        let columns = r.headers()?.iter().map(|s| s.trim().to_string()).collect();
         let mut rows = Vec::new();
         for rec in r.records() {
-            let rec = rec.map_err(|e| e.to_string())?;
+            let rec = rec?;
             rows.push(rec.iter().map(str::to_string).collect());
         }
         Ok(Csv { columns, rows })

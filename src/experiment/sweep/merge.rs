@@ -54,9 +54,10 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeReport> {
         for f in files {
             let text = read_file(&f)?;
             let rec: CellRecord =
-                serde_json::from_str(&text).map_err(|e| ExperimentError::Malformed {
+                serde_json::from_str(&text).map_err(|source| ExperimentError::BadJson {
                     path: f.clone(),
-                    message: format!("not a cell file: {e}"),
+                    what: "a cell file",
+                    source,
                 })?;
             match &experiment {
                 None => experiment = Some((rec.experiment.clone(), d.clone())),
