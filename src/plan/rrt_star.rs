@@ -10,9 +10,11 @@
 //!    diagonal of the steering cost's `W` (positions 1, velocities 0.1): the squared metric is the
 //!    cost that SteerToState minimises, so the nearest node is the one the sample is cheapest to
 //!    steer toward when the action does nothing.
-//! 3. **Steer**: [`select_action_checked`](crate::control::select_action_checked) from the nearest node toward `S_rand` (one control period per
-//!    edge); the model's mean gives `S_new`. It is kept only if the largest predictive variance is
-//!    at most `max_variance` and `S_new` satisfies every constraint.
+//! 3. **Steer**: action selection
+//!    ([`select_action_checked`](crate::control::select_action_checked)) from the nearest node
+//!    toward `S_rand` (one control period per edge); the model's mean gives `S_new`. It is kept
+//!    only if the largest predictive variance is at most `max_variance` and `S_new` satisfies
+//!    every constraint.
 //! 4. **Choose parent** among the `k` nearest nodes of `S_new` (the radius rule below): a candidate
 //!    `j` is re-steered toward `S_new`; if its predicted arrival is within `rewire_tolerance` of
 //!    `S_new` (metric units), obeys the variance bound and the constraints, and gives a lower
