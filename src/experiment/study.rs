@@ -169,23 +169,6 @@ pub enum StudyError {
     },
 }
 
-macro_rules! library_errors {
-    ($($t:ty),*) => {$(
-        impl From<$t> for StudyError {
-            fn from(e: $t) -> Self {
-                StudyError::Library(e.into())
-            }
-        }
-    )*};
-}
-library_errors!(
-    crate::env::EnvError,
-    crate::model::ModelError,
-    crate::control::ControlError,
-    crate::plan::PlanError,
-    crate::mujoco::MjError
-);
-
 /// A runnable study: one of the paper's experiments.
 pub trait Study: Send + Sync + 'static {
     /// The name a spec's `study = "..."` gives.

@@ -26,6 +26,24 @@ pub use optimisation::Optimisation;
 pub use planning::Planning;
 pub use relevance::Relevance;
 
+// `?` on the library's module errors inside a study's `run`.
+macro_rules! library_errors {
+    ($($t:ty),*) => {$(
+        impl From<$t> for crate::experiment::study::StudyError {
+            fn from(e: $t) -> Self {
+                crate::experiment::study::StudyError::Library(e.into())
+            }
+        }
+    )*};
+}
+library_errors!(
+    crate::env::EnvError,
+    crate::model::ModelError,
+    crate::control::ControlError,
+    crate::plan::PlanError,
+    crate::mujoco::MjError
+);
+
 /// Names of the studies, in `sensorimotor list` order.
 pub fn names() -> &'static [&'static str] {
     &[
