@@ -13,6 +13,14 @@
 //! (failed ones too, unless `retry_failed`). A failing cell (error or panic) is recorded with its
 //! message and the sweep goes on. `--shard K/N` takes the items whose index (cell-major, then
 //! seed) satisfies `index % N == K - 1`.
+//!
+//! | file | job |
+//! |---|---|
+//! | `grid.rs` | `--seeds`, `--shard`, the axes, their product, cell keys |
+//! | `cells.rs` | the cell files ([`CellRecord`], [`CellStatus`]): what resuming reads |
+//! | `summary.rs` | `summary.csv`, `aggregate.csv` |
+//! | `merge.rs` | `merge`: shards into one sweep directory |
+//! | this file | the sweep: prepare every cell, resume, run the rest in parallel |
 
 mod cells;
 mod grid;
