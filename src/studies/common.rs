@@ -358,6 +358,9 @@ mod tests {
         assert_eq!(crate::agent::Phase::Babble.as_str(), col::BABBLE);
     }
 
+    /// A change to the loop's default settings.
+    type Change = fn(&mut ArmSetup, &mut AgentConfig, &mut TargetsConfig);
+
     /// The key of the first setting `check_loop` rejects, relative to `[params]`.
     fn rejected(f: impl FnOnce(&mut ArmSetup, &mut AgentConfig, &mut TargetsConfig)) -> String {
         let (mut arm, mut agent, mut targets) = Default::default();
@@ -369,10 +372,7 @@ mod tests {
     fn check_loop_names_the_full_key_of_each_component() {
         let (arm, agent, targets) = Default::default();
         assert!(check_loop(arm, agent, targets).is_ok());
-        let cases: [(
-            &str,
-            fn(&mut ArmSetup, &mut AgentConfig, &mut TargetsConfig),
-        ); 8] = [
+        let cases: [(&str, Change); 8] = [
             ("arm.env.control_period_s", |a, _, _| {
                 a.env.control_period_s = -1.0
             }),
@@ -395,10 +395,8 @@ mod tests {
         for (key, f) in cases {
             assert_eq!(rejected(f), key);
         }
-        let cases: [(
-            &str,
-            fn(&mut ArmSetup, &mut AgentConfig, &mut TargetsConfig),
-        ); 1] = [("arm.env.joints", |a, _, _| a.env.joints = vec!["j".into()])];
+        let cases: [(&str, Change); 1] =
+            [("arm.env.joints", |a, _, _| a.env.joints = vec!["j".into()])];
         for (key, f) in cases {
             assert_eq!(rejected(f), key);
         }
