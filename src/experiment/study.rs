@@ -190,8 +190,6 @@ pub trait Study: Send + Sync + 'static {
 /// resolved `[params]` table (the type-erased side of [`Study`], so one [`super::Registry`]
 /// holds studies of different params types).
 pub trait AnyStudy: Send + Sync {
-    /// The study's name.
-    fn name(&self) -> &'static str;
     /// The default `[params]`.
     fn default_params(&self) -> Result<toml::Table, toml::ser::Error>;
     /// Deserialises and checks a resolved `[params]` table.
@@ -277,10 +275,6 @@ impl<S: Study> PreparedStudy for Prepared<S> {
 }
 
 impl<S: Study> AnyStudy for Erased<S> {
-    fn name(&self) -> &'static str {
-        S::NAME
-    }
-
     fn default_params(&self) -> Result<toml::Table, toml::ser::Error> {
         toml::Table::try_from(S::Params::default())
     }
