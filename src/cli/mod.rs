@@ -116,7 +116,8 @@ fn dispatch(command: Command) -> ExitCode {
         // A closed pipe is not an error (ripgrep's convention).
         Err(e) if is_broken_pipe(&e) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            let line = sensorimotor::experiment::join_causes(e.chain().map(|c| c.to_string()));
+            eprintln!("error: {line}");
             ExitCode::from(2)
         }
     }

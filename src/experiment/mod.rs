@@ -354,15 +354,48 @@ pub(crate) fn to_toml<T: serde::Serialize>(what: &'static str, value: &T) -> Res
     })
 }
 
-/// The error and its sources on one line, `: `-joined (what the CLI prints; the `error` column
-/// of a failed sweep cell).
+/// The error and its sources on one line, `: `-joined (the `error` of a failed sweep cell). A
+/// source whose message the line already ends with is not repeated (some errors show their
+/// source in their own message too).
 pub fn error_chain(e: &dyn std::error::Error) -> String {
-    let mut s = e.to_string();
+    let mut messages = vec![e.to_string()];
     let mut cur = e.source();
     while let Some(c) = cur {
-        s.push_str(": ");
-        s.push_str(&c.to_string());
+        messages.push(c.to_string());
         cur = c.source();
     }
-    s
+    join_causes(messages)
+}
+
+/// `: `-joins messages, each cause once ([`error_chain`]).
+pub fn join_causes(messages: impl IntoIterator<Item = String>) -> String {
+    let mut line = String::new();
+    for m in messages {
+        if m.is_empty() || line.ends_with(&m) {
+            continue;
+        }
+        if !line.is_empty() {
+            line.push_str(": ");
+        }
+        line.push_str(&m);
+    }
+    line
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_cause_shown_in_its_error_is_not_repeated() {
+        let e = crate::Error::Io {
+            context: "writing x".into(),
+            source: std::io::Error::other("disk full"),
+        };
+        assert_eq!(error_chain(&e), "writing x: disk full");
+        assert_eq!(
+            join_causes(["a".to_string(), "b".into(), "c".into()]),
+            "a: b: c"
+        );
+    }
 }
