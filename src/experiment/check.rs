@@ -343,9 +343,14 @@ pub fn check(registry: &Registry, opts: &CheckOptions, out: &mut dyn Write) -> R
             load_baseline(&opts.baseline, &s.name)?;
         }
     }
+    // Prepare every spec before anything runs: a bad spec stops the check up front.
+    let prepared = specs
+        .iter()
+        .map(|s| runner::prepare(s, registry, &[]))
+        .collect::<Result<Vec<_>>>()?;
     let mut all_rows = Vec::new();
-    for s in &specs {
-        let report = runner::run_spec(s, registry, &opts.run)?;
+    for (s, p) in specs.iter().zip(&prepared) {
+        let report = runner::run_prepared(p, &opts.run)?;
         if opts.update {
             let d = write_baseline(&report, &opts.baseline)?;
             let passed = report.claims.iter().filter(|c| c.passed).count();
