@@ -67,7 +67,7 @@ impl Default for Control {
 impl Study for Fake {
     const NAME: &'static str = "fake";
     type Params = FakeParams;
-    type Checked = FakeParams;
+    type Ready = FakeParams;
 
     fn check(&self, p: FakeParams) -> Result<FakeParams, SettingError> {
         self.checks.fetch_add(1, Ordering::SeqCst);
@@ -164,7 +164,7 @@ pub struct ConstantParams {
 impl Study for Constant {
     const NAME: &'static str = "constant";
     type Params = ConstantParams;
-    type Checked = f64;
+    type Ready = f64;
 
     fn check(&self, p: ConstantParams) -> Result<f64, SettingError> {
         Ok(p.value)

@@ -24,7 +24,7 @@
 //! impl Study for Demo {
 //!     const NAME: &'static str = "demo";
 //!     type Params = Params;
-//!     type Checked = Params;
+//!     type Ready = Params;
 //!     fn check(&self, p: Params) -> Result<Params, SettingError> {
 //!         if p.gain < 0.0 {
 //!             return Err(SettingError::rule("gain", "must be >= 0"));
@@ -178,12 +178,12 @@ pub trait Study: Send + Sync + 'static {
     type Params: Serialize + DeserializeOwned + Default;
     /// What every seed's `run` is given: the params after [`Study::check`] (typically with each
     /// component's settings as a [`crate::util::Checked`] value).
-    type Checked: Send + Sync + 'static;
+    type Ready: Send + Sync + 'static;
     /// Checks the params once, before any seed runs: each component's own check, then the rules
     /// that involve several. The error's key is relative to `[params]` (`arm.env.control_period_s`).
-    fn check(&self, params: Self::Params) -> Result<Self::Checked, SettingError>;
+    fn check(&self, params: Self::Params) -> Result<Self::Ready, SettingError>;
     /// Runs one seed.
-    fn run(&self, params: &Self::Checked, ctx: &RunCtx) -> Result<RunOutput, StudyError>;
+    fn run(&self, params: &Self::Ready, ctx: &RunCtx) -> Result<RunOutput, StudyError>;
 }
 
 /// What the harness holds of a study: its defaults as TOML and a way to deserialise and check a
@@ -265,7 +265,7 @@ pub(crate) struct Erased<S>(pub(crate) Arc<S>);
 
 struct Prepared<S: Study> {
     study: Arc<S>,
-    params: S::Checked,
+    params: S::Ready,
 }
 
 impl<S: Study> PreparedStudy for Prepared<S> {

@@ -65,7 +65,7 @@ pub struct AdaptationRun {
 impl Study for Adaptation {
     const NAME: &'static str = "adaptation";
     type Params = AdaptationParams;
-    type Checked = AdaptationRun;
+    type Ready = AdaptationRun;
 
     fn check(&self, p: AdaptationParams) -> Result<AdaptationRun, SettingError> {
         if !(0.0..=2.0).contains(&p.payload_kg) {

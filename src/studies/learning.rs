@@ -28,7 +28,7 @@ pub struct Learning;
 impl Study for Learning {
     const NAME: &'static str = "learning";
     type Params = LearningParams;
-    type Checked = Loop;
+    type Ready = Loop;
 
     fn check(&self, p: LearningParams) -> Result<Loop, SettingError> {
         common::check_loop(p.arm, p.agent, p.targets)

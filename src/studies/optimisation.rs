@@ -66,7 +66,7 @@ pub struct OptimisationRun {
 impl Study for Optimisation {
     const NAME: &'static str = "optimisation";
     type Params = OptimisationParams;
-    type Checked = OptimisationRun;
+    type Ready = OptimisationRun;
 
     fn check(&self, p: OptimisationParams) -> Result<OptimisationRun, SettingError> {
         if p.grid_points < 5 {

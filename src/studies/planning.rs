@@ -56,7 +56,7 @@ pub struct PlanningRun {
 impl Study for Planning {
     const NAME: &'static str = "planning";
     type Params = PlanningParams;
-    type Checked = PlanningRun;
+    type Ready = PlanningRun;
 
     fn check(&self, p: PlanningParams) -> Result<PlanningRun, SettingError> {
         let run = common::check_loop(p.arm, p.agent, p.targets)?;

@@ -63,7 +63,7 @@ pub struct RelevanceRun {
 impl Study for Relevance {
     const NAME: &'static str = "relevance";
     type Params = RelevanceParams;
-    type Checked = RelevanceRun;
+    type Ready = RelevanceRun;
 
     fn check(&self, p: RelevanceParams) -> Result<RelevanceRun, SettingError> {
         if !p.agent.model.relevance {
