@@ -18,7 +18,6 @@ fn pr2(joints: &[&str]) -> Arm {
 /// A state reached by a period of gentle motion (no joint near a limit), so the velocities are
 /// not zero.
 fn moving(arm: &mut Arm) -> Vec<f64> {
-    let n = arm.n_joints();
     let a: Vec<f64> = arm
         .action_bounds()
         .iter()

@@ -25,11 +25,15 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::control::{try_select_action_warm, SelectConfig};
+use crate::control::{select_action_checked, SelectConfig};
 use crate::dynamics::Dynamics;
 use crate::env::Arm;
+use crate::error::SettingError;
 use crate::model::{ForwardModel, ForwardModelConfig};
-use crate::plan::{plan, Constraint, JointRanges, NoOvershoot, Plan, RrtStarConfig, VelocityLimit};
+use crate::plan::{
+    plan_checked, Constraint, JointRanges, NoOvershoot, Plan, RrtStarConfig, VelocityLimit,
+};
+use crate::util::{Checked, Validate};
 
 /// Settings of the loop. Defaults are the paper's (Sec. IV-A).
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -69,35 +73,62 @@ pub enum LearnThreshold {
     #[default]
     Rms,
     /// From the task (ours): output `i` learns when its prediction error costs more under the
-    /// action cost's weights `W` than a position error of `learn_resolution`, i.e. `|y_i - y_hat_i|
-    /// > learn_resolution * sqrt(w_position / w_i)` (0.01 rad for positions, 0.032 rad/s for
-    /// velocities with the paper's W). Chosen a priori from the tolerance, not by sweeping C3.
+    /// action cost's weights `W` than a position error of `learn_resolution`, i.e. when
+    /// `|y_i - y_hat_i| > learn_resolution * sqrt(w_position / w_i)` (0.01 rad for positions,
+    /// 0.032 rad/s for velocities with the paper's W). Chosen a priori from the tolerance, not by
+    /// sweeping C3.
     Task,
 }
 
-impl AgentConfig {
-    /// Checks the forward-model, action-selection and planner settings, so a bad setting fails
-    /// before babbling with an error naming it (not mid-run).
-    pub fn validate(&self) -> crate::Result<()> {
-        self.check_sections().map_err(|(_, e)| e)
-    }
+impl Validate for AgentConfig {
+    type Error = SettingError;
 
-    /// [`AgentConfig::validate`], also saying which section (`model`, `select`, `planner`) the
-    /// bad setting is in.
-    pub fn check_sections(&self) -> Result<(), (&'static str, crate::Error)> {
-        if !(self.learn_resolution.is_finite() && self.learn_resolution > 0.0) {
-            return Err((
-                "learn_resolution",
-                crate::model::ModelError::InvalidConfig {
-                    key: "learn_resolution",
-                    reason: format!("{} must be finite and > 0 (rad)", self.learn_resolution),
-                }
-                .into(),
+    /// Checks the loop's own settings, then each section's (`model`, `select`, `planner`), so a
+    /// bad setting fails before babbling with an error naming it (not mid-run). The key is
+    /// relative to the agent settings (`select.rprop.tol_value`).
+    fn validate(&self) -> Result<(), SettingError> {
+        if self.babble_samples < 2 {
+            return Err(SettingError::rule(
+                "babble_samples",
+                format!("= {}: must be at least 2", self.babble_samples),
             ));
         }
-        self.model.validate().map_err(|e| ("model", e.into()))?;
-        self.select.validate().map_err(|e| ("select", e.into()))?;
-        self.planner.validate().map_err(|e| ("planner", e.into()))?;
+        if self.select.starts == 0 {
+            return Err(SettingError::rule(
+                "select.starts",
+                "= 0: must be at least 1",
+            ));
+        }
+        if !(self.replan_tolerance > 0.0) {
+            return Err(SettingError::rule("replan_tolerance", "must be > 0"));
+        }
+        if !(self.learn_resolution.is_finite() && self.learn_resolution > 0.0) {
+            return Err(SettingError::rule(
+                "learn_resolution",
+                format!("= {}: must be finite and > 0 (rad)", self.learn_resolution),
+            ));
+        }
+        // The model runs `fit_iters` Rprop iterations for the first fit and `refit_iters` for
+        // each refit; its `rprop.max_iters` is never read, so a value there is a mistake.
+        let default_iters = ForwardModelConfig::default().rprop.max_iters;
+        if self.model.rprop.max_iters != default_iters {
+            return Err(SettingError::rule(
+                "model.rprop.max_iters",
+                format!(
+                    "= {} has no effect: the first fit runs `model.fit_iters` and each refit `model.refit_iters` iterations; set those (and leave this at {default_iters})",
+                    self.model.rprop.max_iters
+                ),
+            ));
+        }
+        self.model
+            .validate()
+            .map_err(|e| SettingError::of(e).under("model"))?;
+        self.select
+            .validate()
+            .map_err(|e| SettingError::of(e).under("select"))?;
+        self.planner
+            .validate()
+            .map_err(|e| SettingError::of(e).under("planner"))?;
         Ok(())
     }
 }
@@ -240,7 +271,7 @@ pub struct Agent {
     /// The learned forward model.
     pub model: ForwardModel,
     /// Settings.
-    pub cfg: AgentConfig,
+    pub cfg: Checked<AgentConfig>,
     /// Every iteration so far, babbling included.
     pub records: Vec<Record>,
     /// Robot time of the babbling, s.
@@ -248,6 +279,9 @@ pub struct Agent {
     /// Wall time of the first fit, s.
     pub first_fit_s: f64,
     rng: ChaCha8Rng,
+    // The sections the hot paths use, checked with `cfg`.
+    select: Checked<SelectConfig>,
+    planner: Checked<RrtStarConfig>,
     schedule: Vec<(f64, f64)>,
     bounds: Vec<(f64, f64)>,
     iterations: usize,
@@ -271,8 +305,7 @@ pub fn output_names(joints: &[String]) -> Vec<String> {
 impl Agent {
     /// Babbles `cfg.babble_samples` samples from the arm's current state (seeded) and fits the
     /// forward model ([Paper] Algorithm 1, lines 1–2).
-    pub fn start(mut arm: Arm, cfg: AgentConfig, seed: u64) -> crate::Result<Agent> {
-        cfg.validate()?;
+    pub fn start(mut arm: Arm, cfg: Checked<AgentConfig>, seed: u64) -> crate::Result<Agent> {
         let t0 = arm.time();
         let samples = arm.babble(cfg.babble_samples, seed)?;
         let babble_robot_s = arm.time() - t0;
@@ -328,6 +361,8 @@ impl Agent {
         Ok(Agent {
             arm,
             model,
+            select: Checked::part_of_checked(cfg.select.clone()),
+            planner: Checked::part_of_checked(cfg.planner.clone()),
             cfg,
             records,
             babble_robot_s,
@@ -388,16 +423,15 @@ impl Agent {
             .last()
             .filter(|r| r.phase != Phase::Babble)
             .map(|r| r.tau.clone());
-        let sel = try_select_action_warm(
+        let sel = select_action_checked(
             &self.model,
             &s,
             steer_to,
             &self.bounds,
-            &self.cfg.select,
+            &self.select,
             previous.as_deref(),
             &mut self.rng,
-        )
-        .map_err(|e| crate::Error::from(e))?;
+        )?;
         let select_s = t_sel.elapsed().as_secs_f64();
         let payload_kg = self.arm.payload();
         let s1 = self.arm.step(&sel.action)?;
@@ -463,13 +497,13 @@ impl Agent {
         let s = self.arm.state();
         let goal = goal_state(target_q);
         let constraints = self.constraints();
-        Ok(plan(
+        Ok(plan_checked(
             &self.model,
             &s,
             &goal,
             &self.bounds,
             &constraints,
-            &self.cfg.planner,
+            &self.planner,
             &mut self.rng,
         )?)
     }
@@ -571,8 +605,8 @@ impl Agent {
         let recs = &self.records[self.records.len().saturating_sub(k)..];
         let mut m = vec![0.0; n];
         for r in recs {
-            for j in 0..n {
-                m[j] += r.tau[j] / recs.len() as f64;
+            for (mj, tau) in m.iter_mut().zip(&r.tau) {
+                *mj += tau / recs.len() as f64;
             }
         }
         m
@@ -591,7 +625,7 @@ impl Agent {
 /// The goal state of a move: the target positions at rest.
 pub fn goal_state(target_q: &[f64]) -> Vec<f64> {
     let mut g = target_q.to_vec();
-    g.extend(std::iter::repeat(0.0).take(target_q.len()));
+    g.extend(std::iter::repeat_n(0.0, target_q.len()));
     g
 }
 

@@ -12,6 +12,7 @@ use crate::dynamics::{ActionResponse, Dynamics};
 use crate::optim::{
     GradientDescent, GradientDescentConfig, Minimizer, Objective, Report, Rprop, RpropConfig,
 };
+use crate::util::{Checked, Validate};
 
 /// Which optimiser minimises the action cost.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -111,16 +112,23 @@ impl SelectConfig {
                 });
             }
         }
-        match self.optimizer {
-            OptimizerKind::Rprop => self.rprop.validate()?,
-            OptimizerKind::GradientDescent => self.gd.validate()?,
-        }
-        Ok(())
+        let (section, checked) = match self.optimizer {
+            OptimizerKind::Rprop => ("rprop", self.rprop.validate()),
+            OptimizerKind::GradientDescent => ("gd", self.gd.validate()),
+        };
+        checked.map_err(|source| ControlError::Optimiser { section, source })
     }
 
     /// The diagonal of `W` for a state of length `state_dim`.
     pub fn weights(&self, state_dim: usize) -> Vec<f64> {
         state_weights(state_dim, self.position_weight, self.velocity_weight)
+    }
+}
+
+impl Validate for SelectConfig {
+    type Error = ControlError;
+    fn validate(&self) -> Result<(), ControlError> {
+        SelectConfig::validate(self)
     }
 }
 
@@ -371,13 +379,29 @@ pub fn try_select_action<D: Dynamics + ?Sized>(
     cfg: &SelectConfig,
     rng: &mut impl Rng,
 ) -> Result<Selection, ControlError> {
-    try_select_action_warm(model, s, target, bounds, cfg, None, rng)
+    cfg.validate()?;
+    select_unchecked(model, s, target, bounds, cfg, None, rng)
 }
 
-/// [`try_select_action`] with the previous decision's action, the start of
-/// [`ExtraStart::Previous`] (ignored without it, or when `cfg.extra_starts` does not ask for it).
-/// The random starts come first and use the same random numbers as without extra starts.
-pub fn try_select_action_warm<D: Dynamics + ?Sized>(
+/// [`try_select_action`] with settings checked once by the caller: the loop's and the planner's
+/// hot path (one call per control step and per tree extension). `previous` is the previous
+/// decision's action, the start of [`ExtraStart::Previous`] (ignored without it, or when
+/// `cfg.extra_starts` does not ask for it).
+pub fn select_action_checked<D: Dynamics + ?Sized>(
+    model: &D,
+    s: &[f64],
+    target: &[f64],
+    bounds: &[(f64, f64)],
+    cfg: &Checked<SelectConfig>,
+    previous: Option<&[f64]>,
+    rng: &mut impl Rng,
+) -> Result<Selection, ControlError> {
+    select_unchecked(model, s, target, bounds, cfg, previous, rng)
+}
+
+/// The random starts first (the same random numbers with or without extra starts), then the
+/// extra ones.
+fn select_unchecked<D: Dynamics + ?Sized>(
     model: &D,
     s: &[f64],
     target: &[f64],
@@ -407,7 +431,7 @@ pub fn try_select_action_warm<D: Dynamics + ?Sized>(
             (ExtraStart::Previous, _) => {}
         }
     }
-    try_select_action_from(model, s, target, bounds, cfg, &starts)
+    select_from(model, s, target, bounds, cfg, &starts)
 }
 
 /// One start: the optimiser from `a0` (its own objective and scratch, so starts can run in
@@ -470,8 +494,20 @@ pub fn try_select_action_from<D: Dynamics + ?Sized>(
     cfg: &SelectConfig,
     initial_actions: &[Vec<f64>],
 ) -> Result<Selection, ControlError> {
-    check_dims(model, s, target, bounds)?;
     cfg.validate()?;
+    select_from(model, s, target, bounds, cfg, initial_actions)
+}
+
+/// The search from given initial actions, with settings the caller checked.
+fn select_from<D: Dynamics + ?Sized>(
+    model: &D,
+    s: &[f64],
+    target: &[f64],
+    bounds: &[(f64, f64)],
+    cfg: &SelectConfig,
+    initial_actions: &[Vec<f64>],
+) -> Result<Selection, ControlError> {
+    check_dims(model, s, target, bounds)?;
     if initial_actions.is_empty() {
         return Err(ControlError::InvalidConfig {
             key: "starts".into(),
@@ -519,4 +555,64 @@ pub fn try_select_action_from<D: Dynamics + ?Sized>(
         iterations,
         starts: reports,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    /// `dS = (a, a)`: one joint whose velocity and position both move with the action.
+    struct Linear;
+    impl Dynamics for Linear {
+        fn state_dim(&self) -> usize {
+            2
+        }
+        fn action_dim(&self) -> usize {
+            1
+        }
+        fn predict_mean(&self, _s: &[f64], a: &[f64], m: &mut [f64]) {
+            m.fill(0.1 * a[0]);
+        }
+        fn predict_mean_action_jacobian(&self, s: &[f64], a: &[f64], m: &mut [f64], j: &mut [f64]) {
+            self.predict_mean(s, a, m);
+            j.fill(0.1);
+        }
+        fn predict_mean_var(&self, s: &[f64], a: &[f64], m: &mut [f64], v: &mut [f64]) {
+            self.predict_mean(s, a, m);
+            v.fill(0.0);
+        }
+    }
+
+    #[test]
+    fn checked_settings_select_exactly_what_the_checking_entry_does() {
+        let cfg = SelectConfig::default();
+        let checked = cfg.clone().checked().unwrap();
+        let (s, t, b) = ([0.0, 0.0], [0.3, 0.0], [(-3.0, 3.0)]);
+        let mut r1 = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let mut r2 = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let a = try_select_action(&Linear, &s, &t, &b, &cfg, &mut r1).unwrap();
+        let c = select_action_checked(&Linear, &s, &t, &b, &checked, None, &mut r2).unwrap();
+        assert_eq!(a.action, c.action);
+        assert_eq!(a.cost, c.cost);
+    }
+
+    #[test]
+    fn bad_settings_fail_the_check_naming_the_section() {
+        let mut cfg = SelectConfig::default();
+        cfg.rprop.tol_value = -1.0;
+        let e = cfg.checked().unwrap_err();
+        assert!(
+            matches!(
+                e,
+                ControlError::Optimiser {
+                    section: "rprop",
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        let key = crate::Error::from(e).setting_key();
+        assert_eq!(key.as_deref(), Some("rprop.tol_value"));
+    }
 }

@@ -235,9 +235,10 @@ fn load_baseline(dir: &Path, experiment: &str) -> Result<(SeedMetrics, Vec<Claim
     let metrics = metrics_by_seed(&Csv::read(&m)?);
     let cpath = d.join("claims.json");
     let claims = if cpath.is_file() {
-        serde_json::from_str(&read_file(&cpath)?).map_err(|e| ExperimentError::Malformed {
+        serde_json::from_str(&read_file(&cpath)?).map_err(|source| ExperimentError::BadJson {
             path: cpath.clone(),
-            message: format!("not a claims.json written by `run`: {e}"),
+            what: "a claims.json written by `run`",
+            source,
         })?
     } else {
         Vec::new()
@@ -325,9 +326,7 @@ pub fn format_rows(rows: &[&Row]) -> String {
 /// (or, with `update`, writes the baseline). [`Outcome::Fail`] on a regression.
 pub fn check(registry: &Registry, opts: &CheckOptions, out: &mut dyn Write) -> Result<Outcome> {
     if opts.run.seed.is_some() || !opts.run.overrides.is_empty() || opts.run.model.is_some() {
-        return Err(ExperimentError::Sweep(
-            "check runs the default experiments: no --seed, --set or --model".into(),
-        ));
+        return Err(ExperimentError::CheckTakesDefaults);
     }
     let dir = &opts.run.experiments_dir;
     let specs: Vec<Spec> = if opts.only.is_empty() {
@@ -344,9 +343,14 @@ pub fn check(registry: &Registry, opts: &CheckOptions, out: &mut dyn Write) -> R
             load_baseline(&opts.baseline, &s.name)?;
         }
     }
+    // Prepare every spec before anything runs: a bad spec stops the check up front.
+    let prepared = specs
+        .iter()
+        .map(|s| runner::prepare(s, registry, &[]))
+        .collect::<Result<Vec<_>>>()?;
     let mut all_rows = Vec::new();
-    for s in &specs {
-        let report = runner::run_spec(s, registry, &opts.run)?;
+    for (s, p) in specs.iter().zip(&prepared) {
+        let report = runner::run_prepared(p, &opts.run)?;
         if opts.update {
             let d = write_baseline(&report, &opts.baseline)?;
             let passed = report.claims.iter().filter(|c| c.passed).count();

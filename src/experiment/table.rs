@@ -26,13 +26,18 @@ fn cell_string(c: &Cell) -> String {
 
 fn csv_bytes(header: &[String], rows: impl Iterator<Item = Vec<String>>) -> Result<Vec<u8>> {
     let mut w = csv::Writer::from_writer(Vec::new());
-    let err = |e: csv::Error| ExperimentError::Sweep(format!("writing CSV: {e}"));
+    let err = |e: csv::Error| ExperimentError::Serialise {
+        what: "a CSV table",
+        source: e.into(),
+    };
     w.write_record(header).map_err(err)?;
     for r in rows {
         w.write_record(&r).map_err(err)?;
     }
-    w.into_inner()
-        .map_err(|e| ExperimentError::Sweep(format!("writing CSV: {e}")))
+    w.into_inner().map_err(|e| ExperimentError::Serialise {
+        what: "a CSV table",
+        source: e.into_error().into(),
+    })
 }
 
 /// A [`Table`] as CSV bytes. Rows with the wrong number of cells are an error naming the table.
@@ -106,26 +111,21 @@ impl Csv {
     /// Reads a CSV file.
     pub fn read(path: &Path) -> Result<Csv> {
         let text = super::read_file(path)?;
-        Csv::parse(&text).map_err(|message| ExperimentError::Malformed {
+        Csv::parse(&text).map_err(|source| ExperimentError::BadCsv {
             path: path.to_path_buf(),
-            message,
+            source,
         })
     }
 
     /// Parses CSV text.
-    pub fn parse(text: &str) -> std::result::Result<Csv, String> {
+    pub fn parse(text: &str) -> std::result::Result<Csv, csv::Error> {
         let mut r = csv::ReaderBuilder::new()
             .has_headers(true)
             .from_reader(text.as_bytes());
-        let columns = r
-            .headers()
-            .map_err(|e| e.to_string())?
-            .iter()
-            .map(|s| s.trim().to_string())
-            .collect();
+        let columns = r.headers()?.iter().map(|s| s.trim().to_string()).collect();
         let mut rows = Vec::new();
         for rec in r.records() {
-            let rec = rec.map_err(|e| e.to_string())?;
+            let rec = rec?;
             rows.push(rec.iter().map(str::to_string).collect());
         }
         Ok(Csv { columns, rows })

@@ -10,9 +10,11 @@
 //!    diagonal of the steering cost's `W` (positions 1, velocities 0.1): the squared metric is the
 //!    cost that SteerToState minimises, so the nearest node is the one the sample is cheapest to
 //!    steer toward when the action does nothing.
-//! 3. **Steer**: [`select_action`] from the nearest node toward `S_rand` (one control period per
-//!    edge); the model's mean gives `S_new`. It is kept only if the largest predictive variance is
-//!    at most `max_variance` and `S_new` satisfies every constraint.
+//! 3. **Steer**: action selection
+//!    ([`select_action_checked`](crate::control::select_action_checked)) from the nearest node
+//!    toward `S_rand` (one control period per edge); the model's mean gives `S_new`. It is kept
+//!    only if the largest predictive variance is at most `max_variance` and `S_new` satisfies
+//!    every constraint.
 //! 4. **Choose parent** among the `k` nearest nodes of `S_new` (the radius rule below): a candidate
 //!    `j` is re-steered toward `S_new`; if its predicted arrival is within `rewire_tolerance` of
 //!    `S_new` (metric units), obeys the variance bound and the constraints, and gives a lower
@@ -74,170 +76,15 @@
 //!   (`rrt_star_is_deterministic_for_a_seed`).
 
 use rand::Rng;
-use serde::{Deserialize, Serialize};
 
+use super::config::{RrtStarConfig, Steering};
 use super::constraints::{first_violated, Constraint};
 use super::sampler::{EllipsoidSampler, SamplerParams};
 use super::tree::{Plan, PlanStats, TreeNode};
 use super::PlanError;
-use crate::control::{try_select_action, SelectConfig};
+use crate::control::{select_action_checked, SelectConfig};
 use crate::dynamics::Dynamics;
-
-/// Parameters of RRT* (PlanPathToGoal). Distances are in the [`Metric`] (metric units: rad for
-/// positions, `sqrt(velocity_weight / position_weight)` s times rad/s for velocities).
-#[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct RrtStarConfig {
-    /// Tree size limit, root included (default: 200).
-    pub max_nodes: usize,
-    /// Iteration limit (samples drawn, accepted or not; default: 2000).
-    pub max_iterations: usize,
-    /// Redraws of a sample that violates a constraint before the iteration is given up (default: 20).
-    pub sample_attempts: usize,
-    /// Probability of sampling the goal itself (default: 0.1, a common RRT choice).
-    pub goal_bias: f64,
-    /// Concentration of samples near the goal along the start–goal axis: the axial coordinate is
-    /// `t = 1 - (1 - U)^goal_density`; 1 = uniform, larger = denser near the goal (default: 2.0).
-    pub goal_density: f64,
-    /// Cross semi-axes of the sampling ellipsoid as a multiple of the axial semi-axis (default: 1.5;
-    /// it must leave room for the velocities a move needs).
-    pub ellipse_minor_ratio: f64,
-    /// Smallest semi-axis of the ellipsoid, metric units (default: 0.05; used when start ≈ goal).
-    pub ellipse_min_semi_axis: f64,
-    /// Largest acceptable predictive variance of any output of an edge (default: 0.05, i.e. a
-    /// standard deviation of about 0.22 rad or rad/s per control period).
-    pub max_variance: f64,
-    /// Goal tolerance on each joint position, rad (default: 0.01).
-    pub goal_tolerance_pos: f64,
-    /// Goal tolerance on each joint velocity, rad/s (default: 0.05).
-    pub goal_tolerance_vel: f64,
-    /// A new node within this metric distance of the goal tries a goal connection (module doc,
-    /// step 6; default: 0.2).
-    pub goal_connect_radius: f64,
-    /// Most control periods of a goal connection (default: 10).
-    pub goal_connect_steps: usize,
-    /// Velocity weight of the goal connection's steering (default: 0.01; see the module doc).
-    pub goal_connect_velocity_weight: f64,
-    /// Multiplier of the k-nearest rule `k(n) = ceil(k_factor e (1 + 1/d) ln n)` (default: 1.0,
-    /// [KF2011]).
-    pub k_factor: f64,
-    /// Cap on `k(n)` (default: 4; bounds the work per iteration, see the module doc).
-    pub max_neighbours: usize,
-    /// Largest metric distance between a re-steered arrival and the node it should reach, for
-    /// choose-parent and rewiring (default: 0.01).
-    pub rewire_tolerance: f64,
-    /// Random starts of the action selection that extends the tree toward a sample (default: 1:
-    /// the extension is an exploration heuristic, a good action suffices and the global minimum is
-    /// not needed; the loop's SteerToState keeps `select.starts`. Measured: one start instead of
-    /// three cuts the plan time by about 2.5x on the bench's 5-joint case).
-    pub extend_starts: usize,
-    /// Random starts of the action selection used for choose-parent, rewiring and the goal
-    /// connection (default: 1).
-    pub rewire_starts: usize,
-    /// Iteration budget per start of those cheaper selections (default: 10).
-    pub rewire_max_iters: usize,
-    /// Edge cost per control period (default: 1.0).
-    pub time_weight: f64,
-    /// Edge cost per unit of mean squared normalised action (default: 0.1).
-    pub effort_weight: f64,
-    /// Action selection used to steer (default: [`SelectConfig::default`], the paper's).
-    pub select: SelectConfig,
-}
-
-impl Default for RrtStarConfig {
-    fn default() -> Self {
-        Self {
-            max_nodes: 200,
-            max_iterations: 2000,
-            sample_attempts: 20,
-            goal_bias: 0.1,
-            goal_density: 2.0,
-            ellipse_minor_ratio: 1.5,
-            ellipse_min_semi_axis: 0.05,
-            max_variance: 0.05,
-            goal_tolerance_pos: 0.01,
-            goal_tolerance_vel: 0.05,
-            goal_connect_radius: 0.2,
-            goal_connect_steps: 10,
-            goal_connect_velocity_weight: 0.01,
-            k_factor: 1.0,
-            max_neighbours: 4,
-            rewire_tolerance: 0.01,
-            extend_starts: 1,
-            rewire_starts: 1,
-            rewire_max_iters: 10,
-            time_weight: 1.0,
-            effort_weight: 0.1,
-            select: SelectConfig::default(),
-        }
-    }
-}
-
-impl RrtStarConfig {
-    /// Rejects out-of-range values, naming the key.
-    pub fn validate(&self) -> Result<(), PlanError> {
-        let bad = |key: &str, reason: String| {
-            Err(PlanError::InvalidConfig {
-                key: key.into(),
-                reason,
-            })
-        };
-        if self.max_nodes < 1 {
-            return bad("max_nodes", "must be >= 1".into());
-        }
-        if !(0.0..=1.0).contains(&self.goal_bias) {
-            return bad("goal_bias", format!("{} must be in [0, 1]", self.goal_bias));
-        }
-        for (key, v) in [
-            ("goal_density", self.goal_density),
-            ("ellipse_minor_ratio", self.ellipse_minor_ratio),
-            ("ellipse_min_semi_axis", self.ellipse_min_semi_axis),
-            ("max_variance", self.max_variance),
-            ("goal_tolerance_pos", self.goal_tolerance_pos),
-            ("goal_tolerance_vel", self.goal_tolerance_vel),
-            ("goal_connect_radius", self.goal_connect_radius),
-            (
-                "goal_connect_velocity_weight",
-                self.goal_connect_velocity_weight,
-            ),
-            ("k_factor", self.k_factor),
-            ("rewire_tolerance", self.rewire_tolerance),
-            ("time_weight", self.time_weight),
-            ("effort_weight", self.effort_weight),
-        ] {
-            if v.is_nan() || v < 0.0 {
-                return bad(key, format!("{v} must be >= 0"));
-            }
-        }
-        if self.goal_density < 1.0 {
-            return bad(
-                "goal_density",
-                format!("{} must be >= 1", self.goal_density),
-            );
-        }
-        if self.time_weight <= 0.0 {
-            return bad(
-                "time_weight",
-                "must be > 0 (the candidate pruning relies on it)".into(),
-            );
-        }
-        if !(self.select.position_weight > 0.0 && self.select.velocity_weight > 0.0) {
-            return bad(
-                "select.position_weight",
-                "planning needs both weights > 0 (they define its metric)".into(),
-            );
-        }
-        self.select.validate().map_err(PlanError::from)
-    }
-
-    /// `k(n)` of the radius rule.
-    pub fn neighbours(&self, n: usize, d: usize) -> usize {
-        let n = n.max(2) as f64;
-        let k =
-            (self.k_factor * std::f64::consts::E * (1.0 + 1.0 / d.max(1) as f64) * n.ln()).ceil();
-        (k as usize).min(self.max_neighbours)
-    }
-}
+use crate::util::{Checked, Validate};
 
 /// The planner's metric: `d(x, y) = sqrt(sum_i w_i (x_i - y_i)^2)`, `w` the steering weights.
 #[derive(Debug, Clone)]
@@ -278,7 +125,6 @@ struct Planner<'a, D: Dynamics + ?Sized> {
     bounds: &'a [(f64, f64)],
     constraints: &'a [Box<dyn Constraint>],
     cfg: &'a RrtStarConfig,
-    cheap: SelectConfig,
     metric: Metric,
     tree: Vec<TreeNode>,
     stats: PlanStats,
@@ -311,16 +157,17 @@ impl<D: Dynamics + ?Sized> Planner<'_, D> {
         &mut self,
         from: usize,
         to: &[f64],
-        cfg: &SelectConfig,
+        cfg: &Checked<SelectConfig>,
         rng: &mut impl Rng,
     ) -> Result<Option<Edge>, PlanError> {
         self.stats.steers += 1;
-        let sel = try_select_action(
+        let sel = select_action_checked(
             self.model,
             &self.tree[from].state,
             to,
             self.bounds,
             cfg,
+            None,
             rng,
         )?;
         self.stats.model_evals += sel.iterations + 1;
@@ -460,7 +307,7 @@ impl<D: Dynamics + ?Sized> Planner<'_, D> {
     fn connect(
         &mut self,
         from: usize,
-        cfg: &SelectConfig,
+        cfg: &Checked<SelectConfig>,
         rng: &mut impl Rng,
     ) -> Result<Option<usize>, PlanError> {
         let (tp, tv) = (self.cfg.goal_tolerance_pos, self.cfg.goal_tolerance_vel);
@@ -469,7 +316,8 @@ impl<D: Dynamics + ?Sized> Planner<'_, D> {
         let mut state = self.tree[from].state.clone();
         for _ in 0..self.cfg.goal_connect_steps.min(room) {
             self.stats.steers += 1;
-            let sel = try_select_action(self.model, &state, self.goal, self.bounds, cfg, rng)?;
+            let sel =
+                select_action_checked(self.model, &state, self.goal, self.bounds, cfg, None, rng)?;
             self.stats.model_evals += sel.iterations + 1;
             let variance = sel.predicted_var.iter().cloned().fold(0.0, f64::max);
             if (variance.is_nan() || variance > self.cfg.max_variance)
@@ -533,7 +381,70 @@ pub fn plan<D: Dynamics + ?Sized>(
     cfg: &RrtStarConfig,
     rng: &mut impl Rng,
 ) -> Result<Plan, PlanError> {
-    cfg.validate()?;
+    let cfg = cfg.clone().checked()?;
+    plan_checked(model, start, goal, bounds, constraints, &cfg, rng)
+}
+
+/// [`plan`] with settings the caller checked once (the loop replans with the same settings).
+pub fn plan_checked<D: Dynamics + ?Sized>(
+    model: &D,
+    start: &[f64],
+    goal: &[f64],
+    bounds: &[(f64, f64)],
+    constraints: &[Box<dyn Constraint>],
+    cfg: &Checked<RrtStarConfig>,
+    rng: &mut impl Rng,
+) -> Result<Plan, PlanError> {
+    let cfg: &RrtStarConfig = cfg;
+    check_inputs(model, start, goal, bounds, constraints)?;
+    let steering = cfg.steering()?;
+    let mut p = Planner::new(model, start, goal, bounds, constraints, cfg);
+    let mut sampler = EllipsoidSampler::new(
+        start,
+        goal,
+        &p.metric.w,
+        SamplerParams {
+            goal_bias: cfg.goal_bias,
+            goal_density: cfg.goal_density,
+            minor_ratio: cfg.ellipse_minor_ratio,
+            min_semi_axis: cfg.ellipse_min_semi_axis,
+        },
+    );
+    let mut goal_node = p.in_goal(start).then_some(0);
+    let mut x_rand = vec![0.0; start.len()];
+    while goal_node.is_none()
+        && p.tree.len() < cfg.max_nodes
+        && p.stats.iterations < cfg.max_iterations
+    {
+        p.stats.iterations += 1;
+        // 1. Sample (reject constraint violations).
+        if !p.sample(&mut sampler, rng, &mut x_rand) {
+            continue;
+        }
+        // 2-4. Nearest, steer, choose the parent among the k nearest of S_new.
+        let Some((new, near_set)) = p.extend(&x_rand, &steering, rng)? else {
+            continue;
+        };
+        // 5. Rewire the near nodes through S_new.
+        p.rewire(new, &near_set, &steering.cheap, rng)?;
+        // 6. Goal.
+        if p.in_goal(&p.tree[new].state) {
+            goal_node = Some(new);
+        } else if p.metric.dist(&p.tree[new].state, goal) <= cfg.goal_connect_radius {
+            goal_node = p.connect(new, &steering.connect, rng)?;
+        }
+    }
+    Ok(p.finish(goal_node))
+}
+
+/// The dimensions of the inputs, and a goal that some constraint rules out.
+fn check_inputs<D: Dynamics + ?Sized>(
+    model: &D,
+    start: &[f64],
+    goal: &[f64],
+    bounds: &[(f64, f64)],
+    constraints: &[Box<dyn Constraint>],
+) -> Result<(), PlanError> {
     let (ns, na) = (model.state_dim(), model.action_dim());
     for (what, expected, got) in [
         ("start", ns, start.len()),
@@ -553,93 +464,96 @@ pub fn plan<D: Dynamics + ?Sized>(
             name: c.name().to_string(),
         });
     }
-    let metric = Metric {
-        w: cfg.select.weights(ns),
-    };
-    let mut cheap = cfg.select.clone();
-    cheap.starts = cfg.rewire_starts.max(1);
-    cheap.max_iters = cfg.rewire_max_iters.max(1);
-    cheap.record_paths = false;
-    let mut steer_cfg = cfg.select.clone();
-    steer_cfg.record_paths = false;
-    steer_cfg.starts = cfg.extend_starts.max(1);
-    let mut p = Planner {
-        model,
-        start,
-        goal,
-        bounds,
-        constraints,
-        cfg,
-        cheap,
-        metric,
-        tree: vec![TreeNode {
-            state: start.to_vec(),
-            parent: None,
-            action: Vec::new(),
-            cost: 0.0,
-            variance: 0.0,
-            edge_cost: 0.0,
-            children: Vec::new(),
-        }],
-        stats: PlanStats::default(),
-    };
-    let mut sampler = EllipsoidSampler::new(
-        start,
-        goal,
-        &p.metric.w,
-        SamplerParams {
-            goal_bias: cfg.goal_bias,
-            goal_density: cfg.goal_density,
-            minor_ratio: cfg.ellipse_minor_ratio,
-            min_semi_axis: cfg.ellipse_min_semi_axis,
-        },
-    );
-    let tol = (cfg.goal_tolerance_pos, cfg.goal_tolerance_vel);
-    let mut goal_node = if in_goal(start, goal, tol.0, tol.1) {
-        Some(0)
-    } else {
-        None
-    };
-    let mut x_rand = vec![0.0; ns];
-    let cheap = p.cheap.clone();
-    let mut connect_cfg = p.cheap.clone();
-    connect_cfg.velocity_weight = cfg.goal_connect_velocity_weight;
-    while goal_node.is_none()
-        && p.tree.len() < cfg.max_nodes
-        && p.stats.iterations < cfg.max_iterations
-    {
-        p.stats.iterations += 1;
-        // 1. Sample (reject constraint violations).
-        let mut found = false;
-        for _ in 0..cfg.sample_attempts.max(1) {
-            sampler.sample(rng, &mut x_rand);
-            if first_violated(constraints, start, goal, &x_rand).is_none() {
-                found = true;
-                break;
+    Ok(())
+}
+
+impl<'a, D: Dynamics + ?Sized> Planner<'a, D> {
+    /// A tree holding only the root, `start`.
+    fn new(
+        model: &'a D,
+        start: &'a [f64],
+        goal: &'a [f64],
+        bounds: &'a [(f64, f64)],
+        constraints: &'a [Box<dyn Constraint>],
+        cfg: &'a RrtStarConfig,
+    ) -> Self {
+        Planner {
+            model,
+            start,
+            goal,
+            bounds,
+            constraints,
+            cfg,
+            metric: Metric {
+                w: cfg.select.weights(start.len()),
+            },
+            tree: vec![TreeNode {
+                state: start.to_vec(),
+                parent: None,
+                action: Vec::new(),
+                cost: 0.0,
+                variance: 0.0,
+                edge_cost: 0.0,
+                children: Vec::new(),
+            }],
+            stats: PlanStats::default(),
+        }
+    }
+
+    fn in_goal(&self, state: &[f64]) -> bool {
+        in_goal(
+            state,
+            self.goal,
+            self.cfg.goal_tolerance_pos,
+            self.cfg.goal_tolerance_vel,
+        )
+    }
+
+    /// Step 1: draws into `x_rand` until a sample satisfies the constraints, at most
+    /// `sample_attempts` times; false if none did.
+    fn sample(
+        &mut self,
+        sampler: &mut EllipsoidSampler,
+        rng: &mut impl Rng,
+        x_rand: &mut [f64],
+    ) -> bool {
+        for _ in 0..self.cfg.sample_attempts.max(1) {
+            sampler.sample(rng, x_rand);
+            if first_violated(self.constraints, self.start, self.goal, x_rand).is_none() {
+                return true;
             }
-            p.stats.rejected_samples += 1;
+            self.stats.rejected_samples += 1;
         }
-        if !found {
-            continue;
-        }
-        // 2-3. Nearest, steer.
-        let near = p.nearest(&x_rand);
-        let Some(mut best) = p.steer(near, &x_rand, &steer_cfg, rng)? else {
-            continue;
+        false
+    }
+
+    /// Steps 2-4: steers the nearest node toward `x_rand`, then lets the `k` nearest nodes of the
+    /// arrival compete as its parent; adds the node. Returns it with its near set (for the
+    /// rewire), or None if the arrival is inadmissible.
+    fn extend(
+        &mut self,
+        x_rand: &[f64],
+        steering: &Steering,
+        rng: &mut impl Rng,
+    ) -> Result<Option<(usize, Vec<usize>)>, PlanError> {
+        let near = self.nearest(x_rand);
+        let Some(mut best) = self.steer(near, x_rand, &steering.extend, rng)? else {
+            return Ok(None);
         };
         let mut best_parent = near;
-        let mut best_cost = p.tree[near].cost + best.cost;
+        let mut best_cost = self.tree[near].cost + best.cost;
         let target = best.arrival.clone();
-        // 4. Choose parent among the k nearest of S_new.
-        let k = cfg.neighbours(p.tree.len() + 1, ns);
-        let near_set = p.k_nearest(&target, k, near);
+        let k = self.cfg.neighbours(self.tree.len() + 1, self.start.len());
+        let near_set = self.k_nearest(&target, k, near);
         for &j in &near_set {
-            if p.tree[j].cost + cfg.time_weight >= best_cost {
+            if self.tree[j].cost + self.cfg.time_weight >= best_cost {
                 continue;
             }
-            if let Some(e) = p.steer(j, &target, &cheap, rng)? {
-                let c = p.tree[j].cost + e.cost;
-                if p.metric.dist(&e.arrival, &target) <= cfg.rewire_tolerance && c < best_cost {
+            if let Some(e) = self.steer(j, &target, &steering.cheap, rng)? {
+                let c = self.tree[j].cost + e.cost;
+                if self.metric.dist(&e.arrival, &target) <= self.cfg.rewire_tolerance
+                    && c < best_cost
+                {
                     best_cost = c;
                     best_parent = j;
                     best = e;
@@ -647,144 +561,72 @@ pub fn plan<D: Dynamics + ?Sized>(
             }
         }
         if best_parent != near {
-            p.stats.parent_changes += 1;
+            self.stats.parent_changes += 1;
         }
-        let new = p.add_node(best_parent, best);
-        // 5. Rewire the near nodes through S_new.
-        for &j in &near_set {
-            if j == best_parent
-                || p.tree[new].cost + cfg.time_weight >= p.tree[j].cost
-                || p.is_ancestor(j, new)
+        Ok(Some((self.add_node(best_parent, best), near_set)))
+    }
+
+    /// Step 5: each near node that `new` could reach more cheaply takes it as parent.
+    fn rewire(
+        &mut self,
+        new: usize,
+        near_set: &[usize],
+        cheap: &Checked<SelectConfig>,
+        rng: &mut impl Rng,
+    ) -> Result<(), PlanError> {
+        let parent = self.tree[new].parent;
+        for &j in near_set {
+            if Some(j) == parent
+                || self.tree[new].cost + self.cfg.time_weight >= self.tree[j].cost
+                || self.is_ancestor(j, new)
             {
                 continue;
             }
-            let to = p.tree[j].state.clone();
-            if let Some(e) = p.steer(new, &to, &cheap, rng)? {
-                let c = p.tree[new].cost + e.cost;
-                if p.metric.dist(&e.arrival, &to) <= cfg.rewire_tolerance && c < p.tree[j].cost {
-                    if p.reparent(j, new, e) {
-                        p.stats.rewires += 1;
+            let to = self.tree[j].state.clone();
+            if let Some(e) = self.steer(new, &to, cheap, rng)? {
+                let c = self.tree[new].cost + e.cost;
+                if self.metric.dist(&e.arrival, &to) <= self.cfg.rewire_tolerance
+                    && c < self.tree[j].cost
+                {
+                    if self.reparent(j, new, e) {
+                        self.stats.rewires += 1;
                     } else {
-                        p.stats.rejected_rewires += 1;
+                        self.stats.rejected_rewires += 1;
                     }
                 }
             }
         }
-        // 6. Goal.
-        if in_goal(&p.tree[new].state, goal, tol.0, tol.1) {
-            goal_node = Some(new);
-        } else if p.metric.dist(&p.tree[new].state, goal) <= cfg.goal_connect_radius {
-            goal_node = p.connect(new, &connect_cfg, rng)?;
+        Ok(())
+    }
+
+    /// The plan: the path to the goal node, or to the node nearest the goal (ties: the cheaper).
+    fn finish(self, goal_node: Option<usize>) -> Plan {
+        let (end, reached_goal) = match goal_node {
+            Some(g) => (g, true),
+            None => {
+                let mut best = (f64::INFINITY, f64::INFINITY, 0);
+                for (i, n) in self.tree.iter().enumerate() {
+                    let d = self.metric.dist2(&n.state, self.goal);
+                    if d < best.0 || (d == best.0 && n.cost < best.1) {
+                        best = (d, n.cost, i);
+                    }
+                }
+                (best.2, false)
+            }
+        };
+        let path = self.backtrack(end);
+        Plan {
+            path,
+            tree: self.tree,
+            reached_goal,
+            stats: self.stats,
         }
     }
-    let (end, reached_goal) = match goal_node {
-        Some(g) => (g, true),
-        None => {
-            let mut best = (f64::INFINITY, f64::INFINITY, 0);
-            for (i, n) in p.tree.iter().enumerate() {
-                let d = p.metric.dist2(&n.state, goal);
-                if d < best.0 || (d == best.0 && n.cost < best.1) {
-                    best = (d, n.cost, i);
-                }
-            }
-            (best.2, false)
-        }
-    };
-    let path = p.backtrack(end);
-    Ok(Plan {
-        path,
-        tree: p.tree,
-        reached_goal,
-        stats: p.stats,
-    })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn neighbours_rule_is_k_nearest_capped() {
-        let cfg = RrtStarConfig {
-            max_neighbours: 100,
-            ..Default::default()
-        };
-        // k(n) = ceil(e (1 + 1/d) ln n): d = 10, n = 100 -> ceil(2.990 * 4.605) = 14.
-        assert_eq!(cfg.neighbours(100, 10), 14);
-        assert!(cfg.neighbours(1000, 10) > cfg.neighbours(100, 10));
-        assert_eq!(RrtStarConfig::default().neighbours(1000, 10), 4);
-    }
-
-    #[test]
-    fn validate_names_the_key() {
-        assert!(RrtStarConfig::default().validate().is_ok());
-        for (cfg, key) in [
-            (
-                RrtStarConfig {
-                    goal_bias: 1.5,
-                    ..Default::default()
-                },
-                "goal_bias",
-            ),
-            (
-                RrtStarConfig {
-                    goal_density: 0.5,
-                    ..Default::default()
-                },
-                "goal_density",
-            ),
-            (
-                RrtStarConfig {
-                    max_variance: f64::NAN,
-                    ..Default::default()
-                },
-                "max_variance",
-            ),
-            (
-                RrtStarConfig {
-                    time_weight: 0.0,
-                    ..Default::default()
-                },
-                "time_weight",
-            ),
-            (
-                RrtStarConfig {
-                    max_nodes: 0,
-                    ..Default::default()
-                },
-                "max_nodes",
-            ),
-        ] {
-            let e = cfg.validate().expect_err(key).to_string();
-            assert!(e.contains(key), "{e}");
-        }
-    }
-
-    #[test]
-    fn configs_roundtrip_through_toml_and_reject_unknown_keys() {
-        let cfg = RrtStarConfig::default();
-        let text = toml::to_string(&cfg).expect("serialise");
-        let back: RrtStarConfig = toml::from_str(&text).expect("deserialise");
-        assert_eq!(back.max_nodes, cfg.max_nodes);
-        assert_eq!(back.select.starts, 3);
-        let partial: RrtStarConfig =
-            toml::from_str("max_nodes = 50\n[select]\nstarts = 5\n").expect("partial");
-        assert_eq!(
-            (
-                partial.max_nodes,
-                partial.select.starts,
-                partial.select.max_iters
-            ),
-            (50, 5, 20)
-        );
-        assert!(toml::from_str::<RrtStarConfig>("max_node = 50\n").is_err());
-        let sel: SelectConfig =
-            toml::from_str("optimizer = \"gradient_descent\"\n").expect("select");
-        assert_eq!(
-            sel.optimizer,
-            crate::control::OptimizerKind::GradientDescent
-        );
-    }
 
     #[test]
     fn metric_and_goal_test() {

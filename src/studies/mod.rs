@@ -1,7 +1,9 @@
-//! The paper's studies, by name: what `sensorimotor run <name>` runs. Each study reads its typed
-//! `[params]` (defaults are the paper's settings), runs the loop of [`crate::agent`] on the
-//! simulated arm and returns its trajectory, tables, metrics and claim values; the harness in
-//! [`crate::experiment`] applies the spec's thresholds.
+//! The paper's studies, by name: what `sensorimotor run <name>` runs. Each is an
+//! [`crate::experiment::study::Study`]: a `[params]` type whose defaults are the paper's settings,
+//! a `check` (the loop's components through [`common::check_loop`], then the study's own rules)
+//! and a `run` that drives the loop of [`crate::agent`] on the simulated arm and returns its
+//! trajectory, tables, metrics and claim values; the harness in [`crate::experiment`] applies the
+//! spec's thresholds. [`register`] adds them to the binary's registry.
 //!
 //! | study | paper | claims |
 //! |---|---|---|
@@ -11,7 +13,7 @@
 //! | `adaptation` | Sec. IV-E, Fig. 6 | C6a, C6b, C6c |
 //! | `planning` | Sec. IV-F, Figs. 7, 8 | C7a, C7b, C7c |
 
-use crate::experiment::study::Study;
+use crate::experiment::Registry;
 
 pub mod adaptation;
 pub mod common;
@@ -19,6 +21,30 @@ pub mod learning;
 pub mod optimisation;
 pub mod planning;
 pub mod relevance;
+
+pub use adaptation::Adaptation;
+pub use learning::Learning;
+pub use optimisation::Optimisation;
+pub use planning::Planning;
+pub use relevance::Relevance;
+
+// `?` on the library's module errors inside a study's `run`.
+macro_rules! library_errors {
+    ($($t:ty),*) => {$(
+        impl From<$t> for crate::experiment::study::StudyError {
+            fn from(e: $t) -> Self {
+                crate::experiment::study::StudyError::Library(e.into())
+            }
+        }
+    )*};
+}
+library_errors!(
+    crate::env::EnvError,
+    crate::model::ModelError,
+    crate::control::ControlError,
+    crate::plan::PlanError,
+    crate::mujoco::MjError
+);
 
 /// Names of the studies, in `sensorimotor list` order.
 pub fn names() -> &'static [&'static str] {
@@ -31,19 +57,21 @@ pub fn names() -> &'static [&'static str] {
     ]
 }
 
-/// The study of that name.
-pub fn lookup(name: &str) -> Option<Box<dyn Study>> {
-    Some(match name {
-        "learning" => Box::new(learning::Learning),
-        "optimisation" => Box::new(optimisation::Optimisation),
-        "relevance" => Box::new(relevance::Relevance),
-        "adaptation" => Box::new(adaptation::Adaptation),
-        "planning" => Box::new(planning::Planning),
-        _ => return None,
-    })
+/// `registry` with the paper's studies added, in [`names`] order.
+pub fn register(registry: Registry) -> Registry {
+    registry
+        .with(Learning)
+        .with(Optimisation)
+        .with(Relevance)
+        .with(Adaptation)
+        .with(Planning)
 }
 
-/// A study's params that do not fit the run (e.g. a 2-joint study on a 5-joint selection).
-pub(crate) fn bad_params(message: String) -> crate::Error {
-    crate::Error::Study(message)
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn registered_in_list_order() {
+        let r = super::register(crate::experiment::Registry::new());
+        assert_eq!(r.names(), super::names());
+    }
 }
