@@ -27,9 +27,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::control::{select_action_checked, SelectConfig};
 use crate::dynamics::Dynamics;
-use crate::env::Arm;
+use crate::env::{Arm, TrueModel};
 use crate::error::SettingError;
-use crate::model::{ForwardModel, ForwardModelConfig};
+use crate::model::{ForwardModel, ForwardModelConfig, ModelKind, UpdateReport};
 use crate::plan::{
     plan_checked, Constraint, JointRanges, NoOvershoot, Plan, RrtStarConfig, VelocityLimit,
 };
@@ -268,8 +268,10 @@ pub struct MoveOutcome {
 pub struct Agent {
     /// The simulated arm.
     pub arm: Arm,
-    /// The learned forward model.
+    /// The learned forward model (fitted to the babbling even with `model.kind = "true"`).
     pub model: ForwardModel,
+    /// The simulator as the model, with `model.kind = "true"` (then nothing is learned).
+    pub truth: Option<TrueModel>,
     /// Settings.
     pub cfg: Checked<AgentConfig>,
     /// Every iteration so far, babbling included.
@@ -358,9 +360,17 @@ impl Agent {
                 plan_s: 0.0,
             });
         }
+        let truth = match cfg.model.kind {
+            ModelKind::Gp => None,
+            ModelKind::True => Some(TrueModel::with_step_factor(
+                &arm,
+                cfg.model.true_step_factor,
+            )?),
+        };
         Ok(Agent {
             arm,
             model,
+            truth,
             select: Checked::part_of_checked(cfg.select.clone()),
             planner: Checked::part_of_checked(cfg.planner.clone()),
             cfg,
@@ -423,8 +433,15 @@ impl Agent {
             .last()
             .filter(|r| r.phase != Phase::Babble)
             .map(|r| r.tau.clone());
+        if let Some(t) = self.truth.as_mut() {
+            t.sync(&self.arm)?;
+        }
+        let model: &dyn Dynamics = match &self.truth {
+            Some(t) => t,
+            None => &self.model,
+        };
         let sel = select_action_checked(
-            &self.model,
+            model,
             &s,
             steer_to,
             &self.bounds,
@@ -445,7 +462,11 @@ impl Agent {
             .fold(0.0, f64::max);
         let x: Vec<f64> = s.iter().chain(sel.action.iter()).copied().collect();
         let ds: Vec<f64> = s1.iter().zip(&s).map(|(a, b)| a - b).collect();
-        let rep = self.model.update(&x, &ds)?;
+        let rep = if self.truth.is_some() {
+            UpdateReport::default()
+        } else {
+            self.model.update(&x, &ds)?
+        };
         self.iterations += 1;
         let n_out = self.model.n_outputs();
         let model_size =
@@ -497,8 +518,15 @@ impl Agent {
         let s = self.arm.state();
         let goal = goal_state(target_q);
         let constraints = self.constraints();
+        if let Some(t) = self.truth.as_mut() {
+            t.sync(&self.arm)?;
+        }
+        let model: &dyn Dynamics = match &self.truth {
+            Some(t) => t,
+            None => &self.model,
+        };
         Ok(plan_checked(
-            &self.model,
+            model,
             &s,
             &goal,
             &self.bounds,

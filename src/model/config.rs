@@ -40,10 +40,29 @@ impl ReplaceRule {
     }
 }
 
+/// Which one-step model the loop acts on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ModelKind {
+    /// The learned forward model: one GP per output (default; the paper's).
+    #[default]
+    Gp,
+    /// The simulator itself ([`crate::env::TrueModel`]): the baseline that separates what
+    /// learning loses from what the controller's structure loses. Nothing is learned.
+    True,
+}
+
 /// Settings of the forward model. Defaults: the paper's where it gives one, else ours (said so).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ForwardModelConfig {
+    /// The model the loop acts on: `gp` (default) or `true` (the simulator; babbling and the
+    /// first fit still run, so the arm and the targets are those of the learned run).
+    pub kind: ModelKind,
+    /// With `kind = "true"`: the rollouts' physics timestep as a multiple of the model's
+    /// (default 1: the simulator itself; larger is cheaper and approximate, see
+    /// [`crate::env::TrueModel::with_step_factor`]).
+    pub true_step_factor: usize,
     /// Relevance determination on (default: true, [Paper] Sec. III-A.2). Off: every GP keeps
     /// every input.
     pub relevance: bool,
@@ -122,6 +141,8 @@ impl Default for ForwardModelConfig {
     fn default() -> Self {
         let gp = GpFitConfig::default();
         ForwardModelConfig {
+            kind: ModelKind::Gp,
+            true_step_factor: 1,
             relevance: true,
             relevance_threshold: 0.01,
             retest_every: 10,
@@ -158,6 +179,9 @@ impl ForwardModelConfig {
                 reason: reason.to_string(),
             })
         };
+        if self.true_step_factor == 0 {
+            return bad("true_step_factor", "must be >= 1 (1 = the simulator itself)");
+        }
         if !(0.0..1.0).contains(&self.relevance_threshold) {
             return bad("relevance_threshold", "must lie in [0, 1)");
         }

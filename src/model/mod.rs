@@ -20,7 +20,7 @@ mod forward;
 mod output;
 pub mod relevance;
 
-pub use config::{ForwardModelConfig, ReplaceRule};
+pub use config::{ForwardModelConfig, ModelKind, ReplaceRule};
 pub use forward::{ForwardModel, UpdateReport};
 
 /// Test helpers shared by this module's unit tests.
