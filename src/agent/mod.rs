@@ -60,6 +60,13 @@ pub struct AgentConfig {
     /// With `learn_threshold = "task"`: the position error (rad or m) the loop must resolve;
     /// default 0.01, a fifth of the 0.05 rad reaching tolerance. See [`LearnThreshold::Task`].
     pub learn_resolution: f64,
+    /// Diagnostics: at every decision of the learned loop, also run the same search on the
+    /// simulator ([`TrueModel`]) from the same state, and record the action it finds, its true
+    /// cost and the model's predicted cost of it ([`Record::true_best`]). This separates a miss
+    /// of the search (the model rates the simulator's action better than its own choice) from a
+    /// miss of the model (it rates it worse). Costly: about a second per 5-joint decision.
+    /// Default false.
+    pub diagnose_true_best: bool,
 }
 
 /// How the loop scales Algorithm 2's prediction-error threshold `tau_q`.
@@ -145,6 +152,7 @@ impl Default for AgentConfig {
             overshoot_tolerance: 0.0,
             learn_threshold: LearnThreshold::Rms,
             learn_resolution: 0.01,
+            diagnose_true_best: false,
         }
     }
 }
@@ -236,6 +244,25 @@ pub struct Record {
     pub select_s: f64,
     /// Wall time of planning in this iteration, s (0 when it did not plan).
     pub plan_s: f64,
+    /// The action cost of Eq. (6) the model predicted for the chosen action (NaN while
+    /// babbling).
+    pub cost_pred: f64,
+    /// With `diagnose_true_best`: the action the same search finds on the simulator from the
+    /// same state, its cost on the simulator, and the model's predicted cost of it (empty / NaN
+    /// otherwise).
+    pub true_best: Option<TrueBest>,
+}
+
+/// The simulator's answer to one decision of the learned loop (see
+/// [`AgentConfig::diagnose_true_best`]).
+#[derive(Debug, Clone)]
+pub struct TrueBest {
+    /// The action the search finds on the simulator.
+    pub action: Vec<f64>,
+    /// Its cost on the simulator.
+    pub cost_true: f64,
+    /// Its cost as the learned model predicts it.
+    pub cost_pred: f64,
 }
 
 impl Record {
@@ -280,7 +307,12 @@ pub struct Agent {
     pub babble_robot_s: f64,
     /// Wall time of the first fit, s.
     pub first_fit_s: f64,
+    /// Per babbling sample and joint: the safety controller (velocity limit, soft limits) cut the
+    /// effort during the sample ([`crate::env::Samples::limited`]).
+    pub babble_limited: Vec<Vec<bool>>,
     rng: ChaCha8Rng,
+    /// The random stream of the diagnostic searches ([`AgentConfig::diagnose_true_best`]).
+    diag_rng: ChaCha8Rng,
     // The sections the hot paths use, checked with `cfg`.
     select: Checked<SelectConfig>,
     planner: Checked<RrtStarConfig>,
@@ -358,6 +390,8 @@ impl Agent {
                 refit_s: 0.0,
                 select_s: 0.0,
                 plan_s: 0.0,
+                cost_pred: f64::NAN,
+                true_best: None,
             });
         }
         let truth = match cfg.model.kind {
@@ -377,8 +411,10 @@ impl Agent {
             records,
             babble_robot_s,
             first_fit_s,
+            babble_limited: samples.limited.clone(),
             // A stream of its own for the action search, split from the run's seed.
             rng: ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_a9e7_0000_0001),
+            diag_rng: ChaCha8Rng::seed_from_u64(seed ^ 0xd1a9_0000_0000_0007),
             schedule: Vec::new(),
             bounds,
             iterations: 0,
@@ -450,6 +486,11 @@ impl Agent {
             &mut self.rng,
         )?;
         let select_s = t_sel.elapsed().as_secs_f64();
+        let true_best = if self.cfg.diagnose_true_best && self.truth.is_none() {
+            Some(self.true_best(&s, steer_to, previous.as_deref())?)
+        } else {
+            None
+        };
         let payload_kg = self.arm.payload();
         let s1 = self.arm.step(&sel.action)?;
         let tau = sel.action.clone();
@@ -492,8 +533,38 @@ impl Agent {
             refit_s: rep.refit_s,
             select_s,
             plan_s,
+            cost_pred: sel.cost,
+            true_best,
         });
         Ok(())
+    }
+
+    /// [`AgentConfig::diagnose_true_best`]: the same search on the simulator from state `s`,
+    /// with a random stream of its own (the learned loop's choices do not change).
+    fn true_best(
+        &mut self,
+        s: &[f64],
+        steer_to: &[f64],
+        previous: Option<&[f64]>,
+    ) -> crate::Result<TrueBest> {
+        let truth = TrueModel::of(&self.arm)?;
+        let sel = select_action_checked(
+            &truth,
+            s,
+            steer_to,
+            &self.bounds,
+            &self.select,
+            previous,
+            &mut self.diag_rng,
+        )?;
+        let w = self.select.weights(s.len());
+        let cost_pred =
+            crate::control::action_cost_weighted(&self.model, s, steer_to, &sel.action, &w);
+        Ok(TrueBest {
+            action: sel.action,
+            cost_true: sel.cost,
+            cost_pred,
+        })
     }
 
     /// Greedy steering ([Paper] Sec. IV-B): `iterations` one-step decisions toward the target

@@ -47,6 +47,10 @@ pub struct RunArgs {
     /// Print the resolved spec(s) (defaults < file < --set) and exit without running.
     #[arg(long)]
     pub print_spec: bool,
+    /// Run the control studies' true-model baselines (the simulator as the model: about a second
+    /// per 5-joint decision). Default: true for one experiment, false for `all`.
+    #[arg(long, value_name = "BOOL")]
+    pub true_model: Option<bool>,
 }
 
 #[derive(Debug, Args)]
@@ -161,6 +165,7 @@ pub fn run_run(a: RunArgs) -> anyhow::Result<ExitCode> {
         model,
         base_dir: cwd(),
         jobs: a.jobs,
+        true_model: a.true_model,
     };
     let mut out = std::io::stdout().lock();
     if a.print_spec {

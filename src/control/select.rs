@@ -316,6 +316,20 @@ pub fn action_cost<D: Dynamics + ?Sized>(
     cost(s, &mean, target, &cfg.weights(s.len()))
 }
 
+/// The cost of Eq. (6) of action `a` with the state weights `w` (the diagonal of `W`), from the
+/// model's predicted mean; for diagnostics. Panics on mismatched lengths (a caller bug).
+pub fn action_cost_weighted<D: Dynamics + ?Sized>(
+    model: &D,
+    s: &[f64],
+    target: &[f64],
+    a: &[f64],
+    w: &[f64],
+) -> f64 {
+    let mut mean = vec![0.0; model.state_dim()];
+    model.predict_mean(s, a, &mut mean);
+    cost(s, &mean, target, w)
+}
+
 /// SteerToState ([Paper] Sec. III-B): the action in `bounds` minimising the predicted cost of
 /// steering from `s` to `target`, by `cfg.optimizer` from `cfg.starts` random starts of at most
 /// `cfg.max_iters` iterations each; the deepest minimum wins (ties: the earliest start).

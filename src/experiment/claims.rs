@@ -118,6 +118,22 @@ pub struct ClaimResult {
     /// The studies' notes ("not measured" if a seed did not report the claim).
     #[serde(default, skip_serializing_if = "String::is_empty")]
     pub note: String,
+    /// Reference values beside the claim (not claims): e.g. the same measure on the true model.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub references: Vec<Reference>,
+}
+
+/// A reference value beside a claim, over the seeds that reported it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Reference {
+    /// What it is (`true model`, `PR2 PID, s`).
+    pub label: String,
+    /// Worst over the seeds in the claim's own sense (the largest for a `<`/`<=` claim).
+    pub value: f64,
+    /// Smallest and largest value over the seeds.
+    pub range: [f64; 2],
+    /// Seeds that reported it.
+    pub seeds: Vec<u64>,
 }
 
 /// One seed's claim values and notes (from [`super::study::RunOutput`]).
@@ -129,6 +145,8 @@ pub struct SeedClaims {
     pub values: BTreeMap<String, f64>,
     /// `claim_notes`.
     pub notes: BTreeMap<String, String>,
+    /// `references`.
+    pub references: BTreeMap<String, BTreeMap<String, f64>>,
 }
 
 /// Evaluates every claim of the spec over the seeds' values.
@@ -178,6 +196,27 @@ fn evaluate_one(id: &str, c: &ClaimSpec, seeds: &[SeedClaims]) -> ClaimResult {
         });
     }
     let passed = !per_seed.is_empty() && per_seed.iter().all(|p| p.passed);
+    let mut references: Vec<Reference> = Vec::new();
+    for s in seeds {
+        for (label, &v) in s.references.get(id).into_iter().flatten() {
+            if !v.is_finite() {
+                continue;
+            }
+            match references.iter_mut().find(|r| &r.label == label) {
+                Some(r) => {
+                    r.value = c.comparison.worse(r.value, v);
+                    r.range = [r.range[0].min(v), r.range[1].max(v)];
+                    r.seeds.push(s.seed);
+                }
+                None => references.push(Reference {
+                    label: label.clone(),
+                    value: v,
+                    range: [v, v],
+                    seeds: vec![s.seed],
+                }),
+            }
+        }
+    }
     ClaimResult {
         id: id.to_string(),
         description: c.description.clone(),
@@ -189,6 +228,7 @@ fn evaluate_one(id: &str, c: &ClaimSpec, seeds: &[SeedClaims]) -> ClaimResult {
         per_seed,
         paper: c.paper.clone(),
         note: join_notes(&notes, seeds.len()),
+        references,
     }
 }
 
@@ -230,9 +270,11 @@ pub fn fmt_value(v: f64) -> String {
     }
 }
 
-/// The claims table printed after a run.
+/// The claims table printed after a run. A `reference` column appears when some claim has
+/// reference values (e.g. the true model's), each `label value` (worst over its seeds).
 pub fn format_table(results: &[ClaimResult]) -> String {
-    let header = [
+    let with_refs = results.iter().any(|r| !r.references.is_empty());
+    let mut header = vec![
         "id",
         "what",
         "value (worst)",
@@ -240,10 +282,13 @@ pub fn format_table(results: &[ClaimResult]) -> String {
         "threshold",
         "result",
     ];
-    let rows: Vec<[String; 6]> = results
+    if with_refs {
+        header.push("reference (worst)");
+    }
+    let rows: Vec<Vec<String>> = results
         .iter()
         .map(|r| {
-            [
+            let mut row = vec![
                 r.id.clone(),
                 r.description.clone(),
                 r.value.map(fmt_value).unwrap_or_else(|| "-".into()),
@@ -256,10 +301,20 @@ pub fn format_table(results: &[ClaimResult]) -> String {
                 } else {
                     "FAIL".into()
                 },
-            ]
+            ];
+            if with_refs {
+                row.push(
+                    r.references
+                        .iter()
+                        .map(|x| format!("{} {}", x.label, fmt_value(x.value)))
+                        .collect::<Vec<_>>()
+                        .join("; "),
+                );
+            }
+            row
         })
         .collect();
-    let mut w = header.map(|h| h.chars().count());
+    let mut w: Vec<usize> = header.iter().map(|h| h.chars().count()).collect();
     for r in &rows {
         for (i, c) in r.iter().enumerate() {
             w[i] = w[i].max(c.chars().count());
@@ -280,8 +335,8 @@ pub fn format_table(results: &[ClaimResult]) -> String {
         s.push('\n');
         s
     };
-    let mut out = line(&header.map(String::from));
-    out.push_str(&line(&w.map(|n| "-".repeat(n))));
+    let mut out = line(&header.iter().map(|h| h.to_string()).collect::<Vec<_>>());
+    out.push_str(&line(&w.iter().map(|&n| "-".repeat(n)).collect::<Vec<_>>()));
     for r in &rows {
         out.push_str(&line(r));
     }

@@ -64,6 +64,9 @@ pub struct RunOptions {
     /// Seeds run in parallel on this many threads (default: all cores). Timing claims (C1, C2)
     /// are measured while other seeds run: use `--jobs 1` to time a seed alone.
     pub jobs: Option<usize>,
+    /// Run the studies' true-model baselines ([`RunCtx::true_model`]); `None`: yes for one
+    /// experiment, no for `all` (they cost minutes; `run all` stays quick).
+    pub true_model: Option<bool>,
 }
 
 impl Default for RunOptions {
@@ -76,6 +79,7 @@ impl Default for RunOptions {
             model: None,
             base_dir: std::env::current_dir().unwrap_or_else(|_| PathBuf::from(".")),
             jobs: None,
+            true_model: None,
         }
     }
 }
@@ -210,6 +214,7 @@ pub(crate) fn ctx<'a>(experiment: &'a str, seed: u64, opts: &'a RunOptions) -> R
         seed,
         model_override: opts.model.as_deref(),
         base_dir: &opts.base_dir,
+        true_model: opts.true_model.unwrap_or(true),
     }
 }
 
@@ -261,6 +266,7 @@ fn evaluate_claims(spec: &Spec, ok: &[(u64, RunOutput)]) -> Vec<ClaimResult> {
             seed: *seed,
             values: o.claim_values.clone(),
             notes: o.claim_notes.clone(),
+            references: o.references.clone(),
         })
         .collect();
     claims::evaluate(&spec.claims, &seed_claims)
@@ -415,6 +421,16 @@ pub fn run_target(
         .collect::<Result<Vec<_>>>()?;
     let mut outcome = Outcome::Pass;
     let t0 = Instant::now();
+    let opts = &RunOptions {
+        true_model: opts.true_model.or(Some(target != "all")),
+        ..opts.clone()
+    };
+    if opts.true_model == Some(false) {
+        let _ = writeln!(
+            out,
+            "(true-model baselines skipped: `--true-model true` runs them, about a second per decision)"
+        );
+    }
     for p in &prepared {
         let r = run_prepared(p, opts)?;
         print_report(&r, out);

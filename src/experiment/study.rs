@@ -82,6 +82,10 @@ pub struct RunCtx<'a> {
     pub model_override: Option<&'a Path>,
     /// Directory that relative paths in the params (e.g. the model) are resolved against.
     pub base_dir: &'a Path,
+    /// Run the studies' true-model baselines (the simulator as the model: exact but about a
+    /// second per 5-joint decision on this project's machines). `run <experiment>` and `check`
+    /// run them as the spec says; `run all` skips them unless `--true-model true`.
+    pub true_model: bool,
 }
 
 /// What a study returns from one run. Claim *values* come from the study; thresholds and
@@ -100,6 +104,10 @@ pub struct RunOutput {
     pub claim_values: BTreeMap<String, f64>,
     /// Extra per-claim notes (e.g. "greedy overshoot recorded: 0.12 rad").
     pub claim_notes: BTreeMap<String, String>,
+    /// Reference values beside a claim, not claims themselves: claim id -> label -> value, e.g.
+    /// `C3` -> `true model` -> 4 (the same measure with the simulator as the model). The harness
+    /// reports each label's worst over the seeds next to the claim (`claims.json`, the table).
+    pub references: BTreeMap<String, BTreeMap<String, f64>>,
 }
 
 /// The column names of `trajectory.csv` (`docs/FORMATS.md`), shared by the studies that write

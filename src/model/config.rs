@@ -180,7 +180,10 @@ impl ForwardModelConfig {
             })
         };
         if self.true_step_factor == 0 {
-            return bad("true_step_factor", "must be >= 1 (1 = the simulator itself)");
+            return bad(
+                "true_step_factor",
+                "must be >= 1 (1 = the simulator itself)",
+            );
         }
         if !(0.0..1.0).contains(&self.relevance_threshold) {
             return bad("relevance_threshold", "must lie in [0, 1)");

@@ -3,12 +3,16 @@
 //! inside one control period) and C3 (each target reached within a few iterations; the greedy
 //! controller's overshoot at onset is recorded).
 
+use std::collections::BTreeMap;
+
 use serde::{Deserialize, Serialize};
 
+use super::baselines::{self, Baselines, PidRun};
 use super::common::{self, ArmSetup, Loop, TargetsConfig};
 use crate::agent::{Agent, AgentConfig};
 use crate::error::SettingError;
 use crate::experiment::study::{RunCtx, RunOutput, Study, StudyError};
+use crate::util::{Checked, Validate};
 
 /// `[params]` of `learning`.
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
@@ -20,63 +24,131 @@ pub struct LearningParams {
     pub agent: AgentConfig,
     /// The targets.
     pub targets: TargetsConfig,
+    /// The true-model and PID references ([`Baselines`]).
+    pub baselines: Baselines,
+}
+
+/// `learning`'s checked params.
+#[derive(Debug, Clone)]
+pub struct LearningReady {
+    /// The loop.
+    pub run: Loop,
+    /// The references.
+    pub baselines: Checked<Baselines>,
 }
 
 /// The `learning` study.
 pub struct Learning;
 
-impl Study for Learning {
-    const NAME: &'static str = "learning";
-    type Params = LearningParams;
-    type Ready = Loop;
+/// What reaching a sequence of targets did (the learned loop or the true-model baseline).
+struct Reach {
+    /// Per target: iterations until settled and staying (`None`: never).
+    settled: Vec<Option<usize>>,
+    overshoots: Vec<f64>,
+    final_err: f64,
+    errs: Vec<f64>,
+    /// Per joint: targets it settled on within the move.
+    joint_settled: Vec<usize>,
+    /// Per record of the agent: the index of its target (None while babbling).
+    target_of: Vec<Option<usize>>,
+}
 
-    fn check(&self, p: LearningParams) -> Result<Loop, SettingError> {
-        common::check_loop(p.arm, p.agent, p.targets)
-    }
-
-    fn run(&self, p: &Loop, ctx: &RunCtx) -> Result<RunOutput, StudyError> {
-        let arm = common::load_arm(ctx, &p.arm)?;
-        let period = arm.control_period();
-        let mut agent = Agent::start(arm, p.agent.clone(), ctx.seed)?;
-        let targets = common::make_targets(&agent.arm, &p.targets, ctx.seed);
-        let mut out = RunOutput::default();
-        let mut worst_settle = 0usize;
-        let mut unsettled = 0usize;
-        let mut overshoots = Vec::new();
-        let mut settles = Vec::new();
-        let mut final_err = 0.0f64;
-        let mut mean_err = Vec::new();
+impl Reach {
+    fn run(agent: &mut Agent, targets: &[Vec<f64>], it: usize, tol: f64) -> crate::Result<Reach> {
         let n = agent.n_joints();
-        let mut joint_settled = vec![0usize; n];
-        for t in &targets {
-            let m = agent.go_to(t, p.targets.iterations, p.targets.tolerance)?;
+        let mut r = Reach {
+            settled: Vec::new(),
+            overshoots: Vec::new(),
+            final_err: 0.0,
+            errs: Vec::new(),
+            joint_settled: vec![0; n],
+            target_of: vec![None; agent.records.len()],
+        };
+        for (k, t) in targets.iter().enumerate() {
+            let m = agent.go_to(t, it, tol)?;
             let recs = &agent.records[m.first_record..];
+            r.target_of
+                .extend(std::iter::repeat(Some(k)).take(recs.len()));
             if let Some(last) = recs.last() {
-                final_err = final_err.max(max_abs_err(&last.q, t));
+                r.final_err = r.final_err.max(max_abs_err(&last.q, t));
             }
-            mean_err.extend(recs.iter().map(|r| max_abs_err(&r.q, t)));
-            for (j, c) in joint_settled.iter_mut().enumerate() {
+            r.errs.extend(recs.iter().map(|x| max_abs_err(&x.q, t)));
+            for (j, c) in r.joint_settled.iter_mut().enumerate() {
                 let tail_ok = recs
                     .iter()
                     .rev()
-                    .take_while(|r| (r.q[j] - t[j]).abs() <= p.targets.tolerance)
+                    .take_while(|x| (x.q[j] - t[j]).abs() <= tol)
                     .count();
-                if tail_ok > 0 && recs.len() - tail_ok < p.targets.iterations.max(1) {
+                if tail_ok > 0 && recs.len() - tail_ok < it.max(1) {
                     *c += 1;
                 }
             }
-            match m.settled_after {
-                Some(k) => {
-                    worst_settle = worst_settle.max(k);
-                    settles.push(k as f64);
-                }
-                None => {
-                    unsettled += 1;
-                    worst_settle = worst_settle.max(p.targets.iterations + 1);
-                }
-            }
-            overshoots.push(m.overshoot);
+            r.settled.push(m.settled_after);
+            r.overshoots.push(m.overshoot);
         }
+        Ok(r)
+    }
+
+    /// C3's measure: the worst iterations to settle, a target never settled counting as
+    /// `iterations + 1`.
+    fn worst(&self, it: usize) -> usize {
+        self.settled
+            .iter()
+            .map(|s| s.unwrap_or(it + 1))
+            .max()
+            .unwrap_or(0)
+    }
+
+    /// The metrics of a reach, under `prefix`.
+    fn metrics(&self, agent: &Agent, it: usize, prefix: &str, m: &mut BTreeMap<String, f64>) {
+        let settles: Vec<f64> = self.settled.iter().flatten().map(|&k| k as f64).collect();
+        let unsettled = self.settled.iter().filter(|s| s.is_none()).count();
+        let period = agent.arm.control_period();
+        let mut put = |k: &str, v: f64| {
+            m.insert(format!("{prefix}{k}"), v);
+        };
+        put("targets", self.settled.len() as f64);
+        put("targets_unsettled", unsettled as f64);
+        put("settle_iters_worst", self.worst(it) as f64);
+        put("settle_s_worst", self.worst(it) as f64 * period);
+        put("settle_iters_mean", mean(&settles));
+        put("final_err_max_rad", self.final_err);
+        put("tracking_err_mean_rad", mean(&self.errs));
+        put(
+            "overshoot_max_rad",
+            self.overshoots.iter().copied().fold(0.0, f64::max),
+        );
+        put("overshoot_mean_rad", mean(&self.overshoots));
+        for (j, name) in common::joint_names(&agent.arm).iter().enumerate() {
+            put(
+                &format!("settled_fraction.{name}"),
+                self.joint_settled[j] as f64 / self.settled.len().max(1) as f64,
+            );
+        }
+    }
+}
+
+impl Study for Learning {
+    const NAME: &'static str = "learning";
+    type Params = LearningParams;
+    type Ready = LearningReady;
+
+    fn check(&self, p: LearningParams) -> Result<LearningReady, SettingError> {
+        Ok(LearningReady {
+            run: common::check_loop(p.arm, p.agent, p.targets)?,
+            baselines: p.baselines.checked().map_err(|e| e.under("baselines"))?,
+        })
+    }
+
+    fn run(&self, p: &LearningReady, ctx: &RunCtx) -> Result<RunOutput, StudyError> {
+        let (run, b) = (&p.run, &p.baselines);
+        let (it, tol) = (run.targets.iterations, run.targets.tolerance);
+        let arm = common::load_arm(ctx, &run.arm)?;
+        let period = arm.control_period();
+        let mut agent = Agent::start(arm, run.agent.clone(), ctx.seed)?;
+        let targets = common::make_targets(&agent.arm, &run.targets, ctx.seed);
+        let mut out = RunOutput::default();
+        let reach = Reach::run(&mut agent, &targets, it, tol)?;
         let control: Vec<_> = agent
             .records
             .iter()
@@ -94,24 +166,7 @@ impl Study for Learning {
         m.insert("decide_p99_s".into(), p99);
         m.insert("decide_max_s".into(), max_decide);
         m.insert("decide_p99_over_period".into(), p99 / period);
-        m.insert("targets".into(), targets.len() as f64);
-        m.insert("targets_unsettled".into(), unsettled as f64);
-        m.insert("settle_iters_worst".into(), worst_settle as f64);
-        m.insert("settle_iters_mean".into(), mean(&settles));
-        m.insert("final_err_max_rad".into(), final_err);
-        m.insert("tracking_err_mean_rad".into(), mean(&mean_err));
-        let joints_now = common::joint_names(&agent.arm);
-        for (j, name) in joints_now.iter().enumerate() {
-            m.insert(
-                format!("settled_fraction.{name}"),
-                joint_settled[j] as f64 / targets.len() as f64,
-            );
-        }
-        m.insert(
-            "overshoot_max_rad".into(),
-            overshoots.iter().copied().fold(0.0, f64::max),
-        );
-        m.insert("overshoot_mean_rad".into(), mean(&overshoots));
+        reach.metrics(&agent, it, "", m);
         m.insert(
             "model_size_final".into(),
             control.last().map(|r| r.model_size).unwrap_or(0.0),
@@ -121,6 +176,10 @@ impl Study for Learning {
             "samples_replaced".into(),
             agent.model.total_replaced() as f64,
         );
+        baselines::babble_limited_metrics(&agent, m);
+        baselines::prediction_metrics(&agent, "", m);
+        baselines::diagnosis_metrics(&agent, m);
+        let worst_settle = reach.worst(it);
         out.claim_values.insert("C1".into(), c1);
         out.claim_values.insert("C2".into(), p99 / period);
         out.claim_values.insert("C3".into(), worst_settle as f64);
@@ -128,8 +187,8 @@ impl Study for Learning {
             "C3".into(),
             format!(
                 "greedy overshoot at onset recorded: max {:.3} rad, mean {:.3} rad over {} targets",
-                overshoots.iter().copied().fold(0.0, f64::max),
-                mean(&overshoots),
+                reach.overshoots.iter().copied().fold(0.0, f64::max),
+                mean(&reach.overshoots),
                 targets.len()
             ),
         );
@@ -139,6 +198,50 @@ impl Study for Learning {
             &crate::agent::output_names(&joints),
             &agent.records,
         );
+        out.tables.insert(
+            "decisions".into(),
+            baselines::decisions_table(&agent, &reach.target_of),
+        );
+        let refs = out.references.entry("C3".into()).or_default();
+        // The same targets with the simulator as the model.
+        if b.true_model && ctx.true_model {
+            let mut truth = baselines::start_true_model(ctx, run)?;
+            let t2 = common::make_targets(&truth.arm, &run.targets, ctx.seed);
+            let r2 = Reach::run(&mut truth, &t2, it, tol)?;
+            r2.metrics(&truth, it, "true_model.", &mut out.metrics);
+            refs.insert("true model".into(), r2.worst(it) as f64);
+            out.tables.insert(
+                "true_model_trajectory".into(),
+                common::trajectory_table(
+                    &joints,
+                    &crate::agent::output_names(&joints),
+                    &truth.records,
+                ),
+            );
+        }
+        // The same targets with the arm's stock PID.
+        if b.pid {
+            match PidRun::run(ctx, run, b, &targets)? {
+                Ok(pid) => {
+                    pid.metrics(it, &mut out.metrics);
+                    refs.insert(
+                        "stock PID, periods".into(),
+                        pid.settle_s_worst(it) / pid.period,
+                    );
+                }
+                Err(joint) => {
+                    out.claim_notes
+                        .entry("C3".into())
+                        .or_default()
+                        .push_str(&format!(
+                            "; no stock PID reference (no gains for `{joint}`)"
+                        ));
+                }
+            }
+        }
+        if refs.is_empty() {
+            out.references.remove("C3");
+        }
         Ok(out)
     }
 }

@@ -16,6 +16,7 @@
 use crate::experiment::Registry;
 
 pub mod adaptation;
+pub mod baselines;
 pub mod common;
 pub mod learning;
 pub mod optimisation;

@@ -211,9 +211,12 @@ pub fn sweep(spec: &Spec, registry: &Registry, opts: &SweepOptions) -> Result<Sw
     // Run the rest in parallel, each written to its cell file as it finishes.
     let pb = progress_bar(opts.progress, todo.len(), &spec.name);
     let failed_now = AtomicUsize::new(0);
+    // A sweep measures the loop as configured; the studies' true-model baselines (minutes per
+    // cell) are not run. `--set 'agent.model.kind="gp","true"'` sweeps the true model itself.
     let run_opts = RunOptions {
         model: opts.model.clone(),
         base_dir: opts.base_dir.clone(),
+        true_model: Some(false),
         ..RunOptions::default()
     };
     let new: Vec<Result<(usize, CellRecord)>> = runner::pool(opts.jobs)?.install(|| {
@@ -371,6 +374,7 @@ fn measured(
         seed,
         values: o.claim_values.clone(),
         notes: o.claim_notes.clone(),
+        references: o.references.clone(),
     };
     let claims = claims::evaluate(claim_specs, &[sc])
         .into_iter()
