@@ -152,7 +152,16 @@ fn every_study_runs_on_another_arm_through_the_cli() {
         let o = assert_cmd::Command::cargo_bin("sensorimotor")
             .unwrap()
             .current_dir(common::root())
-            .args(["run", exp, "--seed", "0", "--model"])
+            // The true-model baselines are tested on their own (below); here, every study's files.
+            .args([
+                "run",
+                exp,
+                "--seed",
+                "0",
+                "--true-model",
+                "false",
+                "--model",
+            ])
             .arg(common::data("two_link_arm.xml"))
             .arg("--out")
             .arg(out.path())
@@ -202,4 +211,67 @@ fn every_study_runs_on_another_arm_through_the_cli() {
         let prov = std::fs::read_to_string(dir.join("provenance.toml")).unwrap();
         assert!(prov.contains("mujoco_version = \"2.2.2\""), "{prov}");
     }
+}
+
+/// `run learning` reports the true model's and the stock PID's values beside C3 (claims.json and
+/// metrics), on an arm whose PID gains come from the spec.
+#[test]
+fn learning_reports_the_true_model_and_pid_beside_c3() {
+    let out = tempfile::tempdir().unwrap();
+    let o = assert_cmd::Command::cargo_bin("sensorimotor")
+        .unwrap()
+        .current_dir(common::root())
+        .args(["run", "learning", "--seed", "0", "--model"])
+        .arg(common::data("two_link_arm.xml"))
+        .args([
+            "--set",
+            "targets.count=1",
+            "--set",
+            "targets.iterations=4",
+            "--set",
+            "baselines.pid_gains={shoulder={p=40.0,i=5.0,d=2.0,i_clamp=1.0},elbow={p=20.0,i=2.0,d=1.0,i_clamp=0.5}}",
+            "--out",
+        ])
+        .arg(out.path())
+        .output()
+        .unwrap();
+    assert!(matches!(o.status.code(), Some(0) | Some(1)), "{o:?}");
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains("reference (worst)") && stdout.contains("true model"),
+        "{stdout}"
+    );
+    let dir = std::fs::read_dir(out.path().join("learning"))
+        .unwrap()
+        .next()
+        .unwrap()
+        .unwrap()
+        .path();
+    let claims: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("claims.json")).unwrap()).unwrap();
+    let c3 = claims
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["id"] == "C3")
+        .unwrap();
+    let labels: Vec<&str> = c3["references"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["label"].as_str().unwrap())
+        .collect();
+    assert_eq!(labels, ["stock PID, periods", "true model"]);
+    let metrics = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
+    let header = metrics.lines().next().unwrap();
+    for c in [
+        "true_model.settle_iters_worst",
+        "pid.settle_s_worst",
+        "babble_limited_fraction.shoulder",
+        "pred_err_q_median.elbow",
+    ] {
+        assert!(header.split(',').any(|h| h == c), "metrics.csv lacks {c}");
+    }
+    assert!(dir.join("seed-0/decisions.csv").is_file());
+    assert!(dir.join("seed-0/true_model_trajectory.csv").is_file());
 }

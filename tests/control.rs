@@ -107,7 +107,12 @@ fn step_case(rng: &mut impl Rng) -> (Vec<f64>, Vec<f64>) {
 /// the box (three starts can all land in a local minimum; [Paper] Sec. IV-C: "often sufficient").
 #[test]
 fn best_of_starts_within_5pct_of_grid_minimum() {
-    let cfg = SelectConfig::default();
+    // The paper's search: 3 random starts and nothing else (the loop's default adds the zero and
+    // previous-action starts).
+    let cfg = SelectConfig {
+        extra_starts: vec![],
+        ..SelectConfig::default()
+    };
     let bounds = [(-7.0, 7.0), (-3.0, 3.0)];
     let nl = Nonlinear { n: 2, dt: 0.1 };
     let cp = Coupled::new(2);
@@ -241,7 +246,8 @@ fn selection_is_deterministic_for_a_seed() {
     assert_eq!(a.cost.to_bits(), c.cost.to_bits());
     assert_eq!(a.action, b.action);
     assert_eq!(a.cost.to_bits(), b.cost.to_bits());
-    assert_eq!(a.starts.len(), 3);
+    // 3 random starts and the zero start (`previous` needs a previous decision).
+    assert_eq!(a.starts.len(), 4);
     assert!(a.starts.iter().all(|s| !s.path.is_empty()));
     // The best start is the reported one, and the prediction matches the model.
     let best = a

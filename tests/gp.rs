@@ -348,18 +348,15 @@ fn a_dropped_input_comes_back_when_the_data_say_so() {
 }
 
 fn sine_model() -> ForwardModel {
+    sine_model_with(ForwardModelConfig::default())
+}
+
+fn sine_model_with(cfg: ForwardModelConfig) -> ForwardModel {
     let x: Vec<Vec<f64>> = (0..20)
         .map(|i| vec![-3.0 + 6.0 * i as f64 / 19.0])
         .collect();
     let y: Vec<Vec<f64>> = x.iter().map(|r| vec![r[0].sin()]).collect();
-    ForwardModel::fit(
-        &x,
-        &y,
-        names("x", 1),
-        names("y", 1),
-        ForwardModelConfig::default(),
-    )
-    .unwrap()
+    ForwardModel::fit(&x, &y, names("x", 1), names("y", 1), cfg).unwrap()
 }
 
 #[test]
@@ -382,7 +379,14 @@ fn algorithm2_only_adds_when_the_query_is_far() {
 
 #[test]
 fn algorithm2_replaces_a_sample_when_the_function_changes_under_a_nearby_query() {
-    let mut m = sine_model();
+    // Algorithm 2 taken literally (the nearest sample goes). With the default rule, the
+    // "interfering" sample is the close one whose target conflicts most with the new value;
+    // on this smooth function (length scale about 3) every neighbour within 0.14 length scales
+    // is close, and the one removed is a neighbour, not the sample under the query.
+    let mut m = sine_model_with(ForwardModelConfig {
+        replace: sensorimotor::model::ReplaceRule::Nearest,
+        ..ForwardModelConfig::default()
+    });
     let x_near = -3.0 + 6.0 * 10.0 / 19.0 + 0.01; // next to training sample 10
     let r = m.update(&[x_near], &[x_near.sin() + 1.0]).unwrap();
     assert_eq!((r.added, r.replaced), (1, 1));

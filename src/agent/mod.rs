@@ -54,8 +54,8 @@ pub struct AgentConfig {
     pub max_replans: usize,
     /// Overshoot tolerance of the planner's no-overshoot constraint (rad or m; default: 0.0).
     pub overshoot_tolerance: f64,
-    /// How Algorithm 2's threshold is scaled (default: [`LearnThreshold::Rms`], `model.tau_q`
-    /// times each output's RMS).
+    /// How Algorithm 2's threshold is scaled (default: [`LearnThreshold::Task`], from the task's
+    /// resolution; `rms` is `model.tau_q` times each output's RMS, the default until 2026-12).
     pub learn_threshold: LearnThreshold,
     /// With `learn_threshold = "task"`: the position error (rad or m) the loop must resolve;
     /// default 0.01, a fifth of the 0.05 rad reaching tolerance. See [`LearnThreshold::Task`].
@@ -77,13 +77,13 @@ pub enum LearnThreshold {
     /// 2026-12). The RMS of a light joint's outputs is inflated by its wandering while babbling, so
     /// its dead band can exceed what the task resolves: a joint resting 0.06 rad off its target,
     /// predicted on target, teaches the model nothing.
-    #[default]
     Rms,
     /// From the task (ours): output `i` learns when its prediction error costs more under the
     /// action cost's weights `W` than a position error of `learn_resolution`, i.e. when
     /// `|y_i - y_hat_i| > learn_resolution * sqrt(w_position / w_i)` (0.01 rad for positions,
     /// 0.032 rad/s for velocities with the paper's W). Chosen a priori from the tolerance, not by
     /// sweeping C3.
+    #[default]
     Task,
 }
 
@@ -150,7 +150,7 @@ impl Default for AgentConfig {
             replan_tolerance: 0.05,
             max_replans: 5,
             overshoot_tolerance: 0.0,
-            learn_threshold: LearnThreshold::Rms,
+            learn_threshold: LearnThreshold::Task,
             learn_resolution: 0.01,
             diagnose_true_best: false,
         }

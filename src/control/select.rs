@@ -46,10 +46,12 @@ pub struct SelectConfig {
     /// Random starts of the search; the deepest minimum wins (default: 3, [Paper] Sec. IV-C).
     /// `0` is treated as 1.
     pub starts: usize,
-    /// Deterministic starts besides the random ones (default: none, the paper's). With `zero`
-    /// (and `previous`), the chosen action's predicted cost is never worse than what Rprop finds
-    /// from letting go (or from repeating the last action), so the search cannot kick a joint
-    /// that rests on its target when all random starts end in worse local minima.
+    /// Deterministic starts besides the random ones (default: `["zero", "previous"]`, ours; the
+    /// paper's is `[]`). With them the chosen action's predicted cost is never worse than what
+    /// Rprop finds from letting go or from repeating the last action, so the search cannot kick
+    /// a joint that rests on its target when all random starts end in worse local minima (with
+    /// the paper's search alone, even the simulator as the model settles no target of the PR2
+    /// learning study, see the README).
     pub extra_starts: Vec<ExtraStart>,
     /// Iterations per start (overrides `rprop.max_iters` / `gd.max_iters`; default: 20,
     /// [Paper] Sec. IV-C).
@@ -57,8 +59,12 @@ pub struct SelectConfig {
     /// The optimiser (default: Rprop, [Paper]; GradientDescent for the C4 comparison).
     pub optimizer: OptimizerKind,
     /// Rprop's step parameters (its `max_iters` and `record_path` are set from this struct).
-    /// Default: [`RpropConfig::default`] with `step_init` 1.0 (in units of `s`; the squash's
-    /// useful range is about `|s| < 6`), `tol_grad` 1e-6 and `tol_value` 0 (ours). A start stops
+    /// Default: [`RpropConfig::default`] with `step_init` 0.1 (in units of `s`; the squash's
+    /// useful range is about `|s| < 6`), `tol_grad` 1e-6 and `tol_value` 0 (ours). `step_init`
+    /// was 1.0 until 2026-12: from the zero start, a first step of 1.0 moves every action by 46%
+    /// of its range at once, which sends a light joint (the PR2's wrist) a radian off, and the
+    /// step-halving of the remaining 19 iterations rarely recovers; 0.1 is [RB1993]'s own
+    /// recommendation and still crosses the box within about ten growing steps. A start stops
     /// at `max_iters` or when the gradient vanishes, not on a value tolerance: the cost tends to
     /// 0 while the arm holds a target, and an absolute value tolerance (1e-6 until 2026-12) then
     /// stopped starts at several times the minimum (claim C4a measured 4.9x the grid minimum at
@@ -82,11 +88,11 @@ impl Default for SelectConfig {
             position_weight: 1.0,
             velocity_weight: 0.1,
             starts: 3,
-            extra_starts: Vec::new(),
+            extra_starts: vec![ExtraStart::Zero, ExtraStart::Previous],
             max_iters: 20,
             optimizer: OptimizerKind::Rprop,
             rprop: RpropConfig {
-                step_init: 1.0,
+                step_init: 0.1,
                 tol_grad: 1e-6,
                 tol_value: 0.0,
                 ..RpropConfig::default()

@@ -12,14 +12,16 @@ use crate::optim::RpropConfig;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ReplaceRule {
-    /// The most correlated sample, `arg max_i k(x, X_i)` ([Paper] Algorithm 2; default).
-    #[default]
+    /// The most correlated sample, `arg max_i k(x, X_i)`: [Paper] Algorithm 2 taken literally.
     Nearest,
-    /// Of the samples closer than `tau_k`, the one whose target differs most from the new
-    /// observation (ours, not the paper's). While the arm holds still after a change, the
-    /// nearest sample is the previous iteration's, already recorded under the change; this rule
-    /// removes a stale one instead.
-    MostConflicting,
+    /// "The interfering data point" ([Paper] Sec. III-A.3, the default): of the samples closer
+    /// than `tau_k`, the one whose target conflicts most with the new observation. While the arm
+    /// holds still after a change, the nearest sample is the previous iteration's, already
+    /// recorded under the change; this rule removes a stale one instead. (Named
+    /// `most_conflicting` until 2026-12; that name is still accepted.)
+    #[default]
+    #[serde(alias = "most_conflicting")]
+    Interfering,
 }
 
 impl ReplaceRule {
@@ -29,7 +31,7 @@ impl ReplaceRule {
     pub fn choose(self, corr: &[f64], targets: &[f64], y: f64, tau_k: f64) -> Option<usize> {
         let score = |i: usize| match self {
             ReplaceRule::Nearest => corr[i],
-            ReplaceRule::MostConflicting => (targets[i] - y).abs(),
+            ReplaceRule::Interfering => (targets[i] - y).abs(),
         };
         (0..corr.len())
             .filter(|&i| corr[i] > tau_k)
@@ -86,11 +88,17 @@ pub struct ForwardModelConfig {
     /// tau_q_abs[i]`. The loop fills it from the task with `agent.learn_threshold = "task"`.
     pub tau_q_abs: Vec<f64>,
     /// Algorithm 2's closeness threshold `tau_k`, **relative to the signal variance** (a
-    /// correlation in (0, 1)): the nearest training sample is replaced when
-    /// `max_i k(x, X_i) / sf > tau_k` (default: 0.9, ours).
+    /// correlation in (0, 1)): a training sample is close to the new one when `k(x, X_i) / sf >
+    /// tau_k` (default: 0.99, ours; 0.9 until 2026-12). With the squared-exponential kernel,
+    /// `k / sf = exp(-d^2 / 2)` for a distance of `d` length scales: 0.99 means within 0.14 length
+    /// scales, where the fitted function itself can hardly differ, so a conflicting observation
+    /// there is a change of the world; at 0.9 (0.46 length scales) ordinary model error counted
+    /// as change, and each new sample near a resting joint replaced the last one instead of adding
+    /// to it, so the model never gathered the data near the target.
     pub tau_k: f64,
     /// Which sample Algorithm 2 removes when the new one lands close to the training set
-    /// (default: [`ReplaceRule::Nearest`], the paper's).
+    /// (default: [`ReplaceRule::Interfering`], the paper's stated intent; `nearest` is its
+    /// Algorithm 2 taken literally).
     pub replace: ReplaceRule,
     /// Training-set budget per output (default: 300, ours; the paper has none). When full, adding
     /// a sample that replaces nothing first evicts that output's **oldest** sample (FIFO): the
@@ -148,8 +156,8 @@ impl Default for ForwardModelConfig {
             retest_every: 10,
             tau_q: 0.05,
             tau_q_abs: Vec::new(),
-            tau_k: 0.9,
-            replace: ReplaceRule::Nearest,
+            tau_k: 0.99,
+            replace: ReplaceRule::Interfering,
             max_samples: 300,
             fit_iters: 200,
             refit_iters: 20,
@@ -269,10 +277,10 @@ mod tests {
         // most conflicting: of those above tau_k, the target furthest from 3.0 (sample 2 is
         // further but not close)
         assert_eq!(
-            ReplaceRule::MostConflicting.choose(&corr, &targets, 3.0, 0.9),
+            ReplaceRule::Interfering.choose(&corr, &targets, 3.0, 0.9),
             Some(3)
         );
-        for rule in [ReplaceRule::Nearest, ReplaceRule::MostConflicting] {
+        for rule in [ReplaceRule::Nearest, ReplaceRule::Interfering] {
             assert_eq!(rule.choose(&corr, &targets, 3.0, 0.995), None);
             assert_eq!(rule.choose(&[], &[], 3.0, 0.9), None);
         }

@@ -397,7 +397,7 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(9);
         let x: Vec<Vec<f64>> = (0..30).map(|_| sample(&mut rng, 2)).collect();
         let y: Vec<Vec<f64>> = x.iter().map(|r| vec![r[0].sin() + 0.5 * r[1]]).collect();
-        for rule in [ReplaceRule::Nearest, ReplaceRule::MostConflicting] {
+        for rule in [ReplaceRule::Nearest, ReplaceRule::Interfering] {
             let cfg = ForwardModelConfig {
                 replace: rule,
                 relevance: false,
