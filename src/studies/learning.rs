@@ -67,8 +67,7 @@ impl Reach {
         for (k, t) in targets.iter().enumerate() {
             let m = agent.go_to(t, it, tol)?;
             let recs = &agent.records[m.first_record..];
-            r.target_of
-                .extend(std::iter::repeat(Some(k)).take(recs.len()));
+            r.target_of.extend(std::iter::repeat_n(Some(k), recs.len()));
             if let Some(last) = recs.last() {
                 r.final_err = r.final_err.max(max_abs_err(&last.q, t));
             }
