@@ -121,6 +121,12 @@ pub struct HyperBounds {
     pub lengthscale_rel_min: f64,
     /// Upper bound of `l_j / spread_j` (default: 1e6; formerly 1e4).
     pub lengthscale_rel_max: f64,
+    /// An absolute upper bound on the noise standard deviation `sn`, in the targets' units
+    /// (default: none). The forward model sets it per output from the loop's resolution
+    /// (`agent.learn_threshold = "task"`): a sample learned because its error exceeded the
+    /// threshold must be fitted to within it. Below the relative floor it yields to the floor.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub noise_std_max_abs: Option<f64>,
 }
 
 impl Default for HyperBounds {
@@ -132,6 +138,7 @@ impl Default for HyperBounds {
             noise_var_rel_max: 10.0,
             lengthscale_rel_min: 1e-2,
             lengthscale_rel_max: 1e6,
+            noise_std_max_abs: None,
         }
     }
 }
@@ -144,10 +151,11 @@ impl HyperBounds {
             m2 + self.signal_var_rel_min.ln(),
             0.5 * (m2 + self.noise_var_rel_min.ln()),
         ];
-        let mut hi = vec![
-            m2 + self.signal_var_rel_max.ln(),
-            0.5 * (m2 + self.noise_var_rel_max.ln()),
-        ];
+        let mut sn_hi = 0.5 * (m2 + self.noise_var_rel_max.ln());
+        if let Some(cap) = self.noise_std_max_abs {
+            sn_hi = sn_hi.min(cap.ln()).max(lo[1]);
+        }
+        let mut hi = vec![m2 + self.signal_var_rel_max.ln(), sn_hi];
         for sp in &s.x_spread {
             // lambda = 1 / l^2, l = r * spread  =>  ln lambda = -2 ln r - 2 ln spread
             lo.push(-2.0 * (self.lengthscale_rel_max.ln() + sp.ln()));
@@ -175,6 +183,14 @@ impl HyperBounds {
                 self.lengthscale_rel_max,
             ),
         ];
+        if let Some(c) = self.noise_std_max_abs {
+            if !(c.is_finite() && c > 0.0) {
+                return Err(super::GpError::InvalidConfig {
+                    key: "noise_std_max_abs",
+                    reason: format!("{c} must be finite and > 0 (the targets' units)"),
+                });
+            }
+        }
         for (name, lo, hi) in pairs {
             if !(lo > 0.0 && hi >= lo && hi.is_finite()) {
                 return Err(super::GpError::InvalidConfig {

@@ -87,6 +87,12 @@ pub struct ForwardModelConfig {
     /// `tau_q * rms`). When given, a sample is learned for output `i` when `|y_i - y_hat_i| >
     /// tau_q_abs[i]`. The loop fills it from the task with `agent.learn_threshold = "task"`.
     pub tau_q_abs: Vec<f64>,
+    /// Caps each output's GP noise std at its `tau_q_abs` threshold (default: true; only with
+    /// `tau_q_abs`). A sample is learned because its error exceeds the threshold; a noise std
+    /// above it lets the GP explain that error as noise instead, so the model never fits the
+    /// sample (measured on the light two-link arm: a joint resting 0.09 rad off its target for a
+    /// whole move, with sn = 0.09 rad; with the cap C3 passed on 10 of 10 seeds against 0).
+    pub noise_below_threshold: bool,
     /// Algorithm 2's closeness threshold `tau_k`, **relative to the signal variance** (a
     /// correlation in (0, 1)): a training sample is close to the new one when `k(x, X_i) / sf >
     /// tau_k` (default: 0.99, ours; 0.9 until 2026-12). With the squared-exponential kernel,
@@ -156,6 +162,7 @@ impl Default for ForwardModelConfig {
             retest_every: 10,
             tau_q: 0.05,
             tau_q_abs: Vec::new(),
+            noise_below_threshold: true,
             tau_k: 0.99,
             replace: ReplaceRule::Interfering,
             max_samples: 300,
@@ -226,6 +233,22 @@ impl ForwardModelConfig {
     }
 
     /// The GP fit settings for `iters` Rprop iterations per start and random-start seed `seed`.
+    /// The settings of output `i`'s GP: its noise capped at its threshold when
+    /// `noise_below_threshold` (see [`ForwardModelConfig::tau_q_abs`]).
+    pub(super) fn for_output(&self, i: usize) -> std::borrow::Cow<'_, ForwardModelConfig> {
+        match self.tau_q_abs.get(i) {
+            Some(&t) if self.noise_below_threshold && t > 0.0 && t < f64::MAX => {
+                let mut c = self.clone();
+                c.bounds.noise_std_max_abs = Some(match self.bounds.noise_std_max_abs {
+                    Some(b) => b.min(t),
+                    None => t,
+                });
+                std::borrow::Cow::Owned(c)
+            }
+            _ => std::borrow::Cow::Borrowed(self),
+        }
+    }
+
     pub(super) fn gp_cfg(&self, iters: usize, seed: u64) -> GpFitConfig {
         GpFitConfig {
             bounds: self.bounds.clone(),

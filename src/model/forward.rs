@@ -141,7 +141,7 @@ impl ForwardModel {
                     None,
                     cfg.fit_iters,
                     cfg.seed.wrapping_add(i as u64),
-                    &cfg,
+                    &cfg.for_output(i),
                 )
                 .map(|(om, _)| om)
                 .map_err(|source| ModelError::Gp {
@@ -240,10 +240,11 @@ impl ForwardModel {
             .enumerate()
             .filter(|(i, _)| changed[*i] || cfg.refit_unchanged)
             .map(|(i, om)| {
-                om.refit(n_in, cfg).map_err(|source| ModelError::Gp {
-                    output: names[i].clone(),
-                    source,
-                })
+                om.refit(n_in, &cfg.for_output(i))
+                    .map_err(|source| ModelError::Gp {
+                        output: names[i].clone(),
+                        source,
+                    })
             })
             .collect::<Result<Vec<()>, _>>()?;
         rep.refit_s = t1.elapsed().as_secs_f64();
