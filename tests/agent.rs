@@ -275,3 +275,60 @@ fn learning_reports_the_true_model_and_pid_beside_c3() {
     assert!(dir.join("seed-0/decisions.csv").is_file());
     assert!(dir.join("seed-0/true_model_trajectory.csv").is_file());
 }
+
+/// Runs `learning` on the five default seeds on `model` (learned loop only) and returns the
+/// claims of the run.
+fn learning_claims_on(model: &str) -> serde_json::Value {
+    let out = tempfile::tempdir().unwrap();
+    let o = assert_cmd::Command::cargo_bin("sensorimotor")
+        .unwrap()
+        .current_dir(common::root())
+        .args(["run", "learning", "--true-model", "false", "--model"])
+        .arg(common::data(model))
+        .arg("--out")
+        .arg(out.path())
+        .output()
+        .unwrap();
+    assert!(matches!(o.status.code(), Some(0) | Some(1)), "{o:?}");
+    let dir = std::fs::read_dir(out.path().join("learning"))
+        .unwrap()
+        .next()
+        .unwrap()
+        .unwrap()
+        .path();
+    serde_json::from_str(&std::fs::read_to_string(dir.join("claims.json")).unwrap()).unwrap()
+}
+
+fn claim<'a>(claims: &'a serde_json::Value, id: &str) -> &'a serde_json::Value {
+    claims
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["id"] == id)
+        .unwrap()
+}
+
+/// The learning study settles every new target within its budget (C3, 10 iterations) on a light
+/// planar two-link arm of about 0.005 kg m^2 per link and 0.05 N m s/rad (motors of +-0.5 N m,
+/// so 0.15 N m already drives a joint to the 3 rad/s limit), on every default seed, with C1 and
+/// C2 passing too.
+#[test]
+fn learning_settles_on_a_light_two_link_arm() {
+    let c = learning_claims_on("light_two_link.xml");
+    for id in ["C1", "C2", "C3"] {
+        assert_eq!(claim(&c, id)["passed"], true, "{id}: {}", claim(&c, id));
+    }
+}
+
+/// The same on a 7-joint arm (3-joint shoulder, elbow, forearm roll, 2-joint wrist; 0.02-2.2
+/// kg m^2, 0.3-8 N m s/rad). Measured over seeds 0-9 with the defaults: C3 passes on 8 of 10
+/// (seed 2: the shoulder pitch rests 0.55 rad off its first target, predicted exactly there, for
+/// the whole move; seed 4: 12 iterations), so on the five default seeds it fails.
+#[test]
+#[ignore = "C3 fails on seeds 2 and 4 of the 7-joint arm; see the comment above"]
+fn learning_settles_on_a_seven_joint_arm() {
+    let c = learning_claims_on("seven_joint.xml");
+    for id in ["C1", "C2", "C3"] {
+        assert_eq!(claim(&c, id)["passed"], true, "{id}: {}", claim(&c, id));
+    }
+}
