@@ -370,7 +370,9 @@ pub fn action_cost_weighted<D: Dynamics + ?Sized>(
 /// let sel = select_action(&Mass, &[0.0, 0.0], &[0.5, 0.0], &[(-7.0, 7.0)], &SelectConfig::default(), &mut rng);
 /// // Pushing toward the target costs velocity; the optimum of Eq. (6) trades them off.
 /// assert!(sel.action[0] > 0.0 && sel.action[0] <= 7.0);
-/// assert!(sel.predicted_state[0] > 0.0 && sel.iterations <= 60);
+/// // At most max_iters per start: 3 random starts and the zero-torque start (no previous action).
+/// let cfg = SelectConfig::default();
+/// assert!(sel.predicted_state[0] > 0.0 && sel.iterations <= cfg.max_iters * (cfg.starts + 1));
 /// ```
 ///
 /// # Panics
