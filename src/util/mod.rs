@@ -1,11 +1,137 @@
-//! Small helpers shared by every module: atomic file writes, checked values ([`Checked`]).
+//! Small helpers shared by every module: atomic file writes, checked values ([`Checked`]), the
+//! bounds on work-scaling numbers ([`limits`]), content hashes and same-file tests.
 
 mod checked;
+pub mod limits;
 
 pub use checked::{Checked, Validate};
 
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
+
+use sha2::{Digest, Sha256};
+
+/// SHA-256 of `bytes`, as 64 lowercase hex digits.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    let digest = Sha256::digest(bytes);
+    let mut s = String::with_capacity(64);
+    for b in digest {
+        s.push_str(&format!("{b:02x}"));
+    }
+    s
+}
+
+/// SHA-256 of a file's contents ([`sha256_hex`]).
+pub fn sha256_file(path: &Path) -> std::io::Result<String> {
+    Ok(sha256_hex(&std::fs::read(path)?))
+}
+
+/// `path` made absolute and free of `.`/`..` and symbolic links as far as it exists: the
+/// existing ancestor is canonicalised and the rest appended (so a file about to be written has
+/// a canonical name too).
+pub fn canonical_path(path: &Path) -> PathBuf {
+    if let Ok(p) = std::fs::canonicalize(path) {
+        return p;
+    }
+    let joined = if path.is_absolute() {
+        path.to_path_buf()
+    } else {
+        std::env::current_dir()
+            .unwrap_or_else(|_| PathBuf::from("."))
+            .join(path)
+    };
+    // `.` and `..` lexically (the part that does not exist has no links to follow).
+    let mut abs = PathBuf::new();
+    for c in joined.components() {
+        match c {
+            std::path::Component::CurDir => {}
+            std::path::Component::ParentDir => {
+                abs.pop();
+            }
+            other => abs.push(other),
+        }
+    }
+    let mut rest = Vec::new();
+    let mut cur = abs.as_path();
+    loop {
+        if let Ok(p) = std::fs::canonicalize(cur) {
+            let mut out = p;
+            for part in rest.iter().rev() {
+                out.push(part);
+            }
+            return out;
+        }
+        match (cur.parent(), cur.file_name()) {
+            (Some(parent), Some(name)) => {
+                rest.push(name.to_os_string());
+                cur = parent;
+            }
+            _ => return abs,
+        }
+    }
+}
+
+/// Whether `a` and `b` name the same file: the same canonical path, or (on Unix) the same
+/// device and inode (hard links). A path that does not exist is the same as another only by name.
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    if canonical_path(a) == canonical_path(b) {
+        return true;
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        if let (Ok(ma), Ok(mb)) = (std::fs::metadata(a), std::fs::metadata(b)) {
+            return ma.dev() == mb.dev() && ma.ino() == mb.ino();
+        }
+    }
+    false
+}
+
+/// Whether `inner` is `outer` or lies inside it (canonical paths).
+pub fn is_within(inner: &Path, outer: &Path) -> bool {
+    canonical_path(inner).starts_with(canonical_path(outer))
+}
+
+/// Whether process `pid` of this host is running (Linux: `/proc/<pid>` exists). Where that
+/// cannot be told, it is assumed to run (so nothing of it is removed).
+pub fn process_alive(pid: u32) -> bool {
+    if pid == std::process::id() {
+        return true;
+    }
+    let proc_dir = Path::new("/proc");
+    if !proc_dir.join("self").exists() {
+        return true;
+    }
+    proc_dir.join(pid.to_string()).exists()
+}
+
+/// The pid in the name of a temporary file of [`write_atomic`] (`.<name>.tmp.<pid>.<k>`).
+pub fn temp_file_pid(name: &str) -> Option<u32> {
+    let rest = name.strip_prefix('.')?;
+    let (_, tail) = rest.rsplit_once(".tmp.")?;
+    let (pid, k) = tail.split_once('.')?;
+    k.parse::<u32>().ok()?;
+    pid.parse().ok()
+}
+
+/// Removes the temporary files that [`write_atomic`] calls of processes no longer running left
+/// in `dir` (a write killed between creating and renaming its temporary file). Returns how many.
+pub fn remove_stale_temp_files(dir: &Path) -> usize {
+    let Ok(rd) = std::fs::read_dir(dir) else {
+        return 0;
+    };
+    let mut n = 0;
+    for e in rd.flatten() {
+        let name = e.file_name();
+        let Some(pid) = name.to_str().and_then(temp_file_pid) else {
+            continue;
+        };
+        if !process_alive(pid) && std::fs::remove_file(e.path()).is_ok() {
+            n += 1;
+        }
+    }
+    n
+}
 
 /// Writes `bytes` to `path` atomically: into a temporary file in the same directory, flushed and
 /// synced, then renamed over `path`. A crash leaves either the old file or the new one, never a
@@ -60,5 +186,46 @@ mod tests {
         let n = std::fs::read_dir(p.parent().unwrap()).unwrap().count();
         assert_eq!(n, 1, "temporary files left behind");
         std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[test]
+    fn sha256_of_known_strings() {
+        assert_eq!(
+            sha256_hex(b""),
+            "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855"
+        );
+        assert_eq!(
+            sha256_hex(b"abc"),
+            "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"
+        );
+    }
+
+    #[test]
+    fn same_file_sees_through_dots_links_and_missing_files() {
+        let d = tempfile::tempdir().unwrap();
+        let a = d.path().join("a.csv");
+        std::fs::write(&a, "x").unwrap();
+        assert!(same_file(&a, &d.path().join("./sub/../a.csv")));
+        let link = d.path().join("b.csv");
+        std::fs::hard_link(&a, &link).unwrap();
+        assert!(same_file(&a, &link));
+        assert!(!same_file(&a, &d.path().join("c.csv")));
+        let missing = d.path().join("new/x.json");
+        assert!(same_file(&missing, &d.path().join("new/../new/x.json")));
+        assert!(is_within(&d.path().join("new/x"), d.path()));
+        assert!(!is_within(d.path(), &d.path().join("new")));
+    }
+
+    #[test]
+    fn stale_temp_files_of_dead_processes_are_removed() {
+        assert_eq!(temp_file_pid(".x.json.tmp.123.0"), Some(123));
+        assert_eq!(temp_file_pid("x.json"), None);
+        let d = tempfile::tempdir().unwrap();
+        // pid 4194304 is above Linux's pid_max limit, so no process has it.
+        std::fs::write(d.path().join(".c.json.tmp.4194304.0"), "").unwrap();
+        let mine = format!(".c.json.tmp.{}.0", std::process::id());
+        std::fs::write(d.path().join(&mine), "").unwrap();
+        assert_eq!(remove_stale_temp_files(d.path()), 1);
+        assert!(d.path().join(mine).exists());
     }
 }

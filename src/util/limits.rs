@@ -1,0 +1,65 @@
+//! Upper bounds on the numbers that work or memory scales with, in one place. Each is checked
+//! where the number is read (a flag, a spec key, a file), and the error names the bound and the
+//! value; `docs/FORMATS.md` ("Bounds") lists them with these reasons.
+//!
+//! The bounds are generous for the paper's settings (20 babbling samples, 101² grid points,
+//! 5 seeds, 0.5 s periods) and exist so that a typo (`1e9` for `1e3`, `0..100000000` for
+//! `0..100`) fails in milliseconds instead of hanging a machine for days or aborting on an
+//! allocation.
+
+/// Largest seed (2^63 - 1): seeds are written to TOML (`spec.resolved.toml`, `provenance.toml`),
+/// whose integers are signed 64-bit, so a larger seed could not be recorded.
+pub const MAX_SEED: u64 = i64::MAX as u64;
+
+/// Most seeds one run, spec or sweep lists (each seed is a whole run of the study: about 1 to
+/// 60 s on this machine kind, so 10 000 seeds are hours to days of work).
+pub const MAX_SEEDS: usize = 10_000;
+
+/// Most cells (products of the axes' values) in one sweep grid: each is resolved and checked
+/// up front, and each runs every seed.
+pub const MAX_SWEEP_CELLS: usize = 10_000;
+
+/// Most (cell, seed) items in one sweep grid (across all shards): one cell file each.
+pub const MAX_SWEEP_ITEMS: usize = 1_000_000;
+
+/// Most worker threads (`--jobs`): more threads than cores only slow a run down, and the
+/// largest common machines have 256 hardware threads.
+pub const MAX_JOBS: usize = 256;
+
+/// Longest control period, seconds (`control_period_s`, `--control-period-s`): one period is
+/// `period / timestep` MuJoCo steps (10 000 at the PR2's 1 ms), per babbling sample and per
+/// control iteration. The paper's is 0.5 s.
+pub const MAX_CONTROL_PERIOD_S: f64 = 10.0;
+
+/// Most motor-babbling samples (`babble --samples`, `agent.babble_samples`): one control period
+/// of simulation each (about 6 ms of wall time at the PR2's 0.5 s and 1 ms: 100 000 samples are
+/// about 10 minutes).
+pub const MAX_BABBLE_SAMPLES: usize = 100_000;
+
+/// Largest training set of one GP (`agent.model.max_samples`, `fit --max-samples`): the exact
+/// GP's fit costs O(N^3) per likelihood evaluation and O(N^2) memory per output. Measured on
+/// this machine kind (one output, 6 inputs): N = 500 1.3 s, N = 1000 15 s; N = 2000 is minutes
+/// per output, and the 5000 rows ran for more than 25 minutes.
+pub const MAX_MODEL_SAMPLES: usize = 2_000;
+
+/// `fit`'s default sample budget (`--max-samples`): more rows than this are refused unless
+/// `--subsample` (a seeded random subset) or a larger `--max-samples` is given.
+pub const FIT_DEFAULT_MAX_SAMPLES: usize = 1_000;
+
+/// Most points per axis of the `optimisation` study's dense grid over the 2-joint action box
+/// (`grid_points`; the paper's figure needs ~100): the grid costs `grid_points^2` model
+/// evaluations per query.
+pub const MAX_GRID_POINTS: usize = 2_001;
+
+/// Most targets of one run (`targets.count`, `targets.explicit`).
+pub const MAX_TARGETS: usize = 10_000;
+
+/// Most control iterations spent on one target (`targets.iterations`): each is one control
+/// period of simulation plus a decision.
+pub const MAX_TARGET_ITERATIONS: usize = 10_000;
+
+/// Most random starts per output of `fit --restarts`.
+pub const MAX_FIT_RESTARTS: usize = 1_000;
+
+/// Most Rprop iterations per start of `fit --max-iters`.
+pub const MAX_FIT_ITERS: usize = 100_000;
