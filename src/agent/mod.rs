@@ -93,6 +93,19 @@ impl Validate for AgentConfig {
                 format!("= {}: must be at least 2", self.babble_samples),
             ));
         }
+        // The babbling samples are the first fit's training set: more than the model's budget
+        // would be simulated only to be refused by the fit.
+        if self.babble_samples > self.model.max_samples {
+            return Err(SettingError::rule(
+                "babble_samples",
+                format!(
+                    "= {} is above the model's budget `model.max_samples` = {}: the first fit takes every babbling sample; lower it or raise the budget (at most {})",
+                    self.babble_samples,
+                    self.model.max_samples,
+                    crate::util::limits::MAX_MODEL_SAMPLES
+                ),
+            ));
+        }
         if self.select.starts == 0 {
             return Err(SettingError::rule(
                 "select.starts",
@@ -496,6 +509,27 @@ impl Agent {
         Ok(())
     }
 
+    /// A target must give one finite position per controlled joint (a user's `targets.explicit`
+    /// reaches here unchecked against the arm, whose joints are known only once it is loaded).
+    fn check_target(&self, target_q: &[f64]) -> crate::Result<()> {
+        let n = self.n_joints();
+        let reason = if target_q.len() != n {
+            format!(
+                "has {} positions but the arm has {n} controlled joints: give one per joint (e.g. `targets.explicit` in a spec)",
+                target_q.len()
+            )
+        } else if let Some(v) = target_q.iter().find(|v| !v.is_finite()) {
+            format!("holds {v}: every target position must be finite")
+        } else {
+            return Ok(());
+        };
+        Err(crate::control::ControlError::InvalidConfig {
+            key: "target".into(),
+            reason,
+        }
+        .into())
+    }
+
     /// Greedy steering ([Paper] Sec. IV-B): `iterations` one-step decisions toward the target
     /// position `target_q` at rest.
     pub fn go_to(
@@ -504,6 +538,7 @@ impl Agent {
         iterations: usize,
         tolerance: f64,
     ) -> crate::Result<MoveOutcome> {
+        self.check_target(target_q)?;
         let first = self.records.len();
         let start_q = self.arm.state()[..self.n_joints()].to_vec();
         let goal = goal_state(target_q);
@@ -515,6 +550,7 @@ impl Agent {
 
     /// Plans with RRT* from the current state to the target at rest.
     pub fn plan_to(&mut self, target_q: &[f64]) -> crate::Result<Plan> {
+        self.check_target(target_q)?;
         let s = self.arm.state();
         let goal = goal_state(target_q);
         let constraints = self.constraints();
@@ -559,6 +595,7 @@ impl Agent {
         iterations: usize,
         tolerance: f64,
     ) -> crate::Result<MoveOutcome> {
+        self.check_target(target_q)?;
         let n = self.n_joints();
         let first = self.records.len();
         let start_q = self.arm.state()[..n].to_vec();

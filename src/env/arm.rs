@@ -281,6 +281,16 @@ impl ArmConfig {
                 ),
             );
         }
+        let max_period = crate::util::limits::MAX_CONTROL_PERIOD_S;
+        if self.control_period_s > max_period {
+            return bad(
+                "control_period_s",
+                format!(
+                    "{} s is above MAX_CONTROL_PERIOD_S = {max_period} s: each period is period / timestep MuJoCo steps, per babbling sample and per iteration",
+                    self.control_period_s
+                ),
+            );
+        }
         if let Some(v) = self.velocity_limit_rad_s {
             if !(v.is_finite() && v > 0.0) {
                 return bad(

@@ -184,6 +184,13 @@ pub trait Study: Send + Sync + 'static {
     fn check(&self, params: Self::Params) -> Result<Self::Ready, SettingError>;
     /// Runs one seed.
     fn run(&self, params: &Self::Ready, ctx: &RunCtx) -> Result<RunOutput, StudyError>;
+    /// The files a run with these params reads (e.g. the MJCF model), resolved as `run` resolves
+    /// them. They are part of a result's identity: the harness hashes their contents into the
+    /// run id, `spec.resolved.toml` and every sweep cell, so a result computed on another or an
+    /// edited file is never reused. `--model` is added by the harness. Default: none.
+    fn inputs(&self, _params: &Self::Ready, _ctx: &RunCtx) -> Vec<std::path::PathBuf> {
+        Vec::new()
+    }
 }
 
 /// What the harness holds of a study: its defaults as TOML and a way to deserialise and check a
@@ -200,6 +207,8 @@ pub trait AnyStudy: Send + Sync {
 pub trait PreparedStudy: Send + Sync {
     /// Runs one seed.
     fn run(&self, ctx: &RunCtx) -> Result<RunOutput, StudyError>;
+    /// The files a run reads ([`Study::inputs`]).
+    fn inputs(&self, ctx: &RunCtx) -> Vec<std::path::PathBuf>;
 }
 
 /// Why a resolved `[params]` table was rejected, and where.
@@ -271,6 +280,9 @@ struct Prepared<S: Study> {
 impl<S: Study> PreparedStudy for Prepared<S> {
     fn run(&self, ctx: &RunCtx) -> Result<RunOutput, StudyError> {
         self.study.run(&self.params, ctx)
+    }
+    fn inputs(&self, ctx: &RunCtx) -> Vec<std::path::PathBuf> {
+        self.study.inputs(&self.params, ctx)
     }
 }
 

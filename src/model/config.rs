@@ -180,7 +180,10 @@ impl ForwardModelConfig {
             })
         };
         if self.true_step_factor == 0 {
-            return bad("true_step_factor", "must be >= 1 (1 = the simulator itself)");
+            return bad(
+                "true_step_factor",
+                "must be >= 1 (1 = the simulator itself)",
+            );
         }
         if !(0.0..1.0).contains(&self.relevance_threshold) {
             return bad("relevance_threshold", "must lie in [0, 1)");
@@ -196,6 +199,16 @@ impl ForwardModelConfig {
         }
         if self.max_samples < 2 {
             return bad("max_samples", "must be >= 2");
+        }
+        let max = crate::util::limits::MAX_MODEL_SAMPLES;
+        if self.max_samples > max {
+            return Err(ModelError::InvalidConfig {
+                key: "max_samples",
+                reason: format!(
+                    "{} is above MAX_MODEL_SAMPLES = {max}: the exact GP's fit costs O(N^3) per likelihood evaluation",
+                    self.max_samples
+                ),
+            });
         }
         if self.fit_iters == 0 {
             return bad("fit_iters", "must be >= 1 (Rprop iterations per start)");

@@ -87,6 +87,19 @@ impl ForwardModel {
         output_names: Vec<String>,
         cfg: ForwardModelConfig,
     ) -> Result<Self, ModelError> {
+        Self::fit_with_progress(x, y, input_names, output_names, cfg, &|_| {})
+    }
+
+    /// [`ForwardModel::fit`], calling `done(i)` as output `i`'s fit finishes (from the worker
+    /// thread that fitted it; the order varies, the model does not).
+    pub fn fit_with_progress(
+        x: &[Vec<f64>],
+        y: &[Vec<f64>],
+        input_names: Vec<String>,
+        output_names: Vec<String>,
+        cfg: ForwardModelConfig,
+        done: &(dyn Fn(usize) + Sync),
+    ) -> Result<Self, ModelError> {
         cfg.validate()?;
         if x.is_empty() {
             return Err(ModelError::Empty);
@@ -143,7 +156,10 @@ impl ForwardModel {
                     cfg.seed.wrapping_add(i as u64),
                     &cfg,
                 )
-                .map(|(om, _)| om)
+                .map(|(om, _)| {
+                    done(i);
+                    om
+                })
                 .map_err(|source| ModelError::Gp {
                     output: output_names[i].clone(),
                     source,
@@ -251,6 +267,118 @@ impl ForwardModel {
         self.total_replaced += rep.replaced;
         self.total_evicted += rep.evicted;
         Ok(rep)
+    }
+
+    /// Checks a model read back from a file before it is used (`sensorimotor predict`): its
+    /// settings; names present and distinct; one output model per output name; per output, the
+    /// training set's shape (`n x inputs`), stamps, kept inputs (increasing, in range, the GP's
+    /// dimension), the GP's training inputs equal to the kept columns of the training set,
+    /// finite lambdas and weights, hyperparameters inside the settings' bounds for that output's
+    /// data (where the fit leaves them), and a finite factorisation. A failure names the output
+    /// and what is wrong ([`ModelError::Corrupt`]).
+    pub fn validate(&self) -> Result<(), ModelError> {
+        let corrupt = |what: String| Err(ModelError::Corrupt { what });
+        self.cfg.validate()?;
+        let (n_in, n_out) = (self.n_inputs(), self.n_outputs());
+        if n_in == 0 || n_out == 0 {
+            return corrupt("no inputs or no outputs".into());
+        }
+        for (kind, names) in [("input", &self.input_names), ("output", &self.output_names)] {
+            for (i, n) in names.iter().enumerate() {
+                if n.is_empty() || names[..i].contains(n) {
+                    return corrupt(format!("{kind} name `{n}` is empty or given twice"));
+                }
+            }
+        }
+        if self.outputs.len() != n_out {
+            return corrupt(format!(
+                "{} output models for {n_out} output names",
+                self.outputs.len()
+            ));
+        }
+        for (om, name) in self.outputs.iter().zip(&self.output_names) {
+            let at = |what: String| corrupt(format!("output `{name}`: {what}"));
+            let n = om.gp.n_samples();
+            if om.x.len() != n * n_in {
+                return at(format!(
+                    "{} training input values for {n} samples of {n_in} inputs",
+                    om.x.len()
+                ));
+            }
+            if om.stamp.len() != n {
+                return at(format!("{} stamps for {n} samples", om.stamp.len()));
+            }
+            let k = &om.kept;
+            if k.is_empty()
+                || k.windows(2).any(|w| w[0] >= w[1])
+                || k.iter().any(|&c| c >= n_in)
+                || k.len() != om.gp.dim()
+            {
+                return at(format!(
+                    "kept inputs {k:?} must be increasing indices below {n_in}, one per GP input ({})",
+                    om.gp.dim()
+                ));
+            }
+            for (i, &c) in k.iter().enumerate() {
+                for s in 0..n {
+                    if om.gp.train_input(s)[i].to_bits() != om.x[s * n_in + c].to_bits() {
+                        return at(format!(
+                            "the GP's input {i} is not input {c} (`{}`) of the training set (sample {s})",
+                            self.input_names[c]
+                        ));
+                    }
+                }
+            }
+            if om.lambda_full.len() != n_in || om.weights.len() != n_in {
+                return at(format!(
+                    "{} lambdas and {} weights for {n_in} inputs",
+                    om.lambda_full.len(),
+                    om.weights.len()
+                ));
+            }
+            if let Some(v) = om
+                .lambda_full
+                .iter()
+                .chain(&om.weights)
+                .find(|v| !(v.is_finite() && **v >= 0.0))
+            {
+                return at(format!("a lambda or weight is {v}, not finite and >= 0"));
+            }
+            if !(om.y_rms.is_finite() && om.y_rms >= 0.0) {
+                return at(format!("y_rms = {} is not finite and >= 0", om.y_rms));
+            }
+            // The hyperparameters where the fit leaves them: inside the bounds relative to
+            // this output's own data (a huge `signal_var` would predict garbage).
+            let xs: Vec<f64> = (0..n).flat_map(|s| om.gp.train_input(s).to_vec()).collect();
+            let scales = crate::gp::DataScales::of(&xs, k.len(), om.gp.train_targets());
+            let (lo, hi) = self.cfg.bounds.log_bounds(&scales);
+            let h = om.gp.hyperparams();
+            let names: Vec<String> = ["signal_var".to_string(), "noise_std".to_string()]
+                .into_iter()
+                .chain(
+                    k.iter()
+                        .map(|&c| format!("inv_sq_lengthscale of `{}`", self.input_names[c])),
+                )
+                .collect();
+            for (j, v) in h.to_log().iter().enumerate() {
+                let slack = 1e-9 * (1.0 + lo[j].abs().max(hi[j].abs()));
+                if !(*v >= lo[j] - slack && *v <= hi[j] + slack) {
+                    return at(format!(
+                        "{} = {:e} is outside the fit's bounds [{:e}, {:e}] for this output's data",
+                        names[j],
+                        v.exp(),
+                        lo[j].exp(),
+                        hi[j].exp()
+                    ));
+                }
+            }
+            if !om.gp.log_marginal_likelihood().is_finite()
+                || om.gp.alpha().iter().any(|a| !a.is_finite())
+            {
+                return at("its factorisation is not finite".into());
+            }
+        }
+        Ok(())
     }
 
     /// Number of inputs (`state_dim + action_dim`).
@@ -387,6 +515,35 @@ mod tests {
             ForwardModel::fit(&x, &y, names("x", 3), names("y", 2), Default::default()).unwrap();
         let back: ForwardModel = serde_json::from_str(&serde_json::to_string(&m).unwrap()).unwrap();
         assert_eq!(m.predict(&[0.1, 0.2, 0.3]), back.predict(&[0.1, 0.2, 0.3]));
+    }
+
+    #[test]
+    fn validate_accepts_a_fitted_model_and_rejects_edited_ones() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let x: Vec<Vec<f64>> = (0..25).map(|_| sample(&mut rng, 3)).collect();
+        let y: Vec<Vec<f64>> = x.iter().map(|r| vec![r[0] + 0.3 * r[1], r[2]]).collect();
+        let m =
+            ForwardModel::fit(&x, &y, names("x", 3), names("y", 2), Default::default()).unwrap();
+        m.validate().unwrap();
+        let json: serde_json::Value = serde_json::to_value(&m).unwrap();
+        let edit = |f: &dyn Fn(&mut serde_json::Value)| {
+            let mut j = json.clone();
+            f(&mut j);
+            serde_json::from_value::<ForwardModel>(j)
+                .map_err(|e| e.to_string())
+                .and_then(|m| m.validate().map_err(|e| e.to_string()))
+                .unwrap_err()
+        };
+        let e = edit(&|j| j["outputs"][0]["kept"] = serde_json::json!([2, 0]));
+        assert!(e.contains("kept inputs") && e.contains("y0"), "{e}");
+        let e = edit(&|j| j["outputs"][0]["kept"] = serde_json::json!([7]));
+        assert!(e.contains("kept inputs"), "{e}");
+        let e = edit(&|j| j["outputs"][0]["gp"]["hyperparams"]["signal_var"] = 1e300.into());
+        assert!(e.contains("signal_var") && e.contains("bounds"), "{e}");
+        let e = edit(&|j| j["input_names"] = serde_json::json!(["x0", "x1"]));
+        assert!(e.contains("training input values"), "{e}");
+        let e = edit(&|j| j["output_names"] = serde_json::json!(["y0"]));
+        assert!(e.contains("output models"), "{e}");
     }
 
     #[test]

@@ -78,6 +78,12 @@ pub enum ModelError {
         /// The value.
         value: f64,
     },
+    /// A model read back from a file is inconsistent (edited, truncated, or not written by `fit`).
+    #[error("{what}: the model is inconsistent (edited or truncated?); refit it with `sensorimotor fit`")]
+    Corrupt {
+        /// What is wrong.
+        what: String,
+    },
     /// A configuration value out of range.
     #[error("invalid forward-model setting `{key}`: {reason}")]
     InvalidConfig {

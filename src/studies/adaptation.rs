@@ -95,6 +95,10 @@ impl Study for Adaptation {
         })
     }
 
+    fn inputs(&self, p: &AdaptationRun, ctx: &RunCtx) -> Vec<std::path::PathBuf> {
+        p.run.inputs(ctx)
+    }
+
     fn run(&self, p: &AdaptationRun, ctx: &RunCtx) -> Result<RunOutput, StudyError> {
         let arm = common::load_arm(ctx, &p.run.arm)?;
         let mut agent = Agent::start(arm, p.run.agent.clone(), ctx.seed)?;

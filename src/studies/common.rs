@@ -12,7 +12,7 @@ use crate::env::{Arm, ArmConfig};
 use crate::error::SettingError;
 use crate::experiment::study::columns as col;
 use crate::experiment::study::{Cell, RunCtx, Table};
-use crate::util::{Checked, Validate};
+use crate::util::{limits, Checked, Validate};
 
 /// The arm a study runs on.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -106,11 +106,65 @@ impl Validate for TargetsConfig {
         if t.iterations == 0 {
             return Err(SettingError::rule("iterations", "must be at least 1"));
         }
-        if !(t.tolerance > 0.0) {
-            return Err(SettingError::rule("tolerance", "must be > 0"));
+        if t.iterations > limits::MAX_TARGET_ITERATIONS {
+            return Err(SettingError::rule(
+                "iterations",
+                format!(
+                    "= {} is above MAX_TARGET_ITERATIONS = {}: each iteration is a control period of simulation and a decision",
+                    t.iterations,
+                    limits::MAX_TARGET_ITERATIONS
+                ),
+            ));
         }
-        if !(t.step > 0.0) {
-            return Err(SettingError::rule("step", "must be > 0"));
+        if t.len() > limits::MAX_TARGETS {
+            return Err(SettingError::rule(
+                if t.explicit.is_empty() {
+                    "count"
+                } else {
+                    "explicit"
+                },
+                format!(
+                    "{} targets are above MAX_TARGETS = {}",
+                    t.len(),
+                    limits::MAX_TARGETS
+                ),
+            ));
+        }
+        if !(t.tolerance.is_finite() && t.tolerance > 0.0) {
+            return Err(SettingError::rule(
+                "tolerance",
+                format!("= {}: must be finite and > 0 (rad)", t.tolerance),
+            ));
+        }
+        if !(t.step.is_finite() && t.step > 0.0) {
+            return Err(SettingError::rule(
+                "step",
+                format!("= {}: must be finite and > 0 (rad)", t.step),
+            ));
+        }
+        if !(t.margin.is_finite() && t.margin >= 0.0) {
+            return Err(SettingError::rule(
+                "margin",
+                format!("= {}: must be finite and >= 0 (rad)", t.margin),
+            ));
+        }
+        let width = t.explicit.first().map_or(0, Vec::len);
+        for (i, target) in t.explicit.iter().enumerate() {
+            if target.is_empty() || target.len() != width {
+                return Err(SettingError::rule(
+                    format!("explicit[{i}]"),
+                    format!(
+                        "has {} values, target 0 has {width}: give one value per controlled joint in every target",
+                        target.len()
+                    ),
+                ));
+            }
+            if let Some(v) = target.iter().find(|v| !v.is_finite()) {
+                return Err(SettingError::rule(
+                    format!("explicit[{i}]"),
+                    format!("holds {v}: every target position must be finite"),
+                ));
+            }
         }
         Ok(())
     }
@@ -143,6 +197,14 @@ pub struct Loop {
     pub agent: Checked<AgentConfig>,
     /// The targets.
     pub targets: Checked<TargetsConfig>,
+}
+
+impl Loop {
+    /// The files a run reads: the MJCF model ([`model_path`]); part of the result's identity
+    /// ([`crate::experiment::study::Study::inputs`]).
+    pub fn inputs(&self, ctx: &RunCtx) -> Vec<PathBuf> {
+        vec![model_path(ctx, &self.arm)]
+    }
 }
 
 /// Checks the loop's settings once; the error's key is relative to `[params]`.

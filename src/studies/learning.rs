@@ -34,6 +34,10 @@ impl Study for Learning {
         common::check_loop(p.arm, p.agent, p.targets)
     }
 
+    fn inputs(&self, p: &Loop, ctx: &RunCtx) -> Vec<std::path::PathBuf> {
+        p.inputs(ctx)
+    }
+
     fn run(&self, p: &Loop, ctx: &RunCtx) -> Result<RunOutput, StudyError> {
         let arm = common::load_arm(ctx, &p.arm)?;
         let period = arm.control_period();

@@ -75,6 +75,16 @@ impl Study for Optimisation {
                 format!("= {}: must be at least 5", p.grid_points),
             ));
         }
+        if p.grid_points > crate::util::limits::MAX_GRID_POINTS {
+            return Err(SettingError::rule(
+                "grid_points",
+                format!(
+                    "= {} is above MAX_GRID_POINTS = {}: the grid costs grid_points^2 model evaluations per query",
+                    p.grid_points,
+                    crate::util::limits::MAX_GRID_POINTS
+                ),
+            ));
+        }
         let with = |optimizer, record_paths| {
             let mut c = p.agent.select.clone();
             c.optimizer = optimizer;
@@ -89,6 +99,10 @@ impl Study for Optimisation {
             grid_points: p.grid_points,
             run: common::check_loop(p.arm, p.agent, p.targets)?,
         })
+    }
+
+    fn inputs(&self, p: &OptimisationRun, ctx: &RunCtx) -> Vec<std::path::PathBuf> {
+        p.run.inputs(ctx)
     }
 
     fn run(&self, p: &OptimisationRun, ctx: &RunCtx) -> Result<RunOutput, StudyError> {

@@ -72,6 +72,10 @@ impl Study for Planning {
         })
     }
 
+    fn inputs(&self, pr: &PlanningRun, ctx: &RunCtx) -> Vec<std::path::PathBuf> {
+        pr.run.inputs(ctx)
+    }
+
     fn run(&self, pr: &PlanningRun, ctx: &RunCtx) -> Result<RunOutput, StudyError> {
         let p = &pr.run;
         let mut out = RunOutput::default();

@@ -82,6 +82,10 @@ impl Study for Relevance {
         })
     }
 
+    fn inputs(&self, pr: &RelevanceRun, ctx: &RunCtx) -> Vec<std::path::PathBuf> {
+        pr.run.inputs(ctx)
+    }
+
     fn run(&self, pr: &RelevanceRun, ctx: &RunCtx) -> Result<RunOutput, StudyError> {
         let p = &pr.run;
         let mut out = RunOutput::default();
