@@ -95,6 +95,18 @@ pub enum DataError {
         /// The cell.
         value: String,
     },
+    /// A row to be written has a different width than the header (a bug of the writer).
+    #[error("writing {path}: row {row} has {got} values for the {expected} columns of the header (a bug in the program, not in the file); nothing was written")]
+    RowWidth {
+        /// The file.
+        path: PathBuf,
+        /// Row, 1-based.
+        row: usize,
+        /// Values in the row.
+        got: usize,
+        /// Columns in the header.
+        expected: usize,
+    },
     /// The table has a header but no data rows.
     #[error("{path}: no data rows after the header")]
     NoRows {
@@ -123,12 +135,28 @@ impl Table {
     }
 
     /// Parses CSV text (`path` only names it in errors).
-    pub fn from_reader<R: std::io::Read>(r: R, path: &Path) -> Result<Table, DataError> {
+    pub fn from_reader<R: std::io::Read>(mut r: R, path: &Path) -> Result<Table, DataError> {
+        let mut bytes = Vec::new();
+        r.read_to_end(&mut bytes).map_err(|source| DataError::Io {
+            path: path.into(),
+            source,
+        })?;
+        // Line numbers from the records' byte offsets: the csv crate's own line count is one
+        // short per CRLF line ending.
+        let line_starts = line_starts(&bytes);
+        // (The crate puts a record that follows a CRLF at the `\n`: skip the terminator.)
+        let line_of = |byte: u64| {
+            let mut b = byte as usize;
+            while matches!(bytes.get(b), Some(b'\r' | b'\n')) {
+                b += 1;
+            }
+            line_starts.partition_point(|&s| s <= b as u64) as u64
+        };
         let mut rdr = csv::ReaderBuilder::new()
             .has_headers(true)
             .flexible(true)
             .trim(csv::Trim::All)
-            .from_reader(r);
+            .from_reader(bytes.as_slice());
         let csv_err = |e: csv::Error| DataError::Csv {
             path: path.into(),
             message: e.to_string(),
@@ -162,7 +190,7 @@ impl Table {
         let mut rows = Vec::new();
         for (k, rec) in rdr.records().enumerate() {
             let rec = rec.map_err(csv_err)?;
-            let line = rec.position().map_or(k as u64 + 2, |p| p.line());
+            let line = rec.position().map_or(k as u64 + 2, |p| line_of(p.byte()));
             if rec.len() != columns.len() {
                 let column = if rec.len() < columns.len() {
                     format!("column `{}` is missing", columns[rec.len()])
@@ -253,9 +281,42 @@ impl Table {
     }
 }
 
+/// The byte offset at which each line starts (line 1 at 0); a line ends at `\n`, `\r\n` or a
+/// lone `\r`.
+fn line_starts(bytes: &[u8]) -> Vec<u64> {
+    let mut starts = vec![0u64];
+    let mut i = 0;
+    while i < bytes.len() {
+        match bytes[i] {
+            b'\n' => starts.push(i as u64 + 1),
+            b'\r' if bytes.get(i + 1) == Some(&b'\n') => {
+                starts.push(i as u64 + 2);
+                i += 1;
+            }
+            b'\r' => starts.push(i as u64 + 1),
+            _ => {}
+        }
+        i += 1;
+    }
+    starts
+}
+
 /// Writes a numeric CSV (header, then one line per row; numbers in shortest round-trip form)
-/// atomically through [`crate::util::write_atomic`].
+/// atomically through [`crate::util::write_atomic`]. A row whose width differs from the header's
+/// is refused before anything is written (the caller's bug, not the file's).
 pub fn write_csv(path: &Path, header: &[String], rows: &[Vec<f64>]) -> Result<(), DataError> {
+    if let Some((r, row)) = rows
+        .iter()
+        .enumerate()
+        .find(|(_, r)| r.len() != header.len())
+    {
+        return Err(DataError::RowWidth {
+            path: path.into(),
+            row: r + 1,
+            got: row.len(),
+            expected: header.len(),
+        });
+    }
     let mut w = csv::Writer::from_writer(Vec::new());
     let io = |e: csv::Error| DataError::Csv {
         path: path.into(),
@@ -336,6 +397,22 @@ mod tests {
             parse("a\n").unwrap().numeric(&names(&["a"])),
             Err(DataError::NoRows { .. })
         ));
+    }
+
+    #[test]
+    fn crlf_files_report_the_same_lines_as_lf_files() {
+        for nl in ["\n", "\r\n", "\r"] {
+            let text = ["a,b", "1,2", "3,4", "5,x", ""].join(nl);
+            let e = parse(&text)
+                .unwrap()
+                .numeric(&names(&["a", "b"]))
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("row 3 (line 4)"), "{nl:?}: {e}");
+            let text = ["a,b", "1,2", "3", ""].join(nl);
+            let e = parse(&text).unwrap_err().to_string();
+            assert!(e.contains("row 2 (line 3)"), "{nl:?}: {e}");
+        }
     }
 
     #[test]

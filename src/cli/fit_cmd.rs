@@ -29,6 +29,7 @@ use serde::{Deserialize, Serialize};
 
 use sensorimotor::data::{write_csv, Table};
 use sensorimotor::model::{ForwardModel, ForwardModelConfig};
+use sensorimotor::util::limits;
 
 #[derive(Debug, Args)]
 pub struct FitArgs {
@@ -66,11 +67,39 @@ pub struct FitArgs {
     #[arg(long, value_name = "SEED", default_value_t = ForwardModelConfig::default().seed,
           value_parser = parse_seed, allow_hyphen_values = true)]
     pub seed: u64,
+    /// Sample budget: data with more rows is refused (the exact GP's fit costs O(N^3) per
+    /// likelihood evaluation), unless `--subsample` (rows, 2..=2000).
+    #[arg(long, value_name = "N", default_value_t = limits::FIT_DEFAULT_MAX_SAMPLES,
+          value_parser = parse_max_samples, allow_hyphen_values = true)]
+    pub max_samples: usize,
+    /// Above the sample budget, fit a random subset of `--max-samples` rows (drawn from
+    /// `--seed`, kept in file order) instead of refusing.
+    #[arg(long)]
+    pub subsample: bool,
+}
+
+fn parse_max_samples(s: &str) -> Result<usize, String> {
+    match s.parse::<usize>() {
+        Ok(v) if (2..=limits::MAX_MODEL_SAMPLES).contains(&v) => Ok(v),
+        Ok(v) => Err(format!(
+            "{v} is outside 2..={} (MAX_MODEL_SAMPLES: the exact GP's fit costs O(N^3) per likelihood evaluation)",
+            limits::MAX_MODEL_SAMPLES
+        )),
+        Err(_) => Err(format!("`{s}` is not a whole number of rows (e.g. 1000)")),
+    }
 }
 
 fn parse_restarts(s: &str) -> Result<usize, String> {
-    s.parse::<usize>()
-        .map_err(|_| format!("`{s}` is not a count of starts: give a whole number >= 0 (e.g. 8)"))
+    match s.parse::<usize>() {
+        Ok(v) if v <= limits::MAX_FIT_RESTARTS => Ok(v),
+        Ok(v) => Err(format!(
+            "{v} is above MAX_FIT_RESTARTS = {} (random starts per output)",
+            limits::MAX_FIT_RESTARTS
+        )),
+        Err(_) => Err(format!(
+            "`{s}` is not a count of starts: give a whole number >= 0 (e.g. 8)"
+        )),
+    }
 }
 
 fn parse_seed(s: &str) -> Result<u64, String> {
@@ -81,6 +110,10 @@ fn parse_seed(s: &str) -> Result<u64, String> {
 fn parse_max_iters(s: &str) -> Result<usize, String> {
     match s.parse::<usize>() {
         Ok(0) => Err("must be at least 1 (Rprop iterations per start)".into()),
+        Ok(v) if v > limits::MAX_FIT_ITERS => Err(format!(
+            "{v} is above MAX_FIT_ITERS = {} (Rprop iterations per start)",
+            limits::MAX_FIT_ITERS
+        )),
         Ok(v) => Ok(v),
         Err(_) => Err(format!(
             "`{s}` is not a whole number of iterations (e.g. 200)"
@@ -136,6 +169,97 @@ struct ModelFile {
     model: ForwardModel,
 }
 
+/// Refuses an output path that is one of the command's inputs (it would be replaced).
+fn check_out_not_input(
+    flag: &str,
+    out: &std::path::Path,
+    inputs: &[&std::path::Path],
+) -> anyhow::Result<()> {
+    for input in inputs {
+        if sensorimotor::util::same_file(out, input) {
+            anyhow::bail!(
+                "{flag} {}: is the input {}; writing there would replace it: choose another output path",
+                out.display(),
+                input.display()
+            );
+        }
+    }
+    Ok(())
+}
+
+/// A seeded random subset of `k` of the indices `0..n`, in increasing order.
+fn subsample_rows(n: usize, k: usize, seed: u64) -> Vec<usize> {
+    use rand::seq::index::sample;
+    use rand::SeedableRng;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_5ab5_a3b1_e000);
+    let mut idx = sample(&mut rng, n, k).into_vec();
+    idx.sort_unstable();
+    idx
+}
+
+/// Progress of a fit on stderr: a bar on a terminal; otherwise, for large data, a line per
+/// output (a fit of N rows costs O(N^3) per likelihood evaluation: minutes at N = 1000).
+struct FitProgress {
+    bar: Option<indicatif::ProgressBar>,
+    lines: bool,
+    n: usize,
+    done: std::sync::atomic::AtomicUsize,
+    t0: Instant,
+    names: Vec<String>,
+}
+
+impl FitProgress {
+    fn new(rows: usize, names: &[String]) -> Self {
+        use std::io::IsTerminal;
+        let terminal = std::io::stderr().is_terminal();
+        let bar = terminal.then(|| {
+            let pb = indicatif::ProgressBar::new(names.len() as u64);
+            if let Ok(style) = indicatif::ProgressStyle::with_template(
+                "fit [{elapsed_precise}] {wide_bar} {pos}/{len} outputs",
+            ) {
+                pb.set_style(style);
+            }
+            pb
+        });
+        let lines = !terminal && rows >= 500;
+        if lines {
+            eprintln!(
+                "fit: {} outputs on {rows} rows (the fit costs O(N^3) per evaluation: this can take minutes)",
+                names.len()
+            );
+        }
+        FitProgress {
+            bar,
+            lines,
+            n: names.len(),
+            done: Default::default(),
+            t0: Instant::now(),
+            names: names.to_vec(),
+        }
+    }
+
+    fn output_done(&self, i: usize) {
+        let k = self.done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+        if let Some(b) = &self.bar {
+            b.inc(1);
+        }
+        if self.lines {
+            eprintln!(
+                "fit: output {} done ({k}/{}, {:.1} s)",
+                self.names[i],
+                self.n,
+                self.t0.elapsed().as_secs_f64()
+            );
+        }
+    }
+
+    fn finish(&self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
+}
+
 fn check_names(kind: &str, names: &[String]) -> anyhow::Result<()> {
     for (i, n) in names.iter().enumerate() {
         if n.trim().is_empty() {
@@ -151,9 +275,34 @@ fn check_names(kind: &str, names: &[String]) -> anyhow::Result<()> {
 pub fn run_fit(a: FitArgs) -> anyhow::Result<ExitCode> {
     check_names("inputs", &a.inputs)?;
     check_names("outputs", &a.outputs)?;
+    if let Some(out) = &a.out {
+        check_out_not_input("--out", out, &[&a.data])?;
+    }
     let table = Table::read(&a.data)?;
-    let x = table.numeric(&a.inputs)?;
-    let y = table.numeric(&a.outputs)?;
+    let mut x = table.numeric(&a.inputs)?;
+    let mut y = table.numeric(&a.outputs)?;
+    if x.len() > a.max_samples {
+        if !a.subsample {
+            anyhow::bail!(
+                "{} has {} rows, above the sample budget of {} (--max-samples, at most MAX_MODEL_SAMPLES = {}; the fit costs O(N^3) per likelihood evaluation): pass --subsample to fit a seeded random subset of {} rows, or raise --max-samples",
+                a.data.display(),
+                x.len(),
+                a.max_samples,
+                limits::MAX_MODEL_SAMPLES,
+                a.max_samples
+            );
+        }
+        let keep = subsample_rows(x.len(), a.max_samples, a.seed);
+        eprintln!(
+            "note: fitting a random subset of {} of the {} rows of {} (--subsample, seed {})",
+            keep.len(),
+            x.len(),
+            a.data.display(),
+            a.seed
+        );
+        x = keep.iter().map(|&i| x[i].clone()).collect();
+        y = keep.iter().map(|&i| y[i].clone()).collect();
+    }
     let mut cfg = ForwardModelConfig {
         relevance: !a.no_relevance,
         restarts: a.restarts,
@@ -164,8 +313,13 @@ pub fn run_fit(a: FitArgs) -> anyhow::Result<ExitCode> {
     };
     cfg.max_samples = cfg.max_samples.max(x.len());
     let t = Instant::now();
-    let model = ForwardModel::fit(&x, &y, a.inputs.clone(), a.outputs.clone(), cfg)
-        .with_context(|| format!("fitting {}", a.data.display()))?;
+    let progress = FitProgress::new(x.len(), &a.outputs);
+    let model =
+        ForwardModel::fit_with_progress(&x, &y, a.inputs.clone(), a.outputs.clone(), cfg, &|i| {
+            progress.output_done(i)
+        });
+    progress.finish();
+    let model = model.with_context(|| format!("fitting {}", a.data.display()))?;
     let fit_seconds = t.elapsed().as_secs_f64();
     let mut outputs = Vec::new();
     for (i, name) in a.outputs.iter().enumerate() {
@@ -230,7 +384,60 @@ pub fn run_fit(a: FitArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// The model file's summary must describe its model (an edited file is refused, not used).
+fn check_model_file(file: &ModelFile, path: &std::path::Path) -> anyhow::Result<()> {
+    let m = &file.model;
+    let bad = |what: String| {
+        anyhow::anyhow!(
+            "{}: {what}: the file was edited or truncated; refit it with `sensorimotor fit`",
+            path.display()
+        )
+    };
+    m.validate()
+        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    if file.inputs != m.input_names() {
+        return Err(bad(format!(
+            "`inputs` {:?} differ from the model's input names {:?}",
+            file.inputs,
+            m.input_names()
+        )));
+    }
+    if file.output_names != m.output_names() {
+        return Err(bad(format!(
+            "`output_names` {:?} differ from the model's {:?}",
+            file.output_names,
+            m.output_names()
+        )));
+    }
+    if file.outputs.len() != m.n_outputs() {
+        return Err(bad(format!(
+            "{} output summaries for {} outputs",
+            file.outputs.len(),
+            m.n_outputs()
+        )));
+    }
+    for (i, o) in file.outputs.iter().enumerate() {
+        let kept: Vec<String> = m
+            .kept_inputs(i)
+            .iter()
+            .map(|&k| m.input_names()[k].clone())
+            .collect();
+        if o.name != m.output_names()[i] || o.kept_inputs != kept {
+            return Err(bad(format!(
+                "output summary {} (`{}`, kept {:?}) does not match the model's output `{}` (kept {:?})",
+                i + 1,
+                o.name,
+                o.kept_inputs,
+                m.output_names()[i],
+                kept
+            )));
+        }
+    }
+    Ok(())
+}
+
 pub fn run_predict(a: PredictArgs) -> anyhow::Result<ExitCode> {
+    check_out_not_input("--out", &a.out, &[&a.model, &a.data])?;
     let text = std::fs::read_to_string(&a.model)
         .with_context(|| format!("reading {}", a.model.display()))?;
     let file: ModelFile = serde_json::from_str(&text).with_context(|| {
@@ -239,10 +446,36 @@ pub fn run_predict(a: PredictArgs) -> anyhow::Result<ExitCode> {
             a.model.display()
         )
     })?;
+    check_model_file(&file, &a.model)?;
     let model = file.model;
     let table = Table::read(&a.data)?;
     let x = table.numeric(model.input_names())?;
     let preds = model.predict_batch(&x);
+    if preds.len() != x.len() {
+        anyhow::bail!(
+            "predicted {} rows for the {} rows of {} (a bug)",
+            preds.len(),
+            x.len(),
+            a.data.display()
+        );
+    }
+    for (r, (m, v)) in preds.iter().enumerate() {
+        let bad = m
+            .iter()
+            .zip(v)
+            .position(|(mi, vi)| !(mi.is_finite() && vi.is_finite() && *vi >= 0.0));
+        if let Some(o) = bad {
+            anyhow::bail!(
+                "{}: row {} gives a non-finite or negative prediction for output `{}` (mean {}, variance {}) from model {}: refit the model (`sensorimotor fit`)",
+                a.data.display(),
+                r + 1,
+                model.output_names()[o],
+                m[o],
+                v[o],
+                a.model.display()
+            );
+        }
+    }
     let header: Vec<String> = model
         .output_names()
         .iter()

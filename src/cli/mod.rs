@@ -87,8 +87,37 @@ pub fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    dispatch(cli.command)
+    // No panic text reaches a user: the default hook's message is replaced by one error line.
+    // Panics inside a study's seed are caught there and reported as that seed's error; one
+    // anywhere else ends the command here, exit 2, as a bug to report.
+    std::panic::set_hook(Box::new(|info| {
+        let location = info
+            .location()
+            .map(|l| format!(" at {}:{}", l.file(), l.line()))
+            .unwrap_or_default();
+        if let Ok(mut last) = LAST_PANIC.lock() {
+            *last = Some(location);
+        }
+    }));
+    match std::panic::catch_unwind(|| dispatch(cli.command)) {
+        Ok(code) => code,
+        Err(payload) => {
+            let msg = sensorimotor::experiment::study::SeedFailure::from_panic(payload.as_ref());
+            let location = LAST_PANIC
+                .lock()
+                .ok()
+                .and_then(|mut l| l.take())
+                .unwrap_or_default();
+            eprintln!(
+                "error: internal error ({msg}{location}); this is a bug in sensorimotor: please report it with the command that caused it"
+            );
+            ExitCode::from(2)
+        }
+    }
 }
+
+/// Where the last panic happened (set by the panic hook, read when one reaches `main`).
+static LAST_PANIC: std::sync::Mutex<Option<String>> = std::sync::Mutex::new(None);
 
 /// Whether an error is a write to a closed pipe (anywhere in its chain).
 fn is_broken_pipe(e: &anyhow::Error) -> bool {

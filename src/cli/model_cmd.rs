@@ -115,6 +115,19 @@ pub fn run_babble(a: BabbleArgs) -> anyhow::Result<ExitCode> {
     if a.samples == 0 {
         anyhow::bail!("--samples must be at least 1");
     }
+    let max = sensorimotor::util::limits::MAX_BABBLE_SAMPLES;
+    if a.samples > max {
+        anyhow::bail!(
+            "--samples {} is above MAX_BABBLE_SAMPLES = {max}: each sample is one control period of simulation (about 6 ms of wall time at the PR2's 0.5 s); babble in several files with other --seed values",
+            a.samples
+        );
+    }
+    if sensorimotor::util::same_file(&a.out, &a.model) {
+        anyhow::bail!(
+            "--out {}: is the model file; writing there would replace it: choose another output path",
+            a.out.display()
+        );
+    }
     let mut cfg = ArmConfig::default();
     if let Some(p) = a.control_period_s {
         cfg.control_period_s = p;

@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 use super::claims::{fmt_value, ClaimResult};
 use super::runner::{self, Outcome, RunOptions, RunReport};
 use super::spec::{self, CheckSpec, Spec};
-use super::table::Csv;
+use super::table::{parse_f64, Csv};
 use super::{read_file, write_file, ExperimentError, Registry, Result};
 
 /// Files of a run directory that make up a baseline.
@@ -223,38 +223,188 @@ pub fn compare(
 /// Metrics per seed: seed -> metric -> value.
 pub type SeedMetrics = BTreeMap<u64, BTreeMap<String, f64>>;
 
-fn load_baseline(dir: &Path, experiment: &str) -> Result<(SeedMetrics, Vec<ClaimResult>)> {
+/// Reads one baseline file; a missing, unreadable or empty file is [`ExperimentError::BadBaseline`].
+fn baseline_file(path: &Path) -> Result<String> {
+    let text = std::fs::read_to_string(path).map_err(|e| ExperimentError::BadBaseline {
+        path: path.to_path_buf(),
+        reason: if e.kind() == std::io::ErrorKind::NotFound {
+            "is missing".to_string()
+        } else {
+            format!("cannot be read: {e}")
+        },
+    })?;
+    if text.trim().is_empty() {
+        return Err(ExperimentError::BadBaseline {
+            path: path.to_path_buf(),
+            reason: "is empty".into(),
+        });
+    }
+    Ok(text)
+}
+
+/// Reads `<dir>/<experiment>/`: every file of [`BASELINE_FILES`] must be there and non-empty,
+/// `metrics.csv` must hold a row per seed with numbers (or empty cells) only, and `claims.json`
+/// must list every claim the spec declares. Anything else is an error: `check` fails closed.
+fn load_baseline(dir: &Path, spec: &Spec) -> Result<(SeedMetrics, Vec<ClaimResult>)> {
+    let experiment = &spec.name;
     let d = dir.join(experiment);
-    let m = d.join("metrics.csv");
-    if !m.is_file() {
+    if !d.is_dir() {
         return Err(ExperimentError::NoBaseline {
             experiment: experiment.to_string(),
             dir: dir.to_path_buf(),
         });
     }
-    let metrics = metrics_by_seed(&Csv::read(&m)?);
-    let cpath = d.join("claims.json");
-    let claims = if cpath.is_file() {
-        serde_json::from_str(&read_file(&cpath)?).map_err(|source| ExperimentError::BadJson {
-            path: cpath.clone(),
-            what: "a claims.json written by `run`",
-            source,
-        })?
-    } else {
-        Vec::new()
+    for f in BASELINE_FILES {
+        baseline_file(&d.join(f))?;
+    }
+    let m = d.join("metrics.csv");
+    let bad = |path: &Path, reason: String| ExperimentError::BadBaseline {
+        path: path.to_path_buf(),
+        reason,
     };
+    let csv = Csv::parse(&baseline_file(&m)?).map_err(|e| bad(&m, format!("is not CSV: {e}")))?;
+    let seed_col = csv
+        .index("seed")
+        .ok_or_else(|| bad(&m, "has no `seed` column".into()))?;
+    if csv.rows.is_empty() {
+        return Err(bad(
+            &m,
+            "has a header but no rows (one row per seed)".into(),
+        ));
+    }
+    let mut metrics = SeedMetrics::new();
+    for (r, row) in csv.rows.iter().enumerate() {
+        let seed: u64 = row
+            .get(seed_col)
+            .and_then(|s| s.trim().parse().ok())
+            .ok_or_else(|| bad(&m, format!("row {} has no whole-number seed", r + 1)))?;
+        let mut values = BTreeMap::new();
+        for (c, cell) in csv.columns.iter().zip(row) {
+            if c == "seed" {
+                continue;
+            }
+            let v = parse_f64(cell).ok_or_else(|| {
+                bad(
+                    &m,
+                    format!(
+                        "row {} (seed {seed}), column `{c}`: `{cell}` is not a number",
+                        r + 1
+                    ),
+                )
+            })?;
+            values.insert(c.clone(), v);
+        }
+        if metrics.insert(seed, values).is_some() {
+            return Err(bad(&m, format!("lists seed {seed} twice")));
+        }
+    }
+    let cpath = d.join("claims.json");
+    let claims: Vec<ClaimResult> =
+        serde_json::from_str(&baseline_file(&cpath)?).map_err(|source| {
+            ExperimentError::BadJson {
+                path: cpath.clone(),
+                what: "a claims.json written by `run`",
+                source,
+            }
+        })?;
+    let missing: Vec<&String> = spec
+        .claims
+        .keys()
+        .filter(|id| !claims.iter().any(|c| &c.id == *id))
+        .collect();
+    if !missing.is_empty() {
+        let ids: Vec<&str> = missing.iter().map(|s| s.as_str()).collect();
+        return Err(bad(
+            &cpath,
+            format!("lacks claim(s) {} that the spec declares", ids.join(", ")),
+        ));
+    }
     Ok((metrics, claims))
 }
 
-/// Copies a run's baseline files into `<baseline>/<experiment>/` (each atomically).
-pub fn write_baseline(run: &RunReport, baseline: &Path) -> Result<PathBuf> {
-    let d = baseline.join(&run.experiment);
-    for f in BASELINE_FILES {
-        let src = run.run_dir.join(f);
-        let bytes = std::fs::read(&src).map_err(|e| ExperimentError::io("reading", &src, e))?;
-        write_file(&d.join(f), &bytes)?;
+/// Where `check --update` stages the new baseline (inside the baseline directory).
+const STAGING: &str = ".update.partial";
+/// Written last into the staging directory: the experiments staged, one per line.
+const STAGED_LIST: &str = "COMPLETE";
+
+/// Writes every run's baseline files into the staging directory, then the list that marks it
+/// complete. Nothing of the live baseline changes.
+fn stage_baseline(runs: &[RunReport], baseline: &Path) -> Result<PathBuf> {
+    let st = baseline.join(STAGING);
+    if st.exists() {
+        std::fs::remove_dir_all(&st).map_err(|e| ExperimentError::io("removing", &st, e))?;
     }
-    Ok(d)
+    for run in runs {
+        let d = st.join(&run.experiment);
+        for f in BASELINE_FILES {
+            let src = run.run_dir.join(f);
+            let bytes = std::fs::read(&src).map_err(|e| ExperimentError::io("reading", &src, e))?;
+            write_file(&d.join(f), &bytes)?;
+        }
+    }
+    let list: String = runs.iter().map(|r| format!("{}\n", r.experiment)).collect();
+    write_file(&st.join(STAGED_LIST), list.as_bytes())?;
+    Ok(st)
+}
+
+/// Moves a complete staging directory's experiments into the baseline (each by renames: the old
+/// one aside, the new one in), then removes the staging directory. Safe to repeat after an
+/// interruption at any point: an experiment already swapped is left as it is.
+fn swap_in(baseline: &Path) -> Result<Vec<String>> {
+    let st = baseline.join(STAGING);
+    let list = read_file(&st.join(STAGED_LIST))?;
+    let io = |what: &str, p: &Path, e| ExperimentError::io(what, p, e);
+    let mut done = Vec::new();
+    for exp in list.lines().map(str::trim).filter(|l| !l.is_empty()) {
+        let staged = st.join(exp);
+        let live = baseline.join(exp);
+        let old = st.join(format!("{exp}.old"));
+        if staged.is_dir() {
+            if live.exists() && !old.exists() {
+                std::fs::rename(&live, &old).map_err(|e| io("moving aside", &live, e))?;
+            } else if live.exists() {
+                std::fs::remove_dir_all(&live).map_err(|e| io("removing", &live, e))?;
+            }
+            std::fs::rename(&staged, &live).map_err(|e| io("moving into place", &live, e))?;
+        }
+        done.push(exp.to_string());
+    }
+    std::fs::remove_dir_all(&st).map_err(|e| io("removing", &st, e))?;
+    Ok(done)
+}
+
+/// Before `check --update` writes: finishes the swap of an update that was interrupted after it
+/// staged everything, or removes one interrupted while staging (the baseline was not touched).
+fn recover_update(baseline: &Path, out: &mut dyn Write) -> Result<()> {
+    let st = baseline.join(STAGING);
+    if !st.exists() {
+        return Ok(());
+    }
+    if st.join(STAGED_LIST).is_file() {
+        let done = swap_in(baseline)?;
+        let _ = writeln!(
+            out,
+            "note: finished an interrupted `check --update` ({} written to {})",
+            done.join(", "),
+            baseline.display()
+        );
+    } else {
+        std::fs::remove_dir_all(&st).map_err(|e| ExperimentError::io("removing", &st, e))?;
+        let _ = writeln!(
+            out,
+            "note: removed {}, an interrupted `check --update` (the baseline was not changed)",
+            st.display()
+        );
+    }
+    Ok(())
+}
+
+/// Copies a run's baseline files into `<baseline>/<experiment>/`, as a whole: staged, then
+/// swapped in (see [`check`] with `update`).
+pub fn write_baseline(run: &RunReport, baseline: &Path) -> Result<PathBuf> {
+    stage_baseline(std::slice::from_ref(run), baseline)?;
+    swap_in(baseline)?;
+    Ok(baseline.join(&run.experiment))
 }
 
 fn fmt_opt(x: Option<f64>) -> String {
@@ -337,10 +487,20 @@ pub fn check(registry: &Registry, opts: &CheckOptions, out: &mut dyn Write) -> R
             .map(|n| Spec::load(&spec::locate(n, dir)?))
             .collect::<Result<_>>()?
     };
-    // Fail before running anything if a baseline is missing.
-    if !opts.update {
+    // Fail before running anything if a baseline is missing, empty or unreadable, or an
+    // interrupted update left it half-written; an update first finishes or undoes that one.
+    if opts.update {
+        recover_update(&opts.baseline, out)?;
+    } else {
+        let st = opts.baseline.join(STAGING);
+        if st.exists() {
+            return Err(ExperimentError::BadBaseline {
+                path: st,
+                reason: "is left by an interrupted `check --update`, so the baseline may be half-updated; rerun `sensorimotor check --update` to finish it (or remove that directory and restore the baseline with git)".into(),
+            });
+        }
         for s in &specs {
-            load_baseline(&opts.baseline, &s.name)?;
+            load_baseline(&opts.baseline, s)?;
         }
     }
     // Prepare every spec before anything runs: a bad spec stops the check up front.
@@ -349,19 +509,11 @@ pub fn check(registry: &Registry, opts: &CheckOptions, out: &mut dyn Write) -> R
         .map(|s| runner::prepare(s, registry, &[]))
         .collect::<Result<Vec<_>>>()?;
     let mut all_rows = Vec::new();
+    let mut reports = Vec::new();
     for (s, p) in specs.iter().zip(&prepared) {
         let report = runner::run_prepared(p, &opts.run)?;
         if opts.update {
-            let d = write_baseline(&report, &opts.baseline)?;
-            let passed = report.claims.iter().filter(|c| c.passed).count();
-            let _ = writeln!(
-                out,
-                "{}: baseline written to {} ({} seeds; claims {passed}/{} pass)",
-                s.name,
-                d.display(),
-                report.metrics.len(),
-                report.claims.len()
-            );
+            reports.push(report);
             continue;
         }
         let _ = writeln!(
@@ -373,7 +525,7 @@ pub fn check(registry: &Registry, opts: &CheckOptions, out: &mut dyn Write) -> R
             report.provenance.seeds,
             report.run_dir.display()
         );
-        let (bm, bc) = load_baseline(&opts.baseline, &s.name)?;
+        let (bm, bc) = load_baseline(&opts.baseline, s)?;
         let nm: BTreeMap<u64, BTreeMap<String, f64>> = report.metrics.iter().cloned().collect();
         let base_seeds: Vec<u64> = bm.keys().copied().collect();
         let now_seeds: Vec<u64> = nm.keys().copied().collect();
@@ -387,6 +539,20 @@ pub fn check(registry: &Registry, opts: &CheckOptions, out: &mut dyn Write) -> R
         all_rows.extend(compare(&s.name, &s.check, &bm, &bc, &nm, &report.claims));
     }
     if opts.update {
+        // Atomic as a whole: every experiment ran; stage all their files, then swap them in.
+        stage_baseline(&reports, &opts.baseline)?;
+        swap_in(&opts.baseline)?;
+        for report in &reports {
+            let passed = report.claims.iter().filter(|c| c.passed).count();
+            let _ = writeln!(
+                out,
+                "{}: baseline written to {} ({} seeds; claims {passed}/{} pass)",
+                report.experiment,
+                opts.baseline.join(&report.experiment).display(),
+                report.metrics.len(),
+                report.claims.len()
+            );
+        }
         return Ok(Outcome::Pass);
     }
     let regressions = all_rows.iter().filter(|r| r.status.is_regression()).count();

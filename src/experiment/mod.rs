@@ -15,6 +15,7 @@
 //! | [`claims`] | thresholds and comparisons from the spec applied to the studies' values |
 //! | [`table`] | CSV writing ([`study::Table`]) and reading (for `plot`, `check`, `merge`) |
 //! | [`provenance`] | git revision, MuJoCo version, host, time stamps, spec hash |
+//! | [`identity`] | what determines a result: experiment, spec, input files (SHA-256), version |
 //! | [`runner`] | `list` and `run`: prepare (resolve + check), run the seeds, the claims table |
 //! | [`run_dir`] | run directories: reserve an id, write a seed's files, publish atomically |
 //! | [`sweep`] | `sweep` and `merge`: grids, shards, resumable cell files, summaries |
@@ -23,6 +24,7 @@
 
 pub mod check;
 pub mod claims;
+pub mod identity;
 pub mod overrides;
 pub mod plot;
 pub mod provenance;
@@ -103,7 +105,7 @@ pub enum ExperimentError {
         /// The argument as given.
         arg: String,
         /// What is wrong.
-        reason: &'static str,
+        reason: String,
     },
     /// `--shard` is not `K/N` with `1 <= K <= N`.
     #[error("--shard `{arg}`: expected K/N with 1 <= K <= N, e.g. `2/8`")]
@@ -114,6 +116,86 @@ pub enum ExperimentError {
     /// `--jobs 0`.
     #[error("--jobs must be at least 1")]
     NoJobs,
+    /// A number above the bound that keeps the work it scales finite (`util::limits`).
+    #[error(
+        "{what} = {value} is above {bound_name} = {bound}: {reason}; see docs/FORMATS.md (Bounds)"
+    )]
+    OverBound {
+        /// The flag or key (`--jobs`, `--seeds`).
+        what: String,
+        /// The value given.
+        value: String,
+        /// The bound's name in `util::limits` (`MAX_JOBS`).
+        bound_name: &'static str,
+        /// The bound.
+        bound: String,
+        /// Why there is one.
+        reason: &'static str,
+    },
+    /// A file the study reads (its model) could not be read to hash it.
+    #[error("experiment `{experiment}`: input file {}: {error}; check the model path in the spec's [params] (or --model)", path.display())]
+    Input {
+        /// The experiment.
+        experiment: String,
+        /// The file.
+        path: PathBuf,
+        /// Why it could not be read.
+        error: std::io::Error,
+    },
+    /// The sweep directory holds another sweep (experiment, grid, spec, model or version differ).
+    #[error("{} holds another sweep ({what}): running this one there would mix or replace its results; give a fresh --out (or remove that directory)", dir.display())]
+    OtherSweep {
+        /// The sweep directory.
+        dir: PathBuf,
+        /// What differs.
+        what: String,
+    },
+    /// The output directory of a sweep or merge holds files of something else.
+    #[error("{} holds {what}, which this command would replace: give a new or empty --out", dir.display())]
+    OccupiedOut {
+        /// The directory.
+        dir: PathBuf,
+        /// What it holds.
+        what: String,
+    },
+    /// An output path is (or is inside) one of the command's inputs.
+    #[error("{flag} {}: is the input {}; writing there would replace it: choose another path", out.display(), input.display())]
+    OutputIsInput {
+        /// The flag (`merge --out`).
+        flag: &'static str,
+        /// The output.
+        out: PathBuf,
+        /// The input it overlaps.
+        input: PathBuf,
+    },
+    /// `merge --out` holds an earlier merge with results the new one lacks.
+    #[error("{}: holds an earlier merge whose cell {cell} seed {seed} is {how} this one; merging into it would lose that result: give a new --out", dir.display())]
+    MergeWouldLose {
+        /// The output directory.
+        dir: PathBuf,
+        /// The cell key.
+        cell: String,
+        /// The seed.
+        seed: u64,
+        /// `missing from` or `different in`.
+        how: &'static str,
+    },
+    /// Two cells of a sweep grid resolve to the same spec (an axis lists one value twice).
+    #[error("sweep: cells `{first}` and `{second}` resolve to the same spec: an axis lists the same value twice; list each value once")]
+    DuplicateCell {
+        /// One cell key.
+        first: String,
+        /// The other.
+        second: String,
+    },
+    /// A baseline file is missing, empty or unreadable (`check` fails closed).
+    #[error("baseline {}: {reason}; restore it (e.g. `git checkout results/baseline`) or rewrite the baseline with `sensorimotor check --update`", path.display())]
+    BadBaseline {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        reason: String,
+    },
     /// The worker threads could not be started.
     #[error("could not start {jobs:?} worker threads")]
     ThreadPool {
@@ -246,6 +328,16 @@ pub enum ExperimentError {
         /// Its experiment.
         second_experiment: String,
     },
+    /// `merge` was given shares of different sweeps of one experiment.
+    #[error("merge: {} and {} are shares of different sweeps ({what}); merge the shards of one sweep", first.display(), second.display())]
+    MixedShards {
+        /// One shard directory.
+        first: PathBuf,
+        /// The other.
+        second: PathBuf,
+        /// What differs.
+        what: String,
+    },
     /// Merging shards found two different results for the same cell and seed.
     #[error("merge conflict: cell {cell} seed {seed} differs between {} and {} (were the shards run from different code or specs?)", first.display(), second.display())]
     MergeConflict {
@@ -327,6 +419,52 @@ impl ExperimentError {
 
 /// The harness's result type.
 pub type Result<T, E = ExperimentError> = std::result::Result<T, E>;
+
+/// [`ExperimentError::OverBound`] unless `value <= bound`.
+pub(crate) fn check_bound(
+    what: &str,
+    value: u128,
+    bound_name: &'static str,
+    bound: u128,
+    reason: &'static str,
+) -> Result<()> {
+    if value <= bound {
+        return Ok(());
+    }
+    Err(ExperimentError::OverBound {
+        what: what.to_string(),
+        value: value.to_string(),
+        bound_name,
+        bound: bound.to_string(),
+        reason,
+    })
+}
+
+/// Checks `--jobs`: at least 1, at most [`crate::util::limits::MAX_JOBS`].
+pub fn check_jobs(jobs: Option<usize>) -> Result<()> {
+    match jobs {
+        Some(0) => Err(ExperimentError::NoJobs),
+        Some(j) => check_bound(
+            "--jobs",
+            j as u128,
+            "MAX_JOBS",
+            crate::util::limits::MAX_JOBS as u128,
+            "more threads than cores only slow a run down",
+        ),
+        None => Ok(()),
+    }
+}
+
+/// Checks a seed: at most [`crate::util::limits::MAX_SEED`] (2^63 - 1, what TOML can record).
+pub fn check_seed(what: &str, seed: u64) -> Result<()> {
+    check_bound(
+        what,
+        seed as u128,
+        "MAX_SEED",
+        crate::util::limits::MAX_SEED as u128,
+        "seeds are recorded in TOML files, whose integers are signed 64-bit",
+    )
+}
 
 /// Writes `bytes` to `path` atomically ([`crate::util::write_atomic`]), with the path in the error.
 pub(crate) fn write_file(path: &std::path::Path, bytes: &[u8]) -> Result<()> {

@@ -39,6 +39,13 @@ pub struct Provenance {
     /// `--model` given, if any.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub model_override: Option<String>,
+    /// Hash of the result's identity ([`super::identity::Identity::hash`]); empty in files
+    /// written before it was recorded.
+    #[serde(default)]
+    pub identity: String,
+    /// The files the run read (the model), by absolute path and SHA-256.
+    #[serde(default)]
+    pub inputs: Vec<super::identity::InputFile>,
 }
 
 /// The MuJoCo version (`mj_versionString()`), in one place.

@@ -28,8 +28,69 @@ pub(crate) fn seeds_label(seeds: &[u64]) -> String {
     }
 }
 
+/// The file in a `.partial` directory that names the process writing it: `pid host`.
+const OWNER_FILE: &str = ".owner";
+
+/// Removes the `.partial` directories under `exp_dir` that a run of this host left behind when it
+/// was killed (its process no longer runs), and reports those it leaves alone (a run in
+/// progress, one of another host, or one that recorded no owner). Returns one note per
+/// directory, for stderr.
+pub(crate) fn clean_stale_partials(exp_dir: &Path) -> Vec<String> {
+    let Ok(rd) = std::fs::read_dir(exp_dir) else {
+        return Vec::new();
+    };
+    let host = super::provenance::host();
+    let mut notes = Vec::new();
+    let mut dirs: Vec<PathBuf> = rd
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| {
+            p.is_dir()
+                && p.file_name()
+                    .and_then(|n| n.to_str())
+                    .is_some_and(|n| n.starts_with('.') && n.ends_with(".partial"))
+        })
+        .collect();
+    dirs.sort();
+    for d in dirs {
+        let owner = std::fs::read_to_string(d.join(OWNER_FILE)).ok();
+        let parsed = owner.as_deref().and_then(|o| {
+            let (pid, h) = o.trim().split_once(' ')?;
+            Some((pid.parse::<u32>().ok()?, h.to_string()))
+        });
+        match parsed {
+            Some((pid, h)) if h == host && !crate::util::process_alive(pid) => {
+                match std::fs::remove_dir_all(&d) {
+                    Ok(()) => notes.push(format!(
+                        "removed {}, left by an interrupted run (process {pid}, no longer running)",
+                        d.display()
+                    )),
+                    Err(e) => notes.push(format!(
+                        "could not remove {}, left by an interrupted run (process {pid}): {e}",
+                        d.display()
+                    )),
+                }
+            }
+            Some((pid, h)) if h == host => notes.push(format!(
+                "{} is being written by process {pid} (a run in progress); left alone",
+                d.display()
+            )),
+            Some((pid, h)) => notes.push(format!(
+                "{} was left by process {pid} on host {h}; left alone (remove it if no run is in progress there)",
+                d.display()
+            )),
+            None => notes.push(format!(
+                "{} names no owner (an interrupted run of an earlier version?); left alone: remove it if no run is in progress",
+                d.display()
+            )),
+        }
+    }
+    notes
+}
+
 /// Reserves a fresh run id under `exp_dir`: creates `.<id>.partial` (atomic: `create_dir` fails
-/// if it exists) for an id whose final directory does not exist either.
+/// if it exists) for an id whose final directory does not exist either, and records this process
+/// as its owner (so a later run can tell an interrupted run's directory from one in progress).
 pub(crate) fn reserve(exp_dir: &Path, base: &str) -> Result<(String, PathBuf)> {
     std::fs::create_dir_all(exp_dir).map_err(|e| ExperimentError::io("creating", exp_dir, e))?;
     for k in 1..10_000u32 {
@@ -43,7 +104,11 @@ pub(crate) fn reserve(exp_dir: &Path, base: &str) -> Result<(String, PathBuf)> {
         }
         let partial = exp_dir.join(format!(".{id}.partial"));
         match std::fs::create_dir(&partial) {
-            Ok(()) => return Ok((id, partial)),
+            Ok(()) => {
+                let owner = format!("{} {}\n", std::process::id(), super::provenance::host());
+                write_file(&partial.join(OWNER_FILE), owner.as_bytes())?;
+                return Ok((id, partial));
+            }
             Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
             Err(e) => return Err(ExperimentError::io("creating", &partial, e)),
         }
@@ -103,6 +168,7 @@ pub(crate) fn publish(
     run_id: &mut String,
     mut rename_to: impl FnMut(&str) -> Result<()>,
 ) -> Result<PathBuf> {
+    let _ = std::fs::remove_file(partial.join(OWNER_FILE));
     let mut k = 1u32;
     loop {
         let final_dir = exp_dir.join(&*run_id);
@@ -140,6 +206,24 @@ mod tests {
         std::fs::rename(&pa, d.path().join(&a)).unwrap();
         let (c, _) = reserve(d.path(), "x").unwrap();
         assert!(c != a && c != b);
+    }
+
+    #[test]
+    fn stale_partials_of_dead_processes_are_removed_others_reported() {
+        let d = tempfile::tempdir().unwrap();
+        let host = crate::experiment::provenance::host();
+        let dead = d.path().join(".a.partial");
+        std::fs::create_dir(&dead).unwrap();
+        std::fs::write(dead.join(OWNER_FILE), format!("4194304 {host}\n")).unwrap();
+        let (_, mine) = reserve(d.path(), "b").unwrap();
+        let foreign = d.path().join(".c.partial");
+        std::fs::create_dir(&foreign).unwrap();
+        std::fs::write(foreign.join(OWNER_FILE), "1 elsewhere\n").unwrap();
+        let notes = clean_stale_partials(d.path());
+        assert_eq!(notes.len(), 3, "{notes:?}");
+        assert!(!dead.exists() && mine.exists() && foreign.exists());
+        assert!(notes[0].contains("removed") && notes[1].contains("in progress"));
+        assert!(notes[2].contains("elsewhere"), "{notes:?}");
     }
 
     #[test]

@@ -11,12 +11,15 @@ use std::time::{Instant, SystemTime};
 use rayon::prelude::*;
 
 use super::claims::{self, ClaimResult, SeedClaims};
+use super::identity::Identity;
 use super::provenance::{self, Provenance};
 use super::run_dir;
 use super::spec::{self, ResolvedSpec, Spec};
 use super::study::{self, PreparedStudy, RunCtx, RunOutput, SeedFailure};
 use super::table;
-use super::{to_json, to_toml, write_file, ExperimentError, Registry, Result};
+use super::{
+    check_jobs, check_seed, to_json, to_toml, write_file, ExperimentError, Registry, Result,
+};
 
 /// What a run command concluded (errors are the `Err` side: exit code 2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -192,11 +195,9 @@ pub fn prepare(spec: &Spec, registry: &Registry, overrides: &[String]) -> Result
 
 /// Builds a rayon pool with `jobs` threads (None: rayon's default, all cores).
 pub(crate) fn pool(jobs: Option<usize>) -> Result<rayon::ThreadPool> {
+    check_jobs(jobs)?;
     let mut b = rayon::ThreadPoolBuilder::new();
     if let Some(j) = jobs {
-        if j == 0 {
-            return Err(ExperimentError::NoJobs);
-        }
         b = b.num_threads(j);
     }
     b.build()
@@ -220,16 +221,19 @@ fn run_seeds(
     opts: &RunOptions,
 ) -> Result<Vec<(u64, RunOutput)>> {
     let name = &prepared.resolved.spec.name;
+    let pb = seed_progress(seeds.len(), name);
     let outputs: Vec<(u64, std::result::Result<RunOutput, SeedFailure>)> = pool(opts.jobs)?
         .install(|| {
             seeds
                 .par_iter()
                 .map(|&s| {
                     let r = study::run_seed(prepared.study.as_ref(), &ctx(name, s, opts));
+                    pb.inc(1);
                     (s, r)
                 })
                 .collect()
         });
+    pb.finish_and_clear();
     outputs
         .into_iter()
         .map(|(seed, r)| {
@@ -241,6 +245,42 @@ fn run_seeds(
                 })
         })
         .collect()
+}
+
+/// A progress bar over a run's seeds on stderr (indicatif draws it only when stderr is a
+/// terminal, so logs and tests see nothing).
+fn seed_progress(n: usize, name: &str) -> indicatif::ProgressBar {
+    let pb = indicatif::ProgressBar::with_draw_target(
+        Some(n as u64),
+        indicatif::ProgressDrawTarget::stderr(),
+    );
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "{prefix} [{elapsed_precise}] {wide_bar} {pos}/{len} seeds (eta {eta})",
+    ) {
+        pb.set_style(style);
+    }
+    pb.set_prefix(name.to_string());
+    pb.tick();
+    pb
+}
+
+/// The seeds a run takes: `--seed N` or the spec's, each checked against the bounds.
+fn run_seeds_of(spec: &Spec, opts: &RunOptions) -> Result<Vec<u64>> {
+    let seeds: Vec<u64> = match opts.seed {
+        Some(s) => vec![s],
+        None => spec.seeds.clone(),
+    };
+    for &s in &seeds {
+        check_seed(
+            if opts.seed.is_some() {
+                "--seed"
+            } else {
+                "seeds"
+            },
+            s,
+        )?;
+    }
+    Ok(seeds)
 }
 
 /// The claims over the seeds; a claim value the spec does not declare is reported and ignored.
@@ -270,20 +310,28 @@ fn evaluate_claims(spec: &Spec, ok: &[(u64, RunOutput)]) -> Vec<ClaimResult> {
 pub fn run_prepared(prepared: &Prepared, opts: &RunOptions) -> Result<RunReport> {
     let resolved = &prepared.resolved;
     let spec = &resolved.spec;
-    let seeds: Vec<u64> = match opts.seed {
-        Some(s) => vec![s],
-        None => spec.seeds.clone(),
-    };
+    check_jobs(opts.jobs)?;
+    let seeds = run_seeds_of(spec, opts)?;
+    let identity = Identity::of(
+        resolved,
+        prepared.study.as_ref(),
+        opts.model.as_deref(),
+        &opts.base_dir,
+    )?;
     let start = SystemTime::now();
     let t0 = Instant::now();
     let hash = resolved.hash();
+    let identity_hash = identity.hash();
     let base_id = format!(
         "{}-{}-{}",
         provenance::compact_stamp(start),
         run_dir::seeds_label(&seeds),
-        &hash[..8]
+        &identity_hash[..8]
     );
     let exp_dir = opts.out.join(&spec.name);
+    for note in run_dir::clean_stale_partials(&exp_dir) {
+        eprintln!("note: {note}");
+    }
     let (mut run_id, partial) = run_dir::reserve(&exp_dir, &base_id)?;
     let result = (|| -> Result<RunReport> {
         // The seeds, then their files.
@@ -309,7 +357,7 @@ pub fn run_prepared(prepared: &Prepared, opts: &RunOptions) -> Result<RunReport>
         )?;
         write_file(
             &partial.join("spec.resolved.toml"),
-            resolved.to_toml_string().as_bytes(),
+            resolved.to_toml_string_with(&identity).as_bytes(),
         )?;
         // Provenance, and publication under a name no other run has taken.
         let (git_revision, git_dirty) = provenance::git_revision(&opts.base_dir);
@@ -332,6 +380,8 @@ pub fn run_prepared(prepared: &Prepared, opts: &RunOptions) -> Result<RunReport>
                 .unwrap_or_default(),
             overrides: resolved.overrides.clone(),
             model_override: opts.model.as_ref().map(|p| p.display().to_string()),
+            identity: identity_hash.clone(),
+            inputs: identity.inputs.clone(),
         };
         let prov_path = partial.join("provenance.toml");
         write_file(&prov_path, to_toml("provenance.toml", &prov)?.as_bytes())?;
@@ -409,10 +459,14 @@ pub fn run_target(
     opts: &RunOptions,
     out: &mut dyn Write,
 ) -> Result<Outcome> {
+    check_jobs(opts.jobs)?;
     let prepared = specs_for_target(target, &opts.experiments_dir)?
         .iter()
         .map(|s| prepare(s, registry, &opts.overrides))
         .collect::<Result<Vec<_>>>()?;
+    for p in &prepared {
+        run_seeds_of(&p.resolved.spec, opts)?;
+    }
     let mut outcome = Outcome::Pass;
     let t0 = Instant::now();
     for p in &prepared {
@@ -447,7 +501,13 @@ pub fn print_resolved(
 ) -> Result<()> {
     for s in specs_for_target(target, &opts.experiments_dir)? {
         let p = prepare(&s, registry, &opts.overrides)?;
-        let _ = writeln!(out, "{}", p.resolved.to_toml_string());
+        let identity = Identity::of(
+            &p.resolved,
+            p.study.as_ref(),
+            opts.model.as_deref(),
+            &opts.base_dir,
+        )?;
+        let _ = writeln!(out, "{}", p.resolved.to_toml_string_with(&identity));
     }
     Ok(())
 }

@@ -226,6 +226,17 @@ impl SpecFile {
                 if sorted.len() != seeds.len() {
                     return Err(invalid(origin, "seeds", "lists a seed twice"));
                 }
+                if seeds.len() > crate::util::limits::MAX_SEEDS {
+                    return Err(invalid(
+                        origin,
+                        "seeds",
+                        format!(
+                            "lists {} seeds, above MAX_SEEDS = {}: each seed is a whole run of the study (see docs/FORMATS.md, Bounds)",
+                            seeds.len(),
+                            crate::util::limits::MAX_SEEDS
+                        ),
+                    ));
+                }
                 if seeds.len() < MIN_SEEDS {
                     return Err(invalid(
                         origin,
@@ -364,6 +375,22 @@ impl ResolvedSpec {
         for o in &self.overrides {
             s.push_str(&format!("# --set {o}\n"));
         }
+        s.push_str(&self.spec.to_toml_string());
+        s
+    }
+
+    /// [`ResolvedSpec::to_toml_string`] with the result's identity in the header: `--model`, each
+    /// input file's path and SHA-256, the identity hash (comments: the file stays a valid spec).
+    /// This is what a run writes to `spec.resolved.toml`.
+    pub fn to_toml_string_with(&self, identity: &super::identity::Identity) -> String {
+        let mut s = String::from("# Resolved spec: study defaults < spec file < --set.\n");
+        if let Some(src) = &self.spec.source {
+            s.push_str(&format!("# source: {}\n", src.display()));
+        }
+        for o in &self.overrides {
+            s.push_str(&format!("# --set {o}\n"));
+        }
+        s.push_str(&identity.header());
         s.push_str(&self.spec.to_toml_string());
         s
     }

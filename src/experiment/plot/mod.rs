@@ -27,6 +27,7 @@ use style::render;
 use traj::Traj;
 
 use super::study::columns as col;
+use super::table::Csv;
 use super::{ExperimentError, Result};
 
 /// Options of `sensorimotor plot`.
@@ -121,8 +122,32 @@ pub fn plot(dir: &Path, opts: &PlotOptions) -> Result<PlotReport> {
         rep.drawn.push(name.to_string());
         rep.files.extend(files);
     };
+    // A CSV with a header and no rows is no data: its figures are skipped, not drawn empty.
+    let mut empty = Vec::new();
+    for f in [
+        "trajectory.csv",
+        "trajectory_no_relevance.csv",
+        "cost_grid.csv",
+        "ard.csv",
+        "tree.csv",
+    ] {
+        let p = data.join(f);
+        if p.is_file() && Csv::read(&p)?.rows.is_empty() {
+            empty.push(f);
+        }
+    }
+    let skip_empty = |rep: &mut PlotReport, figs: &[&str], file: &str| -> bool {
+        if !empty.contains(&file) {
+            return false;
+        }
+        for fig in figs {
+            rep.skipped
+                .push((fig.to_string(), format!("{file} has a header but no rows")));
+        }
+        true
+    };
     let traj_path = data.join("trajectory.csv");
-    let traj = if traj_path.is_file() {
+    let traj = if traj_path.is_file() && !empty.contains(&"trajectory.csv") {
         Some(Traj::read(&traj_path)?)
     } else {
         None
@@ -146,44 +171,46 @@ pub fn plot(dir: &Path, opts: &PlotOptions) -> Result<PlotReport> {
             }
         }
         None => {
-            rep.skipped
-                .push(("fig3".into(), "no trajectory.csv".into()));
-            rep.skipped
-                .push(("fig6".into(), "no trajectory.csv".into()));
+            if !skip_empty(&mut rep, &["fig3", "fig6"], "trajectory.csv") {
+                rep.skipped
+                    .push(("fig3".into(), "no trajectory.csv".into()));
+                rep.skipped
+                    .push(("fig6".into(), "no trajectory.csv".into()));
+            }
         }
     }
-    match fig4::read(&data)? {
-        Some(f4) => {
-            let f = render(&f4, "fig4", &out)?;
-            done(&mut rep, "fig4", f);
-        }
-        None => rep.skipped.push(("fig4".into(), "no cost_grid.csv".into())),
+    if skip_empty(&mut rep, &["fig4"], "cost_grid.csv") {
+    } else if let Some(f4) = fig4::read(&data)? {
+        let f = render(&f4, "fig4", &out)?;
+        done(&mut rep, "fig4", f);
+    } else {
+        rep.skipped.push(("fig4".into(), "no cost_grid.csv".into()));
     }
-    match fig5::read(&data)? {
-        Some(f5) => {
-            let f = render(&f5, "fig5", &out)?;
-            done(&mut rep, "fig5", f);
-        }
-        None => rep.skipped.push(("fig5".into(), "no ard.csv".into())),
+    if skip_empty(&mut rep, &["fig5"], "ard.csv") {
+    } else if let Some(f5) = fig5::read(&data)? {
+        let f = render(&f5, "fig5", &out)?;
+        done(&mut rep, "fig5", f);
+    } else {
+        rep.skipped.push(("fig5".into(), "no ard.csv".into()));
     }
     let nr = data.join("trajectory_no_relevance.csv");
-    match (&traj, nr.is_file()) {
-        (Some(t), true) => {
-            let b = Traj::read(&nr)?;
-            let f = render(&Fig7(t, &b), "fig7", &out)?;
-            done(&mut rep, "fig7", f);
-        }
-        _ => rep.skipped.push((
+    if skip_empty(&mut rep, &["fig7"], "trajectory_no_relevance.csv") {
+    } else if let (Some(t), true) = (&traj, nr.is_file()) {
+        let b = Traj::read(&nr)?;
+        let f = render(&Fig7(t, &b), "fig7", &out)?;
+        done(&mut rep, "fig7", f);
+    } else {
+        rep.skipped.push((
             "fig7".into(),
             "needs trajectory.csv and trajectory_no_relevance.csv".into(),
-        )),
+        ));
     }
-    match fig8::read(&data, opts.joint.as_deref())? {
-        Some(f8) => {
-            let f = render(&f8, "fig8", &out)?;
-            done(&mut rep, "fig8", f);
-        }
-        None => rep.skipped.push(("fig8".into(), "no tree.csv".into())),
+    if skip_empty(&mut rep, &["fig8"], "tree.csv") {
+    } else if let Some(f8) = fig8::read(&data, opts.joint.as_deref())? {
+        let f = render(&f8, "fig8", &out)?;
+        done(&mut rep, "fig8", f);
+    } else {
+        rep.skipped.push(("fig8".into(), "no tree.csv".into()));
     }
     Ok(rep)
 }

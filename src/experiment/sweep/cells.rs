@@ -1,7 +1,7 @@
 //! Cell files: one finished (cell, seed) as JSON, written atomically, so a rerun of the sweep
 //! resumes where it stopped.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
@@ -48,8 +48,13 @@ pub struct CellRecord {
     pub params: BTreeMap<String, String>,
     /// The seed.
     pub seed: u64,
-    /// FNV-1a hash of the cell's resolved spec (a rerun reuses the record only if it matches).
+    /// FNV-1a hash of the cell's resolved spec.
     pub spec_hash: String,
+    /// Hash of the cell's identity (experiment, resolved spec, `--model`, the input files'
+    /// SHA-256, crate version: [`crate::experiment::identity::Identity`]); a rerun reuses the
+    /// record only if it matches. Absent in files written before it was recorded (never reused).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub identity: Option<String>,
     /// How it ended (`"ok"` or `"error"` in the file).
     pub status: CellStatus,
     /// The error or panic message, for a failed cell.
@@ -64,20 +69,48 @@ pub struct CellRecord {
 }
 
 impl CellRecord {
-    /// Whether two records carry the same result (ignoring the wall time).
-    pub fn same_result(&self, other: &CellRecord) -> bool {
+    /// Whether two records carry the same result: the same item and identity, status and error,
+    /// and equal metrics and claims, except those measured by the wall clock (`wall_clock`: the
+    /// metrics the spec's `[check]` skips, e.g. `decide_p99_s`, and any claim whose value is one
+    /// of them in both records), which two runs of one item never reproduce.
+    pub fn same_result(&self, other: &CellRecord, wall_clock: &BTreeSet<String>) -> bool {
+        let timed_claim = |id: &str| {
+            let is_wall = |r: &CellRecord| {
+                let v = r.claims.get(id).and_then(|c| c.value);
+                v.is_some()
+                    && wall_clock
+                        .iter()
+                        .any(|m| r.metrics.get(m).copied().flatten() == v)
+            };
+            is_wall(self) && is_wall(other)
+        };
+        let metrics_agree = self
+            .metrics
+            .keys()
+            .chain(other.metrics.keys())
+            .filter(|m| !wall_clock.contains(*m))
+            .all(|m| self.metrics.get(m) == other.metrics.get(m));
+        let claims_agree = self
+            .claims
+            .keys()
+            .chain(other.claims.keys())
+            .filter(|id| !timed_claim(id))
+            .all(|id| self.claims.get(id) == other.claims.get(id));
         self.cell == other.cell
             && self.seed == other.seed
+            && self.experiment == other.experiment
             && self.status == other.status
             && self.error == other.error
-            && self.metrics == other.metrics
-            && self.claims == other.claims
             && self.spec_hash == other.spec_hash
+            && self.identity == other.identity
+            && metrics_agree
+            && claims_agree
     }
 }
 
-/// The cell file name: a readable, sanitised key, a hash of the exact key, and the seed.
-pub fn cell_file_name(key: &str, seed: u64) -> String {
+/// The cell file name: a readable, sanitised key, a hash of the experiment and the exact key,
+/// and the seed (so sweeps of two experiments over the same axis never share a file name).
+pub fn cell_file_name(experiment: &str, key: &str, seed: u64) -> String {
     let mut readable: String = key
         .chars()
         .map(|c| {
@@ -92,7 +125,7 @@ pub fn cell_file_name(key: &str, seed: u64) -> String {
     if readable.is_empty() {
         readable.push_str("base");
     }
-    let h = crate::experiment::provenance::fnv1a_hex(key.as_bytes());
+    let h = crate::experiment::provenance::fnv1a_hex(format!("{experiment}\n{key}").as_bytes());
     format!("{readable}-{}-seed{seed}.json", &h[..8])
 }
 
@@ -109,9 +142,13 @@ mod tests {
 
     #[test]
     fn cell_file_names_are_safe_and_distinct() {
-        let a = cell_file_name("m=\"a/b\"", 1);
+        let a = cell_file_name("e", "m=\"a/b\"", 1);
         assert!(!a.contains('/') && a.ends_with("-seed1.json"));
-        assert_ne!(cell_file_name("x=1", 0), cell_file_name("x=1.0", 0));
+        assert_ne!(
+            cell_file_name("e", "x=1", 0),
+            cell_file_name("e", "x=1.0", 0)
+        );
+        assert_ne!(cell_file_name("a", "x=1", 0), cell_file_name("b", "x=1", 0));
     }
 
     #[test]

@@ -6,41 +6,62 @@ use std::collections::{BTreeMap, BTreeSet};
 use toml::Value;
 
 use crate::experiment::overrides;
-use crate::experiment::{ExperimentError, Result};
+use crate::experiment::{check_bound, check_seed, ExperimentError, Result};
+use crate::util::limits;
 
 /// Parses `--seeds`: a half-open range `0..8`, an inclusive `0..=7`, a list `1,2,5`, or one seed.
+/// At most [`limits::MAX_SEEDS`] distinct seeds, each at most [`limits::MAX_SEED`] (checked
+/// before anything is allocated).
 pub fn parse_seeds(s: &str) -> Result<Vec<u64>> {
-    let bad = || ExperimentError::BadSeeds {
-        arg: s.to_string(),
-        reason: "expected a range `0..8` (half-open), `0..=7`, or a list `1,2,5`",
+    let arg = s.to_string();
+    let bad = |reason: &str| ExperimentError::BadSeeds {
+        arg: arg.clone(),
+        reason: reason.to_string(),
+    };
+    let shape =
+        "expected a range `0..8` (half-open), `0..=7`, or a list `1,2,5` of whole numbers >= 0";
+    let num = |x: &str| x.trim().parse::<u64>().map_err(|_| bad(shape));
+    let count_bound = |n: u128| {
+        check_bound(
+            "--seeds (number of seeds)",
+            n,
+            "MAX_SEEDS",
+            limits::MAX_SEEDS as u128,
+            "each seed is a whole run of the study",
+        )
     };
     let s = s.trim();
-    let seeds: Vec<u64> = if let Some((a, b)) = s.split_once("..=") {
-        let (a, b): (u64, u64) = (
-            a.trim().parse().map_err(|_| bad())?,
-            b.trim().parse().map_err(|_| bad())?,
-        );
-        (a..=b).collect()
+    let range = if let Some((a, b)) = s.split_once("..=") {
+        Some((num(a)?, num(b)?, true))
     } else if let Some((a, b)) = s.split_once("..") {
-        let (a, b): (u64, u64) = (
-            a.trim().parse().map_err(|_| bad())?,
-            b.trim().parse().map_err(|_| bad())?,
-        );
-        (a..b).collect()
+        Some((num(a)?, num(b)?, false))
     } else {
-        s.split(',')
-            .map(|x| x.trim().parse::<u64>().map_err(|_| bad()))
-            .collect::<Result<_>>()?
+        None
     };
-    if seeds.is_empty() {
-        return Err(bad());
-    }
+    let seeds: Vec<u64> = match range {
+        Some((a, b, inclusive)) => {
+            let end = b as u128 + u128::from(inclusive);
+            let n = end.saturating_sub(a as u128);
+            if n == 0 {
+                return Err(bad("the range is empty"));
+            }
+            count_bound(n)?;
+            check_seed("--seeds", (end - 1) as u64)?;
+            (a..=(end - 1) as u64).collect()
+        }
+        None => {
+            let parts: Vec<&str> = s.split(',').collect();
+            count_bound(parts.len() as u128)?;
+            let seeds = parts.iter().map(|x| num(x)).collect::<Result<Vec<_>>>()?;
+            for &x in &seeds {
+                check_seed("--seeds", x)?;
+            }
+            seeds
+        }
+    };
     let set: BTreeSet<_> = seeds.iter().collect();
     if set.len() != seeds.len() {
-        return Err(ExperimentError::BadSeeds {
-            arg: s.to_string(),
-            reason: "lists a seed twice",
-        });
+        return Err(bad("lists a seed twice"));
     }
     Ok(seeds)
 }
@@ -119,16 +140,49 @@ pub fn parse_axis(arg: &str) -> Result<(String, Vec<Value>)> {
             arg: arg.to_string(),
         });
     }
+    for (i, v) in vals.iter().enumerate() {
+        if vals[..i].contains(v) {
+            return Err(ExperimentError::InvalidKey {
+                origin: "--set".into(),
+                key: format!("params.{key}"),
+                reason: format!(
+                    "the axis lists `{v}` twice (`{arg}`): each value once, or its cells and seeds would be counted twice"
+                ),
+            });
+        }
+    }
     Ok((key, vals))
+}
+
+/// The axes by key (a key given twice: the last one wins).
+pub fn axes_by_key(axes: &[(String, Vec<Value>)]) -> BTreeMap<String, Vec<Value>> {
+    let mut by_key: BTreeMap<String, Vec<Value>> = BTreeMap::new();
+    for (k, v) in axes {
+        by_key.insert(k.clone(), v.clone());
+    }
+    by_key
+}
+
+/// The number of cells of the grid, checked against [`limits::MAX_SWEEP_CELLS`] before the grid
+/// is built.
+pub fn grid_size(axes: &[(String, Vec<Value>)]) -> Result<usize> {
+    let n = axes_by_key(axes)
+        .values()
+        .fold(1u128, |n, v| n.saturating_mul(v.len() as u128));
+    check_bound(
+        "sweep grid (cells: the product of the axes' lengths)",
+        n,
+        "MAX_SWEEP_CELLS",
+        limits::MAX_SWEEP_CELLS as u128,
+        "every cell is resolved and checked before anything runs, then runs every seed",
+    )?;
+    Ok(n as usize)
 }
 
 /// The grid: the cartesian product of the axes, keys in sorted order (a key given twice: the
 /// last one wins). Each cell maps key → value.
 pub fn grid(axes: &[(String, Vec<Value>)]) -> Vec<BTreeMap<String, Value>> {
-    let mut by_key: BTreeMap<String, Vec<Value>> = BTreeMap::new();
-    for (k, v) in axes {
-        by_key.insert(k.clone(), v.clone());
-    }
+    let by_key = axes_by_key(axes);
     let mut cells = vec![BTreeMap::new()];
     for (k, vals) in &by_key {
         let mut next = Vec::with_capacity(cells.len() * vals.len());
@@ -172,6 +226,19 @@ mod tests {
         assert!(parse_seeds("3..3").is_err());
         assert!(parse_seeds("a").is_err());
         assert!(parse_seeds("1,1").is_err());
+        assert_eq!(
+            parse_seeds("9223372036854775807").unwrap(),
+            vec![i64::MAX as u64]
+        );
+        for huge in [
+            "0..=18446744073709551615",
+            "0..100000000",
+            "9223372036854775808",
+            "9223372036854775800..=9223372036854775808",
+        ] {
+            let e = parse_seeds(huge).unwrap_err().to_string();
+            assert!(e.contains("MAX_SEED"), "{huge}: {e}");
+        }
         assert_eq!(parse_shard("2/8").unwrap(), (2, 8));
         assert!(parse_shard("0/8").is_err());
         assert!(parse_shard("9/8").is_err());
@@ -187,6 +254,8 @@ mod tests {
         );
         let (_, v) = parse_axis("t=[1,2],[3,4]").unwrap();
         assert_eq!(v.len(), 2);
+        let e = parse_axis("count=2,2").unwrap_err().to_string();
+        assert!(e.contains("twice") && e.contains("params.count"), "{e}");
         let (_, v) = parse_axis("m=\"a,b\",c").unwrap();
         assert_eq!(
             v,

@@ -28,7 +28,7 @@ mod merge;
 mod summary;
 
 pub use cells::{cell_file_name, CellClaim, CellRecord, CellStatus};
-pub use grid::{cell_key, grid, in_shard, parse_axis, parse_seeds, parse_shard};
+pub use grid::{cell_key, grid, grid_size, in_shard, parse_axis, parse_seeds, parse_shard};
 pub use merge::{merge, merge_command, MergeReport};
 pub use summary::{mean_std_ci, t975, write_summaries};
 
@@ -43,10 +43,15 @@ use serde::{Deserialize, Serialize};
 use toml::Value;
 
 use super::claims::{self, SeedClaims};
+use super::identity::Identity;
 use super::runner::{self, Outcome, Prepared, RunOptions};
 use super::spec::{self, Spec};
 use super::study::{self, RunOutput, SeedFailure};
-use super::{error_chain, to_json, to_toml, write_file, ExperimentError, Registry, Result};
+use super::{
+    check_bound, check_jobs, check_seed, error_chain, to_json, to_toml, write_file,
+    ExperimentError, Registry, Result,
+};
+use crate::util::limits;
 
 /// Options of `sensorimotor sweep`.
 #[derive(Debug, Clone)]
@@ -121,6 +126,17 @@ pub struct SweepMeta {
     pub share_items: usize,
     /// Hash of the base resolved spec.
     pub base_spec_hash: String,
+    /// The grid, canonical: `key=[v1, v2]` per axis in key order, `;`-joined (absent in
+    /// directories written before it was recorded, which are then not resumed).
+    #[serde(default)]
+    pub grid: String,
+    /// Hash of the base spec's identity ([`Identity::hash`]).
+    #[serde(default)]
+    pub identity_hash: String,
+    /// The base spec's identity: experiment, spec hash, `--model`, input files with their
+    /// SHA-256, crate version.
+    #[serde(default)]
+    pub identity: Option<Identity>,
 }
 
 /// One cell of the grid, prepared (resolved and checked by its study).
@@ -131,6 +147,111 @@ struct GridCell {
     values: BTreeMap<String, Value>,
     /// The spec with the cell's values set.
     prepared: Prepared,
+    /// Hash of the cell's identity (what its cell files must carry to be reused).
+    identity_hash: String,
+}
+
+/// `key=[v1, v2]` per axis in key order, `;`-joined: two sweeps have the same grid iff these
+/// are equal (whatever the order of their `--set` flags).
+fn canonical_grid(axes: &[(String, Vec<Value>)]) -> String {
+    grid::axes_by_key(axes)
+        .iter()
+        .map(|(k, v)| {
+            let vals: Vec<String> = v.iter().map(|x| x.to_string()).collect();
+            format!("{k}=[{}]", vals.join(", "))
+        })
+        .collect::<Vec<_>>()
+        .join(";")
+}
+
+/// Seeds for a message: all of them, or the first one and the count.
+fn fmt_seeds(seeds: &[u64]) -> String {
+    if seeds.len() <= 8 {
+        format!("{seeds:?}")
+    } else {
+        format!("[{}, ... ({} seeds)]", seeds[0], seeds.len())
+    }
+}
+
+/// Makes sure `dir` holds no other sweep (nor other files a sweep writes) before anything is
+/// written there: a directory with a `sweep.toml` of the same experiment, grid, seeds, shard and
+/// identity is this sweep (resumed); any other is refused.
+fn claim_sweep_dir(dir: &Path, meta: &SweepMeta) -> Result<()> {
+    let path = dir.join("sweep.toml");
+    if !path.exists() {
+        for f in [
+            "cells",
+            "summary.csv",
+            "aggregate.csv",
+            "spec.resolved.toml",
+            "merge.toml",
+        ] {
+            if dir.join(f).exists() {
+                return Err(ExperimentError::OccupiedOut {
+                    dir: dir.to_path_buf(),
+                    what: format!("`{f}` but no sweep.toml (it is not a sweep directory)"),
+                });
+            }
+        }
+        return Ok(());
+    }
+    let text = super::read_file(&path)?;
+    let Ok(old) = toml::from_str::<SweepMeta>(&text) else {
+        return Err(ExperimentError::OtherSweep {
+            dir: dir.to_path_buf(),
+            what: "its sweep.toml is not one `sweep` writes".into(),
+        });
+    };
+    let mut what = Vec::new();
+    if old.experiment != meta.experiment {
+        what.push(format!(
+            "experiment `{}`, not `{}`",
+            old.experiment, meta.experiment
+        ));
+    } else if old.identity_hash != meta.identity_hash {
+        match (&old.identity, &meta.identity) {
+            (Some(o), Some(n)) => {
+                let d = n.differences(o);
+                if d.is_empty() {
+                    what.push("another result identity".into());
+                } else {
+                    what.extend(d);
+                }
+            }
+            _ => what.push(
+                "written by an earlier version of sensorimotor, without the identity of its results"
+                    .into(),
+            ),
+        }
+    }
+    if old.grid != meta.grid {
+        what.push(format!("grid `{}`, not `{}`", old.grid, meta.grid));
+    }
+    if old.seeds != meta.seeds {
+        what.push(format!(
+            "seeds {}, not {}",
+            fmt_seeds(&old.seeds),
+            fmt_seeds(&meta.seeds)
+        ));
+    }
+    if old.shard != meta.shard {
+        let f = |s: &str| {
+            if s.is_empty() {
+                "none".to_string()
+            } else {
+                s.to_string()
+            }
+        };
+        what.push(format!("shard {}, not {}", f(&old.shard), f(&meta.shard)));
+    }
+    if what.is_empty() {
+        Ok(())
+    } else {
+        Err(ExperimentError::OtherSweep {
+            dir: dir.to_path_buf(),
+            what: what.join("; "),
+        })
+    }
 }
 
 /// One (cell, seed) still to run.
@@ -146,39 +267,70 @@ struct Todo {
 
 /// Runs a sweep of one experiment.
 pub fn sweep(spec: &Spec, registry: &Registry, opts: &SweepOptions) -> Result<SweepReport> {
-    // Prepare every cell before anything runs: a bad axis stops everything.
-    let base = runner::prepare(spec, registry, &[])?;
+    check_jobs(opts.jobs)?;
+    if opts.seeds.is_empty() {
+        return Err(ExperimentError::BadSeeds {
+            arg: String::new(),
+            reason: "no seeds".into(),
+        });
+    }
+    check_bound(
+        "--seeds (number of seeds)",
+        opts.seeds.len() as u128,
+        "MAX_SEEDS",
+        limits::MAX_SEEDS as u128,
+        "each seed is a whole run of the study",
+    )?;
+    for &s in &opts.seeds {
+        check_seed("--seeds", s)?;
+    }
     let axes: Vec<(String, Vec<Value>)> = opts
         .axes
         .iter()
         .map(|a| parse_axis(a))
         .collect::<Result<_>>()?;
-    if opts.seeds.is_empty() {
-        return Err(ExperimentError::BadSeeds {
-            arg: String::new(),
-            reason: "no seeds",
+    let n_seeds = opts.seeds.len();
+    let n_cells = grid_size(&axes)?;
+    check_bound(
+        "sweep grid (items: cells x seeds)",
+        n_cells as u128 * n_seeds as u128,
+        "MAX_SWEEP_ITEMS",
+        limits::MAX_SWEEP_ITEMS as u128,
+        "each (cell, seed) is a run of the study and a cell file",
+    )?;
+    // Prepare every cell before anything runs: a bad axis stops everything.
+    let base = runner::prepare(spec, registry, &[])?;
+    let model = opts.model.as_deref();
+    let base_identity = Identity::of(&base.resolved, base.study.as_ref(), model, &opts.base_dir)?;
+    let mut cells = Vec::with_capacity(n_cells);
+    let mut seen: BTreeMap<String, String> = BTreeMap::new();
+    for values in grid(&axes) {
+        let sets: Vec<String> = values.iter().map(|(k, v)| format!("{k}={v}")).collect();
+        let prepared = runner::prepare(spec, registry, &sets)?;
+        let key = cell_key(&values);
+        let identity = Identity::of(
+            &prepared.resolved,
+            prepared.study.as_ref(),
+            model,
+            &opts.base_dir,
+        )?;
+        let identity_hash = identity.hash();
+        if let Some(first) = seen.insert(identity_hash.clone(), key.clone()) {
+            return Err(ExperimentError::DuplicateCell { first, second: key });
+        }
+        cells.push(GridCell {
+            key,
+            values,
+            prepared,
+            identity_hash,
         });
     }
-    let cells = grid(&axes)
-        .into_iter()
-        .map(|values| {
-            let sets: Vec<String> = values.iter().map(|(k, v)| format!("{k}={v}")).collect();
-            Ok(GridCell {
-                key: cell_key(&values),
-                prepared: runner::prepare(spec, registry, &sets)?,
-                values,
-            })
-        })
-        .collect::<Result<Vec<_>>>()?;
-    // The sweep directory and what it holds.
+    // The sweep directory: this sweep's (resumed) or new.
     let dir = opts
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("sweeps").join(&spec.name));
     let cells_dir = dir.join("cells");
-    std::fs::create_dir_all(&cells_dir)
-        .map_err(|e| ExperimentError::io("creating", &cells_dir, e))?;
-    let n_seeds = opts.seeds.len();
     let total = cells.len() * n_seeds;
     let items: Vec<(usize, usize)> = (0..total)
         .filter(|&i| in_shard(i, opts.shard))
@@ -196,17 +348,30 @@ pub fn sweep(spec: &Spec, registry: &Registry, opts: &SweepOptions) -> Result<Sw
         total_items: total,
         share_items: items.len(),
         base_spec_hash: base.resolved.hash(),
+        grid: canonical_grid(&axes),
+        identity_hash: base_identity.hash(),
+        identity: Some(base_identity.clone()),
     };
+    claim_sweep_dir(&dir, &meta)?;
+    std::fs::create_dir_all(&cells_dir)
+        .map_err(|e| ExperimentError::io("creating", &cells_dir, e))?;
+    let stale = crate::util::remove_stale_temp_files(&cells_dir);
+    if stale > 0 {
+        eprintln!(
+            "note: removed {stale} temporary file(s) of an interrupted sweep from {}",
+            cells_dir.display()
+        );
+    }
     write_file(
         &dir.join("sweep.toml"),
         to_toml("sweep.toml", &meta)?.as_bytes(),
     )?;
     write_file(
         &dir.join("spec.resolved.toml"),
-        base.resolved.to_toml_string().as_bytes(),
+        base.resolved.to_toml_string_with(&base_identity).as_bytes(),
     )?;
     // Resume: the items whose cell file already holds this cell's result.
-    let (mut done, todo) = finished(&cells, &items, &cells_dir, opts);
+    let (mut done, todo) = finished(&spec.name, &cells, &items, &cells_dir, opts);
     let skipped = done.len();
     // Run the rest in parallel, each written to its cell file as it finishes.
     let pb = progress_bar(opts.progress, todo.len(), &spec.name);
@@ -254,6 +419,7 @@ pub fn sweep(spec: &Spec, registry: &Registry, opts: &SweepOptions) -> Result<Sw
 /// Splits this share's items into those a cell file already records (same cell key, seed and
 /// resolved-spec hash; a failed one only without `retry_failed`) and those still to run.
 fn finished(
+    experiment: &str,
     cells: &[GridCell],
     items: &[(usize, usize)],
     cells_dir: &Path,
@@ -264,10 +430,12 @@ fn finished(
     for (pos, &(ci, si)) in items.iter().enumerate() {
         let c = &cells[ci];
         let seed = opts.seeds[si];
-        let path = cells_dir.join(cell_file_name(&c.key, seed));
+        let path = cells_dir.join(cell_file_name(experiment, &c.key, seed));
         match cells::read_record(&path) {
             Some(rec)
-                if rec.spec_hash == c.prepared.resolved.hash()
+                if rec.identity.as_deref() == Some(c.identity_hash.as_str())
+                    && rec.experiment == experiment
+                    && rec.spec_hash == c.prepared.resolved.hash()
                     && rec.cell == c.key
                     && rec.seed == seed
                     && (rec.status == CellStatus::Ok || !opts.retry_failed) =>
@@ -346,6 +514,7 @@ fn run_cell(experiment: &str, cell: &GridCell, t: &Todo, opts: &RunOptions) -> C
             .collect(),
         seed: t.seed,
         spec_hash: prepared.resolved.hash(),
+        identity: Some(cell.identity_hash.clone()),
         status,
         error,
         metrics,
@@ -392,7 +561,8 @@ fn failure_message(e: &SeedFailure) -> String {
     error_chain(e)
 }
 
-/// `sensorimotor sweep`: runs and prints a one-line summary. [`Outcome::Fail`] if a cell failed.
+/// `sensorimotor sweep`: runs and prints a one-line summary. [`Outcome::Fail`] if a cell failed
+/// or a claim failed in some (cell, seed) (the exit codes of `run`: 1 when a claim fails).
 pub fn sweep_command(
     target: &str,
     dir: &Path,
@@ -421,9 +591,33 @@ pub fn sweep_command(
             rec.error.as_deref().unwrap_or("")
         );
     }
-    Ok(if r.failed == 0 {
+    let claims_failed = claims_failed(&r.records);
+    if !claims_failed.is_empty() {
+        let _ = writeln!(out, "  claims failing: {}", claims_failed.join(", "));
+    }
+    Ok(if r.failed == 0 && claims_failed.is_empty() {
         Outcome::Pass
     } else {
         Outcome::Fail
     })
+}
+
+/// Each claim that failed in some successful (cell, seed), with in how many of the records it
+/// was measured (`C3 in 4/6`).
+pub(crate) fn claims_failed(records: &[CellRecord]) -> Vec<String> {
+    let mut by_claim: BTreeMap<&str, (usize, usize)> = BTreeMap::new();
+    for r in records.iter().filter(|r| r.status == CellStatus::Ok) {
+        for (id, c) in &r.claims {
+            let e = by_claim.entry(id.as_str()).or_default();
+            e.1 += 1;
+            if !c.passed {
+                e.0 += 1;
+            }
+        }
+    }
+    by_claim
+        .into_iter()
+        .filter(|(_, (f, _))| *f > 0)
+        .map(|(id, (f, n))| format!("{id} in {f}/{n}"))
+        .collect()
 }
