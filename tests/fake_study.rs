@@ -33,6 +33,8 @@ pub struct FakeParams {
     pub label: String,
     /// A nested table.
     pub control: Control,
+    /// A file the study reads (part of its results' identity); empty: none.
+    pub input: String,
 }
 
 /// `[params.control]`.
@@ -51,6 +53,7 @@ impl Default for FakeParams {
             gain: 1.0,
             label: "x".into(),
             control: Control::default(),
+            input: String::new(),
         }
     }
 }
@@ -79,6 +82,14 @@ impl Study for Fake {
             ));
         }
         Ok(p)
+    }
+
+    fn inputs(&self, p: &FakeParams, ctx: &RunCtx) -> Vec<std::path::PathBuf> {
+        if p.input.is_empty() {
+            Vec::new()
+        } else {
+            vec![ctx.base_dir.join(&p.input)]
+        }
     }
 
     fn run(&self, p: &FakeParams, ctx: &RunCtx) -> Result<RunOutput, StudyError> {

@@ -20,5 +20,8 @@ mod fake_study;
 mod fit_flags;
 /// Gaussian process, optimisers and the forward model.
 mod gp;
+/// Nothing lost, nothing silently wrong (issue 13): result identity, no silent overwrite,
+/// checked and bounded numbers, validated models, `check` failing closed, exit codes.
+mod robustness;
 /// Closed-form dynamics for the control tests (also used by `benches/control.rs`).
 mod systems;

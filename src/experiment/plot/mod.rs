@@ -179,38 +179,42 @@ pub fn plot(dir: &Path, opts: &PlotOptions) -> Result<PlotReport> {
             }
         }
     }
-    if skip_empty(&mut rep, &["fig4"], "cost_grid.csv") {
-    } else if let Some(f4) = fig4::read(&data)? {
-        let f = render(&f4, "fig4", &out)?;
-        done(&mut rep, "fig4", f);
-    } else {
-        rep.skipped.push(("fig4".into(), "no cost_grid.csv".into()));
+    if !skip_empty(&mut rep, &["fig4"], "cost_grid.csv") {
+        if let Some(f4) = fig4::read(&data)? {
+            let f = render(&f4, "fig4", &out)?;
+            done(&mut rep, "fig4", f);
+        } else {
+            rep.skipped.push(("fig4".into(), "no cost_grid.csv".into()));
+        }
     }
-    if skip_empty(&mut rep, &["fig5"], "ard.csv") {
-    } else if let Some(f5) = fig5::read(&data)? {
-        let f = render(&f5, "fig5", &out)?;
-        done(&mut rep, "fig5", f);
-    } else {
-        rep.skipped.push(("fig5".into(), "no ard.csv".into()));
+    if !skip_empty(&mut rep, &["fig5"], "ard.csv") {
+        if let Some(f5) = fig5::read(&data)? {
+            let f = render(&f5, "fig5", &out)?;
+            done(&mut rep, "fig5", f);
+        } else {
+            rep.skipped.push(("fig5".into(), "no ard.csv".into()));
+        }
     }
     let nr = data.join("trajectory_no_relevance.csv");
-    if skip_empty(&mut rep, &["fig7"], "trajectory_no_relevance.csv") {
-    } else if let (Some(t), true) = (&traj, nr.is_file()) {
-        let b = Traj::read(&nr)?;
-        let f = render(&Fig7(t, &b), "fig7", &out)?;
-        done(&mut rep, "fig7", f);
-    } else {
-        rep.skipped.push((
-            "fig7".into(),
-            "needs trajectory.csv and trajectory_no_relevance.csv".into(),
-        ));
+    if !skip_empty(&mut rep, &["fig7"], "trajectory_no_relevance.csv") {
+        if let (Some(t), true) = (&traj, nr.is_file()) {
+            let b = Traj::read(&nr)?;
+            let f = render(&Fig7(t, &b), "fig7", &out)?;
+            done(&mut rep, "fig7", f);
+        } else {
+            rep.skipped.push((
+                "fig7".into(),
+                "needs trajectory.csv and trajectory_no_relevance.csv".into(),
+            ));
+        }
     }
-    if skip_empty(&mut rep, &["fig8"], "tree.csv") {
-    } else if let Some(f8) = fig8::read(&data, opts.joint.as_deref())? {
-        let f = render(&f8, "fig8", &out)?;
-        done(&mut rep, "fig8", f);
-    } else {
-        rep.skipped.push(("fig8".into(), "no tree.csv".into()));
+    if !skip_empty(&mut rep, &["fig8"], "tree.csv") {
+        if let Some(f8) = fig8::read(&data, opts.joint.as_deref())? {
+            let f = render(&f8, "fig8", &out)?;
+            done(&mut rep, "fig8", f);
+        } else {
+            rep.skipped.push(("fig8".into(), "no tree.csv".into()));
+        }
     }
     Ok(rep)
 }

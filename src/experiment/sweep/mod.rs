@@ -9,8 +9,10 @@
 //! summary.csv            one row per (cell, seed) of this share
 //! aggregate.csv          one row per cell: mean, std, 95% t-interval per metric, claim pass rate
 //! ```
-//! A rerun skips every (cell, seed) whose cell file exists with the same resolved-spec hash
-//! (failed ones too, unless `retry_failed`). A failing cell (error or panic) is recorded with its
+//! A rerun skips every (cell, seed) whose cell file exists with the same identity (experiment,
+//! resolved spec, input files' SHA-256, crate version; failed ones too, unless `retry_failed`);
+//! a directory that holds another sweep (its `sweep.toml` differs) is refused before anything is
+//! written. A failing cell (error or panic) is recorded with its
 //! message and the sweep goes on. `--shard K/N` takes the items whose index (cell-major, then
 //! seed) satisfies `index % N == K - 1`.
 //!
