@@ -549,6 +549,34 @@ fn check_update_is_atomic_as_a_whole() {
 }
 
 #[test]
+fn check_says_when_the_baseline_was_computed_on_another_model() {
+    let d = tempfile::tempdir().unwrap();
+    let specs = d.path().join("specs");
+    std::fs::create_dir_all(&specs).unwrap();
+    spec_with_input(&specs, "fake", "arm.xml");
+    std::fs::write(d.path().join("arm.xml"), "<mujoco model='a'/>").unwrap();
+    let opts = |update| {
+        let mut o = check_opts(d.path(), update);
+        o.run.experiments_dir = specs.clone();
+        o.run.base_dir = d.path().to_path_buf();
+        o
+    };
+    let mut out = Vec::new();
+    check::check(&registry(Fake::default()), &opts(true), &mut out).unwrap();
+    let mut out = Vec::new();
+    check::check(&registry(Fake::default()), &opts(false), &mut out).unwrap();
+    assert!(!String::from_utf8(out).unwrap().contains("computed on"));
+    std::fs::write(d.path().join("arm.xml"), "<mujoco model='b'/>").unwrap();
+    let mut out = Vec::new();
+    check::check(&registry(Fake::default()), &opts(false), &mut out).unwrap();
+    let text = String::from_utf8(out).unwrap();
+    assert!(
+        text.contains("note: fake: the baseline was computed on") && text.contains("arm.xml"),
+        "{text}"
+    );
+}
+
+#[test]
 fn stale_partial_run_directories_are_cleaned_and_live_ones_left() {
     let d = tempfile::tempdir().unwrap();
     let exp = d.path().join("runs").join("fake");

@@ -529,6 +529,31 @@ pub fn check(registry: &Registry, opts: &CheckOptions, out: &mut dyn Write) -> R
         let nm: BTreeMap<u64, BTreeMap<String, f64>> = report.metrics.iter().cloned().collect();
         let base_seeds: Vec<u64> = bm.keys().copied().collect();
         let now_seeds: Vec<u64> = nm.keys().copied().collect();
+        // The baseline's inputs (the model file, by SHA-256), where its provenance records them:
+        // a changed model explains moved metrics.
+        let prov = opts.baseline.join(&s.name).join("provenance.toml");
+        if let Ok(base_prov) = toml::from_str::<super::provenance::Provenance>(&read_file(&prov)?) {
+            let now = &report.provenance.inputs;
+            // By content: the same file in another checkout has another absolute path.
+            let shas = |v: &[super::identity::InputFile]| {
+                v.iter().map(|i| i.sha256.clone()).collect::<Vec<_>>()
+            };
+            if !base_prov.inputs.is_empty() && shas(&base_prov.inputs) != shas(now) {
+                let f = |v: &[super::identity::InputFile]| {
+                    v.iter()
+                        .map(|i| format!("{} ({})", i.path, &i.sha256[..12.min(i.sha256.len())]))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                };
+                let _ = writeln!(
+                    out,
+                    "note: {}: the baseline was computed on {}, this run on {}",
+                    s.name,
+                    f(&base_prov.inputs),
+                    f(now)
+                );
+            }
+        }
         if base_seeds != now_seeds {
             let _ = writeln!(
                 out,

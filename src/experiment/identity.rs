@@ -139,7 +139,7 @@ impl Identity {
         }
         if self.spec_hash != other.spec_hash {
             d.push(format!(
-                "resolved spec {} , not {}",
+                "resolved spec {}, not {}",
                 other.spec_hash, self.spec_hash
             ));
         }

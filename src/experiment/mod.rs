@@ -133,7 +133,7 @@ pub enum ExperimentError {
         reason: &'static str,
     },
     /// A file the study reads (its model) could not be read to hash it.
-    #[error("experiment `{experiment}`: input file {}: {error}; check the model path in the spec's [params] (or --model)", path.display())]
+    #[error("experiment `{experiment}`: input file {}: {error}; check that path in the spec's [params] (e.g. the model) or --model", path.display())]
     Input {
         /// The experiment.
         experiment: String,
