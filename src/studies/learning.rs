@@ -139,6 +139,10 @@ impl Study for Learning {
         })
     }
 
+    fn inputs(&self, p: &LearningReady, ctx: &RunCtx) -> Vec<std::path::PathBuf> {
+        p.run.inputs(ctx)
+    }
+
     fn run(&self, p: &LearningReady, ctx: &RunCtx) -> Result<RunOutput, StudyError> {
         let (run, b) = (&p.run, &p.baselines);
         let (it, tol) = (run.targets.iterations, run.targets.tolerance);
