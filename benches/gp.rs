@@ -5,6 +5,8 @@
 //! - `gp_fit_one/n{N}_d15`: the same fit of one output (`dqd1`, its targets with Gaussian noise of
 //!   std 0.01 as in `benches/sklearn_compare.py`), N = 100, 200, 400: one output is one rayon task,
 //!   so this is one core's time, the figure to compare with scikit-learn's single-threaded fit.
+//! - `gp_lml/n{N}_d15`: one evaluation of the log marginal likelihood and its gradient (output
+//!   `dqd1`, at the data-scaled start), N = 100, 200, 400: the unit of work of every fit.
 //! - `mean_jac/n{N}_d15_out10`: mean + action Jacobian of all 10 outputs for one query, after
 //!   relevance has pruned the inputs (the action-selection hot path).
 //! - `mean_var/n{N}_d15_out10`: mean + variance of all 10 outputs for one query (RRT*'s check).
@@ -18,7 +20,7 @@ use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use sensorimotor::dynamics::Dynamics;
-use sensorimotor::gp::{ExactGp, GpFitConfig};
+use sensorimotor::gp::{DataScales, ExactGp, GpFitConfig, Hyperparams, LmlWorkspace};
 use sensorimotor::model::{ForwardModel, ForwardModelConfig};
 
 const JOINTS: usize = 5;
@@ -115,6 +117,23 @@ fn bench_fit_one(c: &mut Criterion) {
     g.finish();
 }
 
+fn bench_lml(c: &mut Criterion) {
+    let mut g = c.benchmark_group("gp_lml");
+    for n in [100, 200, 400] {
+        let (x, y) = arm_data(n, 42);
+        let xf: Vec<f64> = x.concat();
+        let y1: Vec<f64> = y.iter().map(|r| r[JOINTS]).collect();
+        let scales = DataScales::of(&xf, 15, &y1);
+        let theta = Hyperparams::data_scaled(&scales, 0.01).to_log();
+        let mut ws = LmlWorkspace::new(&xf, n, 15);
+        let mut grad = vec![0.0; 17];
+        g.bench_function(format!("n{n}_d15"), |b| {
+            b.iter(|| ws.lml(&y1, std::hint::black_box(&theta), Some(&mut grad)))
+        });
+    }
+    g.finish();
+}
+
 fn bench_predict(c: &mut Criterion) {
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     for n in [20, 100, 400] {
@@ -172,6 +191,7 @@ criterion_group!(
     benches,
     bench_fit,
     bench_fit_one,
+    bench_lml,
     bench_predict,
     bench_rank_one
 );

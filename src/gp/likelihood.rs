@@ -11,26 +11,29 @@
 //! directly comparable with any other GP library on the same data.
 
 use super::linalg::{
-    axpy, cholesky_in_place, dot, inverse_from_cholesky, solve_lower_in_place,
-    solve_upper_t_in_place,
+    cholesky_in_place, dot, inverse_from_cholesky, solve_lower_in_place, solve_upper_t_in_place,
 };
+use super::vexp::{exp_body, madd};
 use crate::optim::Objective;
 
 const LN_2PI: f64 = 1.837_877_066_409_345_5;
 
-/// Reusable buffers for repeated evaluations on one training set: the pairwise squared
-/// differences are computed once, stored by input dimension so that the kernel and gradient loops
-/// run over long contiguous vectors.
+/// Reusable buffers for repeated evaluations on one training set. The inputs are stored by
+/// dimension (`x_j` contiguous), and the kernel and gradient loops run row by row over the pairs
+/// `(a, b < a)` of the lower triangle, recomputing `(x_aj - x_bj)^2` where they need it: storing
+/// every pair's squared differences (`N^2 D / 2` values, 9.6 MB at N = 400, D = 15) makes both
+/// loops stream that array from memory, which costs more than the subtraction.
 #[derive(Debug, Clone)]
 pub struct LmlWorkspace {
     n: usize,
     d: usize,
-    pairs: usize,
-    /// `(x_aj - x_bj)^2` for every pair `a > b` (pair index `p = a (a - 1) / 2 + b`), stored as
-    /// `sqd[j * pairs + p]`.
-    sqd: Vec<f64>,
-    /// Per pair: first `r = sum_j lambda_j sqd_j`, then `w = (alpha_a alpha_b - Kinv_ab) Kf_ab`.
+    /// The inputs by dimension: `xt[j * n + a] = x_aj`.
+    xt: Vec<f64>,
+    /// `lambda_j` of the current evaluation.
+    lam: Vec<f64>,
+    /// Per pair `p = a (a - 1) / 2 + b` (`a > b`): `w = (alpha_a alpha_b - Kinv_ab) Kf_ab`.
     buf: Vec<f64>,
+    /// Per pair: `Kf_ab`.
     kf: Vec<f64>,
     l: Vec<f64>,
     u: Vec<f64>,
@@ -42,22 +45,17 @@ impl LmlWorkspace {
     /// Workspace for the rows of `x` (row-major `n x d`).
     pub fn new(x: &[f64], n: usize, d: usize) -> Self {
         let pairs = n * n.saturating_sub(1) / 2;
-        let mut sqd = vec![0.0; pairs * d];
-        let mut p = 0;
+        let mut xt = vec![0.0; n * d];
         for a in 0..n {
-            for b in 0..a {
-                for j in 0..d {
-                    let t = x[a * d + j] - x[b * d + j];
-                    sqd[j * pairs + p] = t * t;
-                }
-                p += 1;
+            for j in 0..d {
+                xt[j * n + a] = x[a * d + j];
             }
         }
         LmlWorkspace {
             n,
             d,
-            pairs,
-            sqd,
+            xt,
+            lam: vec![0.0; d],
             buf: vec![0.0; pairs],
             kf: vec![0.0; pairs],
             l: vec![0.0; n * n],
@@ -71,26 +69,62 @@ impl LmlWorkspace {
     /// and, if `grad` is given, its gradient with respect to `theta`. Returns `-inf` if `K` is not
     /// numerically positive definite.
     pub fn lml(&mut self, y: &[f64], theta: &[f64], grad: Option<&mut [f64]>) -> f64 {
-        let (n, d, pairs) = (self.n, self.d, self.pairs);
-        debug_assert_eq!(theta.len(), d + 2);
+        debug_assert_eq!(theta.len(), self.d + 2);
+        #[cfg(target_arch = "x86_64")]
+        {
+            if super::linalg::simd_available() {
+                // SAFETY: the CPU supports AVX2 and FMA (checked above).
+                return unsafe { self.lml_avx2(y, theta, grad) };
+            }
+        }
+        self.lml_body::<false>(y, theta, grad)
+    }
+
+    /// [`LmlWorkspace::lml`] compiled for AVX2 and FMA (the row loops vectorise).
+    ///
+    /// # Safety
+    /// The CPU must support AVX2 and FMA.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn lml_avx2(&mut self, y: &[f64], theta: &[f64], grad: Option<&mut [f64]>) -> f64 {
+        self.lml_body::<true>(y, theta, grad)
+    }
+
+    #[inline(always)]
+    fn lml_body<const FMA: bool>(
+        &mut self,
+        y: &[f64],
+        theta: &[f64],
+        grad: Option<&mut [f64]>,
+    ) -> f64 {
+        let (n, d) = (self.n, self.d);
         let sf = theta[0].exp();
         let sn2 = (2.0 * theta[1]).exp();
-        // Kf_p = sf exp(-r_p / 2), r = sum_j lambda_j sqd_j
-        self.buf.fill(0.0);
-        for j in 0..d {
-            axpy(
-                theta[2 + j].exp(),
-                &self.sqd[j * pairs..(j + 1) * pairs],
-                &mut self.buf,
-            );
+        for (l, t) in self.lam.iter_mut().zip(&theta[2..]) {
+            *l = t.exp();
         }
-        for (k, r) in self.kf.iter_mut().zip(&self.buf) {
-            *k = sf * (-0.5 * r).exp();
-        }
-        // K = Kf + sn^2 I, lower triangle, row-major
+        // K = Kf + sn^2 I, lower triangle, row-major; Kf_ab = sf exp(-r_ab / 2),
+        // r_ab = sum_j lambda_j (x_aj - x_bj)^2
         for a in 0..n {
             let p0 = a * a.saturating_sub(1) / 2;
-            self.l[a * n..a * n + a].copy_from_slice(&self.kf[p0..p0 + a]);
+            let row = &mut self.l[a * n..a * n + a];
+            row.fill(0.0);
+            for (j, &lam) in self.lam.iter().enumerate() {
+                let xj = &self.xt[j * n..j * n + a];
+                let xa = self.xt[j * n + a];
+                for (r, &xb) in row.iter_mut().zip(xj) {
+                    let t = xb - xa;
+                    *r = madd::<FMA>(lam, t * t, *r);
+                }
+            }
+            for r in row.iter_mut() {
+                *r *= -0.5;
+            }
+            exp_body::<FMA>(row);
+            for r in row.iter_mut() {
+                *r *= sf;
+            }
+            self.kf[p0..p0 + a].copy_from_slice(row);
             self.l[a * n + a] = sf + sn2;
         }
         // [RW2006] Alg. 2.1 line 2: L = chol(K)
@@ -118,6 +152,8 @@ impl LmlWorkspace {
             for i in 0..n {
                 tr_w += al[i] * al[i] - self.kinv[i * n + i];
             }
+            g[2..].fill(0.0);
+            let mut g_sf_off = 0.0;
             for a in 0..n {
                 let p0 = a * a.saturating_sub(1) / 2;
                 let (w, kf) = (&mut self.buf[p0..p0 + a], &self.kf[p0..p0 + a]);
@@ -125,18 +161,105 @@ impl LmlWorkspace {
                 for b in 0..a {
                     w[b] = (al[a] * al[b] - kinv_row[b]) * kf[b];
                 }
+                g_sf_off += sum4(w);
+                for j in 0..d {
+                    let xj = &self.xt[j * n..j * n + a];
+                    g[2 + j] += weighted_sq_diff_sum::<FMA>(w, xj, self.xt[j * n + a]);
+                }
             }
-            let g_sf_off: f64 = self.buf.iter().sum();
             g[0] = 0.5 * tr_w * sf + g_sf_off;
             g[1] = sn2 * tr_w;
             for j in 0..d {
-                g[2 + j] = -0.5
-                    * theta[2 + j].exp()
-                    * dot(&self.buf, &self.sqd[j * pairs..(j + 1) * pairs]);
+                g[2 + j] *= -0.5 * self.lam[j];
             }
         }
         lml
     }
+}
+
+/// `sum_b w_b`, in four interleaved partial sums (so it vectorises).
+#[inline(always)]
+fn sum4(w: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 4];
+    let c = w.chunks_exact(4);
+    let rest = c.remainder();
+    for q in c {
+        for k in 0..4 {
+            acc[k] += q[k];
+        }
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + rest.iter().sum::<f64>()
+}
+
+/// `sum_b w_b (x_b - xa)^2`. With `FMA` (the caller is compiled for AVX2 and FMA) in two 4-lane
+/// accumulators, else in four interleaved partial sums.
+#[inline(always)]
+fn weighted_sq_diff_sum<const FMA: bool>(w: &[f64], x: &[f64], xa: f64) -> f64 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if FMA {
+            // SAFETY: `FMA` is only set in code compiled for AVX2 and FMA.
+            return unsafe { weighted_sq_diff_sum_avx2(w, x, xa) };
+        }
+    }
+    let mut acc = [0.0f64; 4];
+    let (cw, cx) = (w.chunks_exact(4), x.chunks_exact(4));
+    let (rw, rx) = (cw.remainder(), cx.remainder());
+    for (qw, qx) in cw.zip(cx) {
+        for k in 0..4 {
+            let t = qx[k] - xa;
+            acc[k] += qw[k] * (t * t);
+        }
+    }
+    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    for (wb, xb) in rw.iter().zip(rx) {
+        let t = xb - xa;
+        s += wb * (t * t);
+    }
+    s
+}
+
+/// [`weighted_sq_diff_sum`] with AVX2 and FMA.
+///
+/// # Safety
+/// The CPU must support AVX2 and FMA.
+#[cfg(target_arch = "x86_64")]
+#[inline]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn weighted_sq_diff_sum_avx2(w: &[f64], x: &[f64], xa: f64) -> f64 {
+    use std::arch::x86_64::*;
+    let n = w.len().min(x.len());
+    let (pw, px) = (w.as_ptr(), x.as_ptr());
+    let va = _mm256_set1_pd(xa);
+    let (mut acc0, mut acc1) = (_mm256_setzero_pd(), _mm256_setzero_pd());
+    let mut k = 0;
+    // SAFETY (all loads): k + 8 <= n, resp. k + 4 <= n, so every lane is inside both slices.
+    unsafe {
+        while k + 8 <= n {
+            let t0 = _mm256_sub_pd(_mm256_loadu_pd(px.add(k)), va);
+            let t1 = _mm256_sub_pd(_mm256_loadu_pd(px.add(k + 4)), va);
+            let w0 = _mm256_mul_pd(_mm256_loadu_pd(pw.add(k)), t0);
+            let w1 = _mm256_mul_pd(_mm256_loadu_pd(pw.add(k + 4)), t1);
+            acc0 = _mm256_fmadd_pd(w0, t0, acc0);
+            acc1 = _mm256_fmadd_pd(w1, t1, acc1);
+            k += 8;
+        }
+        if k + 4 <= n {
+            let t0 = _mm256_sub_pd(_mm256_loadu_pd(px.add(k)), va);
+            let w0 = _mm256_mul_pd(_mm256_loadu_pd(pw.add(k)), t0);
+            acc0 = _mm256_fmadd_pd(w0, t0, acc0);
+            k += 4;
+        }
+    }
+    let acc = _mm256_add_pd(acc0, acc1);
+    let s2 = _mm_add_pd(_mm256_castpd256_pd128(acc), _mm256_extractf128_pd(acc, 1));
+    let mut s = _mm_cvtsd_f64(_mm_add_sd(s2, _mm_unpackhi_pd(s2, s2)));
+    while k < n {
+        let t = x[k] - xa;
+        s = (w[k] * t).mul_add(t, s);
+        k += 1;
+    }
+    s
 }
 
 /// The training objective: `-log p(y | X, theta)`, plus `(ln sn - mean)^2 inv_var / 2` if a

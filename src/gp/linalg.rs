@@ -6,7 +6,7 @@
 /// In-place Cholesky of the lower triangle of `a` (row-major `n x n`); the strict upper triangle
 /// is zeroed. Returns `false` (leaving `a` partly overwritten) if `a` is not positive definite.
 pub fn cholesky_in_place(a: &mut [f64], n: usize) -> bool {
-    debug_assert_eq!(a.len(), n * n);
+    assert_eq!(a.len(), n * n);
     #[cfg(target_arch = "x86_64")]
     {
         if simd::available() {
@@ -14,30 +14,116 @@ pub fn cholesky_in_place(a: &mut [f64], n: usize) -> bool {
             return unsafe { simd::cholesky_avx2(a, n) };
         }
     }
-    cholesky_body(a, n, dot_portable)
+    // SAFETY: `a` holds `n * n` values (asserted above).
+    unsafe { cholesky_body::<Portable>(a.as_mut_ptr(), n) }
 }
 
-#[inline(always)]
-fn cholesky_body(a: &mut [f64], n: usize, dot: impl Fn(&[f64], &[f64]) -> f64) -> bool {
-    for i in 0..n {
-        for j in 0..=i {
-            let (ri, rj) = (i * n, j * n);
-            // dot of the first j entries of rows i and j
-            let s = a[ri + j] - dot(&a[ri..ri + j], &a[rj..rj + j]);
-            if i == j {
-                if !(s > 0.0) || !s.is_finite() {
-                    return false;
-                }
-                a[ri + i] = s.sqrt();
-            } else {
-                a[ri + j] = s / a[rj + j];
-            }
-        }
-        for j in i + 1..n {
-            a[i * n + j] = 0.0;
+/// The dot products the factorisations are built of: one, or a block of `R x C` sharing their
+/// loads (each row of the one side is read once for all `C` rows of the other, so the block
+/// needs `R + C` loads for `R C` multiply-adds, and its `R C` sums are independent chains).
+///
+/// # Safety
+/// Implementations may use CPU features: call them only where those are available, with
+/// pointers valid for `len` reads.
+trait Dots {
+    /// `sum_k a[k] b[k]` over `k < len`.
+    unsafe fn dot(a: *const f64, b: *const f64, len: usize) -> f64;
+    /// `out[r][c] = sum_k a[r][k] b[c][k]` over `k < len`.
+    unsafe fn block<const R: usize, const C: usize>(
+        a: [*const f64; R],
+        b: [*const f64; C],
+        len: usize,
+    ) -> [[f64; C]; R];
+}
+
+/// [`Dots`] without CPU features.
+struct Portable;
+
+impl Dots for Portable {
+    #[inline(always)]
+    unsafe fn dot(a: *const f64, b: *const f64, len: usize) -> f64 {
+        // SAFETY: the caller guarantees `len` valid reads from each pointer.
+        unsafe {
+            dot_portable(
+                std::slice::from_raw_parts(a, len),
+                std::slice::from_raw_parts(b, len),
+            )
         }
     }
-    true
+    #[inline(always)]
+    unsafe fn block<const R: usize, const C: usize>(
+        a: [*const f64; R],
+        b: [*const f64; C],
+        len: usize,
+    ) -> [[f64; C]; R] {
+        let mut out = [[0.0; C]; R];
+        for r in 0..R {
+            for c in 0..C {
+                // SAFETY: as for `dot`.
+                out[r][c] = unsafe { Self::dot(a[r], b[c], len) };
+            }
+        }
+        out
+    }
+}
+
+/// Row-oriented (Cholesky-Banachiewicz) factorisation, two rows at a time: the entries of rows
+/// `i, i+1` in a block of four columns `j..j+4` left of them take their dot products over the
+/// columns before `j` from one `2 x 4` block, then the few terms inside the block one by one.
+///
+/// # Safety
+/// `a` points to `n * n` values; `D`'s CPU features are available.
+#[inline(always)]
+unsafe fn cholesky_body<D: Dots>(a: *mut f64, n: usize) -> bool {
+    // SAFETY (every access below): indices are < n * n, as the loops bound them.
+    unsafe {
+        let at = |i: usize, j: usize| a.add(i * n + j);
+        let rd = |i: usize, j: usize| at(i, j) as *const f64;
+        let mut i0 = 0;
+        while i0 < n {
+            let rows = (n - i0).min(2);
+            let mut j = 0;
+            while j + 4 <= i0 {
+                let b = [rd(j, 0), rd(j + 1, 0), rd(j + 2, 0), rd(j + 3, 0)];
+                let s = if rows == 2 {
+                    D::block::<2, 4>([rd(i0, 0), rd(i0 + 1, 0)], b, j)
+                } else {
+                    let s1 = D::block::<1, 4>([rd(i0, 0)], b, j);
+                    [s1[0], [0.0; 4]]
+                };
+                for jj in j..j + 4 {
+                    for (r, sr) in s.iter().enumerate().take(rows) {
+                        let i = i0 + r;
+                        let mut v = *at(i, jj) - sr[jj - j];
+                        for k in j..jj {
+                            v -= *at(i, k) * *at(jj, k);
+                        }
+                        *at(i, jj) = v / *at(jj, jj);
+                    }
+                }
+                j += 4;
+            }
+            // the remaining columns of each row, the diagonal last, in order
+            for i in i0..i0 + rows {
+                for jj in j..=i {
+                    let v = *at(i, jj) - D::dot(rd(i, 0), rd(jj, 0), jj);
+                    if jj == i {
+                        if !(v > 0.0) || !v.is_finite() {
+                            return false;
+                        }
+                        *at(i, i) = v.sqrt();
+                    } else {
+                        *at(i, jj) = v / *at(jj, jj);
+                    }
+                }
+                for jj in i + 1..n {
+                    *at(i, jj) = 0.0;
+                }
+            }
+            i0 += rows;
+        }
+        true
+    }
 }
 
 /// Dot product. Uses AVX2+FMA when the CPU has them (detected at run time, so the same binary
@@ -111,24 +197,88 @@ mod simd {
         }
     }
 
+    /// [`super::Dots`] with AVX2 and FMA.
+    pub struct Avx2;
+
+    impl super::Dots for Avx2 {
+        #[inline(always)]
+        unsafe fn dot(a: *const f64, b: *const f64, len: usize) -> f64 {
+            // SAFETY: the caller guarantees the features and `len` valid reads.
+            unsafe {
+                dot_avx2(
+                    std::slice::from_raw_parts(a, len),
+                    std::slice::from_raw_parts(b, len),
+                )
+            }
+        }
+
+        #[inline(always)]
+        unsafe fn block<const R: usize, const C: usize>(
+            a: [*const f64; R],
+            b: [*const f64; C],
+            len: usize,
+        ) -> [[f64; C]; R] {
+            // SAFETY: the caller guarantees the features; every load reads lanes k..k+4 with
+            // k + 4 <= len, or single values k < len.
+            unsafe {
+                let mut acc = [[_mm256_setzero_pd(); C]; R];
+                let mut av = [_mm256_setzero_pd(); R];
+                let mut k = 0;
+                while k + 4 <= len {
+                    for r in 0..R {
+                        av[r] = _mm256_loadu_pd(a[r].add(k));
+                    }
+                    for c in 0..C {
+                        let bv = _mm256_loadu_pd(b[c].add(k));
+                        for r in 0..R {
+                            acc[r][c] = _mm256_fmadd_pd(av[r], bv, acc[r][c]);
+                        }
+                    }
+                    k += 4;
+                }
+                let mut out = [[0.0; C]; R];
+                for r in 0..R {
+                    for c in 0..C {
+                        let mut s = hsum(acc[r][c]);
+                        for t in k..len {
+                            s = (*a[r].add(t)).mul_add(*b[c].add(t), s);
+                        }
+                        out[r][c] = s;
+                    }
+                }
+                out
+            }
+        }
+    }
+
+    /// The sum of the four lanes.
+    #[inline(always)]
+    unsafe fn hsum(v: __m256d) -> f64 {
+        // SAFETY: the caller guarantees AVX2.
+        unsafe {
+            let s2 = _mm_add_pd(_mm256_castpd256_pd128(v), _mm256_extractf128_pd(v, 1));
+            _mm_cvtsd_f64(_mm_add_sd(s2, _mm_unpackhi_pd(s2, s2)))
+        }
+    }
+
     /// [`super::cholesky_in_place`] compiled for AVX2+FMA.
     ///
     /// # Safety
-    /// The CPU must support AVX2 and FMA.
+    /// The CPU must support AVX2 and FMA; `a` holds `n * n` values.
     #[target_feature(enable = "avx2,fma")]
     pub unsafe fn cholesky_avx2(a: &mut [f64], n: usize) -> bool {
-        // SAFETY: this function's features are those `dot_avx2` needs.
-        super::cholesky_body(a, n, |x, y| unsafe { dot_avx2(x, y) })
+        // SAFETY: this function's features are those `Avx2` needs; `a` holds `n * n` values.
+        unsafe { super::cholesky_body::<Avx2>(a.as_mut_ptr(), n) }
     }
 
     /// [`super::inverse_from_cholesky`] compiled for AVX2+FMA.
     ///
     /// # Safety
-    /// The CPU must support AVX2 and FMA.
+    /// The CPU must support AVX2 and FMA; every slice holds `n * n` values.
     #[target_feature(enable = "avx2,fma")]
     pub unsafe fn inverse_avx2(l: &[f64], n: usize, u: &mut [f64], out: &mut [f64]) {
-        // SAFETY: this function's features are those `dot_avx2` needs.
-        super::inverse_body(l, n, u, out, |x, y| unsafe { dot_avx2(x, y) })
+        // SAFETY: this function's features are those `Avx2` needs; the slices hold `n * n`.
+        unsafe { super::inverse_body::<Avx2>(l.as_ptr(), n, u.as_mut_ptr(), out.as_mut_ptr()) }
     }
 
     /// Dot product with two 4-wide FMA accumulators. `a.len() == b.len()`.
@@ -196,6 +346,7 @@ pub fn solve_upper_t_in_place(l: &[f64], n: usize, b: &mut [f64]) {
 /// `u` is scratch of `n * n`: it receives `U = L^-T` row by row (row `c` of `U` is column `c` of
 /// `L^-1`). Cost `n^3 / 3`.
 pub fn inverse_from_cholesky(l: &[f64], n: usize, u: &mut [f64], out: &mut [f64]) {
+    assert!(l.len() == n * n && u.len() == n * n && out.len() == n * n);
     #[cfg(target_arch = "x86_64")]
     {
         if simd::available() {
@@ -203,35 +354,92 @@ pub fn inverse_from_cholesky(l: &[f64], n: usize, u: &mut [f64], out: &mut [f64]
             return unsafe { simd::inverse_avx2(l, n, u, out) };
         }
     }
-    inverse_body(l, n, u, out, dot_portable)
+    // SAFETY: every slice holds `n * n` values (asserted above).
+    unsafe { inverse_body::<Portable>(l.as_ptr(), n, u.as_mut_ptr(), out.as_mut_ptr()) }
 }
 
+/// `U = L^-T` four rows at a time (four right-hand sides of `L z = e_c`, two rows of `L` per
+/// `2 x 4` block of dot products), then `K^-1 = U U^T` two rows by four columns at a time.
+///
+/// # Safety
+/// Each pointer points to `n * n` values, `u` and `out` to their own; `D`'s CPU features are
+/// available.
 #[inline(always)]
-fn inverse_body(
-    l: &[f64],
-    n: usize,
-    u: &mut [f64],
-    out: &mut [f64],
-    dot: impl Fn(&[f64], &[f64]) -> f64,
-) {
-    // Column c of L^-1: z_k = (delta_kc - sum_{m=c}^{k-1} L_km z_m) / L_kk, k >= c.
-    for c in 0..n {
-        let z = &mut u[c * n..(c + 1) * n];
-        for v in z[..c].iter_mut() {
-            *v = 0.0;
+unsafe fn inverse_body<D: Dots>(l: *const f64, n: usize, u: *mut f64, out: *mut f64) {
+    // SAFETY (every access below): indices are < n * n, as the loops bound them.
+    unsafe {
+        let lat = |i: usize, j: usize| l.add(i * n + j);
+        let uat = |i: usize, j: usize| u.add(i * n + j);
+        let urd = |i: usize, j: usize| uat(i, j) as *const f64;
+        // Column c of L^-1: z_k = (delta_kc - sum_{m=c}^{k-1} L_km z_m) / L_kk for k >= c, 0 above.
+        let mut c0 = 0;
+        while c0 < n {
+            let m = (n - c0).min(4);
+            for c in c0..c0 + m {
+                for k in 0..c {
+                    *uat(c, k) = 0.0;
+                }
+                for k in c..c0 + m {
+                    let mut v = if k == c { 1.0 } else { 0.0 };
+                    for t in c..k {
+                        v -= *lat(k, t) * *uat(c, t);
+                    }
+                    *uat(c, k) = v / *lat(k, k);
+                }
+            }
+            // below the leading triangle every z_c is zero before c >= c0: dots from c0 serve all
+            let mut k = c0 + m;
+            while k < n {
+                if m == 4 && k + 1 < n {
+                    let b = [
+                        urd(c0, c0),
+                        urd(c0 + 1, c0),
+                        urd(c0 + 2, c0),
+                        urd(c0 + 3, c0),
+                    ];
+                    let s = D::block::<2, 4>([lat(k, c0), lat(k + 1, c0)], b, k - c0);
+                    let (lkk, lk1k, lk1k1) = (*lat(k, k), *lat(k + 1, k), *lat(k + 1, k + 1));
+                    for (c, (s0, s1)) in s[0].iter().zip(&s[1]).enumerate() {
+                        let zk = -s0 / lkk;
+                        *uat(c0 + c, k) = zk;
+                        *uat(c0 + c, k + 1) = (-s1 - lk1k * zk) / lk1k1;
+                    }
+                    k += 2;
+                } else {
+                    for c in c0..c0 + m {
+                        *uat(c, k) = -D::dot(lat(k, c0), urd(c, c0), k - c0) / *lat(k, k);
+                    }
+                    k += 1;
+                }
+            }
+            c0 += m;
         }
-        for k in c..n {
-            let mut s = if k == c { 1.0 } else { 0.0 };
-            s -= dot(&l[k * n + c..k * n + k], &z[c..k]);
-            z[k] = s / l[k * n + k];
-        }
-    }
-    // (K^-1)_ij = sum_{k >= max(i, j)} U_ik U_jk
-    for i in 0..n {
-        for j in 0..=i {
-            let s = dot(&u[i * n + i..(i + 1) * n], &u[j * n + i..(j + 1) * n]);
-            out[i * n + j] = s;
-            out[j * n + i] = s;
+        // (K^-1)_ij = sum_{k >= max(i, j)} U_ik U_jk; U_ik = 0 for k < i, so for rows i, i+1 and
+        // columns j <= i the sums may all start at i.
+        let oat = |i: usize, j: usize| out.add(i * n + j);
+        let mut i0 = 0;
+        while i0 < n {
+            let rows = (n - i0).min(2);
+            let mut j = 0;
+            while rows == 2 && j + 4 <= i0 + 1 {
+                let b = [urd(j, i0), urd(j + 1, i0), urd(j + 2, i0), urd(j + 3, i0)];
+                let s = D::block::<2, 4>([urd(i0, i0), urd(i0 + 1, i0)], b, n - i0);
+                for (r, sr) in s.iter().enumerate() {
+                    for (c, v) in sr.iter().enumerate() {
+                        *oat(i0 + r, j + c) = *v;
+                        *oat(j + c, i0 + r) = *v;
+                    }
+                }
+                j += 4;
+            }
+            for i in i0..i0 + rows {
+                for jj in j..=i {
+                    let v = D::dot(urd(i, i), urd(jj, i), n - i);
+                    *oat(i, jj) = v;
+                    *oat(jj, i) = v;
+                }
+            }
+            i0 += rows;
         }
     }
 }
@@ -366,40 +574,75 @@ mod tests {
             .fold(0.0, f64::max)
     }
 
+    /// Sizes that exercise every path of the blocked loops: below one block, odd and even row
+    /// counts, partial and whole column blocks.
+    const SIZES: [usize; 10] = [1, 2, 3, 4, 5, 7, 8, 9, 13, 38];
+
     #[test]
     fn cholesky_reproduces_matrix() {
-        let n = 9;
-        let a = random_spd(n, 1);
-        let l = chol(&a, n);
-        for i in 0..n {
-            for j in 0..n {
-                let s: f64 = (0..n).map(|k| l[i * n + k] * l[j * n + k]).sum();
-                assert!((s - a[i * n + j]).abs() < 1e-10);
+        for n in SIZES {
+            let a = random_spd(n, 1 + n as u64);
+            let l = chol(&a, n);
+            for i in 0..n {
+                for j in 0..n {
+                    let s: f64 = (0..n).map(|k| l[i * n + k] * l[j * n + k]).sum();
+                    let tol = 1e-12 * a[i * n + i].max(a[j * n + j]);
+                    assert!((s - a[i * n + j]).abs() < tol, "n {n} ({i}, {j})");
+                    if j > i {
+                        assert_eq!(l[i * n + j], 0.0, "upper triangle zeroed");
+                    }
+                }
             }
         }
         let mut bad = vec![1.0, 2.0, 2.0, 1.0];
         assert!(!cholesky_in_place(&mut bad, 2));
+        // not positive definite in a later row of a larger matrix
+        let n = 11;
+        let mut a = random_spd(n, 5);
+        a[9 * n + 9] = -1.0;
+        assert!(!cholesky_in_place(&mut a, n));
+    }
+
+    #[test]
+    fn portable_and_dispatched_paths_agree() {
+        for n in SIZES {
+            let a = random_spd(n, 40 + n as u64);
+            let mut lp = a.clone();
+            // SAFETY: `lp` holds n * n values.
+            assert!(unsafe { cholesky_body::<Portable>(lp.as_mut_ptr(), n) });
+            let ld = chol(&a, n);
+            assert!(max_abs_diff(&lp, &ld) < 1e-12 * n as f64, "n {n}");
+            let (mut u, mut ip, mut id) = (vec![0.0; n * n], vec![0.0; n * n], vec![0.0; n * n]);
+            // SAFETY: every buffer holds n * n values.
+            unsafe { inverse_body::<Portable>(ld.as_ptr(), n, u.as_mut_ptr(), ip.as_mut_ptr()) };
+            inverse_from_cholesky(&ld, n, &mut u, &mut id);
+            let scale = id.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            assert!(max_abs_diff(&ip, &id) < 1e-12 * scale * n as f64, "n {n}");
+        }
     }
 
     #[test]
     fn solves_and_inverse() {
-        let n = 7;
-        let a = random_spd(n, 2);
-        let l = chol(&a, n);
-        let b: Vec<f64> = (0..n).map(|i| i as f64 - 3.0).collect();
-        let mut z = b.clone();
-        solve_lower_in_place(&l, n, &mut z);
-        solve_upper_t_in_place(&l, n, &mut z);
-        for i in 0..n {
-            let s: f64 = (0..n).map(|k| a[i * n + k] * z[k]).sum();
-            assert!((s - b[i]).abs() < 1e-10);
-        }
-        let (mut u, mut inv) = (vec![0.0; n * n], vec![0.0; n * n]);
-        inverse_from_cholesky(&l, n, &mut u, &mut inv);
-        for i in 0..n {
-            for j in 0..n {
-                let s: f64 = (0..n).map(|k| a[i * n + k] * inv[k * n + j]).sum();
-                assert!((s - if i == j { 1.0 } else { 0.0 }).abs() < 1e-9);
+        for n in SIZES {
+            let a = random_spd(n, 2 + n as u64);
+            let l = chol(&a, n);
+            let b: Vec<f64> = (0..n).map(|i| i as f64 - 3.0).collect();
+            let mut z = b.clone();
+            solve_lower_in_place(&l, n, &mut z);
+            solve_upper_t_in_place(&l, n, &mut z);
+            for i in 0..n {
+                let s: f64 = (0..n).map(|k| a[i * n + k] * z[k]).sum();
+                assert!((s - b[i]).abs() < 1e-9, "n {n}");
+            }
+            // garbage in the buffers must not leak into the result
+            let (mut u, mut inv) = (vec![7.0; n * n], vec![-3.0; n * n]);
+            inverse_from_cholesky(&l, n, &mut u, &mut inv);
+            for i in 0..n {
+                for j in 0..n {
+                    let s: f64 = (0..n).map(|k| a[i * n + k] * inv[k * n + j]).sum();
+                    assert!((s - if i == j { 1.0 } else { 0.0 }).abs() < 1e-9, "n {n}");
+                    assert_eq!(inv[i * n + j], inv[j * n + i]);
+                }
             }
         }
     }
