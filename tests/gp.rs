@@ -481,3 +481,42 @@ proptest! {
         prop_assert!(q >= -1e-10, "w^T K w = {}", q);
     }
 }
+
+/// A training set of `benches/sklearn_compare.py` (15 inputs, one output, noise std 0.01).
+fn compare_set(file: &str) -> (Vec<Vec<f64>>, Vec<f64>) {
+    let text = std::fs::read_to_string(format!("{}/tests/data/{file}", env!("CARGO_MANIFEST_DIR")))
+        .unwrap();
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    let x = rows.iter().map(|r| r[..15].to_vec()).collect();
+    let y = rows.iter().map(|r| r[15]).collect();
+    (x, y)
+}
+
+/// The two small-N sets of `benches/sklearn_compare.py` (seed 2) on which the fit used to end
+/// more than 1 nat below scikit-learn 1.9.1's best likelihood (ARD RBF + white noise, 5 starts;
+/// its values recorded here): the default fit (with the linear-regime start and the restarts at
+/// small N) is within 1 nat of it, the fit without those starts is not.
+#[test]
+fn the_default_fit_is_within_a_nat_of_scikit_learn_on_its_former_gaps() {
+    for (file, sk_lml) in [
+        ("fit_dqd3_n20_seed2.csv", 54.179_798_781_601_22),
+        ("fit_dq1_n50_seed2.csv", 152.330_557_558_288_46),
+    ] {
+        let (x, y) = compare_set(file);
+        let (gp, _) = ExactGp::fit(&x, &y, &GpFitConfig::default()).unwrap();
+        let ours = gp.log_marginal_likelihood();
+        assert!(ours > sk_lml - 1.0, "{file}: ours {ours}, scikit-learn {sk_lml}");
+        let bare = GpFitConfig {
+            linear_start: 0.0,
+            small_restarts: 0,
+            ..Default::default()
+        };
+        let (gp0, _) = ExactGp::fit(&x, &y, &bare).unwrap();
+        let lml0 = gp0.log_marginal_likelihood();
+        assert!(lml0 < sk_lml - 1.0, "{file}: without the extra starts {lml0}: the set no longer shows the gap");
+    }
+}

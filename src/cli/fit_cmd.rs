@@ -47,8 +47,9 @@ pub struct FitArgs {
     /// Keep every input (no relevance determination).
     #[arg(long)]
     pub no_relevance: bool,
-    /// Random starts of each output's hyperparameter fit beyond the data-scaled start and the
-    /// polish starts (a count, >= 0).
+    /// Random starts of each output's hyperparameter fit beyond the data-scaled, linear-regime
+    /// and polish starts (a count, >= 0). Fits of at most 50 rows run at least 8 (they take
+    /// milliseconds; the library's `small_restarts`).
     #[arg(long, value_name = "N", default_value_t = ForwardModelConfig::default().restarts,
           value_parser = parse_restarts, allow_hyphen_values = true)]
     pub restarts: usize,

@@ -2,7 +2,8 @@
 //! log-hyperparameters, from several starts.
 //!
 //! A cold fit ([`ExactGp::fit`], or [`ExactGp::fit_flat`] without a warm start) runs Rprop from
-//! 1. the data-scaled start ([`Hyperparams::data_scaled`]);
+//! 1. the data-scaled start ([`Hyperparams::data_scaled`]), and the linear-regime start: the same
+//!    with `sf` multiplied and every `lambda_j` divided by `linear_start` (see there);
 //! 2. `restarts` random starts drawn around it from a seeded generator ([`random_start`]),
 //!    screened: each runs `screen_iters` iterations on a strided subsample of `screen_samples`
 //!    rows (as does the data-scaled optimum), and the best is refined on the full data only if it
@@ -116,6 +117,17 @@ pub struct GpFitConfig {
     /// Start noise variance as a fraction of `mean(y^2)` (default: 0.01, i.e. `sn` = 10% of the
     /// targets' RMS). Used only for a cold start.
     pub start_noise_frac: f64,
+    /// A cold fit also starts from the data-scaled start with `sf` times this and every `lambda_j`
+    /// divided by it (length scales `sqrt(linear_start)` spreads), keeping `sf lambda_j
+    /// spread_j^2`, the prior variance of a linear effect, at the data-scaled start's `mean(y^2)`:
+    /// the squared-exponential kernel's nearly linear regime, where a forward model of
+    /// velocities and torques often has its optimum and which Rprop does not reach from the
+    /// data-scaled start (it would have to move `sf` and every `lambda_j` far along the ridge of
+    /// equal `sf lambda_j`). 0 disables it (the former behaviour); else finite and > 1 (default:
+    /// 1000). Measured on the arm data of `benches/sklearn_compare.py` (3 seeds): it wins on 42
+    /// of 150 fits and closes the LML gaps of 1.0 nat at N = 50 and 1.85 at N = 400 (where the
+    /// held-out RMSE ratio of that output drops from 1.34 to 0.76), for about 20% more evaluations.
+    pub linear_start: f64,
     /// The optimiser of the objective in log-hyperparameters, per start (default: iRprop+ with 200
     /// iterations (formerly 100), `step_init` 0.5 log-units, `tol_grad` 1e-4 nats per log-unit, `tol_value`
     /// 0.01 nats over 5 iterations; the other step parameters as [`RpropConfig::default`]).
@@ -139,6 +151,14 @@ pub struct GpFitConfig {
     /// nats) and lower the worst held-out RMSE ratio at N = 50 from 4.7 to 3.0, for 2 to 3 times
     /// the fit time; the polish starts alone close the other gaps but one of 1.0 nat at N = 50.
     pub restarts: usize,
+    /// Random starts of a cold fit of at most `small_max_samples` samples (default: 8; such fits
+    /// run `max(restarts, small_restarts)`). At N = 20 (the paper's babbling) a fit of one output
+    /// takes about a millisecond, so the restarts cost nothing that matters. Measured on the arm
+    /// data of `benches/sklearn_compare.py` (3 seeds, with the linear-regime start): they close
+    /// the last LML gap of more than 1 nat (2.2 to 0.9 nats at N = 20); 0 turns them off.
+    pub small_restarts: usize,
+    /// The largest N at which `small_restarts` apply (default: 50).
+    pub small_max_samples: usize,
     /// Seed of the random starts (default: 0). The same data, settings and seed give the same fit.
     pub seed: u64,
     /// Value tolerance of each start of a cold fit, nats over the optimiser's value window; if
@@ -164,9 +184,12 @@ impl Default for GpFitConfig {
         GpFitConfig {
             bounds: HyperBounds::default(),
             start_noise_frac: 0.01,
+            linear_start: 1000.0,
             polish_max_samples: 100_000,
             polish_thresholds: vec![0.01, 0.05],
             restarts: 0,
+            small_restarts: 8,
+            small_max_samples: 50,
             polish_noise_factors: vec![0.1, 10.0],
             seed: 0,
             start_tol_value: 0.01,
@@ -185,6 +208,16 @@ impl Default for GpFitConfig {
 }
 
 impl GpFitConfig {
+    /// The random starts of a cold fit of `n` samples: `restarts`, at least `small_restarts`
+    /// up to `small_max_samples` samples.
+    pub fn restarts_at(&self, n: usize) -> usize {
+        if n <= self.small_max_samples {
+            self.restarts.max(self.small_restarts)
+        } else {
+            self.restarts
+        }
+    }
+
     /// Checks every setting; the error names the field.
     pub fn validate(&self) -> Result<(), GpError> {
         self.bounds.validate()?;
@@ -213,6 +246,23 @@ impl GpFitConfig {
             return Err(GpError::InvalidConfig {
                 key: "start_tol_value",
                 reason: format!("must be finite and >= 0, got {}", self.start_tol_value),
+            });
+        }
+        if self.small_restarts > crate::util::limits::MAX_FIT_RESTARTS {
+            return Err(GpError::InvalidConfig {
+                key: "small_restarts",
+                reason: format!(
+                    "{} is above MAX_FIT_RESTARTS = {}",
+                    self.small_restarts,
+                    crate::util::limits::MAX_FIT_RESTARTS
+                ),
+            });
+        }
+        if !(self.linear_start == 0.0 || (self.linear_start > 1.0 && self.linear_start.is_finite()))
+        {
+            return Err(GpError::InvalidConfig {
+                key: "linear_start",
+                reason: format!("must be 0 (off) or finite and > 1, got {}", self.linear_start),
             });
         }
         if !(self.start_noise_frac > 0.0 && self.start_noise_frac.is_finite()) {
@@ -284,7 +334,7 @@ fn screen(
     let mut work = base.iters;
     let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
     let mut best: Option<Report> = None;
-    for _ in 0..cfg.restarts {
+    for _ in 0..cfg.restarts_at(n) {
         let t0 = sub.clamp(&random_start(scales, &mut rng));
         let r = opt.minimize(&mut sub, &t0);
         work += r.iters;
@@ -386,8 +436,18 @@ impl ExactGp {
             // no warm start, or it is infeasible on the new data: start cold
             let c = obj.clamp(&cold);
             keep_better(&mut best, opt.minimize(&mut obj, &c));
+            if cold_fit && cfg.linear_start > 0.0 {
+                let k = cfg.linear_start.ln();
+                let mut lin = cold.clone();
+                lin[0] += k;
+                for t in &mut lin[2..] {
+                    *t -= k;
+                }
+                let lin = obj.clamp(&lin);
+                keep_better(&mut best, opt.minimize(&mut obj, &lin));
+            }
         }
-        if cold_fit && cfg.restarts > 0 {
+        if cold_fit && cfg.restarts_at(n) > 0 {
             if let Some(b) = best.as_ref().filter(|b| b.value.is_finite()) {
                 let incumbent = obj.clamp(&b.x);
                 let (cand, work) = screen(&x, d, &y, &scales, &obj, &incumbent, cfg);
@@ -526,6 +586,7 @@ mod tests {
         let single = GpFitConfig {
             polish_max_samples: 0,
             restarts: 0,
+            small_restarts: 0,
             ..Default::default()
         };
         let multi = GpFitConfig {
@@ -539,6 +600,18 @@ mod tests {
         assert_eq!(a.hyperparams(), b.hyperparams(), "same seed, same fit");
         assert!(ra.value <= r0.value, "{} > {}", ra.value, r0.value);
         assert!(ra.iters > r0.iters, "the restarts ran");
+    }
+
+    #[test]
+    fn small_fits_restart_and_large_ones_do_not_unless_asked() {
+        let c = GpFitConfig::default();
+        assert_eq!(c.restarts_at(20), 8);
+        assert_eq!(c.restarts_at(50), 8);
+        assert_eq!(c.restarts_at(51), 0);
+        let c = GpFitConfig { restarts: 12, ..c };
+        assert_eq!((c.restarts_at(20), c.restarts_at(400)), (12, 12));
+        let c = GpFitConfig { small_restarts: 0, restarts: 0, ..c };
+        assert_eq!(c.restarts_at(20), 0);
     }
 
     #[test]

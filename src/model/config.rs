@@ -123,6 +123,10 @@ pub struct ForwardModelConfig {
     pub bounds: HyperBounds,
     /// Start noise variance as a fraction of `mean(y^2)` for a cold fit (default: 0.01).
     pub start_noise_frac: f64,
+    /// Initial fits also start in the kernel's nearly linear regime (see
+    /// [`GpFitConfig::linear_start`]; default: 1000; 0 = off, the former behaviour; refits never
+    /// do).
+    pub linear_start: f64,
     /// Initial fits of up to this many samples also run the polish starts (see
     /// [`GpFitConfig::polish_max_samples`]; default: 100 000, every N; refits never do).
     pub polish_max_samples: usize,
@@ -135,6 +139,11 @@ pub struct ForwardModelConfig {
     /// Random starts of each output's initial fit beyond the data-scaled one (see
     /// [`GpFitConfig::restarts`]; default: as there; refits never restart).
     pub restarts: usize,
+    /// Random starts of an initial fit of at most `small_max_samples` samples (see
+    /// [`GpFitConfig::small_restarts`]; default: 8).
+    pub small_restarts: usize,
+    /// The largest N at which `small_restarts` apply (default: 50).
+    pub small_max_samples: usize,
     /// Seed of the random starts; output `i` uses `seed + i` (default: 0).
     pub seed: u64,
     /// Value tolerance of each start of an initial fit (see [`GpFitConfig::start_tol_value`]).
@@ -171,10 +180,13 @@ impl Default for ForwardModelConfig {
             rprop: gp.rprop,
             bounds: gp.bounds,
             start_noise_frac: gp.start_noise_frac,
+            linear_start: gp.linear_start,
             polish_max_samples: gp.polish_max_samples,
             polish_thresholds: gp.polish_thresholds,
             polish_noise_factors: gp.polish_noise_factors,
             restarts: gp.restarts,
+            small_restarts: gp.small_restarts,
+            small_max_samples: gp.small_max_samples,
             seed: gp.seed,
             start_tol_value: gp.start_tol_value,
             screen_samples: gp.screen_samples,
@@ -263,10 +275,13 @@ impl ForwardModelConfig {
         GpFitConfig {
             bounds: self.bounds.clone(),
             start_noise_frac: self.start_noise_frac,
+            linear_start: self.linear_start,
             polish_max_samples: self.polish_max_samples,
             polish_thresholds: self.polish_thresholds.clone(),
             polish_noise_factors: self.polish_noise_factors.clone(),
             restarts: self.restarts,
+            small_restarts: self.small_restarts,
+            small_max_samples: self.small_max_samples,
             seed,
             start_tol_value: self.start_tol_value,
             screen_samples: self.screen_samples,
