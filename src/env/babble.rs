@@ -5,7 +5,8 @@ use std::path::Path;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::arm::{Arm, BabbleRedraw, PeriodOutcome};
+use super::arm::{Arm, PeriodOutcome};
+use super::BabbleRedraw;
 use super::EnvError;
 
 /// `(S, A, dS)` records: `s[i]` the state `[q, qd]` before sample `i`, `a[i]` the action held

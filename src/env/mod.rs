@@ -9,14 +9,15 @@
 
 mod arm;
 mod babble;
+mod config;
 mod lock;
 mod pid;
+mod safety;
 mod true_model;
 
-pub use arm::{
-    Arm, ArmConfig, BabbleDraw, BabbleRedraw, JointInfo, JointKind, JointSafety, PAYLOAD_MAX_KG,
-    SAFETY_NUMERIC_PREFIX,
-};
+pub use arm::{Arm, JointInfo, JointKind, PAYLOAD_MAX_KG};
+pub use config::{ArmConfig, BabbleDraw, BabbleRedraw};
+pub use safety::{JointSafety, SAFETY_NUMERIC_PREFIX};
 pub use babble::Samples;
 pub use pid::{PidGains, PidOutcome, PID_NUMERIC_PREFIX};
 pub use true_model::{TrueModel, FD_STEP_REL};
