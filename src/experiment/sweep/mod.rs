@@ -268,7 +268,11 @@ struct Todo {
 }
 
 /// Runs a sweep of one experiment.
-pub fn sweep(spec: &Spec, registry: &Registry, opts: &SweepOptions) -> Result<SweepReport> {
+/// A sweep's axes: each key with its values, in the order given.
+type Axes = Vec<(String, Vec<Value>)>;
+
+/// The sweep's axes and grid size, after checking `--jobs`, the seeds and the grid's bounds.
+fn check_sweep_args(opts: &SweepOptions) -> Result<(Axes, usize)> {
     check_jobs(opts.jobs)?;
     if opts.seeds.is_empty() {
         return Err(ExperimentError::BadSeeds {
@@ -291,22 +295,33 @@ pub fn sweep(spec: &Spec, registry: &Registry, opts: &SweepOptions) -> Result<Sw
         .iter()
         .map(|a| parse_axis(a))
         .collect::<Result<_>>()?;
-    let n_seeds = opts.seeds.len();
     let n_cells = grid_size(&axes)?;
     check_bound(
         "sweep grid (items: cells x seeds)",
-        n_cells as u128 * n_seeds as u128,
+        n_cells as u128 * opts.seeds.len() as u128,
         "MAX_SWEEP_ITEMS",
         limits::MAX_SWEEP_ITEMS as u128,
         "each (cell, seed) is a run of the study and a cell file",
     )?;
-    // Prepare every cell before anything runs: a bad axis stops everything.
+    Ok((axes, n_cells))
+}
+
+/// Every cell of the grid prepared (spec resolved and checked, identity hashed) before anything
+/// runs, so that a bad axis value stops everything; two cells that resolve to one spec are an
+/// error. Also returns the base (axis-free) preparation and its identity.
+fn prepare_cells(
+    spec: &Spec,
+    registry: &Registry,
+    opts: &SweepOptions,
+    axes: &[(String, Vec<Value>)],
+    n_cells: usize,
+) -> Result<(runner::Prepared, Identity, Vec<GridCell>)> {
     let base = runner::prepare(spec, registry, &[])?;
     let model = opts.model.as_deref();
     let base_identity = Identity::of(&base.resolved, base.study.as_ref(), model, &opts.base_dir)?;
     let mut cells = Vec::with_capacity(n_cells);
     let mut seen: BTreeMap<String, String> = BTreeMap::new();
-    for values in grid(&axes) {
+    for values in grid(axes) {
         let sets: Vec<String> = values.iter().map(|(k, v)| format!("{k}={v}")).collect();
         let prepared = runner::prepare(spec, registry, &sets)?;
         let key = cell_key(&values);
@@ -327,6 +342,14 @@ pub fn sweep(spec: &Spec, registry: &Registry, opts: &SweepOptions) -> Result<Sw
             identity_hash,
         });
     }
+    Ok((base, base_identity, cells))
+}
+
+pub fn sweep(spec: &Spec, registry: &Registry, opts: &SweepOptions) -> Result<SweepReport> {
+    let (axes, n_cells) = check_sweep_args(opts)?;
+    let n_seeds = opts.seeds.len();
+    // Prepare every cell before anything runs: a bad axis stops everything.
+    let (base, base_identity, cells) = prepare_cells(spec, registry, opts, &axes, n_cells)?;
     // The sweep directory: this sweep's (resumed) or new.
     let dir = opts
         .out
