@@ -73,12 +73,21 @@ pub struct ForwardModelConfig {
     pub relevance_threshold: f64,
     /// Every this many refits of an output, the refit considers its dropped inputs again (they
     /// restart at `lambda_j spread_j^2 = 0.01`), so a dropped input can come back when the data
-    /// say so; 0 = never, which is the paper's procedure (each refit considers only the inputs
-    /// kept at the previous one, [Paper] Sec. IV-D). Default: 10, ours. Measured on the default
-    /// specs (5 seeds): with 0, claim C5a passes (own-joint fraction 0.7–0.9 against 0–0.2) but
-    /// adaptation gets worse (C6b: 4 of 5 seeds do not re-acquire within 15 iterations, against
-    /// 3 of 5 over 10), and the payload test of the loop fails on its seed.
+    /// say so; 0 = never (default), which is the paper's procedure: each refit considers only the
+    /// inputs kept at the previous one ([Paper] Sec. IV-D). Ours, kept as an option (the default
+    /// was 10 until 2026-12): a timer re-tests whether or not anything changed, and on the PR2 the
+    /// weak cross-joint inputs it brings back keep claim C5a from passing.
     pub retest_every: usize,
+    /// Re-test on change (ours; the paper leaves open how dropped inputs come back when the world
+    /// changes): when Algorithm 2 replaces one of an output's samples (a poorly predicted
+    /// observation close to a training sample, i.e. the world changed there), every refit of that
+    /// output in this many updates from the replacement (the window; the replacing update
+    /// included) considers its dropped inputs again, as [`Self::retest_every`] does. 0 = never.
+    /// Default: 10, one move's budget of the reaching claims (C3, C6b: 10 iterations), so that the
+    /// samples of the first move after a change (which explore the inputs the change may have
+    /// made relevant, e.g. the position of a joint that now carries an uncompensated payload) are
+    /// all tested. Outside a change the replacements are rare and the window closes again.
+    pub retest_on_change: usize,
     /// Algorithm 2's prediction-error threshold `tau_q`, **relative to each output's RMS** over
     /// the initial training set (outputs have different units: `dq` vs `dqdot`): a sample is
     /// learned when `|y - y_hat| > tau_q * rms(y)` (default: 0.05, ours; the paper gives no value).
@@ -159,7 +168,8 @@ impl Default for ForwardModelConfig {
             true_step_factor: 1,
             relevance: true,
             relevance_threshold: 0.01,
-            retest_every: 10,
+            retest_every: 0,
+            retest_on_change: 10,
             tau_q: 0.05,
             tau_q_abs: Vec::new(),
             noise_below_threshold: true,

@@ -183,7 +183,9 @@ impl ForwardModel {
     /// training sample when `max k / sf > tau_k` (adaptation), evict the oldest if the budget
     /// is full, and add the sample (rank-one, O(N^2)). Then refit (warm, `refit_iters`) every
     /// output whose training set changed, in parallel; each refit considers only the inputs
-    /// kept last time, except every `retest_every`-th, which reconsiders the dropped ones.
+    /// kept last time ([Paper] Sec. IV-D), except within `retest_on_change` updates of a
+    /// replacement in that output (a detected change) and, if set, every `retest_every`-th refit,
+    /// which reconsider the dropped ones.
     pub fn update(&mut self, x: &[f64], y: &[f64]) -> Result<UpdateReport, ModelError> {
         let (n_in, n_out) = (self.n_inputs(), self.n_outputs());
         check_rows(
@@ -234,6 +236,7 @@ impl ForwardModel {
                 .choose(&kbuf, om.gp.train_targets(), y[i], cfg.tau_k);
             if let Some(id) = close {
                 om.remove(id, n_in).map_err(wrap)?;
+                om.last_change = Some(self.next_stamp);
                 rep.replaced += 1;
             } else if om.n() >= cfg.max_samples {
                 let oldest = (0..om.n()).min_by_key(|&k| om.stamp[k]).unwrap_or(0);
@@ -246,6 +249,7 @@ impl ForwardModel {
             rep.added += 1;
             changed[i] = true;
         }
+        let now = self.next_stamp;
         self.next_stamp += 1;
         rep.update_s = t0.elapsed().as_secs_f64();
         let t1 = Instant::now();
@@ -256,7 +260,7 @@ impl ForwardModel {
             .enumerate()
             .filter(|(i, _)| changed[*i] || cfg.refit_unchanged)
             .map(|(i, om)| {
-                om.refit(n_in, &cfg.for_output(i))
+                om.refit(n_in, now, &cfg.for_output(i))
                     .map_err(|source| ModelError::Gp {
                         output: names[i].clone(),
                         source,

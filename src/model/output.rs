@@ -25,6 +25,10 @@ pub(super) struct OutputModel {
     pub(super) y_rms: f64,
     /// Refits since dropped inputs were last reconsidered.
     pub(super) refits_since_retest: usize,
+    /// The update (the model's sample stamp at that update) in which Algorithm 2 last replaced one
+    /// of this output's samples, i.e. detected a change ([`ForwardModelConfig::retest_on_change`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub(super) last_change: Option<u64>,
     /// Log marginal likelihood of the last fit over the inputs it considered, before pruning (nats;
     /// for the initial fit: over all inputs). `None` in models written before it was recorded.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -126,6 +130,7 @@ impl OutputModel {
             weights,
             y_rms,
             refits_since_retest: 0,
+            last_change: None,
             lml_full,
             gp,
         };
@@ -144,15 +149,27 @@ impl OutputModel {
         Ok(())
     }
 
+    /// Whether a refit in update `now` reconsiders the dropped inputs: on the timer
+    /// ([`ForwardModelConfig::retest_every`]) or within the window after a detected change
+    /// ([`ForwardModelConfig::retest_on_change`]).
+    pub(super) fn retests(&self, n_in: usize, now: u64, cfg: &ForwardModelConfig) -> bool {
+        let timer = cfg.retest_every > 0 && self.refits_since_retest + 1 >= cfg.retest_every;
+        let change = cfg.retest_on_change > 0
+            && self
+                .last_change
+                .is_some_and(|t| now.saturating_sub(t) < cfg.retest_on_change as u64);
+        cfg.relevance && self.kept.len() < n_in && (timer || change)
+    }
+
+    /// The warm refit of Algorithm 2 in update `now`, re-testing the dropped inputs when
+    /// [`OutputModel::retests`] says so.
     pub(super) fn refit(
         &mut self,
         n_in: usize,
+        now: u64,
         cfg: &ForwardModelConfig,
     ) -> Result<(), crate::gp::GpError> {
-        let retest = cfg.relevance
-            && cfg.retest_every > 0
-            && self.kept.len() < n_in
-            && self.refits_since_retest + 1 >= cfg.retest_every;
+        let retest = self.retests(n_in, now, cfg);
         let mut lam = self.lambda_full.clone();
         let consider: Vec<usize> = if retest {
             let scales = DataScales::of(&self.x, n_in, self.gp.train_targets());
@@ -178,6 +195,7 @@ impl OutputModel {
             cfg,
         )?;
         om.y_rms = self.y_rms;
+        om.last_change = self.last_change;
         om.refits_since_retest = if retest {
             0
         } else {
