@@ -493,6 +493,10 @@ fn bad_nested_agent_setting_fails_before_the_run_naming_the_key() {
             ["params.agent.select", "tol_value"],
         ),
         ("agent.model.tau_k=2.0", ["params.agent.model", "tau_k"]),
+        (
+            "agent.model.retest_on_change=-1",
+            ["params.agent.model.retest_on_change", "usize"],
+        ),
         // The arm's environment is checked before a seed starts, with its full key.
         (
             "arm.env.control_period_s=-1",
@@ -524,6 +528,33 @@ fn bad_nested_agent_setting_fails_before_the_run_naming_the_key() {
             "{set}: a run directory was written"
         );
     }
+}
+
+#[test]
+fn retest_settings_reach_the_resolved_spec() {
+    // The paper's procedure by default (no timer) with the re-test on change at 10 updates;
+    // both keys are settable from the command line.
+    let print = |sets: &[&str]| {
+        let mut c = assert_cmd::Command::cargo_bin("sensorimotor").unwrap();
+        c.args(["run", "relevance", "--print-spec"])
+            .arg("--experiments")
+            .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments"));
+        for s in sets {
+            c.args(["--set", s]);
+        }
+        let o = c.output().unwrap();
+        assert_eq!(o.status.code(), Some(0), "{sets:?}");
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    let d = print(&[]);
+    assert!(d.contains("retest_every = 0\n"), "{d}");
+    assert!(d.contains("retest_on_change = 10\n"), "{d}");
+    let s = print(&[
+        "agent.model.retest_on_change=0",
+        "agent.model.retest_every=7",
+    ]);
+    assert!(s.contains("retest_on_change = 0\n"), "{s}");
+    assert!(s.contains("retest_every = 7\n"), "{s}");
 }
 
 // ------------------------------------------------------------------ sweep

@@ -308,6 +308,7 @@ fn a_dropped_input_comes_back_when_the_data_say_so() {
     // without re-tests, a dropped input stays dropped (each refit sees only the kept inputs)
     let never = ForwardModelConfig {
         retest_every: 0,
+        retest_on_change: 0,
         ..Default::default()
     };
     let mut m0 = ForwardModel::fit(&x, &y, names("x", 2), names("y", 1), never).unwrap();
@@ -317,6 +318,7 @@ fn a_dropped_input_comes_back_when_the_data_say_so() {
     assert_eq!(m0.kept_inputs(0), &[0]);
     let cfg = ForwardModelConfig {
         retest_every: 3,
+        retest_on_change: 0,
         ..Default::default()
     };
     let mut m = ForwardModel::fit(&x, &y, names("x", 2), names("y", 1), cfg).unwrap();

@@ -598,4 +598,104 @@ mod tests {
         );
         assert_eq!(m.total_evicted(), 1);
     }
+
+    /// A model over `(x0, x1)` whose output depends on `x0` only, so `x1` (explored, uniform in
+    /// [-1, 1)) is dropped by the initial fit.
+    fn x1_dropped(cfg: ForwardModelConfig) -> (ForwardModel, Vec<Vec<f64>>) {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let x: Vec<Vec<f64>> = (0..30).map(|_| sample(&mut rng, 2)).collect();
+        let y: Vec<Vec<f64>> = x.iter().map(|r| vec![(2.0 * r[0]).sin()]).collect();
+        let m = ForwardModel::fit(&x, &y, names("x", 2), names("y", 1), cfg).unwrap();
+        assert_eq!(m.kept_inputs(0), &[0], "{:?}", m.relevance_weights(0));
+        (m, x)
+    }
+
+    #[test]
+    fn a_replacement_opens_the_retest_window_for_n_updates() {
+        let cfg = ForwardModelConfig {
+            retest_every: 0,
+            retest_on_change: 3,
+            ..Default::default()
+        };
+        let (mut m, x) = x1_dropped(cfg.clone());
+        let now = m.next_stamp;
+        assert!(!m.outputs[0].retests(2, now, &cfg), "no change yet");
+        // the world changes at a training input: poorly predicted, close, so a replacement
+        let rep = m.update(&x[0], &[3.0]).unwrap();
+        assert_eq!(rep.replaced, 1);
+        assert_eq!(m.outputs[0].last_change, Some(now));
+        // (the re-test may have brought x1 back for the jump; the window is what is tested here,
+        // so drop it again: with every input kept there is nothing to re-test)
+        assert!(m.outputs[0].retests(2, now, &cfg) || m.kept_inputs(0) == [0, 1]);
+        m.outputs[0].kept = vec![0];
+        // the replacing update (its refit re-tested) and the next two are in the window ...
+        for k in 0..3 {
+            assert!(m.outputs[0].retests(2, now + k, &cfg), "update {k} after");
+        }
+        // ... the third after is not
+        assert!(!m.outputs[0].retests(2, now + 3, &cfg));
+        assert!(!m.outputs[0].retests(2, now + 100, &cfg));
+        // 0 disables it
+        let off = ForwardModelConfig {
+            retest_on_change: 0,
+            ..cfg.clone()
+        };
+        assert!(!m.outputs[0].retests(2, now, &off));
+        // nothing to re-test when every input is kept, or without relevance determination
+        let no_rel = ForwardModelConfig {
+            relevance: false,
+            ..cfg.clone()
+        };
+        assert!(!m.outputs[0].retests(2, now, &no_rel));
+        m.outputs[0].kept = vec![0, 1];
+        assert!(!m.outputs[0].retests(2, now, &cfg));
+    }
+
+    #[test]
+    fn the_retest_timer_still_works() {
+        let cfg = ForwardModelConfig {
+            retest_every: 3,
+            retest_on_change: 0,
+            ..Default::default()
+        };
+        let (mut m, _) = x1_dropped(cfg.clone());
+        let now = m.next_stamp;
+        let due: Vec<bool> = (0..4)
+            .map(|k| {
+                m.outputs[0].refits_since_retest = k;
+                m.outputs[0].retests(2, now, &cfg)
+            })
+            .collect();
+        assert_eq!(due, [false, false, true, true]);
+        let off = ForwardModelConfig {
+            retest_every: 0,
+            ..cfg
+        };
+        assert!(!m.outputs[0].retests(2, now, &off));
+    }
+
+    #[test]
+    fn a_detected_change_brings_a_dropped_input_back() {
+        // The world changes: x1 now matters (y gains 1.5 x1). Observed at the training inputs,
+        // the new targets are poorly predicted and close to samples, so Algorithm 2 replaces
+        // them. Re-testing on change brings x1 back; without it (the paper's procedure, only the
+        // kept inputs are re-tested) x1 stays dropped.
+        let f = |r: &[f64]| (2.0 * r[0]).sin() + 1.5 * r[1];
+        let run = |window: usize| {
+            let cfg = ForwardModelConfig {
+                retest_every: 0,
+                retest_on_change: window,
+                ..Default::default()
+            };
+            let (mut m, x) = x1_dropped(cfg);
+            let mut replaced = 0;
+            for r in x.iter().take(15) {
+                replaced += m.update(r, &[f(r)]).unwrap().replaced;
+            }
+            assert!(replaced > 0, "the change was not detected");
+            m.kept_inputs(0).to_vec()
+        };
+        assert_eq!(run(0), [0], "without re-tests a dropped input stays dropped");
+        assert_eq!(run(10), [0, 1], "the change did not bring x1 back");
+    }
 }
