@@ -332,3 +332,157 @@ fn learning_settles_on_a_seven_joint_arm() {
         assert_eq!(claim(&c, id)["passed"], true, "{id}: {}", claim(&c, id));
     }
 }
+
+/// Reads `metrics.csv` (one seed) of the only run directory under `out/exp` as a map, and the
+/// claims of `claims.json` by id.
+fn run_metrics(
+    out: &std::path::Path,
+    exp: &str,
+) -> (
+    std::collections::BTreeMap<String, f64>,
+    std::collections::BTreeMap<String, serde_json::Value>,
+    std::path::PathBuf,
+) {
+    let runs: Vec<_> = std::fs::read_dir(out.join(exp)).unwrap().collect();
+    assert_eq!(runs.len(), 1, "{exp}: one run directory");
+    let dir = runs[0].as_ref().unwrap().path();
+    let csv = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
+    let mut lines = csv.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let vals: Vec<f64> = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    let m = head.iter().map(|h| h.to_string()).zip(vals).collect();
+    let claims: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("claims.json")).unwrap()).unwrap();
+    let c = claims
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| (c["id"].as_str().unwrap().to_string(), c.clone()))
+        .collect();
+    (m, c, dir)
+}
+
+fn run_small(exp: &str, sets: &[&str], out: &std::path::Path) {
+    let mut c = assert_cmd::Command::cargo_bin("sensorimotor").unwrap();
+    c.current_dir(common::root())
+        .args([
+            "run",
+            exp,
+            "--seed",
+            "0",
+            "--true-model",
+            "false",
+            "--model",
+        ])
+        .arg(common::data("two_link_arm.xml"))
+        .arg("--out")
+        .arg(out);
+    for s in sets {
+        c.args(["--set", s]);
+    }
+    let o = c.output().unwrap();
+    assert!(matches!(o.status.code(), Some(0) | Some(1)), "{exp}: {o:?}");
+}
+
+/// C5c and C5d are the all-joint comparison's ratios, written with the parts they are made of.
+#[test]
+fn relevance_study_reports_the_all_joint_comparison() {
+    let out = tempfile::tempdir().unwrap();
+    let sets = [
+        "targets.count=1",
+        "targets.iterations=4",
+        "all_joints_targets.count=1",
+        "all_joints_targets.iterations=4",
+    ];
+    run_small("relevance", &sets, out.path());
+    let (m, c, dir) = run_metrics(out.path(), "relevance");
+    let ratio = |a: &str, b: &str| m[a] / m[b];
+    let c5c = c["C5c"]["value"].as_f64().unwrap();
+    assert_eq!(
+        c5c,
+        ratio(
+            "all_joints_iae_without_relevance",
+            "all_joints_iae_with_relevance"
+        )
+    );
+    assert_eq!(c5c, m["all_joints_iae_ratio_without_over_with"]);
+    let c5d = c["C5d"]["value"].as_f64().unwrap();
+    assert_eq!(
+        c5d,
+        ratio(
+            "all_joints_decide_mean_without_relevance_s",
+            "all_joints_decide_mean_with_relevance_s"
+        )
+    );
+    for w in ["with", "without"] {
+        let d = m[&format!("all_joints_decide_mean_{w}_relevance_s")];
+        let parts = m[&format!("all_joints_refit_mean_{w}_relevance_s")]
+            + m[&format!("all_joints_select_mean_{w}_relevance_s")];
+        assert!(d > 0.0 && parts <= d * (1.0 + 1e-9), "{w}: {parts} > {d}");
+        assert!(m[&format!("all_joints_added_{w}_relevance")] >= 0.0);
+    }
+    for t in [
+        "trajectory_all_joints_relevance.csv",
+        "trajectory_all_joints_no_relevance.csv",
+    ] {
+        assert!(dir.join("seed-0").join(t).is_file(), "{t} missing");
+    }
+    // count = 0 skips the comparison: no value, the claims not measured
+    let out = tempfile::tempdir().unwrap();
+    run_small(
+        "relevance",
+        &[
+            "targets.count=1",
+            "targets.iterations=4",
+            "all_joints_targets.count=0",
+        ],
+        out.path(),
+    );
+    let (m, c, _) = run_metrics(out.path(), "relevance");
+    assert!(!m.contains_key("all_joints_iae_ratio_without_over_with"));
+    assert!(c["C5c"]["value"].is_null(), "{:?}", c["C5c"]);
+    assert_eq!(c["C5c"]["passed"], false);
+}
+
+/// C4a is the worst relative excess over the grid, `(rprop - grid) / max(grid, cost_floor)`, of
+/// the queries in `queries.csv`; the plain ratio stays a metric.
+#[test]
+fn optimisation_c4a_is_the_worst_relative_excess_of_the_queries() {
+    let out = tempfile::tempdir().unwrap();
+    run_small(
+        "optimisation",
+        &["grid_points=21", "targets.count=2", "targets.iterations=2"],
+        out.path(),
+    );
+    let (m, c, dir) = run_metrics(out.path(), "optimisation");
+    let q = std::fs::read_to_string(dir.join("seed-0/queries.csv")).unwrap();
+    let mut lines = q.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |n: &str| head.iter().position(|h| *h == n).unwrap();
+    let (g, r, it) = (col("grid_min"), col("rprop_cost"), col("iteration"));
+    let (mut excess, mut ratio, mut onset) = (f64::NEG_INFINITY, 0.0f64, 0.0f64);
+    for l in lines {
+        let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+        let e = (v[r] - v[g]) / v[g].max(1e-4);
+        assert!((e - v[col("rprop_excess")]).abs() <= 1e-9 * (1.0 + e.abs()));
+        excess = excess.max(e);
+        ratio = ratio.max(v[r] / v[g].max(1e-12));
+        if v[it] == 0.0 {
+            onset = onset.max(v[r] / v[g].max(1e-12));
+        }
+    }
+    let c4a = c["C4a"]["value"].as_f64().unwrap();
+    assert!(
+        (c4a - excess).abs() <= 1e-9 * (1.0 + excess.abs()),
+        "{c4a} vs {excess}"
+    );
+    assert_eq!(c4a, m["rprop_excess_worst"]);
+    assert!((m["rprop_over_grid_worst"] - ratio).abs() <= 1e-9 * ratio);
+    assert!((m["rprop_over_grid_worst_onset"] - onset).abs() <= 1e-9 * onset);
+    assert_eq!(c["C4a"]["threshold"].as_f64(), Some(0.05));
+}

@@ -75,8 +75,8 @@ pub struct ForwardModelConfig {
     /// restart at `lambda_j spread_j^2 = 0.01`), so a dropped input can come back when the data
     /// say so; 0 = never (default), which is the paper's procedure: each refit considers only the
     /// inputs kept at the previous one ([Paper] Sec. IV-D). Ours, kept as an option (the default
-    /// was 10 until 2026-12): a timer re-tests whether or not anything changed, and on the PR2 the
-    /// weak cross-joint inputs it brings back keep claim C5a from passing.
+    /// was 10 until 2026-12): a timer re-tests whether or not anything changed; on the PR2 the
+    /// weak cross-joint inputs it brings back lower claim C5a's own-joint fraction.
     pub retest_every: usize,
     /// Re-test on change (ours; the paper leaves open how dropped inputs come back when the world
     /// changes): when Algorithm 2 replaces one of an output's samples (a poorly predicted
@@ -86,7 +86,12 @@ pub struct ForwardModelConfig {
     /// Default: 10, one move's budget of the reaching claims (C3, C6b: 10 iterations), so that the
     /// samples of the first move after a change (which explore the inputs the change may have
     /// made relevant, e.g. the position of a joint that now carries an uncompensated payload) are
-    /// all tested. Outside a change the replacements are rare and the window closes again.
+    /// all tested. Measured on the default specs, seeds 0-4 (2026-12-15): adaptation's C6b
+    /// (worst iterations to re-acquire, budget 10) is 16 with 0, 9 with 5, 10 or 20; relevance's
+    /// C5a (own-joint fraction) is 0.4-0.6 with 0 and 0.1-0.3 with 1, 5, 10 or 20. The window
+    /// length barely matters because on the PR2 Algorithm 2 also replaces samples in a static
+    /// world (where the learned model is poor near samples it has, e.g. while holding a target):
+    /// on five joints, in 36-54 of 59 control iterations, so the window is open most of the time.
     pub retest_on_change: usize,
     /// Algorithm 2's prediction-error threshold `tau_q`, **relative to each output's RMS** over
     /// the initial training set (outputs have different units: `dq` vs `dqdot`): a sample is

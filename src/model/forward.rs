@@ -695,7 +695,11 @@ mod tests {
             assert!(replaced > 0, "the change was not detected");
             m.kept_inputs(0).to_vec()
         };
-        assert_eq!(run(0), [0], "without re-tests a dropped input stays dropped");
+        assert_eq!(
+            run(0),
+            [0],
+            "without re-tests a dropped input stays dropped"
+        );
         assert_eq!(run(10), [0, 1], "the change did not bring x1 back");
     }
 }

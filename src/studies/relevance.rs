@@ -89,17 +89,16 @@ impl Study for Relevance {
         }
         let mut without = p.agent.clone();
         without.model.relevance = false;
-        let all_joints_targets = if p.all_joints_targets.count == 0
-            && p.all_joints_targets.explicit.is_empty()
-        {
-            None
-        } else {
-            Some(
-                p.all_joints_targets
-                    .checked()
-                    .map_err(|e| e.under("all_joints_targets"))?,
-            )
-        };
+        let all_joints_targets =
+            if p.all_joints_targets.count == 0 && p.all_joints_targets.explicit.is_empty() {
+                None
+            } else {
+                Some(
+                    p.all_joints_targets
+                        .checked()
+                        .map_err(|e| e.under("all_joints_targets"))?,
+                )
+            };
         Ok(RelevanceRun {
             all_joints_targets,
             agent_without: without.checked().map_err(|e| e.under("agent"))?,
@@ -236,10 +235,7 @@ impl Study for Relevance {
                     format!("all_joints_select_mean_{w}_relevance_s"),
                     c.select_mean[k],
                 );
-                m.insert(
-                    format!("all_joints_added_{w}_relevance"),
-                    c.added[k] as f64,
-                );
+                m.insert(format!("all_joints_added_{w}_relevance"), c.added[k] as f64);
                 m.insert(
                     format!("all_joints_replaced_{w}_relevance"),
                     c.replaced[k] as f64,
@@ -249,10 +245,7 @@ impl Study for Relevance {
                     c.pred_err_mean[k],
                 );
             }
-            m.insert(
-                "all_joints_kept_inputs_mean".into(),
-                c.kept_inputs_mean,
-            );
+            m.insert("all_joints_kept_inputs_mean".into(), c.kept_inputs_mean);
             out.claim_values.insert("C5c".into(), c.iae_ratio());
             out.claim_values.insert("C5d".into(), c.decide_ratio());
         }
