@@ -9,7 +9,7 @@
 //! |---|---|---|
 //! | `learning` | Sec. IV-B, Fig. 3 | C1, C2, C3 |
 //! | `optimisation` | Sec. IV-C, Fig. 4 | C4a, C4b |
-//! | `relevance` | Sec. IV-D, Figs. 5, 7 | C5a, C5b |
+//! | `relevance` | Sec. IV-D, Figs. 5, 7 | C5a, C5b, C5c, C5d |
 //! | `adaptation` | Sec. IV-E, Fig. 6 | C6a, C6b, C6c |
 //! | `planning` | Sec. IV-F, Figs. 7, 8 | C7a, C7b, C7c |
 
