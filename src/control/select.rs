@@ -67,8 +67,9 @@ pub struct SelectConfig {
     /// recommendation and still crosses the box within about ten growing steps. A start stops
     /// at `max_iters` or when the gradient vanishes, not on a value tolerance: the cost tends to
     /// 0 while the arm holds a target, and an absolute value tolerance (1e-6 until 2026-12) then
-    /// stopped starts at several times the minimum (claim C4a measured 4.9x the grid minimum at
-    /// a minimum of 2.6e-7 rad^2; 1.65x without it). It costs about 7% more evaluations.
+    /// stopped starts at several times the minimum (the plain ratio of the optimisation study,
+    /// `rprop_over_grid_worst`, measured 4.9x the grid minimum at a minimum of 2.6e-7 rad^2;
+    /// 1.65x without it). It costs about 7% more evaluations.
     pub rprop: RpropConfig,
     /// Gradient descent's parameters (its `max_iters` and `record_path` are set from this struct;
     /// default: [`GradientDescentConfig::default`]).
