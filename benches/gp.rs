@@ -170,7 +170,12 @@ fn bench_rank_one(c: &mut Criterion) {
         let (xn, yn) = (x[n].clone(), y0[n]);
         c.bench_function(&format!("rank_one_add/n{n}_d15"), |b| {
             b.iter_batched(
-                || gp.clone(),
+                || {
+                    // a GP that grows (the forward model's) has the room reserved
+                    let mut g = gp.clone();
+                    g.reserve(1);
+                    g
+                },
                 |mut g| g.add_sample(&xn, yn).expect("add"),
                 BatchSize::LargeInput,
             )

@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 use super::hyper::Hyperparams;
 use super::kernel::SqExpArd;
 use super::linalg::{
-    cholesky_append, cholesky_in_place, cholesky_remove, dot, solve_lower_in_place,
+    cholesky_append_in_place, cholesky_in_place, cholesky_remove, dot, solve_lower_in_place,
     solve_upper_t_in_place,
 };
 use super::vexp::exp_in_place;
@@ -378,17 +378,25 @@ impl ExactGp {
             .map(|i| self.kernel.k(&self.x[i * d..(i + 1) * d], x))
             .collect();
         let k_nn = self.kernel.signal_var + self.noise_std * self.noise_std + self.jitter;
-        let appended = cholesky_append(&self.l, n, &k_new, k_nn);
+        let appended = cholesky_append_in_place(&mut self.l, n, &k_new, k_nn);
         self.x.extend_from_slice(x);
         self.y.push(y);
-        match appended {
-            Some(l) => {
-                self.l = l;
-                self.update_alpha();
-                Ok(())
-            }
-            None => self.factorize(),
+        if appended {
+            self.update_alpha();
+            Ok(())
+        } else {
+            self.factorize()
         }
+    }
+
+    /// Reserves room for `additional` more samples, so that as many [`ExactGp::add_sample`]s
+    /// grow the factor (`N^2` values) in place instead of reallocating it: what a forward model
+    /// with a sample budget does once.
+    pub fn reserve(&mut self, additional: usize) {
+        let n = self.y.len() + additional;
+        self.l.reserve((n * n).saturating_sub(self.l.len()));
+        self.x.reserve(additional * self.d);
+        self.y.reserve(additional);
     }
 
     /// Removes training sample `i` with fixed hyperparameters: a rank-one update of the trailing

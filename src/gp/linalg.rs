@@ -483,6 +483,32 @@ pub fn rank_one_downdate(l: &mut [f64], n: usize, v: &mut [f64]) -> bool {
     true
 }
 
+/// [`cholesky_append`] in place: `l` (`n x n`) becomes the `(n+1) x (n+1)` factor, its rows
+/// moved within the buffer (no new allocation when it has the capacity, and none of the page
+/// faults a fresh `(n+1)^2` buffer costs at large `n`). Returns `false`, with `l` untouched, when
+/// the new pivot is not positive (the caller refactorises).
+pub fn cholesky_append_in_place(l: &mut Vec<f64>, n: usize, k_new: &[f64], k_nn: f64) -> bool {
+    let mut c = k_new.to_vec();
+    solve_lower_in_place(l, n, &mut c);
+    let d2 = k_nn - dot(&c, &c);
+    if !(d2 > 0.0) || !d2.is_finite() {
+        return false;
+    }
+    let m = n + 1;
+    l.resize(m * m, 0.0);
+    // from the last row back: row i moves from i*n to i*m >= i*n, past rows not yet moved
+    for i in (1..n).rev() {
+        l.copy_within(i * n..i * n + i + 1, i * m);
+        l[i * m + i + 1..(i + 1) * m].fill(0.0);
+    }
+    if n > 0 {
+        l[1..m].fill(0.0);
+    }
+    l[n * m..n * m + n].copy_from_slice(&c);
+    l[n * m + n] = d2.sqrt();
+    true
+}
+
 /// The factor of `K` bordered by one new last row/column `[k_new; k_nn]`: solves `L c = k_new`,
 /// `d = sqrt(k_nn - c.c)`. Returns the `(n+1) x (n+1)` factor, or `None` if `d^2 <= 0`. O(n^2).
 pub fn cholesky_append(l: &[f64], n: usize, k_new: &[f64], k_nn: f64) -> Option<Vec<f64>> {
@@ -693,4 +719,23 @@ mod tests {
             assert!(max_abs_diff(&rem, &chol(&sub, m)) < 1e-10, "row {r}");
         }
     }
+    #[test]
+    fn append_in_place_equals_the_copying_append() {
+        for n in [1usize, 2, 3, 6, 17] {
+            let a = random_spd(n, 7 + n as u64);
+            let m = n - 1;
+            let lead: Vec<f64> = (0..m).flat_map(|i| a[i * n..i * n + m].to_vec()).collect();
+            let lm = if m > 0 { chol(&lead, m) } else { Vec::new() };
+            let k_new: Vec<f64> = (0..m).map(|j| a[m * n + j]).collect();
+            let copied = cholesky_append(&lm, m, &k_new, a[m * n + m]).unwrap();
+            let mut inplace = lm.clone();
+            assert!(cholesky_append_in_place(&mut inplace, m, &k_new, a[m * n + m]));
+            assert_eq!(inplace, copied, "n = {n}");
+            // a pivot that is not positive leaves the factor as it was
+            let mut same = lm.clone();
+            assert!(!cholesky_append_in_place(&mut same, m, &k_new, -1.0));
+            assert_eq!(same, lm);
+        }
+    }
+
 }
