@@ -86,6 +86,37 @@ fn planned_control_reaches_the_target_without_overshoot() {
     assert!(m.settled_after.is_some(), "planned move did not settle");
 }
 
+/// Regression (issue 11): the loop skipped the first waypoint of every plan (`Plan::waypoints`
+/// already leaves out the root, and the loop skipped one more), so it steered in one period to a
+/// state the plan reaches in two. Following a plan that the arm does not leave takes one control
+/// period per waypoint, the first one included.
+#[test]
+fn a_planned_move_steers_to_every_waypoint_of_its_plan() {
+    let joints = ["r_shoulder_pan_joint", "r_shoulder_lift_joint"];
+    let mut agent = Agent::start(pr2(&joints), Default::default(), 2).unwrap();
+    let t0 = step_target(&agent.arm, 0.5);
+    agent.go_to(&t0, FEW_ITERATIONS, TOLERANCE).unwrap();
+    let t1 = step_target(&agent.arm, -0.5);
+    let iterations = 25;
+    let m = agent.go_to_planned(&t1, iterations, TOLERANCE).unwrap();
+    assert_eq!(
+        m.plans, 1,
+        "the arm left the path: this case needs one plan"
+    );
+    let plan = m.first_plan.as_ref().expect("a plan");
+    let waypoints = plan.waypoints().len();
+    assert!(waypoints >= 2, "a 0.5 rad move takes more than one period");
+    let followed = agent.records[m.first_record..]
+        .iter()
+        .take_while(|r| r.phase == Phase::Plan)
+        .count();
+    assert_eq!(
+        followed,
+        waypoints.min(iterations),
+        "{waypoints} waypoints, {followed} periods steered along the plan"
+    );
+}
+
 #[test]
 fn payload_added_mid_run_is_detected_and_the_target_reacquired() {
     let joints = ["r_shoulder_pan_joint", "r_shoulder_lift_joint"];

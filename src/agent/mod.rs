@@ -687,7 +687,9 @@ impl Agent {
                 }
                 let mut left_path = false;
                 let mut plan_cost = plan_s;
-                for w in waypoints.iter().skip(1) {
+                // `waypoints()` already leaves out the root (the current state): every one is
+                // steered to, the first one included.
+                for w in &waypoints {
                     if done >= iterations {
                         break;
                     }

@@ -2,14 +2,23 @@
 //! from the same seed: greedily, and by following RRT* plans made on the learned model under a
 //! no-overshoot constraint. Following the plan must reach the targets with (near) zero overshoot
 //! where the greedy controller overshoots.
+//!
+//! Two named experiments run it (issue 11): `planning` on the damped shoulder pair (pan, lift)
+//! and `planning_light` on a light pair (forearm roll, wrist flex), where the greedy controller
+//! does overshoot. Beside the learned loop's values the study reports the same comparison with
+//! the simulator as the model (`true model`: C7a, C7b, C7c; with `--true-model true`) and the
+//! stock PID's overshoot on the same targets (C7b), so that a miss can be put on the learned
+//! model or not.
 
 use serde::{Deserialize, Serialize};
 
+use super::baselines::{self, Baselines, PidRun};
 use super::common::{self, ArmSetup, Loop, TargetsConfig};
 use crate::agent::{Agent, AgentConfig};
 use crate::error::SettingError;
 use crate::experiment::study::columns as col;
 use crate::experiment::study::{Cell, RunCtx, RunOutput, Study, StudyError, Table};
+use crate::util::{Checked, Validate};
 
 /// `[params]` of `planning`.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -24,6 +33,8 @@ pub struct PlanningParams {
     /// Greedy warm-up targets visited before the comparison, so both runs start from a model
     /// that has seen some motion (default: 1).
     pub warmup_targets: usize,
+    /// The true-model and PID references ([`Baselines`]).
+    pub baselines: Baselines,
 }
 
 impl Default for PlanningParams {
@@ -37,6 +48,7 @@ impl Default for PlanningParams {
                 ..TargetsConfig::default()
             },
             warmup_targets: 1,
+            baselines: Baselines::default(),
         }
     }
 }
@@ -51,6 +63,8 @@ pub struct PlanningRun {
     pub run: Loop,
     /// See [`PlanningParams::warmup_targets`].
     pub warmup_targets: usize,
+    /// The references.
+    pub baselines: Checked<Baselines>,
 }
 
 impl Study for Planning {
@@ -69,6 +83,7 @@ impl Study for Planning {
         Ok(PlanningRun {
             run,
             warmup_targets: p.warmup_targets,
+            baselines: p.baselines.checked().map_err(|e| e.under("baselines"))?,
         })
     }
 
@@ -78,14 +93,116 @@ impl Study for Planning {
 
     fn run(&self, pr: &PlanningRun, ctx: &RunCtx) -> Result<RunOutput, StudyError> {
         let p = &pr.run;
+        let b = &pr.baselines;
         let mut out = RunOutput::default();
+        let learned = Comparison::run(pr, ctx, &p.agent)?;
+        let joints = learned.joints.clone();
+        if let Some(pl) = &learned.tree {
+            out.tables.insert("tree".into(), tree_table(&joints, pl));
+        }
+        let plan_s = &learned.plan_s;
+        let m = &mut out.metrics;
+        learned.metrics("", m);
+        m.insert("plans".into(), plan_s.len() as f64);
+        m.insert("plan_mean_s".into(), super::learning::mean(plan_s));
+        m.insert(
+            "plan_max_s".into(),
+            plan_s.iter().copied().fold(0.0, f64::max),
+        );
+        out.claim_values
+            .insert("C7a".into(), learned.overshoot[PLANNED]);
+        out.claim_values
+            .insert("C7b".into(), learned.overshoot[GREEDY]);
+        out.claim_values
+            .insert("C7c".into(), learned.worst_settle[PLANNED] as f64);
+        // The same comparison with the simulator as the model.
+        if b.true_model && ctx.true_model {
+            let truth = Comparison::run(pr, ctx, &baselines::true_model_agent(&p.agent))?;
+            truth.metrics("true_model.", &mut out.metrics);
+            let mut put = |id: &str, v: f64| {
+                out.references
+                    .entry(id.into())
+                    .or_default()
+                    .insert("true model".into(), v);
+            };
+            put("C7a", truth.overshoot[PLANNED]);
+            put("C7b", truth.overshoot[GREEDY]);
+            put("C7c", truth.worst_settle[PLANNED] as f64);
+            out.tables.insert(
+                "true_model_trajectory".into(),
+                truth.trajectory[PLANNED].clone(),
+            );
+            out.tables.insert(
+                "true_model_trajectory_greedy".into(),
+                truth.trajectory[GREEDY].clone(),
+            );
+        }
+        // The stock PID's overshoot on the compared targets (C7b's reference).
+        if b.pid {
+            match PidRun::run(ctx, p, b, &learned.targets)? {
+                Ok(pid) => {
+                    let compared = &pid.moves[pr.warmup_targets.min(pid.moves.len())..];
+                    let ov = compared.iter().map(|x| x.overshoot).fold(0.0, f64::max);
+                    out.metrics.insert("pid.overshoot_max_rad".into(), ov);
+                    out.references
+                        .entry("C7b".into())
+                        .or_default()
+                        .insert("stock PID".into(), ov);
+                }
+                Err(joint) => {
+                    out.claim_notes.insert(
+                        "C7b".into(),
+                        format!("no stock PID reference (no gains for `{joint}`)"),
+                    );
+                }
+            }
+        }
+        let [greedy, planned] = learned.trajectory;
+        out.tables.insert("trajectory_greedy".into(), greedy);
+        out.trajectory = planned;
+        Ok(out)
+    }
+}
+
+/// Index of the greedy run in a [`Comparison`].
+const GREEDY: usize = 0;
+/// Index of the planned run in a [`Comparison`].
+const PLANNED: usize = 1;
+
+/// The same targets reached greedily and by following plans, from the same seed, with one model.
+struct Comparison {
+    joints: Vec<String>,
+    /// Every target, the warm-up ones included.
+    targets: Vec<Vec<f64>>,
+    /// Largest overshoot over the compared targets: greedy, planned.
+    overshoot: [f64; 2],
+    /// Worst iterations to settle over the compared targets (`iterations + 1`: never).
+    worst_settle: [usize; 2],
+    /// The trajectories: greedy, planned.
+    trajectory: [Table; 2],
+    /// The first plan of the planned run.
+    tree: Option<crate::plan::Plan>,
+    /// The planning times of the planned run, s.
+    plan_s: Vec<f64>,
+}
+
+impl Comparison {
+    fn run(
+        pr: &PlanningRun,
+        ctx: &RunCtx,
+        agent_cfg: &Checked<AgentConfig>,
+    ) -> crate::Result<Comparison> {
+        let p = &pr.run;
         let mut overshoot = [0.0f64; 2];
         let mut worst_settle = [0usize; 2];
         let mut tree = None;
         let mut plan_s = Vec::new();
+        let mut trajectory: [Table; 2] = Default::default();
+        let mut joints = Vec::new();
+        let mut all_targets = Vec::new();
         for (k, planned) in [false, true].into_iter().enumerate() {
             let arm = common::load_arm(ctx, &p.arm)?;
-            let mut agent = Agent::start(arm, p.agent.clone(), ctx.seed)?;
+            let mut agent = Agent::start(arm, agent_cfg.clone(), ctx.seed)?;
             let targets = common::make_targets(&agent.arm, &p.targets, ctx.seed);
             for (i, t) in targets.iter().enumerate() {
                 if i < pr.warmup_targets {
@@ -104,8 +221,8 @@ impl Study for Planning {
                     tree = m.first_plan.clone();
                 }
             }
-            let joints = common::joint_names(&agent.arm);
-            let table = common::trajectory_table(
+            joints = common::joint_names(&agent.arm);
+            trajectory[k] = common::trajectory_table(
                 &joints,
                 &crate::agent::output_names(&joints),
                 &agent.records,
@@ -117,30 +234,29 @@ impl Study for Planning {
                     .filter(|r| r.plan_s > 0.0)
                     .map(|r| r.plan_s)
                     .collect();
-                if let Some(pl) = &tree {
-                    out.tables.insert("tree".into(), tree_table(&joints, pl));
-                }
-                out.trajectory = table;
-            } else {
-                out.tables.insert("trajectory_greedy".into(), table);
             }
+            all_targets = targets;
         }
-        let m = &mut out.metrics;
-        m.insert("overshoot_greedy_rad".into(), overshoot[0]);
-        m.insert("overshoot_planned_rad".into(), overshoot[1]);
-        m.insert("settle_worst_greedy".into(), worst_settle[0] as f64);
-        m.insert("settle_worst_planned".into(), worst_settle[1] as f64);
-        m.insert("plans".into(), plan_s.len() as f64);
-        m.insert("plan_mean_s".into(), super::learning::mean(&plan_s));
-        m.insert(
-            "plan_max_s".into(),
-            plan_s.iter().copied().fold(0.0, f64::max),
-        );
-        out.claim_values.insert("C7a".into(), overshoot[1]);
-        out.claim_values.insert("C7b".into(), overshoot[0]);
-        out.claim_values
-            .insert("C7c".into(), worst_settle[1] as f64);
-        Ok(out)
+        Ok(Comparison {
+            joints,
+            targets: all_targets,
+            overshoot,
+            worst_settle,
+            trajectory,
+            tree,
+            plan_s,
+        })
+    }
+
+    /// The comparison's metrics, under `prefix`.
+    fn metrics(&self, prefix: &str, m: &mut std::collections::BTreeMap<String, f64>) {
+        let mut put = |k: &str, v: f64| {
+            m.insert(format!("{prefix}{k}"), v);
+        };
+        put("overshoot_greedy_rad", self.overshoot[GREEDY]);
+        put("overshoot_planned_rad", self.overshoot[PLANNED]);
+        put("settle_worst_greedy", self.worst_settle[GREEDY] as f64);
+        put("settle_worst_planned", self.worst_settle[PLANNED] as f64);
     }
 }
 
