@@ -31,7 +31,7 @@ use crate::env::{Arm, TrueModel};
 use crate::error::SettingError;
 use crate::model::{ForwardModel, ForwardModelConfig, ModelKind, UpdateReport};
 use crate::plan::{
-    plan_checked, Constraint, JointRanges, NoOvershoot, Plan, RrtStarConfig, VelocityLimit,
+    in_goal, plan_checked, Constraint, JointRanges, NoOvershoot, Plan, RrtStarConfig, VelocityLimit,
 };
 use crate::util::{Checked, Validate};
 
@@ -52,6 +52,9 @@ pub struct AgentConfig {
     pub replan_tolerance: f64,
     /// Replans allowed per target before the loop falls back to greedy steering (default: 5).
     pub max_replans: usize,
+    /// What a planned move does once the arm has followed a whole plan (default:
+    /// [`AfterPlan::Replan`], [Paper] Algorithm 1).
+    pub after_plan: AfterPlan,
     /// Overshoot tolerance of the planner's no-overshoot constraint (rad or m; default: 0.0).
     pub overshoot_tolerance: f64,
     /// How Algorithm 2's threshold is scaled (default: [`LearnThreshold::Task`], from the task's
@@ -67,6 +70,22 @@ pub struct AgentConfig {
     /// miss of the model (it rates it worse). Costly: about a second per 5-joint decision.
     /// Default false.
     pub diagnose_true_best: bool,
+}
+
+/// What a planned move does once the arm has followed every waypoint of a plan.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AfterPlan {
+    /// [Paper] Algorithm 1 (`while S_t != S*`: plan from the current state, follow the plan):
+    /// while the arm is not within the planner's goal tolerances (`planner.goal_tolerance_pos`,
+    /// `planner.goal_tolerance_vel`), plan again from where it is, up to `max_replans`; at the
+    /// goal (or out of replans) hold the target greedily.
+    #[default]
+    Replan,
+    /// Hold the target greedily as soon as a plan has been followed, wherever the arm is (ours,
+    /// the default until issue 11: a plan that ends short of the goal, or an arm that drifts
+    /// from its last waypoint, hands a moving arm to the greedy controller).
+    Greedy,
 }
 
 /// How the loop scales Algorithm 2's prediction-error threshold `tau_q`.
@@ -162,6 +181,7 @@ impl Default for AgentConfig {
             planner: RrtStarConfig::default(),
             replan_tolerance: 0.05,
             max_replans: 5,
+            after_plan: AfterPlan::Replan,
             overshoot_tolerance: 0.0,
             learn_threshold: LearnThreshold::Task,
             learn_resolution: 0.01,
@@ -658,8 +678,10 @@ impl Agent {
         c
     }
 
-    /// Planned move ([Paper] Sec. IV-F): plan with RRT*, steer along the waypoints, replan when
-    /// the arm leaves the path, then hold the target greedily for the remaining iterations.
+    /// Planned move ([Paper] Sec. IV-F, Algorithm 1): plan with RRT*, steer along the waypoints,
+    /// replan when the arm leaves the path or (with [`AfterPlan::Replan`]) when the plan ends
+    /// short of the goal, then hold the target greedily for the remaining iterations. At most
+    /// `max_replans` plans after the first.
     pub fn go_to_planned(
         &mut self,
         target_q: &[f64],
@@ -706,7 +728,17 @@ impl Agent {
                     }
                 }
                 if !left_path {
-                    following = false;
+                    // Algorithm 1's `while S_t != S*`: plan again unless the arm is at the goal.
+                    let s = self.arm.state();
+                    let at_goal = in_goal(
+                        &s,
+                        &goal,
+                        self.planner.goal_tolerance_pos,
+                        self.planner.goal_tolerance_vel,
+                    );
+                    if at_goal || self.cfg.after_plan == AfterPlan::Greedy {
+                        following = false;
+                    }
                 }
             } else {
                 self.iterate(&goal, target_q, Phase::Control, 0.0)?;
