@@ -8,7 +8,7 @@ in the last column.
 import json, pathlib, sys
 
 root = pathlib.Path(sys.argv[1] if len(sys.argv) > 1 else "results/baseline")
-order = ["learning", "optimisation", "relevance", "adaptation", "planning"]
+order = ["learning", "optimisation", "relevance", "adaptation", "planning", "planning_light"]
 names = [e for e in order if (root / e).is_dir()]
 names += sorted(p.name for p in root.iterdir() if p.is_dir() and p.name not in order)
 

@@ -2,13 +2,19 @@
 //! targets and holds the second; then a payload (about 300 g) is put into the gripper while the
 //! arm holds still. The mismatch must be detected (samples replaced by Algorithm 2), both targets
 //! re-acquired within a few iterations, and the holding torque must change.
+//!
+//! Beside the learned loop, the same sequence with the simulator as the model (`true model`,
+//! with `--true-model true`) gives C6b's and C6c's references: what the greedy controller does
+//! when its model is exact (it has nothing to adapt: the simulator carries the payload).
 
 use serde::{Deserialize, Serialize};
 
+use super::baselines::{self, Baselines};
 use super::common::{self, ArmSetup, Loop, TargetsConfig};
 use crate::agent::{Agent, AgentConfig};
 use crate::error::SettingError;
 use crate::experiment::study::{RunCtx, RunOutput, Study, StudyError};
+use crate::util::{Checked, Validate};
 
 /// `[params]` of `adaptation`.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -27,6 +33,8 @@ pub struct AdaptationParams {
     pub hold_iterations: usize,
     /// Iterations over which the holding torque is averaged (default: 5).
     pub torque_window: usize,
+    /// The true-model reference ([`Baselines`]; its `pid` is not used here).
+    pub baselines: Baselines,
 }
 
 impl Default for AdaptationParams {
@@ -42,6 +50,7 @@ impl Default for AdaptationParams {
             payload_kg: 0.3,
             hold_iterations: 10,
             torque_window: 5,
+            baselines: Baselines::default(),
         }
     }
 }
@@ -60,6 +69,8 @@ pub struct AdaptationRun {
     pub hold_iterations: usize,
     /// See [`AdaptationParams::torque_window`].
     pub torque_window: usize,
+    /// The references.
+    pub baselines: Checked<Baselines>,
 }
 
 impl Study for Adaptation {
@@ -92,6 +103,7 @@ impl Study for Adaptation {
             payload_kg: p.payload_kg,
             hold_iterations: p.hold_iterations,
             torque_window: p.torque_window,
+            baselines: p.baselines.checked().map_err(|e| e.under("baselines"))?,
         })
     }
 
@@ -100,8 +112,82 @@ impl Study for Adaptation {
     }
 
     fn run(&self, p: &AdaptationRun, ctx: &RunCtx) -> Result<RunOutput, StudyError> {
+        let (r, agent) = Sequence::run(p, ctx, &p.run.agent)?;
+        let mut out = RunOutput::default();
+        let joints = common::joint_names(&agent.arm);
+        let m = &mut out.metrics;
+        m.insert("load_time_s".into(), r.load_time);
+        m.insert("replaced_after_loading".into(), r.replaced_after as f64);
+        m.insert("replaced_before_loading".into(), r.replaced_before as f64);
+        m.insert("added_after_loading".into(), r.added_after as f64);
+        m.insert("reacquire_iters_worst".into(), r.reacquire_worst as f64);
+        m.insert("hold_settle_iters".into(), r.hold_settle as f64);
+        m.insert("holding_torque_change_max_nm".into(), r.dtau_max);
+        for (j, name) in joints.iter().enumerate() {
+            m.insert(format!("holding_torque_before.{name}"), r.torque_before[j]);
+            m.insert(format!("holding_torque_after.{name}"), r.torque_after[j]);
+        }
+        out.claim_values.insert("C6a".into(), r.replaced_after as f64);
+        out.claim_values
+            .insert("C6b".into(), r.reacquire_worst as f64);
+        out.claim_values.insert("C6c".into(), r.dtau_max);
+        out.trajectory = common::trajectory_table(
+            &joints,
+            &crate::agent::output_names(&joints),
+            &agent.records,
+        );
+        // The same sequence with the simulator as the model.
+        if p.baselines.true_model && ctx.true_model {
+            let cfg = baselines::true_model_agent(&p.run.agent);
+            let (t, truth) = Sequence::run(p, ctx, &cfg)?;
+            out.metrics.insert(
+                "true_model.reacquire_iters_worst".into(),
+                t.reacquire_worst as f64,
+            );
+            out.metrics.insert(
+                "true_model.holding_torque_change_max_nm".into(),
+                t.dtau_max,
+            );
+            for (id, v) in [("C6b", t.reacquire_worst as f64), ("C6c", t.dtau_max)] {
+                out.references
+                    .entry(id.into())
+                    .or_default()
+                    .insert("true model".into(), v);
+            }
+            out.tables.insert(
+                "true_model_trajectory".into(),
+                common::trajectory_table(
+                    &joints,
+                    &crate::agent::output_names(&joints),
+                    &truth.records,
+                ),
+            );
+        }
+        Ok(out)
+    }
+}
+
+/// What the adaptation sequence did (A, B, hold B, load, hold B, A, B).
+struct Sequence {
+    load_time: f64,
+    replaced_before: usize,
+    replaced_after: usize,
+    added_after: usize,
+    reacquire_worst: usize,
+    hold_settle: usize,
+    torque_before: Vec<f64>,
+    torque_after: Vec<f64>,
+    dtau_max: f64,
+}
+
+impl Sequence {
+    fn run(
+        p: &AdaptationRun,
+        ctx: &RunCtx,
+        cfg: &Checked<AgentConfig>,
+    ) -> crate::Result<(Sequence, Agent)> {
         let arm = common::load_arm(ctx, &p.run.arm)?;
-        let mut agent = Agent::start(arm, p.run.agent.clone(), ctx.seed)?;
+        let mut agent = Agent::start(arm, cfg.clone(), ctx.seed)?;
         let targets = common::make_targets(&agent.arm, &p.run.targets, ctx.seed);
         let (a, b) = (&targets[0], &targets[1]);
         let tol = p.run.targets.tolerance;
@@ -126,42 +212,22 @@ impl Study for Adaptation {
         let reacquire_worst = settle(&hold, p.hold_iterations)
             .max(settle(&again_a, it))
             .max(settle(&again_b, it));
-        let dtau: Vec<f64> = torque_after
+        let dtau_max = torque_after
             .iter()
             .zip(&torque_before)
-            .map(|(x, y)| x - y)
-            .collect();
-        let dtau_max = dtau.iter().map(|d| d.abs()).fold(0.0, f64::max);
-        let replaced_after = agent.model.total_replaced() - replaced_before;
-        let mut out = RunOutput::default();
-        let joints = common::joint_names(&agent.arm);
-        let m = &mut out.metrics;
-        m.insert("load_time_s".into(), load_time);
-        m.insert("replaced_after_loading".into(), replaced_after as f64);
-        m.insert("replaced_before_loading".into(), replaced_before as f64);
-        m.insert(
-            "added_after_loading".into(),
-            (agent.model.total_added() - added_before) as f64,
-        );
-        m.insert("reacquire_iters_worst".into(), reacquire_worst as f64);
-        m.insert(
-            "hold_settle_iters".into(),
-            settle(&hold, p.hold_iterations) as f64,
-        );
-        m.insert("holding_torque_change_max_nm".into(), dtau_max);
-        for (j, name) in joints.iter().enumerate() {
-            m.insert(format!("holding_torque_before.{name}"), torque_before[j]);
-            m.insert(format!("holding_torque_after.{name}"), torque_after[j]);
-        }
-        out.claim_values.insert("C6a".into(), replaced_after as f64);
-        out.claim_values
-            .insert("C6b".into(), reacquire_worst as f64);
-        out.claim_values.insert("C6c".into(), dtau_max);
-        out.trajectory = common::trajectory_table(
-            &joints,
-            &crate::agent::output_names(&joints),
-            &agent.records,
-        );
-        Ok(out)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max);
+        let seq = Sequence {
+            load_time,
+            replaced_before,
+            replaced_after: agent.model.total_replaced() - replaced_before,
+            added_after: agent.model.total_added() - added_before,
+            reacquire_worst,
+            hold_settle: settle(&hold, p.hold_iterations),
+            torque_before,
+            torque_after,
+            dtau_max,
+        };
+        Ok((seq, agent))
     }
 }
