@@ -1,7 +1,8 @@
 //! The closed loop of Algorithm 1 on the simulated PR2 arm (issue 4, item 5).
 
-use sensorimotor::agent::{Agent, Phase};
+use sensorimotor::agent::{AfterPlan, Agent, AgentConfig, Phase};
 use sensorimotor::env::{Arm, ArmConfig};
+use sensorimotor::util::Validate;
 
 use crate::common;
 
@@ -93,7 +94,13 @@ fn planned_control_reaches_the_target_without_overshoot() {
 #[test]
 fn a_planned_move_steers_to_every_waypoint_of_its_plan() {
     let joints = ["r_shoulder_pan_joint", "r_shoulder_lift_joint"];
-    let mut agent = Agent::start(pr2(&joints), Default::default(), 2).unwrap();
+    // One plan, held greedily after it (no replan once it is followed), so that the periods
+    // steered along it are the periods of that plan alone.
+    let cfg = AgentConfig {
+        after_plan: AfterPlan::Greedy,
+        ..AgentConfig::default()
+    };
+    let mut agent = Agent::start(pr2(&joints), cfg.checked().unwrap(), 2).unwrap();
     let t0 = step_target(&agent.arm, 0.5);
     agent.go_to(&t0, FEW_ITERATIONS, TOLERANCE).unwrap();
     let t1 = step_target(&agent.arm, -0.5);
@@ -115,6 +122,49 @@ fn a_planned_move_steers_to_every_waypoint_of_its_plan() {
         waypoints.min(iterations),
         "{waypoints} waypoints, {followed} periods steered along the plan"
     );
+}
+
+/// [Paper] Algorithm 1 (`while S_t != S*`): with `after_plan = "replan"` (the default) a planned
+/// move that ends a plan away from the goal plans again; with `"greedy"` it never plans more
+/// often than the arm leaves the path. Same seed, same targets: the default plans at least as
+/// often, and the move is followed along plans until the arm is at the goal or out of replans.
+#[test]
+fn after_a_plan_the_loop_replans_until_the_goal() {
+    let joints = ["r_shoulder_pan_joint", "r_shoulder_lift_joint"];
+    let run = |after_plan: AfterPlan| {
+        let cfg = AgentConfig {
+            after_plan,
+            ..AgentConfig::default()
+        };
+        let mut agent = Agent::start(pr2(&joints), cfg.checked().unwrap(), 1).unwrap();
+        let t0 = step_target(&agent.arm, 0.5);
+        agent.go_to(&t0, FEW_ITERATIONS, TOLERANCE).unwrap();
+        let t1 = step_target(&agent.arm, -0.5);
+        let m = agent.go_to_planned(&t1, 20, TOLERANCE).unwrap();
+        let first_hold = agent.records[m.first_record..]
+            .iter()
+            .position(|r| r.phase != Phase::Plan);
+        let at_hold = first_hold.filter(|&k| k > 0).map(|k| {
+            let r = &agent.records[m.first_record + k - 1];
+            r.q.iter()
+                .zip(&t1)
+                .all(|(q, t)| (q - t).abs() <= agent.cfg.planner.goal_tolerance_pos)
+                && r.qd
+                    .iter()
+                    .all(|v| v.abs() <= agent.cfg.planner.goal_tolerance_vel)
+        });
+        (m.plans, at_hold)
+    };
+    let (greedy_plans, _) = run(AfterPlan::Greedy);
+    let (plans, at_hold) = run(AfterPlan::Replan);
+    assert!(plans >= greedy_plans, "{plans} plans < {greedy_plans}");
+    // The greedy hold starts only at the goal, or once the replans are used up.
+    if let Some(at_goal) = at_hold {
+        assert!(
+            at_goal || plans > AgentConfig::default().max_replans,
+            "held greedily away from the goal after {plans} plans"
+        );
+    }
 }
 
 #[test]

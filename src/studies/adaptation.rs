@@ -127,7 +127,8 @@ impl Study for Adaptation {
             m.insert(format!("holding_torque_before.{name}"), r.torque_before[j]);
             m.insert(format!("holding_torque_after.{name}"), r.torque_after[j]);
         }
-        out.claim_values.insert("C6a".into(), r.replaced_after as f64);
+        out.claim_values
+            .insert("C6a".into(), r.replaced_after as f64);
         out.claim_values
             .insert("C6b".into(), r.reacquire_worst as f64);
         out.claim_values.insert("C6c".into(), r.dtau_max);
@@ -144,10 +145,8 @@ impl Study for Adaptation {
                 "true_model.reacquire_iters_worst".into(),
                 t.reacquire_worst as f64,
             );
-            out.metrics.insert(
-                "true_model.holding_torque_change_max_nm".into(),
-                t.dtau_max,
-            );
+            out.metrics
+                .insert("true_model.holding_torque_change_max_nm".into(), t.dtau_max);
             for (id, v) in [("C6b", t.reacquire_worst as f64), ("C6c", t.dtau_max)] {
                 out.references
                     .entry(id.into())
