@@ -31,7 +31,8 @@ use crate::env::{Arm, TrueModel};
 use crate::error::SettingError;
 use crate::model::{ForwardModel, ForwardModelConfig, ModelKind, UpdateReport};
 use crate::plan::{
-    in_goal, plan_checked, Constraint, JointRanges, NoOvershoot, Plan, RrtStarConfig, VelocityLimit,
+    in_goal, plan_checked, Constraint, JointRanges, NoOvershootFrom, Plan, RrtStarConfig,
+    VelocityLimit,
 };
 use crate::util::{Checked, Validate};
 
@@ -55,6 +56,12 @@ pub struct AgentConfig {
     /// What a planned move does once the arm has followed a whole plan (default:
     /// [`AfterPlan::Replan`], [Paper] Algorithm 1).
     pub after_plan: AfterPlan,
+    /// A replan within a move judges "no overshoot" by the move's direction of travel (from where
+    /// the move started, [`NoOvershootFrom`]) instead of the replan's own start (default: false).
+    /// Measured (issue 11, `planning_light`, seeds 0-19): it cuts the planned overshoot of seeds 4
+    /// and 8 (0.104 to 0.021 rad, 0.043 to 0.028) but leaves seeds 4 and 6 unsettled (C7c 11 and
+    /// 17 to never), so it is not the default.
+    pub replan_keeps_move_direction: bool,
     /// Overshoot tolerance of the planner's no-overshoot constraint (rad or m; default: 0.0).
     pub overshoot_tolerance: f64,
     /// How Algorithm 2's threshold is scaled (default: [`LearnThreshold::Task`], from the task's
@@ -182,6 +189,7 @@ impl Default for AgentConfig {
             replan_tolerance: 0.05,
             max_replans: 5,
             after_plan: AfterPlan::Replan,
+            replan_keeps_move_direction: false,
             overshoot_tolerance: 0.0,
             learn_threshold: LearnThreshold::Task,
             learn_resolution: 0.01,
@@ -641,10 +649,19 @@ impl Agent {
 
     /// Plans with RRT* from the current state to the target at rest.
     pub fn plan_to(&mut self, target_q: &[f64]) -> crate::Result<Plan> {
+        let origin = self.arm.state()[..self.n_joints()].to_vec();
+        self.plan_within_move(target_q, &origin)
+    }
+
+    /// Plans with RRT* from the current state to the target at rest, as part of a move that
+    /// started at positions `origin`: the no-overshoot constraint keeps the move's direction of
+    /// travel ([`NoOvershootFrom`]), so a replan from a state already past the target does not
+    /// count going further past as "behind the start".
+    fn plan_within_move(&mut self, target_q: &[f64], origin: &[f64]) -> crate::Result<Plan> {
         self.check_target(target_q)?;
         let s = self.arm.state();
         let goal = goal_state(target_q);
-        let constraints = self.constraints();
+        let constraints = self.constraints(origin);
         if let Some(t) = self.truth.as_mut() {
             t.sync(&self.arm)?;
         }
@@ -663,9 +680,10 @@ impl Agent {
         )?)
     }
 
-    fn constraints(&self) -> Vec<Box<dyn Constraint>> {
+    fn constraints(&self, origin: &[f64]) -> Vec<Box<dyn Constraint>> {
         let mut c: Vec<Box<dyn Constraint>> = vec![
-            Box::new(NoOvershoot {
+            Box::new(NoOvershootFrom {
+                origin: origin.to_vec(),
                 tolerance: self.cfg.overshoot_tolerance,
             }),
             Box::new(JointRanges {
@@ -700,7 +718,11 @@ impl Agent {
         while done < iterations {
             if following && plans <= self.cfg.max_replans {
                 let t = Instant::now();
-                let p = self.plan_to(target_q)?;
+                let p = if self.cfg.replan_keeps_move_direction {
+                    self.plan_within_move(target_q, &start_q)?
+                } else {
+                    self.plan_to(target_q)?
+                };
                 let plan_s = t.elapsed().as_secs_f64();
                 plans += 1;
                 let waypoints = p.waypoints();

@@ -41,6 +41,43 @@ impl Constraint for NoOvershoot {
     }
 }
 
+/// No overshoot in the direction of a whole move: like [`NoOvershoot`], but the direction of
+/// travel of each joint is taken from `origin` (the positions where the move started), not from
+/// the plan's start. A replan from a state already past the goal then keeps the move's side of
+/// the goal: with [`NoOvershoot`] the replan's own start would reverse the direction, so the
+/// plan could carry the arm further past (issue 11, `planning_light` seed 4: a replan from
+/// 0.007 rad past the wrist flex's goal planned a step to 0.08 rad past it).
+#[derive(Debug, Clone, PartialEq)]
+pub struct NoOvershootFrom {
+    /// The move's start positions (one per joint; a joint beyond the list is not constrained).
+    pub origin: Vec<f64>,
+    /// Allowed excursion past the goal, rad (>= 0).
+    pub tolerance: f64,
+}
+
+impl Constraint for NoOvershootFrom {
+    fn name(&self) -> &str {
+        "no_overshoot"
+    }
+
+    fn ok(&self, _start: &[f64], goal: &[f64], state: &[f64]) -> bool {
+        let nq = state.len() / 2;
+        (0..nq).all(|j| {
+            let Some(&o) = self.origin.get(j) else {
+                return true;
+            };
+            let travel = goal[j] - o;
+            if travel > 0.0 {
+                state[j] <= goal[j] + self.tolerance
+            } else if travel < 0.0 {
+                state[j] >= goal[j] - self.tolerance
+            } else {
+                true
+            }
+        })
+    }
+}
+
 /// Every joint speed at most `limit` (rad/s for hinges, m/s for slides).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct VelocityLimit {
@@ -114,6 +151,28 @@ mod tests {
         assert!(!c.ok(&start, &goal, &[0.2, 0.48, 0.5, 0.0, 0.0, 0.0]));
         // Behind the start is not an overshoot.
         assert!(c.ok(&start, &goal, &[-0.3, 1.3, 0.5, 0.0, 0.0, 0.0]));
+    }
+
+    #[test]
+    fn no_overshoot_from_keeps_the_move_direction_on_a_replan() {
+        // The move went from 0 toward 0.5; a replan starts at 0.52, already past the goal.
+        let (replan_start, goal) = ([0.52, 0.0], [0.5, 0.0]);
+        let from_plan = NoOvershoot { tolerance: 0.0 };
+        let from_move = NoOvershootFrom {
+            origin: vec![0.0],
+            tolerance: 0.0,
+        };
+        let further_past = [0.6, 0.0];
+        // Judged from the replan's own start, further past the goal is "behind the start".
+        assert!(from_plan.ok(&replan_start, &goal, &further_past));
+        assert!(!from_move.ok(&replan_start, &goal, &further_past));
+        assert!(from_move.ok(&replan_start, &goal, &[0.45, 0.0]));
+        // A joint without an origin is not constrained.
+        let short = NoOvershootFrom {
+            origin: vec![],
+            tolerance: 0.0,
+        };
+        assert!(short.ok(&replan_start, &goal, &further_past));
     }
 
     #[test]

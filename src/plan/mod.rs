@@ -3,7 +3,7 @@
 //! - [`rrt_star`]: the planner ([`plan`]), its metric, radius rule and edge cost;
 //! - [`config`]: its settings ([`RrtStarConfig`]), checked once per plan;
 //! - [`sampler`]: the ellipsoid sampler, denser near the goal;
-//! - [`constraints`]: pluggable state predicates ([`NoOvershoot`], [`VelocityLimit`],
+//! - [`constraints`]: pluggable state predicates ([`NoOvershoot`], [`NoOvershootFrom`], [`VelocityLimit`],
 //!   [`JointRanges`]);
 //! - [`tree`]: the tree's nodes and the returned [`Plan`].
 
@@ -14,7 +14,7 @@ pub mod sampler;
 pub mod tree;
 
 pub use config::RrtStarConfig;
-pub use constraints::{Constraint, JointRanges, NoOvershoot, VelocityLimit};
+pub use constraints::{Constraint, JointRanges, NoOvershoot, NoOvershootFrom, VelocityLimit};
 pub use rrt_star::{in_goal, plan, plan_checked, Metric};
 pub use sampler::{EllipsoidSampler, SamplerParams};
 pub use tree::{Plan, PlanStats, TreeNode};
