@@ -413,3 +413,89 @@ fn learning_settles_on_a_seven_joint_arm() {
         assert_eq!(claim(&c, id)["passed"], true, "{id}: {}", claim(&c, id));
     }
 }
+
+/// Runs `experiment` on the two-link test arm with small settings and returns, per claim id,
+/// the labels of its references.
+fn reference_labels(
+    experiment: &str,
+    sets: &[&str],
+) -> std::collections::BTreeMap<String, Vec<String>> {
+    let out = tempfile::tempdir().unwrap();
+    let mut cmd = assert_cmd::Command::cargo_bin("sensorimotor").unwrap();
+    cmd.current_dir(common::root())
+        .args([
+            "run",
+            experiment,
+            "--seed",
+            "0",
+            "--true-model",
+            "true",
+            "--model",
+        ])
+        .arg(common::data("two_link_arm.xml"));
+    for s in sets {
+        cmd.args(["--set", s]);
+    }
+    cmd.args([
+        "--set",
+        "baselines.pid_gains={shoulder={p=40.0,i=5.0,d=2.0,i_clamp=1.0},elbow={p=20.0,i=2.0,d=1.0,i_clamp=0.5}}",
+        "--out",
+    ])
+    .arg(out.path());
+    let o = cmd.output().unwrap();
+    assert!(matches!(o.status.code(), Some(0) | Some(1)), "{o:?}");
+    let dir = std::fs::read_dir(out.path().join(experiment))
+        .unwrap()
+        .next()
+        .unwrap()
+        .unwrap()
+        .path();
+    let claims: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("claims.json")).unwrap()).unwrap();
+    claims
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| {
+            let labels = c["references"]
+                .as_array()
+                .map(|a| {
+                    a.iter()
+                        .map(|r| r["label"].as_str().unwrap().to_string())
+                        .collect()
+                })
+                .unwrap_or_default();
+            (c["id"].as_str().unwrap().to_string(), labels)
+        })
+        .collect()
+}
+
+#[test]
+fn planning_reports_the_true_model_beside_c7_and_the_pid_beside_c7b() {
+    let refs = reference_labels(
+        "planning",
+        &[
+            "targets.count=2",
+            "targets.iterations=3",
+            "agent.planner.max_nodes=8",
+        ],
+    );
+    assert_eq!(refs["C7a"], ["true model"], "{refs:?}");
+    assert_eq!(refs["C7b"], ["stock PID", "true model"], "{refs:?}");
+    assert_eq!(refs["C7c"], ["true model"], "{refs:?}");
+}
+
+#[test]
+fn adaptation_reports_the_true_model_beside_c6b_and_c6c() {
+    let refs = reference_labels(
+        "adaptation",
+        &[
+            "targets.iterations=3",
+            "hold_iterations=2",
+            "torque_window=1",
+        ],
+    );
+    assert!(refs["C6a"].is_empty(), "{refs:?}");
+    assert_eq!(refs["C6b"], ["true model"], "{refs:?}");
+    assert_eq!(refs["C6c"], ["true model"], "{refs:?}");
+}
