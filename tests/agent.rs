@@ -1,7 +1,8 @@
 //! The closed loop of Algorithm 1 on the simulated PR2 arm (issue 4, item 5).
 
-use sensorimotor::agent::{Agent, Phase};
+use sensorimotor::agent::{AfterPlan, Agent, AgentConfig, Phase};
 use sensorimotor::env::{Arm, ArmConfig};
+use sensorimotor::util::Validate;
 
 use crate::common;
 
@@ -84,6 +85,86 @@ fn planned_control_reaches_the_target_without_overshoot() {
         m.overshoot
     );
     assert!(m.settled_after.is_some(), "planned move did not settle");
+}
+
+/// Regression (issue 11): the loop skipped the first waypoint of every plan (`Plan::waypoints`
+/// already leaves out the root, and the loop skipped one more), so it steered in one period to a
+/// state the plan reaches in two. Following a plan that the arm does not leave takes one control
+/// period per waypoint, the first one included.
+#[test]
+fn a_planned_move_steers_to_every_waypoint_of_its_plan() {
+    let joints = ["r_shoulder_pan_joint", "r_shoulder_lift_joint"];
+    // One plan, held greedily after it (no replan once it is followed), so that the periods
+    // steered along it are the periods of that plan alone.
+    let cfg = AgentConfig {
+        after_plan: AfterPlan::Greedy,
+        ..AgentConfig::default()
+    };
+    let mut agent = Agent::start(pr2(&joints), cfg.checked().unwrap(), 2).unwrap();
+    let t0 = step_target(&agent.arm, 0.5);
+    agent.go_to(&t0, FEW_ITERATIONS, TOLERANCE).unwrap();
+    let t1 = step_target(&agent.arm, -0.5);
+    let iterations = 25;
+    let m = agent.go_to_planned(&t1, iterations, TOLERANCE).unwrap();
+    assert_eq!(
+        m.plans, 1,
+        "the arm left the path: this case needs one plan"
+    );
+    let plan = m.first_plan.as_ref().expect("a plan");
+    let waypoints = plan.waypoints().len();
+    assert!(waypoints >= 2, "a 0.5 rad move takes more than one period");
+    let followed = agent.records[m.first_record..]
+        .iter()
+        .take_while(|r| r.phase == Phase::Plan)
+        .count();
+    assert_eq!(
+        followed,
+        waypoints.min(iterations),
+        "{waypoints} waypoints, {followed} periods steered along the plan"
+    );
+}
+
+/// [Paper] Algorithm 1 (`while S_t != S*`): with `after_plan = "replan"` (the default) a planned
+/// move that ends a plan away from the goal plans again; with `"greedy"` it never plans more
+/// often than the arm leaves the path. Same seed, same targets: the default plans at least as
+/// often, and the move is followed along plans until the arm is at the goal or out of replans.
+#[test]
+fn after_a_plan_the_loop_replans_until_the_goal() {
+    let joints = ["r_shoulder_pan_joint", "r_shoulder_lift_joint"];
+    let run = |after_plan: AfterPlan| {
+        let cfg = AgentConfig {
+            after_plan,
+            ..AgentConfig::default()
+        };
+        let mut agent = Agent::start(pr2(&joints), cfg.checked().unwrap(), 1).unwrap();
+        let t0 = step_target(&agent.arm, 0.5);
+        agent.go_to(&t0, FEW_ITERATIONS, TOLERANCE).unwrap();
+        let t1 = step_target(&agent.arm, -0.5);
+        let m = agent.go_to_planned(&t1, 20, TOLERANCE).unwrap();
+        let first_hold = agent.records[m.first_record..]
+            .iter()
+            .position(|r| r.phase != Phase::Plan);
+        let at_hold = first_hold.filter(|&k| k > 0).map(|k| {
+            let r = &agent.records[m.first_record + k - 1];
+            r.q.iter()
+                .zip(&t1)
+                .all(|(q, t)| (q - t).abs() <= agent.cfg.planner.goal_tolerance_pos)
+                && r.qd
+                    .iter()
+                    .all(|v| v.abs() <= agent.cfg.planner.goal_tolerance_vel)
+        });
+        (m.plans, at_hold)
+    };
+    let (greedy_plans, _) = run(AfterPlan::Greedy);
+    let (plans, at_hold) = run(AfterPlan::Replan);
+    assert!(plans >= greedy_plans, "{plans} plans < {greedy_plans}");
+    // The greedy hold starts only at the goal, or once the replans are used up.
+    if let Some(at_goal) = at_hold {
+        assert!(
+            at_goal || plans > AgentConfig::default().max_replans,
+            "held greedily away from the goal after {plans} plans"
+        );
+    }
 }
 
 #[test]
@@ -485,4 +566,90 @@ fn optimisation_c4a_is_the_worst_relative_excess_of_the_queries() {
     assert!((m["rprop_over_grid_worst"] - ratio).abs() <= 1e-9 * ratio);
     assert!((m["rprop_over_grid_worst_onset"] - onset).abs() <= 1e-9 * onset);
     assert_eq!(c["C4a"]["threshold"].as_f64(), Some(0.05));
+}
+
+/// Runs `experiment` on the two-link test arm with small settings and returns, per claim id,
+/// the labels of its references.
+fn reference_labels(
+    experiment: &str,
+    sets: &[&str],
+) -> std::collections::BTreeMap<String, Vec<String>> {
+    let out = tempfile::tempdir().unwrap();
+    let mut cmd = assert_cmd::Command::cargo_bin("sensorimotor").unwrap();
+    cmd.current_dir(common::root())
+        .args([
+            "run",
+            experiment,
+            "--seed",
+            "0",
+            "--true-model",
+            "true",
+            "--model",
+        ])
+        .arg(common::data("two_link_arm.xml"));
+    for s in sets {
+        cmd.args(["--set", s]);
+    }
+    cmd.args([
+        "--set",
+        "baselines.pid_gains={shoulder={p=40.0,i=5.0,d=2.0,i_clamp=1.0},elbow={p=20.0,i=2.0,d=1.0,i_clamp=0.5}}",
+        "--out",
+    ])
+    .arg(out.path());
+    let o = cmd.output().unwrap();
+    assert!(matches!(o.status.code(), Some(0) | Some(1)), "{o:?}");
+    let dir = std::fs::read_dir(out.path().join(experiment))
+        .unwrap()
+        .next()
+        .unwrap()
+        .unwrap()
+        .path();
+    let claims: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("claims.json")).unwrap()).unwrap();
+    claims
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| {
+            let labels = c["references"]
+                .as_array()
+                .map(|a| {
+                    a.iter()
+                        .map(|r| r["label"].as_str().unwrap().to_string())
+                        .collect()
+                })
+                .unwrap_or_default();
+            (c["id"].as_str().unwrap().to_string(), labels)
+        })
+        .collect()
+}
+
+#[test]
+fn planning_reports_the_true_model_beside_c7_and_the_pid_beside_c7b() {
+    let refs = reference_labels(
+        "planning",
+        &[
+            "targets.count=2",
+            "targets.iterations=3",
+            "agent.planner.max_nodes=8",
+        ],
+    );
+    assert_eq!(refs["C7a"], ["true model"], "{refs:?}");
+    assert_eq!(refs["C7b"], ["stock PID", "true model"], "{refs:?}");
+    assert_eq!(refs["C7c"], ["true model"], "{refs:?}");
+}
+
+#[test]
+fn adaptation_reports_the_true_model_beside_c6b_and_c6c() {
+    let refs = reference_labels(
+        "adaptation",
+        &[
+            "targets.iterations=3",
+            "hold_iterations=2",
+            "torque_window=1",
+        ],
+    );
+    assert!(refs["C6a"].is_empty(), "{refs:?}");
+    assert_eq!(refs["C6b"], ["true model"], "{refs:?}");
+    assert_eq!(refs["C6c"], ["true model"], "{refs:?}");
 }

@@ -31,7 +31,8 @@ use crate::env::{Arm, TrueModel};
 use crate::error::SettingError;
 use crate::model::{ForwardModel, ForwardModelConfig, ModelKind, UpdateReport};
 use crate::plan::{
-    plan_checked, Constraint, JointRanges, NoOvershoot, Plan, RrtStarConfig, VelocityLimit,
+    in_goal, plan_checked, Constraint, JointRanges, NoOvershootFrom, Plan, RrtStarConfig,
+    VelocityLimit,
 };
 use crate::util::{Checked, Validate};
 
@@ -52,6 +53,15 @@ pub struct AgentConfig {
     pub replan_tolerance: f64,
     /// Replans allowed per target before the loop falls back to greedy steering (default: 5).
     pub max_replans: usize,
+    /// What a planned move does once the arm has followed a whole plan (default:
+    /// [`AfterPlan::Replan`], [Paper] Algorithm 1).
+    pub after_plan: AfterPlan,
+    /// A replan within a move judges "no overshoot" by the move's direction of travel (from where
+    /// the move started, [`NoOvershootFrom`]) instead of the replan's own start (default: false).
+    /// Measured (issue 11, `planning_light`, seeds 0-19): it cuts the planned overshoot of seeds 4
+    /// and 8 (0.104 to 0.021 rad, 0.043 to 0.028) but leaves seeds 4 and 6 unsettled (C7c 11 and
+    /// 17 to never), so it is not the default.
+    pub replan_keeps_move_direction: bool,
     /// Overshoot tolerance of the planner's no-overshoot constraint (rad or m; default: 0.0).
     pub overshoot_tolerance: f64,
     /// How Algorithm 2's threshold is scaled (default: [`LearnThreshold::Task`], from the task's
@@ -67,6 +77,22 @@ pub struct AgentConfig {
     /// miss of the model (it rates it worse). Costly: about a second per 5-joint decision.
     /// Default false.
     pub diagnose_true_best: bool,
+}
+
+/// What a planned move does once the arm has followed every waypoint of a plan.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AfterPlan {
+    /// [Paper] Algorithm 1 (`while S_t != S*`: plan from the current state, follow the plan):
+    /// while the arm is not within the planner's goal tolerances (`planner.goal_tolerance_pos`,
+    /// `planner.goal_tolerance_vel`), plan again from where it is, up to `max_replans`; at the
+    /// goal (or out of replans) hold the target greedily.
+    #[default]
+    Replan,
+    /// Hold the target greedily as soon as a plan has been followed, wherever the arm is (ours,
+    /// the default until issue 11: a plan that ends short of the goal, or an arm that drifts
+    /// from its last waypoint, hands a moving arm to the greedy controller).
+    Greedy,
 }
 
 /// How the loop scales Algorithm 2's prediction-error threshold `tau_q`.
@@ -162,6 +188,8 @@ impl Default for AgentConfig {
             planner: RrtStarConfig::default(),
             replan_tolerance: 0.05,
             max_replans: 5,
+            after_plan: AfterPlan::Replan,
+            replan_keeps_move_direction: false,
             overshoot_tolerance: 0.0,
             learn_threshold: LearnThreshold::Task,
             learn_resolution: 0.01,
@@ -621,10 +649,19 @@ impl Agent {
 
     /// Plans with RRT* from the current state to the target at rest.
     pub fn plan_to(&mut self, target_q: &[f64]) -> crate::Result<Plan> {
+        let origin = self.arm.state()[..self.n_joints()].to_vec();
+        self.plan_within_move(target_q, &origin)
+    }
+
+    /// Plans with RRT* from the current state to the target at rest, as part of a move that
+    /// started at positions `origin`: the no-overshoot constraint keeps the move's direction of
+    /// travel ([`NoOvershootFrom`]), so a replan from a state already past the target does not
+    /// count going further past as "behind the start".
+    fn plan_within_move(&mut self, target_q: &[f64], origin: &[f64]) -> crate::Result<Plan> {
         self.check_target(target_q)?;
         let s = self.arm.state();
         let goal = goal_state(target_q);
-        let constraints = self.constraints();
+        let constraints = self.constraints(origin);
         if let Some(t) = self.truth.as_mut() {
             t.sync(&self.arm)?;
         }
@@ -643,9 +680,10 @@ impl Agent {
         )?)
     }
 
-    fn constraints(&self) -> Vec<Box<dyn Constraint>> {
+    fn constraints(&self, origin: &[f64]) -> Vec<Box<dyn Constraint>> {
         let mut c: Vec<Box<dyn Constraint>> = vec![
-            Box::new(NoOvershoot {
+            Box::new(NoOvershootFrom {
+                origin: origin.to_vec(),
                 tolerance: self.cfg.overshoot_tolerance,
             }),
             Box::new(JointRanges {
@@ -658,8 +696,10 @@ impl Agent {
         c
     }
 
-    /// Planned move ([Paper] Sec. IV-F): plan with RRT*, steer along the waypoints, replan when
-    /// the arm leaves the path, then hold the target greedily for the remaining iterations.
+    /// Planned move ([Paper] Sec. IV-F, Algorithm 1): plan with RRT*, steer along the waypoints,
+    /// replan when the arm leaves the path or (with [`AfterPlan::Replan`]) when the plan ends
+    /// short of the goal, then hold the target greedily for the remaining iterations. At most
+    /// `max_replans` plans after the first.
     pub fn go_to_planned(
         &mut self,
         target_q: &[f64],
@@ -678,7 +718,11 @@ impl Agent {
         while done < iterations {
             if following && plans <= self.cfg.max_replans {
                 let t = Instant::now();
-                let p = self.plan_to(target_q)?;
+                let p = if self.cfg.replan_keeps_move_direction {
+                    self.plan_within_move(target_q, &start_q)?
+                } else {
+                    self.plan_to(target_q)?
+                };
                 let plan_s = t.elapsed().as_secs_f64();
                 plans += 1;
                 let waypoints = p.waypoints();
@@ -687,7 +731,9 @@ impl Agent {
                 }
                 let mut left_path = false;
                 let mut plan_cost = plan_s;
-                for w in waypoints.iter().skip(1) {
+                // `waypoints()` already leaves out the root (the current state): every one is
+                // steered to, the first one included.
+                for w in &waypoints {
                     if done >= iterations {
                         break;
                     }
@@ -704,7 +750,17 @@ impl Agent {
                     }
                 }
                 if !left_path {
-                    following = false;
+                    // Algorithm 1's `while S_t != S*`: plan again unless the arm is at the goal.
+                    let s = self.arm.state();
+                    let at_goal = in_goal(
+                        &s,
+                        &goal,
+                        self.planner.goal_tolerance_pos,
+                        self.planner.goal_tolerance_vel,
+                    );
+                    if at_goal || self.cfg.after_plan == AfterPlan::Greedy {
+                        following = false;
+                    }
                 }
             } else {
                 self.iterate(&goal, target_q, Phase::Control, 0.0)?;
