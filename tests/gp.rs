@@ -511,7 +511,10 @@ fn the_default_fit_is_within_a_nat_of_scikit_learn_on_its_former_gaps() {
         let (x, y) = compare_set(file);
         let (gp, _) = ExactGp::fit(&x, &y, &GpFitConfig::default()).unwrap();
         let ours = gp.log_marginal_likelihood();
-        assert!(ours > sk_lml - 1.0, "{file}: ours {ours}, scikit-learn {sk_lml}");
+        assert!(
+            ours > sk_lml - 1.0,
+            "{file}: ours {ours}, scikit-learn {sk_lml}"
+        );
         let bare = GpFitConfig {
             linear_start: 0.0,
             small_restarts: 0,
@@ -519,6 +522,9 @@ fn the_default_fit_is_within_a_nat_of_scikit_learn_on_its_former_gaps() {
         };
         let (gp0, _) = ExactGp::fit(&x, &y, &bare).unwrap();
         let lml0 = gp0.log_marginal_likelihood();
-        assert!(lml0 < sk_lml - 1.0, "{file}: without the extra starts {lml0}: the set no longer shows the gap");
+        assert!(
+            lml0 < sk_lml - 1.0,
+            "{file}: without the extra starts {lml0}: the set no longer shows the gap"
+        );
     }
 }

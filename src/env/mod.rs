@@ -16,10 +16,10 @@ mod safety;
 mod true_model;
 
 pub use arm::{Arm, JointInfo, JointKind, PAYLOAD_MAX_KG};
-pub use config::{ArmConfig, BabbleDraw, BabbleRedraw};
-pub use safety::{JointSafety, SAFETY_NUMERIC_PREFIX};
 pub use babble::Samples;
+pub use config::{ArmConfig, BabbleDraw, BabbleRedraw};
 pub use pid::{PidGains, PidOutcome, PID_NUMERIC_PREFIX};
+pub use safety::{JointSafety, SAFETY_NUMERIC_PREFIX};
 pub use true_model::{TrueModel, FD_STEP_REL};
 
 use crate::mujoco::MjError;

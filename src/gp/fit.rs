@@ -262,7 +262,10 @@ impl GpFitConfig {
         {
             return Err(GpError::InvalidConfig {
                 key: "linear_start",
-                reason: format!("must be 0 (off) or finite and > 1, got {}", self.linear_start),
+                reason: format!(
+                    "must be 0 (off) or finite and > 1, got {}",
+                    self.linear_start
+                ),
             });
         }
         if !(self.start_noise_frac > 0.0 && self.start_noise_frac.is_finite()) {
@@ -610,7 +613,11 @@ mod tests {
         assert_eq!(c.restarts_at(51), 0);
         let c = GpFitConfig { restarts: 12, ..c };
         assert_eq!((c.restarts_at(20), c.restarts_at(400)), (12, 12));
-        let c = GpFitConfig { small_restarts: 0, restarts: 0, ..c };
+        let c = GpFitConfig {
+            small_restarts: 0,
+            restarts: 0,
+            ..c
+        };
         assert_eq!(c.restarts_at(20), 0);
     }
 

@@ -729,7 +729,12 @@ mod tests {
             let k_new: Vec<f64> = (0..m).map(|j| a[m * n + j]).collect();
             let copied = cholesky_append(&lm, m, &k_new, a[m * n + m]).unwrap();
             let mut inplace = lm.clone();
-            assert!(cholesky_append_in_place(&mut inplace, m, &k_new, a[m * n + m]));
+            assert!(cholesky_append_in_place(
+                &mut inplace,
+                m,
+                &k_new,
+                a[m * n + m]
+            ));
             assert_eq!(inplace, copied, "n = {n}");
             // a pivot that is not positive leaves the factor as it was
             let mut same = lm.clone();
@@ -737,5 +742,4 @@ mod tests {
             assert_eq!(same, lm);
         }
     }
-
 }
