@@ -448,18 +448,14 @@ fn run_metrics(
     (m, c, dir)
 }
 
-fn run_small(exp: &str, sets: &[&str], out: &std::path::Path) {
+/// Runs `exp` through the binary on seed 0 of the two-link test arm, with `sets` (`--set`) and
+/// the true-model baselines on or off, into `out`; a claim outcome (exit 0 or 1) is expected.
+fn run_on_test_arm(exp: &str, sets: &[&str], out: &std::path::Path, true_model: bool) {
     let mut c = assert_cmd::Command::cargo_bin("sensorimotor").unwrap();
     c.current_dir(common::root())
-        .args([
-            "run",
-            exp,
-            "--seed",
-            "0",
-            "--true-model",
-            "false",
-            "--model",
-        ])
+        .args(["run", exp, "--seed", "0", "--true-model"])
+        .arg(if true_model { "true" } else { "false" })
+        .arg("--model")
         .arg(common::data("two_link_arm.xml"))
         .arg("--out")
         .arg(out);
@@ -468,6 +464,10 @@ fn run_small(exp: &str, sets: &[&str], out: &std::path::Path) {
     }
     let o = c.output().unwrap();
     assert!(matches!(o.status.code(), Some(0) | Some(1)), "{exp}: {o:?}");
+}
+
+fn run_small(exp: &str, sets: &[&str], out: &std::path::Path) {
+    run_on_test_arm(exp, sets, out, false);
 }
 
 /// C5c and C5d are the all-joint comparison's ratios, written with the parts they are made of.
@@ -575,29 +575,9 @@ fn reference_labels(
     sets: &[&str],
 ) -> std::collections::BTreeMap<String, Vec<String>> {
     let out = tempfile::tempdir().unwrap();
-    let mut cmd = assert_cmd::Command::cargo_bin("sensorimotor").unwrap();
-    cmd.current_dir(common::root())
-        .args([
-            "run",
-            experiment,
-            "--seed",
-            "0",
-            "--true-model",
-            "true",
-            "--model",
-        ])
-        .arg(common::data("two_link_arm.xml"));
-    for s in sets {
-        cmd.args(["--set", s]);
-    }
-    cmd.args([
-        "--set",
-        "baselines.pid_gains={shoulder={p=40.0,i=5.0,d=2.0,i_clamp=1.0},elbow={p=20.0,i=2.0,d=1.0,i_clamp=0.5}}",
-        "--out",
-    ])
-    .arg(out.path());
-    let o = cmd.output().unwrap();
-    assert!(matches!(o.status.code(), Some(0) | Some(1)), "{o:?}");
+    let mut all: Vec<&str> = sets.to_vec();
+    all.push("baselines.pid_gains={shoulder={p=40.0,i=5.0,d=2.0,i_clamp=1.0},elbow={p=20.0,i=2.0,d=1.0,i_clamp=0.5}}");
+    run_on_test_arm(experiment, &all, out.path(), true);
     let dir = std::fs::read_dir(out.path().join(experiment))
         .unwrap()
         .next()

@@ -105,6 +105,23 @@ pub(super) fn check_finite(v: &[f64], d: usize, what: &'static str) -> Result<()
     }
 }
 
+/// The number of training samples `n = y.len()`, after checking that there is one and that the
+/// row-major input matrix `x` holds `n x d` values.
+pub(super) fn check_training_shape(x: &[f64], d: usize, y: &[f64]) -> Result<usize, GpError> {
+    let n = y.len();
+    if n == 0 {
+        return Err(GpError::Empty);
+    }
+    if x.len() != n * d {
+        return Err(GpError::DimensionMismatch {
+            what: "training inputs (rows x inputs)",
+            expected: n * d,
+            got: x.len(),
+        });
+    }
+    Ok(n)
+}
+
 impl ExactGp {
     /// A GP with fixed hyperparameters on the rows of `x` and targets `y` (factorises `K`).
     pub fn new(x: &[Vec<f64>], y: &[f64], hyp: Hyperparams) -> Result<Self, GpError> {
@@ -124,17 +141,7 @@ impl ExactGp {
         y: Vec<f64>,
         hyp: Hyperparams,
     ) -> Result<Self, GpError> {
-        let n = y.len();
-        if n == 0 {
-            return Err(GpError::Empty);
-        }
-        if x.len() != n * d {
-            return Err(GpError::DimensionMismatch {
-                what: "training inputs (rows x inputs)",
-                expected: n * d,
-                got: x.len(),
-            });
-        }
+        check_training_shape(&x, d, &y)?;
         if hyp.inv_sq_lengthscales.len() != d {
             return Err(GpError::DimensionMismatch {
                 what: "inv_sq_lengthscales",

@@ -385,17 +385,7 @@ impl ExactGp {
         cfg: &GpFitConfig,
     ) -> Result<(Self, Report), GpError> {
         cfg.validate()?;
-        let n = y.len();
-        if n == 0 {
-            return Err(GpError::Empty);
-        }
-        if x.len() != n * d {
-            return Err(GpError::DimensionMismatch {
-                what: "training inputs (rows x inputs)",
-                expected: n * d,
-                got: x.len(),
-            });
-        }
+        let n = super::exact::check_training_shape(&x, d, &y)?;
         check_finite(&x, d.max(1), "training input")?;
         check_finite(&y, 1, "training target")?;
         if let Some(h) = start {

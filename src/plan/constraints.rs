@@ -12,6 +12,18 @@ pub trait Constraint: Send + Sync {
     fn ok(&self, start: &[f64], goal: &[f64], state: &[f64]) -> bool;
 }
 
+/// Whether position `q` is not past `goal` by more than `tolerance` in the direction of `travel`
+/// (no direction, `travel == 0`: always).
+fn not_past(travel: f64, q: f64, goal: f64, tolerance: f64) -> bool {
+    if travel > 0.0 {
+        q <= goal + tolerance
+    } else if travel < 0.0 {
+        q >= goal - tolerance
+    } else {
+        true
+    }
+}
+
 /// No overshoot: no joint position past its goal in the direction of travel (by more than
 /// `tolerance`, rad). A joint whose goal equals its start has no direction of travel and is not
 /// constrained by this predicate (combine with [`JointRanges`] to hold it).
@@ -28,16 +40,7 @@ impl Constraint for NoOvershoot {
 
     fn ok(&self, start: &[f64], goal: &[f64], state: &[f64]) -> bool {
         let nq = state.len() / 2;
-        (0..nq).all(|j| {
-            let travel = goal[j] - start[j];
-            if travel > 0.0 {
-                state[j] <= goal[j] + self.tolerance
-            } else if travel < 0.0 {
-                state[j] >= goal[j] - self.tolerance
-            } else {
-                true
-            }
-        })
+        (0..nq).all(|j| not_past(goal[j] - start[j], state[j], goal[j], self.tolerance))
     }
 }
 
@@ -66,14 +69,7 @@ impl Constraint for NoOvershootFrom {
             let Some(&o) = self.origin.get(j) else {
                 return true;
             };
-            let travel = goal[j] - o;
-            if travel > 0.0 {
-                state[j] <= goal[j] + self.tolerance
-            } else if travel < 0.0 {
-                state[j] >= goal[j] - self.tolerance
-            } else {
-                true
-            }
+            not_past(goal[j] - o, state[j], goal[j], self.tolerance)
         })
     }
 }
