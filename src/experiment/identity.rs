@@ -30,7 +30,7 @@ pub struct InputFile {
 pub struct Identity {
     /// Experiment name.
     pub experiment: String,
-    /// FNV-1a 64 of the resolved spec's body ([`ResolvedSpec::hash`]).
+    /// The resolved spec's hash ([`ResolvedSpec::hash`]).
     pub spec_hash: String,
     /// `--model`, absolute, if given.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -108,7 +108,7 @@ impl Identity {
 
     /// 16 hex digits of the SHA-256 of the identity: equal identities, equal hashes.
     pub fn hash(&self) -> String {
-        crate::util::sha256_hex(self.canonical_text().as_bytes())[..16].to_string()
+        crate::util::short_hash(self.canonical_text().as_bytes())
     }
 
     /// Comment lines for the head of `spec.resolved.toml` (the file stays a valid spec).

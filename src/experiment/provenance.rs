@@ -6,6 +6,8 @@ use std::path::Path;
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
 use serde::{Deserialize, Serialize};
+use time::macros::format_description;
+use time::OffsetDateTime;
 
 /// `provenance.toml` of a run directory.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -30,7 +32,7 @@ pub struct Provenance {
     pub start_time: String,
     /// Wall time of the whole run (all seeds), seconds.
     pub duration_s: f64,
-    /// FNV-1a 64 hash of the resolved spec body.
+    /// Hash of the resolved spec body ([`super::spec::ResolvedSpec::hash`]).
     pub spec_hash: String,
     /// Spec file the run was resolved from.
     pub spec_source: String,
@@ -97,50 +99,33 @@ pub fn host() -> String {
         .unwrap_or_else(|| "unknown".to_string())
 }
 
-/// Civil date from days since 1970-01-01 (H. Hinnant's algorithm).
-fn civil_from_days(z: i64) -> (i64, u32, u32) {
-    let z = z + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z.rem_euclid(146_097);
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let y = yoe + era * 400;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let d = (doy - (153 * mp + 2) / 5 + 1) as u32;
-    let m = if mp < 10 { mp + 3 } else { mp - 9 } as u32;
-    (if m <= 2 { y + 1 } else { y }, m, d)
-}
-
-fn parts(t: SystemTime) -> (i64, u32, u32, u64, u64, u64) {
+/// `t` in UTC, whole seconds (a time before 1970 or past the year 9999, which `time` does not
+/// represent, reads as the epoch: no run starts then).
+fn utc(t: SystemTime) -> OffsetDateTime {
     let secs = t
         .duration_since(UNIX_EPOCH)
         .unwrap_or(Duration::ZERO)
         .as_secs();
-    let (y, m, d) = civil_from_days((secs / 86_400) as i64);
-    let s = secs % 86_400;
-    (y, m, d, s / 3600, (s / 60) % 60, s % 60)
+    i64::try_from(secs)
+        .ok()
+        .and_then(|s| OffsetDateTime::from_unix_timestamp(s).ok())
+        .unwrap_or(OffsetDateTime::UNIX_EPOCH)
 }
 
 /// RFC 3339 UTC with second precision: `2026-12-14T19:50:00Z`.
 pub fn rfc3339(t: SystemTime) -> String {
-    let (y, mo, d, h, mi, s) = parts(t);
-    format!("{y:04}-{mo:02}-{d:02}T{h:02}:{mi:02}:{s:02}Z")
+    let f = format_description!("[year]-[month]-[day]T[hour]:[minute]:[second]Z");
+    utc(t)
+        .format(&f)
+        .expect("every component of the description is in an OffsetDateTime")
 }
 
 /// Compact sortable UTC stamp for run ids: `20261214T195000Z`.
 pub fn compact_stamp(t: SystemTime) -> String {
-    let (y, mo, d, h, mi, s) = parts(t);
-    format!("{y:04}{mo:02}{d:02}T{h:02}{mi:02}{s:02}Z")
-}
-
-/// FNV-1a 64 of `bytes`, as 16 hex digits (stable across Rust versions, unlike `DefaultHasher`).
-pub fn fnv1a_hex(bytes: &[u8]) -> String {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in bytes {
-        h ^= u64::from(*b);
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    format!("{h:016x}")
+    let f = format_description!("[year][month][day]T[hour][minute][second]Z");
+    utc(t)
+        .format(&f)
+        .expect("every component of the description is in an OffsetDateTime")
 }
 
 #[cfg(test)]
@@ -158,15 +143,37 @@ mod tests {
     }
 
     #[test]
-    fn fnv_is_stable() {
-        assert_eq!(fnv1a_hex(b""), "cbf29ce484222325");
-        assert_eq!(fnv1a_hex(b"a"), "af63dc4c8601ec8c");
-    }
-
-    #[test]
-    fn host_and_git_do_not_fail() {
-        assert!(!host().is_empty());
-        let (rev, _) = git_revision(Path::new("/"));
-        assert!(!rev.is_empty());
+    fn git_revision_names_the_commit_and_sees_a_changed_tracked_file() {
+        let d = tempfile::tempdir().unwrap();
+        assert_eq!(git_revision(d.path()), ("unknown".to_string(), false));
+        let git = |args: &[&str]| {
+            let o = std::process::Command::new("git")
+                .args([
+                    "-c",
+                    "user.name=t",
+                    "-c",
+                    "user.email=t@t",
+                    "-c",
+                    "commit.gpgsign=false",
+                ])
+                .args(args)
+                .current_dir(d.path())
+                .output()
+                .expect("git runs");
+            assert!(o.status.success(), "git {args:?}: {o:?}");
+            String::from_utf8(o.stdout).unwrap().trim().to_string()
+        };
+        git(&["init", "-q"]);
+        std::fs::write(d.path().join("a.txt"), "one").unwrap();
+        git(&["add", "a.txt"]);
+        git(&["commit", "-q", "-m", "one"]);
+        let head = git(&["rev-parse", "HEAD"]);
+        assert_eq!(head.len(), 40);
+        assert_eq!(git_revision(d.path()), (head.clone(), false));
+        // An untracked file leaves the tree clean; a changed tracked file makes it dirty.
+        std::fs::write(d.path().join("b.txt"), "new").unwrap();
+        assert_eq!(git_revision(d.path()), (head.clone(), false));
+        std::fs::write(d.path().join("a.txt"), "two").unwrap();
+        assert_eq!(git_revision(d.path()), (head, true));
     }
 }

@@ -395,9 +395,9 @@ impl ResolvedSpec {
         s
     }
 
-    /// A short stable hash (16 hex digits, FNV-1a 64) of the resolved spec's TOML body.
+    /// A short stable hash of the resolved spec's TOML body ([`crate::util::short_hash`]).
     pub fn hash(&self) -> String {
-        super::provenance::fnv1a_hex(self.spec.to_toml_string().as_bytes())
+        crate::util::short_hash(self.spec.to_toml_string().as_bytes())
     }
 }
 

@@ -21,6 +21,14 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
     s
 }
 
+/// The first 16 hex digits (64 bits) of the SHA-256 of `bytes`: the short name of a result (a
+/// resolved spec, an identity, a sweep cell). SHA-256 is the crate's one hash: whatever names a
+/// result or a file's contents uses it, so no second, weaker hash has to be reasoned about; 64
+/// bits keep the names short while a collision among a user's results stays negligible.
+pub fn short_hash(bytes: &[u8]) -> String {
+    sha256_hex(bytes)[..16].to_string()
+}
+
 /// SHA-256 of a file's contents ([`sha256_hex`]).
 pub fn sha256_file(path: &Path) -> std::io::Result<String> {
     Ok(sha256_hex(&std::fs::read(path)?))
@@ -105,17 +113,19 @@ pub fn process_alive(pid: u32) -> bool {
     proc_dir.join(pid.to_string()).exists()
 }
 
-/// The pid in the name of a temporary file of [`write_atomic`] (`.<name>.tmp.<pid>.<k>`).
+/// The pid in the name of a temporary file of [`write_atomic`] (`.<name>.tmp.<pid>.<random>`).
 pub fn temp_file_pid(name: &str) -> Option<u32> {
     let rest = name.strip_prefix('.')?;
     let (_, tail) = rest.rsplit_once(".tmp.")?;
-    let (pid, k) = tail.split_once('.')?;
-    k.parse::<u32>().ok()?;
+    let (pid, random) = tail.split_once('.')?;
+    if random.is_empty() || !random.chars().all(|c| c.is_ascii_alphanumeric()) {
+        return None;
+    }
     pid.parse().ok()
 }
 
 /// Removes the temporary files that [`write_atomic`] calls of processes no longer running left
-/// in `dir` (a write killed between creating and renaming its temporary file). Returns how many.
+/// in `dir` (a process killed between creating and renaming its temporary file). Returns how many.
 pub fn remove_stale_temp_files(dir: &Path) -> usize {
     let Ok(rd) = std::fs::read_dir(dir) else {
         return 0;
@@ -133,43 +143,33 @@ pub fn remove_stale_temp_files(dir: &Path) -> usize {
     n
 }
 
-/// Writes `bytes` to `path` atomically: into a temporary file in the same directory, flushed and
-/// synced, then renamed over `path`. A crash leaves either the old file or the new one, never a
-/// half-written file. The parent directory is created if missing.
+/// Writes `bytes` to `path` atomically: into a temporary file in the same directory
+/// (`tempfile`'s `NamedTempFile`, named `.<name>.tmp.<pid>.<random>` so that
+/// [`remove_stale_temp_files`] can tell a dead writer's leftovers), flushed and synced, then
+/// renamed over `path` (`persist`). A crash leaves either the old file or the new one, never a
+/// half-written file; on an error the temporary file is removed. The parent directory is created
+/// if missing. The file gets the permissions a plain `File::create` would (0o666 less the umask),
+/// not the temporary file's private 0o600.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
     };
     std::fs::create_dir_all(dir)?;
-    let mut tmp = tempfile_in(dir, path)?;
-    let result = (|| {
-        tmp.1.write_all(bytes)?;
-        tmp.1.sync_all()?;
-        std::fs::rename(&tmp.0, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp.0);
+    let stem = path.file_name().and_then(|s| s.to_str()).unwrap_or("out");
+    let prefix = format!(".{stem}.tmp.{}.", std::process::id());
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(&prefix);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        builder.permissions(std::fs::Permissions::from_mode(0o666));
     }
-    result
-}
-
-fn tempfile_in(dir: &Path, target: &Path) -> std::io::Result<(std::path::PathBuf, std::fs::File)> {
-    let stem = target.file_name().and_then(|s| s.to_str()).unwrap_or("out");
-    for attempt in 0u32..1000 {
-        let name = format!(".{stem}.tmp.{}.{attempt}", std::process::id());
-        let p = dir.join(name);
-        match std::fs::OpenOptions::new()
-            .write(true)
-            .create_new(true)
-            .open(&p)
-        {
-            Ok(f) => return Ok((p, f)),
-            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
-            Err(e) => return Err(e),
-        }
-    }
-    Err(std::io::Error::other("could not create a temporary file"))
+    let mut tmp = builder.tempfile_in(dir)?;
+    tmp.write_all(bytes)?;
+    tmp.as_file().sync_all()?;
+    tmp.persist(path).map_err(|e| e.error)?;
+    Ok(())
 }
 
 #[cfg(test)]
@@ -185,6 +185,18 @@ mod tests {
         assert_eq!(std::fs::read(&p).unwrap(), b"two");
         let n = std::fs::read_dir(p.parent().unwrap()).unwrap().count();
         assert_eq!(n, 1, "temporary files left behind");
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            let mode = std::fs::metadata(&p).unwrap().permissions().mode() & 0o777;
+            let plain = d.join("sub/plain.txt");
+            std::fs::write(&plain, b"x").unwrap();
+            let plain_mode = std::fs::metadata(&plain).unwrap().permissions().mode() & 0o777;
+            assert_eq!(
+                mode, plain_mode,
+                "an atomic write gets a plain file's permissions"
+            );
+        }
         std::fs::remove_dir_all(&d).unwrap();
     }
 
@@ -198,6 +210,7 @@ mod tests {
             sha256_hex(b"abc"),
             "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"
         );
+        assert_eq!(short_hash(b"abc"), "ba7816bf8f01cfea");
     }
 
     #[test]
@@ -217,9 +230,21 @@ mod tests {
     }
 
     #[test]
+    fn a_failed_write_leaves_no_temporary_file() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("c.json");
+        // A write that cannot rename (the target is a directory) removes its temporary file.
+        std::fs::create_dir(&p).unwrap();
+        assert!(write_atomic(&p, b"x").is_err());
+        assert_eq!(std::fs::read_dir(d.path()).unwrap().count(), 1);
+    }
+
+    #[test]
     fn stale_temp_files_of_dead_processes_are_removed() {
         assert_eq!(temp_file_pid(".x.json.tmp.123.0"), Some(123));
+        assert_eq!(temp_file_pid(".x.json.tmp.123.aZ09xy"), Some(123));
         assert_eq!(temp_file_pid("x.json"), None);
+        assert_eq!(temp_file_pid(".x.json.tmp.123."), None);
         let d = tempfile::tempdir().unwrap();
         // pid 4194304 is above Linux's pid_max limit, so no process has it.
         std::fs::write(d.path().join(".c.json.tmp.4194304.0"), "").unwrap();

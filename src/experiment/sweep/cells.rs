@@ -48,7 +48,7 @@ pub struct CellRecord {
     pub params: BTreeMap<String, String>,
     /// The seed.
     pub seed: u64,
-    /// FNV-1a hash of the cell's resolved spec.
+    /// Hash of the cell's resolved spec ([`crate::experiment::spec::ResolvedSpec::hash`]).
     pub spec_hash: String,
     /// Hash of the cell's identity (experiment, resolved spec, `--model`, the input files'
     /// SHA-256, crate version: [`crate::experiment::identity::Identity`]); a rerun reuses the
@@ -125,7 +125,7 @@ pub fn cell_file_name(experiment: &str, key: &str, seed: u64) -> String {
     if readable.is_empty() {
         readable.push_str("base");
     }
-    let h = crate::experiment::provenance::fnv1a_hex(format!("{experiment}\n{key}").as_bytes());
+    let h = crate::util::short_hash(format!("{experiment}\n{key}").as_bytes());
     format!("{readable}-{}-seed{seed}.json", &h[..8])
 }
 
