@@ -456,6 +456,40 @@ fn binary_list_shows_experiments_and_claims() {
 }
 
 #[test]
+fn a_report_that_cannot_be_written_is_an_error_and_a_closed_pipe_is_not() {
+    use std::process::Stdio;
+    let list = || {
+        let mut c = std::process::Command::new(assert_cmd::cargo::cargo_bin("sensorimotor"));
+        c.args(["list", "--experiments"]).arg(specs_dir());
+        c
+    };
+    // A full device: the write fails with ENOSPC, one error line, exit 2.
+    let full = std::fs::OpenOptions::new()
+        .write(true)
+        .open("/dev/full")
+        .unwrap();
+    let o = list().stdout(full).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.starts_with("error: writing the output: "), "{err}");
+    // The reader goes away before the program writes: EPIPE, silent, exit 0.
+    let mut child = list()
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(0), "{o:?}");
+    assert!(
+        o.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+#[test]
 fn binary_run_errors_exit_2() {
     let d = tempfile::tempdir().unwrap();
     let run = |args: &[&str]| {

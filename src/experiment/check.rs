@@ -382,19 +382,21 @@ fn recover_update(baseline: &Path, out: &mut dyn Write) -> Result<()> {
     }
     if st.join(STAGED_LIST).is_file() {
         let done = swap_in(baseline)?;
-        let _ = writeln!(
+        writeln!(
             out,
             "note: finished an interrupted `check --update` ({} written to {})",
             done.join(", "),
             baseline.display()
-        );
+        )
+        .map_err(ExperimentError::Output)?;
     } else {
         std::fs::remove_dir_all(&st).map_err(|e| ExperimentError::io("removing", &st, e))?;
-        let _ = writeln!(
+        writeln!(
             out,
             "note: removed {}, an interrupted `check --update` (the baseline was not changed)",
             st.display()
-        );
+        )
+        .map_err(ExperimentError::Output)?;
     }
     Ok(())
 }
@@ -516,7 +518,7 @@ pub fn check(registry: &Registry, opts: &CheckOptions, out: &mut dyn Write) -> R
             reports.push(report);
             continue;
         }
-        let _ = writeln!(
+        writeln!(
             out,
             "{}: claims {}/{} pass over seeds {:?} -> {}",
             s.name,
@@ -524,7 +526,8 @@ pub fn check(registry: &Registry, opts: &CheckOptions, out: &mut dyn Write) -> R
             report.claims.len(),
             report.provenance.seeds,
             report.run_dir.display()
-        );
+        )
+        .map_err(ExperimentError::Output)?;
         let (bm, bc) = load_baseline(&opts.baseline, s)?;
         let nm: BTreeMap<u64, BTreeMap<String, f64>> = report.metrics.iter().cloned().collect();
         let base_seeds: Vec<u64> = bm.keys().copied().collect();
@@ -545,21 +548,23 @@ pub fn check(registry: &Registry, opts: &CheckOptions, out: &mut dyn Write) -> R
                         .collect::<Vec<_>>()
                         .join(", ")
                 };
-                let _ = writeln!(
+                writeln!(
                     out,
                     "note: {}: the baseline was computed on {}, this run on {}",
                     s.name,
                     f(&base_prov.inputs),
                     f(now)
-                );
+                )
+                .map_err(ExperimentError::Output)?;
             }
         }
         if base_seeds != now_seeds {
-            let _ = writeln!(
+            writeln!(
                 out,
                 "note: {}: baseline seeds {base_seeds:?} differ from the spec's {now_seeds:?}; means are compared, per-seed values where both have them",
                 s.name
-            );
+            )
+.map_err(ExperimentError::Output)?;
         }
         all_rows.extend(compare(&s.name, &s.check, &bm, &bc, &nm, &report.claims));
     }
@@ -569,14 +574,15 @@ pub fn check(registry: &Registry, opts: &CheckOptions, out: &mut dyn Write) -> R
         swap_in(&opts.baseline)?;
         for report in &reports {
             let passed = report.claims.iter().filter(|c| c.passed).count();
-            let _ = writeln!(
+            writeln!(
                 out,
                 "{}: baseline written to {} ({} seeds; claims {passed}/{} pass)",
                 report.experiment,
                 opts.baseline.join(&report.experiment).display(),
                 report.metrics.len(),
                 report.claims.len()
-            );
+            )
+            .map_err(ExperimentError::Output)?;
         }
         return Ok(Outcome::Pass);
     }
@@ -586,18 +592,19 @@ pub fn check(registry: &Registry, opts: &CheckOptions, out: &mut dyn Write) -> R
         .filter(|r| opts.verbose || !matches!(r.status, Status::Ok | Status::Skipped))
         .collect();
     if shown.is_empty() {
-        let _ = writeln!(out, "nothing moved");
+        writeln!(out, "nothing moved").map_err(ExperimentError::Output)?;
     } else {
-        let _ = write!(out, "{}", format_rows(&shown));
+        write!(out, "{}", format_rows(&shown)).map_err(ExperimentError::Output)?;
     }
-    let _ = writeln!(
+    writeln!(
         out,
         "check: {} experiment(s), {} values compared, {} regression(s) (baseline {})",
         specs.len(),
         all_rows.len(),
         regressions,
         opts.baseline.display()
-    );
+    )
+    .map_err(ExperimentError::Output)?;
     Ok(if regressions == 0 {
         Outcome::Pass
     } else {

@@ -367,12 +367,13 @@ pub enum ExperimentError {
         #[source]
         source: plot::DrawError,
     },
+    /// Writing a command's report (to stdout) failed; a closed pipe is told by this source's
+    /// `io::ErrorKind::BrokenPipe`.
+    #[error("writing the output")]
+    Output(#[source] std::io::Error),
     /// No TrueType font to draw text with.
-    #[error("plot: {message}")]
-    NoFont {
-        /// Which files were tried, and how to fix it.
-        message: String,
-    },
+    #[error("plot")]
+    NoFont(#[source] plot::NoFontError),
 }
 
 /// A TOML deserialiser's error, shown as its one-line message (its `Display` adds the key path

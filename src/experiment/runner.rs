@@ -114,7 +114,8 @@ impl RunReport {
 pub fn list(dir: &Path, out: &mut dyn Write) -> Result<()> {
     let files = spec::spec_files(dir)?;
     if files.is_empty() {
-        let _ = writeln!(out, "no experiments in {} (*.toml)", dir.display());
+        writeln!(out, "no experiments in {} (*.toml)", dir.display())
+            .map_err(ExperimentError::Output)?;
     }
     let mut specs = files
         .iter()
@@ -122,26 +123,28 @@ pub fn list(dir: &Path, out: &mut dyn Write) -> Result<()> {
         .collect::<Result<Vec<_>>>()?;
     spec::sort_in_claim_order(&mut specs);
     for s in specs {
-        let _ = writeln!(
+        writeln!(
             out,
             "{}  ({} seeds)  {}",
             s.name,
             s.seeds.len(),
             s.description
-        );
+        )
+        .map_err(ExperimentError::Output)?;
         for (id, c) in &s.claims {
             let paper = c
                 .paper
                 .as_deref()
                 .map(|p| format!("  [{p}]"))
                 .unwrap_or_default();
-            let _ = writeln!(
+            writeln!(
                 out,
                 "    {id:<4} {}  (value {} {}){paper}",
                 c.description,
                 c.comparison.as_str(),
                 claims::fmt_value(c.threshold)
-            );
+            )
+            .map_err(ExperimentError::Output)?;
         }
     }
     Ok(())
@@ -439,21 +442,23 @@ pub fn specs_for_target(target: &str, dir: &Path) -> Result<Vec<Spec>> {
 }
 
 /// Prints one experiment's claims table.
-pub fn print_report(r: &RunReport, out: &mut dyn Write) {
+pub fn print_report(r: &RunReport, out: &mut dyn Write) -> Result<()> {
     let seeds: Vec<String> = r.provenance.seeds.iter().map(|s| s.to_string()).collect();
-    let _ = writeln!(
+    writeln!(
         out,
         "\n{}  (seeds {}; {:.1} s)  -> {}",
         r.experiment,
         seeds.join(","),
         r.provenance.duration_s,
         r.run_dir.display()
-    );
+    )
+    .map_err(ExperimentError::Output)?;
     if r.claims.is_empty() {
-        let _ = writeln!(out, "  (no claims declared)");
+        writeln!(out, "  (no claims declared)").map_err(ExperimentError::Output)?;
     } else {
-        let _ = write!(out, "{}", claims::format_table(&r.claims));
+        write!(out, "{}", claims::format_table(&r.claims)).map_err(ExperimentError::Output)?;
     }
+    Ok(())
 }
 
 /// `sensorimotor run <name|all|path.toml>`: prepares every named spec first (a bad spec stops
@@ -480,20 +485,21 @@ pub fn run_target(
         ..opts.clone()
     };
     if opts.true_model == Some(false) {
-        let _ = writeln!(
+        writeln!(
             out,
             "(true-model baselines skipped: `--true-model true` runs them, about a second per decision)"
-        );
+        )
+.map_err(ExperimentError::Output)?;
     }
     for p in &prepared {
         let r = run_prepared(p, opts)?;
-        print_report(&r, out);
+        print_report(&r, out)?;
         if !r.passed() {
             outcome = Outcome::Fail;
         }
     }
     if prepared.len() > 1 {
-        let _ = writeln!(
+        writeln!(
             out,
             "\n{} experiments in {:.1} s: {}",
             prepared.len(),
@@ -503,7 +509,8 @@ pub fn run_target(
             } else {
                 "some claims FAIL"
             }
-        );
+        )
+        .map_err(ExperimentError::Output)?;
     }
     Ok(outcome)
 }
@@ -523,7 +530,8 @@ pub fn print_resolved(
             opts.model.as_deref(),
             &opts.base_dir,
         )?;
-        let _ = writeln!(out, "{}", p.resolved.to_toml_string_with(&identity));
+        writeln!(out, "{}", p.resolved.to_toml_string_with(&identity))
+            .map_err(ExperimentError::Output)?;
     }
     Ok(())
 }

@@ -16,7 +16,7 @@ mod fig8;
 mod style;
 mod traj;
 
-pub use style::{ensure_font, viridis, DrawError, FONT_CANDIDATES};
+pub use style::{ensure_font, viridis, DrawError, NoFontError, FONT_CANDIDATES};
 
 use std::path::{Path, PathBuf};
 

@@ -46,9 +46,17 @@ pub const FONT_CANDIDATES: [&str; 5] = [
     "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
 ];
 
+/// No usable TrueType font among `$SENSORIMOTOR_FONT` and [`FONT_CANDIDATES`].
+#[derive(Debug, Clone, thiserror::Error)]
+#[error(
+    "no usable TrueType font found (tried $SENSORIMOTOR_FONT and {}); install one (`apt-get install fonts-dejavu-core`) or set SENSORIMOTOR_FONT=/path/to/font.ttf",
+    FONT_CANDIDATES.join(", ")
+)]
+pub struct NoFontError;
+
 /// Registers the TrueType font plotters draws text with (once per process).
 pub fn ensure_font() -> Result<()> {
-    static DONE: OnceLock<std::result::Result<String, String>> = OnceLock::new();
+    static DONE: OnceLock<std::result::Result<PathBuf, NoFontError>> = OnceLock::new();
     let r = DONE.get_or_init(|| {
         let mut paths: Vec<PathBuf> = Vec::new();
         if let Ok(p) = std::env::var("SENSORIMOTOR_FONT") {
@@ -63,18 +71,15 @@ pub fn ensure_font() -> Result<()> {
                     .iter()
                     .all(|f| plotters::style::register_font(f, FontStyle::Normal, bytes).is_ok());
                 if ok {
-                    return Ok(p.display().to_string());
+                    return Ok(p.clone());
                 }
             }
         }
-        Err(format!(
-            "no usable TrueType font found (tried $SENSORIMOTOR_FONT and {}); install one (`apt-get install fonts-dejavu-core`) or set SENSORIMOTOR_FONT=/path/to/font.ttf",
-            FONT_CANDIDATES.join(", ")
-        ))
+        Err(NoFontError)
     });
     r.as_ref()
         .map(|_| ())
-        .map_err(|m| ExperimentError::NoFont { message: m.clone() })
+        .map_err(|e| ExperimentError::NoFont(e.clone()))
 }
 
 pub(super) const PALETTE: [RGBColor; 10] = [

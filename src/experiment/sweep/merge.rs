@@ -266,7 +266,7 @@ pub fn merge_command(inputs: &[PathBuf], out_dir: &Path, out: &mut dyn Write) ->
         .iter()
         .filter(|r| r.status != CellStatus::Ok)
         .count();
-    let _ = writeln!(
+    writeln!(
         out,
         "merged {} items from {} shard(s) ({} duplicates dropped, {} failed){} -> {}",
         r.records.len(),
@@ -281,10 +281,12 @@ pub fn merge_command(inputs: &[PathBuf], out_dir: &Path, out: &mut dyn Write) ->
             _ => String::new(),
         },
         out_dir.display()
-    );
+    )
+    .map_err(ExperimentError::Output)?;
     let claims_failed = super::claims_failed(&r.records);
     if !claims_failed.is_empty() {
-        let _ = writeln!(out, "  claims failing: {}", claims_failed.join(", "));
+        writeln!(out, "  claims failing: {}", claims_failed.join(", "))
+            .map_err(ExperimentError::Output)?;
     }
     let complete = r.expected.is_none_or(|n| n == r.records.len());
     Ok(if failed == 0 && complete && claims_failed.is_empty() {

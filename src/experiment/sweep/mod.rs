@@ -601,7 +601,7 @@ pub fn sweep_command(
 ) -> Result<Outcome> {
     let spec = Spec::load(&spec::locate(target, dir)?)?;
     let r = sweep(&spec, registry, opts)?;
-    let _ = writeln!(
+    writeln!(
         out,
         "{}: {} items ({} run now, {} reused from cell files), {} failed -> {}",
         spec.name,
@@ -610,19 +610,22 @@ pub fn sweep_command(
         r.skipped,
         r.failed,
         r.dir.display()
-    );
+    )
+    .map_err(ExperimentError::Output)?;
     for rec in r.records.iter().filter(|r| r.status != CellStatus::Ok) {
-        let _ = writeln!(
+        writeln!(
             out,
             "  failed: {} seed {}: {}",
             rec.cell,
             rec.seed,
             rec.error.as_deref().unwrap_or("")
-        );
+        )
+        .map_err(ExperimentError::Output)?;
     }
     let claims_failed = claims_failed(&r.records);
     if !claims_failed.is_empty() {
-        let _ = writeln!(out, "  claims failing: {}", claims_failed.join(", "));
+        writeln!(out, "  claims failing: {}", claims_failed.join(", "))
+            .map_err(ExperimentError::Output)?;
     }
     Ok(if r.failed == 0 && claims_failed.is_empty() {
         Outcome::Pass
