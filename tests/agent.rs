@@ -230,8 +230,7 @@ fn same_seed_gives_the_same_records() {
 fn every_study_runs_on_another_arm_through_the_cli() {
     let out = tempfile::tempdir().unwrap();
     for exp in sensorimotor::studies::names() {
-        let o = assert_cmd::Command::cargo_bin("sensorimotor")
-            .unwrap()
+        let o = common::bin()
             .current_dir(common::root())
             // The true-model baselines are tested on their own (below); here, every study's files.
             .args([
@@ -299,8 +298,7 @@ fn every_study_runs_on_another_arm_through_the_cli() {
 #[test]
 fn learning_reports_the_true_model_and_pid_beside_c3() {
     let out = tempfile::tempdir().unwrap();
-    let o = assert_cmd::Command::cargo_bin("sensorimotor")
-        .unwrap()
+    let o = common::bin()
         .current_dir(common::root())
         .args(["run", "learning", "--seed", "0", "--model"])
         .arg(common::data("two_link_arm.xml"))
@@ -361,8 +359,7 @@ fn learning_reports_the_true_model_and_pid_beside_c3() {
 /// claims of the run.
 fn learning_claims_on(model: &str) -> serde_json::Value {
     let out = tempfile::tempdir().unwrap();
-    let o = assert_cmd::Command::cargo_bin("sensorimotor")
-        .unwrap()
+    let o = common::bin()
         .current_dir(common::root())
         .args(["run", "learning", "--true-model", "false", "--model"])
         .arg(common::data(model))
@@ -451,7 +448,7 @@ fn run_metrics(
 /// Runs `exp` through the binary on seed 0 of the two-link test arm, with `sets` (`--set`) and
 /// the true-model baselines on or off, into `out`; a claim outcome (exit 0 or 1) is expected.
 fn run_on_test_arm(exp: &str, sets: &[&str], out: &std::path::Path, true_model: bool) {
-    let mut c = assert_cmd::Command::cargo_bin("sensorimotor").unwrap();
+    let mut c = common::bin();
     c.current_dir(common::root())
         .args(["run", exp, "--seed", "0", "--true-model"])
         .arg(if true_model { "true" } else { "false" })

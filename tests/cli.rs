@@ -2,31 +2,7 @@
 
 /// `sensorimotor model info` and `sensorimotor babble` (owned by the foundation work).
 mod babble {
-    use assert_cmd::Command;
-
-    use crate::common;
-
-    fn bin() -> Command {
-        Command::cargo_bin("sensorimotor").expect("binary built")
-    }
-
-    /// Runs the binary, expects exit code 2 and one clear line on stderr (no panic, no backtrace).
-    fn fails_with_one_line(args: &[&str], needle: &str) {
-        let out = bin().args(args).output().unwrap();
-        assert_eq!(out.status.code(), Some(2), "{args:?}: {out:?}");
-        let err = String::from_utf8_lossy(&out.stderr);
-        let lines: Vec<&str> = err
-            .lines()
-            .filter(|l| !l.starts_with("For more information"))
-            .collect();
-        assert_eq!(lines.len(), 1, "{args:?}: stderr was {err:?}");
-        assert!(err.contains(needle), "{args:?}: {err:?} lacks {needle:?}");
-        assert!(
-            !err.contains("panicked") && !err.contains("RUST_BACKTRACE"),
-            "{err}"
-        );
-        assert!(!common::root().join("MUJOCO_LOG.TXT").exists());
-    }
+    use crate::common::{self, bin, fails_with_one_line};
 
     #[test]
     fn model_info_lists_the_controlled_joints() {
@@ -61,16 +37,9 @@ mod babble {
     fn a_closed_stdout_is_not_an_error() {
         // The reader goes away before the program writes: the write fails with EPIPE, which the
         // program recognises by its io::ErrorKind and ends with 0, silently.
-        use std::process::{Command, Stdio};
-        let mut child = Command::new(assert_cmd::cargo::cargo_bin("sensorimotor"))
-            .args(["model", "info"])
-            .arg(common::pr2())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
-        drop(child.stdout.take());
-        let out = child.wait_with_output().unwrap();
+        let mut cmd = std::process::Command::new(assert_cmd::cargo::cargo_bin("sensorimotor"));
+        cmd.args(["model", "info"]).arg(common::pr2());
+        let out = common::output_with_closed_stdout(cmd);
         assert_eq!(out.status.code(), Some(0), "{out:?}");
         assert!(
             out.stderr.is_empty(),
@@ -157,8 +126,13 @@ mod babble {
 
     #[test]
     fn missing_model_is_one_clear_line_and_exit_2() {
-        fails_with_one_line(&["model", "info", "no/such/model.xml"], "no/such/model.xml");
         fails_with_one_line(
+            &common::root(),
+            &["model", "info", "no/such/model.xml"],
+            &["no/such/model.xml"],
+        );
+        fails_with_one_line(
+            &common::root(),
             &[
                 "babble",
                 "--model",
@@ -168,28 +142,38 @@ mod babble {
                 "--out",
                 "/tmp/x.csv",
             ],
-            "cannot read MJCF",
+            &["cannot read MJCF"],
         );
     }
 
     #[test]
     fn malformed_models_are_one_clear_line_and_exit_2() {
         let t = common::data("truncated.xml");
-        fails_with_one_line(&["model", "info", t.to_str().unwrap()], "cannot load MJCF");
+        fails_with_one_line(
+            &common::root(),
+            &["model", "info", t.to_str().unwrap()],
+            &["cannot load MJCF"],
+        );
         let u = common::data("unknown_attribute.xml");
-        fails_with_one_line(&["model", "info", u.to_str().unwrap()], "stiffnes");
+        fails_with_one_line(
+            &common::root(),
+            &["model", "info", u.to_str().unwrap()],
+            &["stiffnes"],
+        );
     }
 
     #[test]
     fn model_without_actuators_is_one_clear_line_and_exit_2() {
         let n = common::data("no_actuators.xml");
         fails_with_one_line(
+            &common::root(),
             &["model", "info", n.to_str().unwrap()],
-            "no motor actuators",
+            &["no motor actuators"],
         );
         let dir = tempfile::tempdir().unwrap();
         let out = dir.path().join("x.csv");
         fails_with_one_line(
+            &common::root(),
             &[
                 "babble",
                 "--model",
@@ -199,7 +183,7 @@ mod babble {
                 "--out",
                 out.to_str().unwrap(),
             ],
-            "no motor actuators",
+            &["no motor actuators"],
         );
         assert!(!out.exists());
     }
@@ -209,6 +193,7 @@ mod babble {
         let pr2 = common::pr2();
         let m = pr2.to_str().unwrap();
         fails_with_one_line(
+            &common::root(),
             &[
                 "babble",
                 "--model",
@@ -218,11 +203,16 @@ mod babble {
                 "--out",
                 "/tmp/x.csv",
             ],
-            "--samples",
+            &["--samples"],
         );
         // (src/cli/mod.rs prints only clap's first line, which for a missing flag does not name it.)
-        fails_with_one_line(&["babble", "--model", m, "--out", "/tmp/x.csv"], "required");
         fails_with_one_line(
+            &common::root(),
+            &["babble", "--model", m, "--out", "/tmp/x.csv"],
+            &["required"],
+        );
+        fails_with_one_line(
+            &common::root(),
             &[
                 "babble",
                 "--model",
@@ -233,9 +223,10 @@ mod babble {
                 "/tmp/x.csv",
                 "--bogus",
             ],
-            "--bogus",
+            &["--bogus"],
         );
         fails_with_one_line(
+            &common::root(),
             &[
                 "babble",
                 "--model",
@@ -245,9 +236,10 @@ mod babble {
                 "--out",
                 "/tmp/x.csv",
             ],
-            "--samples",
+            &["--samples"],
         );
         fails_with_one_line(
+            &common::root(),
             &[
                 "babble",
                 "--model",
@@ -259,9 +251,10 @@ mod babble {
                 "--out",
                 "/tmp/x.csv",
             ],
-            "payload",
+            &["payload"],
         );
         fails_with_one_line(
+            &common::root(),
             &[
                 "babble",
                 "--model",
@@ -273,19 +266,14 @@ mod babble {
                 "--out",
                 "/tmp/x.csv",
             ],
-            "control_period_s",
+            &["control_period_s"],
         );
     }
 }
 
 /// `fit` and `predict` (issue 3, item 4).
 mod fit {
-    use crate::common;
-    use assert_cmd::Command;
-
-    fn bin() -> Command {
-        Command::cargo_bin("sensorimotor").unwrap()
-    }
+    use crate::common::{self, bin};
 
     const ARM_IN: &str = "q.j1,q.j2,qd.j1,qd.j2,tau.j1,tau.j2";
     const ARM_OUT: &str = "dq.j1,dq.j2,dqd.j1,dqd.j2";

@@ -5,32 +5,15 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering;
 
-use sensorimotor::experiment::check::{self, CheckOptions};
+use sensorimotor::experiment::check;
 use sensorimotor::experiment::plot::{self, PlotOptions};
 use sensorimotor::experiment::runner::{self, exit_code, Outcome, RunOptions};
 use sensorimotor::experiment::sweep::{self, SweepOptions};
 use sensorimotor::experiment::table::Csv;
 use sensorimotor::experiment::{error_chain, ExperimentError, Registry, Spec};
 
-use crate::common;
+use crate::common::{self, check_opts, fake_spec, registry, run_opts, specs_dir, write_spec};
 use crate::fake_study::{Constant, Fake};
-
-fn registry(f: Fake) -> Registry {
-    Registry::new().with(f)
-}
-
-fn specs_dir() -> PathBuf {
-    common::data("specs")
-}
-
-fn opts(out: &Path) -> RunOptions {
-    RunOptions {
-        experiments_dir: specs_dir(),
-        out: out.to_path_buf(),
-        jobs: Some(2),
-        ..RunOptions::default()
-    }
-}
 
 fn run_dirs(exp_dir: &Path) -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> = std::fs::read_dir(exp_dir)
@@ -38,13 +21,6 @@ fn run_dirs(exp_dir: &Path) -> Vec<PathBuf> {
         .unwrap_or_default();
     v.sort();
     v
-}
-
-fn write_spec(dir: &Path, name: &str, body: &str) -> PathBuf {
-    let p = dir.join(format!("{name}.toml"));
-    std::fs::create_dir_all(dir).unwrap();
-    std::fs::write(&p, body).unwrap();
-    p
 }
 
 // ------------------------------------------------------------------ specs
@@ -75,7 +51,7 @@ fn spec_out_of_range_param_is_rejected_by_validate_naming_the_key() {
         &registry(Fake::default()),
         &RunOptions {
             overrides: vec!["control.starts=0".into()],
-            ..opts(d.path())
+            ..run_opts(d.path())
         },
         &mut Vec::new(),
     );
@@ -127,7 +103,7 @@ fn spec_bad_set_key_names_key_and_valid_keys() {
         &registry(Fake::default()),
         &RunOptions {
             overrides: vec!["control.strats=2".into()],
-            ..opts(d.path())
+            ..run_opts(d.path())
         },
         &mut Vec::new(),
     )
@@ -150,7 +126,7 @@ fn spec_unknown_params_key_names_the_full_key_and_the_valid_ones() {
     let e = runner::run_target(
         p.to_str().unwrap(),
         &registry(Fake::default()),
-        &opts(d.path()),
+        &run_opts(d.path()),
         &mut Vec::new(),
     )
     .unwrap_err();
@@ -168,7 +144,7 @@ fn spec_unknown_params_key_names_the_full_key_and_the_valid_ones() {
         &registry(Fake::default()),
         &RunOptions {
             overrides: vec!["gain=\"high\"".into()],
-            ..opts(d.path())
+            ..run_opts(d.path())
         },
         &mut Vec::new(),
     )
@@ -183,7 +159,7 @@ fn params_are_checked_once_and_shared_by_every_seed() {
     let d = tempfile::tempdir().unwrap();
     let f = Fake::default();
     let spec = Spec::load(&specs_dir().join("fake.toml")).unwrap();
-    runner::run_spec(&spec, &registry(f.clone()), &opts(d.path())).unwrap();
+    runner::run_spec(&spec, &registry(f.clone()), &run_opts(d.path())).unwrap();
     assert_eq!(f.calls.load(Ordering::SeqCst), 5, "five seeds ran");
     assert_eq!(
         f.checks.load(Ordering::SeqCst),
@@ -207,7 +183,7 @@ fn one_registry_holds_studies_with_different_params() {
         &reg,
         &RunOptions {
             overrides: vec!["value=4".into()],
-            ..opts(d.path())
+            ..run_opts(d.path())
         },
     )
     .unwrap();
@@ -215,7 +191,7 @@ fn one_registry_holds_studies_with_different_params() {
     let fake = runner::run_spec(
         &Spec::load(&specs_dir().join("fake.toml")).unwrap(),
         &reg,
-        &opts(d.path()),
+        &run_opts(d.path()),
     )
     .unwrap();
     assert!(fake.passed());
@@ -228,7 +204,7 @@ fn run_writes_every_file_of_the_layout() {
     let o = runner::run_target(
         "fake",
         &registry(Fake::default()),
-        &opts(d.path()),
+        &run_opts(d.path()),
         &mut printed,
     )
     .unwrap();
@@ -295,7 +271,7 @@ fn claims_json_has_the_contract_keys_and_worst_case_values() {
     let r = runner::run_spec(
         &Spec::load(&specs_dir().join("fake.toml")).unwrap(),
         &registry(Fake::default()),
-        &opts(d.path()),
+        &run_opts(d.path()),
     )
     .unwrap();
     let v: serde_json::Value =
@@ -320,7 +296,7 @@ fn claims_json_has_the_contract_keys_and_worst_case_values() {
 fn exit_codes_pass_fail_error() {
     let d = tempfile::tempdir().unwrap();
     let reg = registry(Fake::default());
-    let pass = runner::run_target("fake", &reg, &opts(d.path()), &mut Vec::new());
+    let pass = runner::run_target("fake", &reg, &run_opts(d.path()), &mut Vec::new());
     assert_eq!(exit_code(&pass), 0);
     // gain = 5 -> err = 0.5.. fails C1 (< 0.5).
     let fail = runner::run_target(
@@ -328,12 +304,12 @@ fn exit_codes_pass_fail_error() {
         &reg,
         &RunOptions {
             overrides: vec!["gain=5".into()],
-            ..opts(d.path())
+            ..run_opts(d.path())
         },
         &mut Vec::new(),
     );
     assert_eq!(exit_code(&fail), 1);
-    let err = runner::run_target("nosuch", &reg, &opts(d.path()), &mut Vec::new());
+    let err = runner::run_target("nosuch", &reg, &run_opts(d.path()), &mut Vec::new());
     assert_eq!(exit_code(&err), 2);
     assert!(err.unwrap_err().to_string().contains("available: fake"));
     // A single seed via --seed.
@@ -342,7 +318,7 @@ fn exit_codes_pass_fail_error() {
         &reg,
         &RunOptions {
             seed: Some(3),
-            ..opts(d.path())
+            ..run_opts(d.path())
         },
     )
     .unwrap();
@@ -369,7 +345,7 @@ fn run_by_path_and_all() {
     );
     let o = RunOptions {
         experiments_dir: specs.clone(),
-        ..opts(&d.path().join("runs"))
+        ..run_opts(&d.path().join("runs"))
     };
     let reg = registry(Fake::default());
     assert_eq!(
@@ -390,9 +366,9 @@ fn run_by_path_and_all() {
 fn a_failing_seed_leaves_no_run_dir_and_runs_never_overwrite() {
     let d = tempfile::tempdir().unwrap();
     let spec = Spec::load(&specs_dir().join("fake.toml")).unwrap();
-    let first = runner::run_spec(&spec, &registry(Fake::default()), &opts(d.path())).unwrap();
+    let first = runner::run_spec(&spec, &registry(Fake::default()), &run_opts(d.path())).unwrap();
     let before = std::fs::read(first.run_dir.join("claims.json")).unwrap();
-    let second = runner::run_spec(&spec, &registry(Fake::default()), &opts(d.path())).unwrap();
+    let second = runner::run_spec(&spec, &registry(Fake::default()), &run_opts(d.path())).unwrap();
     assert_ne!(first.run_dir, second.run_dir, "a run id was reused");
     assert_eq!(
         std::fs::read(first.run_dir.join("claims.json")).unwrap(),
@@ -404,7 +380,7 @@ fn a_failing_seed_leaves_no_run_dir_and_runs_never_overwrite() {
             fail_seed: Some(3),
             ..Fake::default()
         }),
-        &opts(d.path()),
+        &run_opts(d.path()),
     )
     .unwrap_err();
     assert!(
@@ -425,7 +401,7 @@ fn a_failing_seed_leaves_no_run_dir_and_runs_never_overwrite() {
         &registry(Fake::default()),
         &RunOptions {
             overrides: vec!["control.starts=13".into()],
-            ..opts(d.path())
+            ..run_opts(d.path())
         },
     )
     .unwrap_err();
@@ -438,8 +414,7 @@ fn a_failing_seed_leaves_no_run_dir_and_runs_never_overwrite() {
 
 #[test]
 fn binary_list_shows_experiments_and_claims() {
-    let out = assert_cmd::Command::cargo_bin("sensorimotor")
-        .unwrap()
+    let out = common::bin()
         .args(["list", "--experiments"])
         .arg(specs_dir())
         .output()
@@ -457,7 +432,6 @@ fn binary_list_shows_experiments_and_claims() {
 
 #[test]
 fn a_report_that_cannot_be_written_is_an_error_and_a_closed_pipe_is_not() {
-    use std::process::Stdio;
     let list = || {
         let mut c = std::process::Command::new(assert_cmd::cargo::cargo_bin("sensorimotor"));
         c.args(["list", "--experiments"]).arg(specs_dir());
@@ -474,13 +448,7 @@ fn a_report_that_cannot_be_written_is_an_error_and_a_closed_pipe_is_not() {
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(err.starts_with("error: writing the output: "), "{err}");
     // The reader goes away before the program writes: EPIPE, silent, exit 0.
-    let mut child = list()
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    drop(child.stdout.take());
-    let o = child.wait_with_output().unwrap();
+    let o = common::output_with_closed_stdout(list());
     assert_eq!(o.status.code(), Some(0), "{o:?}");
     assert!(
         o.stderr.is_empty(),
@@ -493,8 +461,7 @@ fn a_report_that_cannot_be_written_is_an_error_and_a_closed_pipe_is_not() {
 fn binary_run_errors_exit_2() {
     let d = tempfile::tempdir().unwrap();
     let run = |args: &[&str]| {
-        assert_cmd::Command::cargo_bin("sensorimotor")
-            .unwrap()
+        common::bin()
             .args(args)
             .arg("--experiments")
             .arg(specs_dir())
@@ -542,8 +509,7 @@ fn bad_nested_agent_setting_fails_before_the_run_naming_the_key() {
             ["params.agent.model.rprop.max_iters", "refit_iters"],
         ),
     ] {
-        let o = assert_cmd::Command::cargo_bin("sensorimotor")
-            .unwrap()
+        let o = common::bin()
             .args(["run", "adaptation", "--seed", "0", "--set", set])
             .arg("--experiments")
             .arg(&specs)
@@ -569,7 +535,7 @@ fn retest_settings_reach_the_resolved_spec() {
     // The paper's procedure by default (no timer) with the re-test on change at 10 updates;
     // both keys are settable from the command line.
     let print = |sets: &[&str]| {
-        let mut c = assert_cmd::Command::cargo_bin("sensorimotor").unwrap();
+        let mut c = common::bin();
         c.args(["run", "relevance", "--print-spec"])
             .arg("--experiments")
             .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments"));
@@ -593,7 +559,7 @@ fn retest_settings_reach_the_resolved_spec() {
 
 // ------------------------------------------------------------------ sweep
 
-fn sweep_opts(out: &Path) -> SweepOptions {
+fn grid_sweep_opts(out: &Path) -> SweepOptions {
     SweepOptions {
         axes: vec!["gain=1,2".into(), "control.starts=1,3".into()],
         seeds: vec![0, 1, 2],
@@ -602,10 +568,6 @@ fn sweep_opts(out: &Path) -> SweepOptions {
         progress: false,
         ..SweepOptions::default()
     }
-}
-
-fn fake_spec() -> Spec {
-    Spec::load(&specs_dir().join("fake.toml")).unwrap()
 }
 
 /// summary.csv without the (timing) duration column.
@@ -641,7 +603,7 @@ fn sweep_runs_the_cartesian_grid_and_writes_summaries() {
     let r = sweep::sweep(
         &fake_spec(),
         &registry(Fake::default()),
-        &sweep_opts(d.path()),
+        &grid_sweep_opts(d.path()),
     )
     .unwrap();
     assert_eq!(r.records.len(), 12);
@@ -703,7 +665,7 @@ fn sweep_records_failing_cells_and_goes_on() {
     let d = tempfile::tempdir().unwrap();
     let o = SweepOptions {
         axes: vec!["control.starts=1,7,13".into()],
-        ..sweep_opts(d.path())
+        ..grid_sweep_opts(d.path())
     };
     let r = sweep::sweep(&fake_spec(), &registry(Fake::default()), &o).unwrap();
     assert_eq!(r.records.len(), 9);
@@ -741,7 +703,12 @@ fn sweep_records_failing_cells_and_goes_on() {
 fn sweep_rerun_skips_finished_cells() {
     let d = tempfile::tempdir().unwrap();
     let f = Fake::default();
-    let r = sweep::sweep(&fake_spec(), &registry(f.clone()), &sweep_opts(d.path())).unwrap();
+    let r = sweep::sweep(
+        &fake_spec(),
+        &registry(f.clone()),
+        &grid_sweep_opts(d.path()),
+    )
+    .unwrap();
     assert_eq!(f.calls.load(Ordering::SeqCst), 12);
     let first = summary_without_duration(d.path());
     // "Interrupt": lose two cell files, then rerun.
@@ -751,7 +718,12 @@ fn sweep_rerun_skips_finished_cells() {
         .collect();
     std::fs::remove_file(&cells[0]).unwrap();
     std::fs::remove_file(&cells[5]).unwrap();
-    let r2 = sweep::sweep(&fake_spec(), &registry(f.clone()), &sweep_opts(d.path())).unwrap();
+    let r2 = sweep::sweep(
+        &fake_spec(),
+        &registry(f.clone()),
+        &grid_sweep_opts(d.path()),
+    )
+    .unwrap();
     assert_eq!((r2.ran, r2.skipped), (2, 10));
     assert_eq!(f.calls.load(Ordering::SeqCst), 14);
     assert_eq!(summary_without_duration(d.path()), first);
@@ -762,7 +734,12 @@ fn sweep_rerun_skips_finished_cells() {
 fn sweep_shards_partition_and_merge_reproduces_the_full_sweep() {
     let d = tempfile::tempdir().unwrap();
     let full = d.path().join("full");
-    sweep::sweep(&fake_spec(), &registry(Fake::default()), &sweep_opts(&full)).unwrap();
+    sweep::sweep(
+        &fake_spec(),
+        &registry(Fake::default()),
+        &grid_sweep_opts(&full),
+    )
+    .unwrap();
     let mut shard_dirs = vec![];
     let mut n = 0;
     for k in 1..=3 {
@@ -772,7 +749,7 @@ fn sweep_shards_partition_and_merge_reproduces_the_full_sweep() {
             &registry(Fake::default()),
             &SweepOptions {
                 shard: Some((k, 3)),
-                ..sweep_opts(&sd)
+                ..grid_sweep_opts(&sd)
             },
         )
         .unwrap();
@@ -837,7 +814,7 @@ fn sweep_rejects_bad_axes_before_running() {
         &registry(f.clone()),
         &SweepOptions {
             axes: vec!["control.nope=1,2".into()],
-            ..sweep_opts(d.path())
+            ..grid_sweep_opts(d.path())
         },
     )
     .unwrap_err();
@@ -847,7 +824,7 @@ fn sweep_rejects_bad_axes_before_running() {
         &registry(f.clone()),
         &SweepOptions {
             axes: vec!["control.starts=0,1".into()],
-            ..sweep_opts(d.path())
+            ..grid_sweep_opts(d.path())
         },
     )
     .unwrap_err();
@@ -856,21 +833,6 @@ fn sweep_rejects_bad_axes_before_running() {
 }
 
 // ------------------------------------------------------------------ check
-
-fn check_opts(root: &Path, update: bool) -> CheckOptions {
-    CheckOptions {
-        baseline: root.join("baseline"),
-        update,
-        only: vec![],
-        verbose: false,
-        run: RunOptions {
-            experiments_dir: specs_dir(),
-            out: root.join("runs"),
-            jobs: Some(2),
-            ..RunOptions::default()
-        },
-    }
-}
 
 #[test]
 fn check_passes_unchanged_and_detects_a_moved_metric() {
@@ -1079,8 +1041,7 @@ fn plot_skips_figures_without_csvs_and_errors_without_any() {
     let empty = tempfile::tempdir().unwrap();
     assert!(plot::plot(empty.path(), &PlotOptions::default()).is_err());
     // Through the binary: no CSVs -> exit 2.
-    let o = assert_cmd::Command::cargo_bin("sensorimotor")
-        .unwrap()
+    let o = common::bin()
         .arg("plot")
         .arg(empty.path())
         .output()

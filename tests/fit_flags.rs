@@ -2,14 +2,12 @@
 //! `--relevance-threshold`, `--seed`, and both likelihoods in the model JSON.
 
 use crate::common;
-use assert_cmd::Command;
 
 const ARM_IN: &str = "q.j1,q.j2,qd.j1,qd.j2,tau.j1,tau.j2";
 const ARM_OUT: &str = "dq.j1,dq.j2,dqd.j1,dqd.j2";
 
 fn fit(extra: &[&str], out: &std::path::Path) -> assert_cmd::assert::Assert {
-    Command::cargo_bin("sensorimotor")
-        .unwrap()
+    common::bin()
         .arg("fit")
         .arg(common::data("babble_two_link.csv"))
         .args(["--inputs", ARM_IN, "--outputs", ARM_OUT, "--out"])
@@ -28,11 +26,7 @@ fn model(path: &std::path::Path) -> serde_json::Value {
 
 #[test]
 fn help_documents_each_knob_with_its_default() {
-    let a = Command::cargo_bin("sensorimotor")
-        .unwrap()
-        .args(["fit", "--help"])
-        .assert()
-        .success();
+    let a = common::bin().args(["fit", "--help"]).assert().success();
     let help = String::from_utf8(a.get_output().stdout.clone()).unwrap();
     for flag in [
         "--restarts <N>",

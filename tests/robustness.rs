@@ -15,113 +15,16 @@
 use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering;
 
-use assert_cmd::Command;
-
-use sensorimotor::experiment::check::{self, CheckOptions};
+use sensorimotor::experiment::check;
 use sensorimotor::experiment::runner::{self, Outcome, RunOptions};
 use sensorimotor::experiment::sweep::{self, CellRecord, SweepOptions};
-use sensorimotor::experiment::{ExperimentError, Registry, Spec};
+use sensorimotor::experiment::ExperimentError;
 
-use crate::common;
+use crate::common::{
+    self, bin, cell_files, check_opts, fails_with_one_line, fake_spec, gain_sweep_opts, read_all,
+    registry, rows_csv, scratch, spec_with_input,
+};
 use crate::fake_study::Fake;
-
-fn bin() -> Command {
-    Command::cargo_bin("sensorimotor").expect("binary built")
-}
-
-/// Runs the binary in `dir`; expects exit code 2 and one error line naming every needle, and no
-/// panic text. Returns the line.
-fn fails_with_one_line(dir: &Path, args: &[&str], needles: &[&str]) -> String {
-    let out = bin().current_dir(dir).args(args).output().unwrap();
-    let err = String::from_utf8_lossy(&out.stderr).to_string();
-    assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
-    let lines: Vec<&str> = err
-        .lines()
-        .filter(|l| !l.starts_with("For more information"))
-        .collect();
-    assert_eq!(lines.len(), 1, "{args:?}: stderr was {err:?}");
-    for n in needles {
-        assert!(err.contains(n), "{args:?}: {err:?} lacks {n:?}");
-    }
-    for bad in ["panicked", "RUST_BACKTRACE", "stack backtrace"] {
-        assert!(!err.contains(bad), "{args:?}: {err}");
-    }
-    err
-}
-
-/// A scratch directory with `experiments/` and `models/` of the crate linked in, so the real
-/// specs resolve as they do from the crate root.
-fn scratch() -> tempfile::TempDir {
-    let d = tempfile::tempdir().unwrap();
-    for sub in ["experiments", "models", "tests"] {
-        std::os::unix::fs::symlink(common::root().join(sub), d.path().join(sub)).unwrap();
-    }
-    d
-}
-
-fn registry(f: Fake) -> Registry {
-    Registry::new().with(f)
-}
-
-fn fake_spec() -> Spec {
-    Spec::load(&common::data("specs/fake.toml")).unwrap()
-}
-
-fn sweep_opts(out: &Path) -> SweepOptions {
-    SweepOptions {
-        axes: vec!["gain=1,2".into()],
-        seeds: vec![0, 1],
-        jobs: Some(2),
-        out: Some(out.to_path_buf()),
-        progress: false,
-        ..SweepOptions::default()
-    }
-}
-
-fn cell_files(dir: &Path) -> Vec<PathBuf> {
-    let mut v: Vec<PathBuf> = std::fs::read_dir(dir.join("cells"))
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .collect();
-    v.sort();
-    v
-}
-
-fn read_all(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
-    let mut out = Vec::new();
-    for e in walk(dir) {
-        out.push((e.clone(), std::fs::read(&e).unwrap()));
-    }
-    out
-}
-
-fn walk(dir: &Path) -> Vec<PathBuf> {
-    let mut out = Vec::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                stack.push(p);
-            } else {
-                out.push(p);
-            }
-        }
-    }
-    out.sort();
-    out
-}
-
-/// A spec file for the fake study whose `params.input` names `input` (relative to the base dir).
-fn spec_with_input(dir: &Path, name: &str, input: &str) -> Spec {
-    let text = std::fs::read_to_string(common::data("specs/fake.toml"))
-        .unwrap()
-        .replace("name = \"fake\"", &format!("name = \"{name}\""))
-        .replace("gain = 2.0", &format!("gain = 2.0\ninput = \"{input}\""));
-    let p = dir.join(format!("{name}.toml"));
-    std::fs::write(&p, text).unwrap();
-    Spec::load(&p).unwrap()
-}
 
 // ------------------------------------------------------------------ identity
 
@@ -130,7 +33,7 @@ fn a_sweep_with_another_model_does_not_reuse_the_cells_of_the_default_one() {
     let d = tempfile::tempdir().unwrap();
     let out = d.path().join("sw");
     let f = Fake::default();
-    sweep::sweep(&fake_spec(), &registry(f.clone()), &sweep_opts(&out)).unwrap();
+    sweep::sweep(&fake_spec(), &registry(f.clone()), &gain_sweep_opts(&out)).unwrap();
     assert_eq!(f.calls.load(Ordering::SeqCst), 4);
     let before = read_all(&out);
     // The case: the same sweep with --model X into the directory of default-model cells.
@@ -141,7 +44,7 @@ fn a_sweep_with_another_model_does_not_reuse_the_cells_of_the_default_one() {
         &registry(f.clone()),
         &SweepOptions {
             model: Some(model.clone()),
-            ..sweep_opts(&out)
+            ..gain_sweep_opts(&out)
         },
     )
     .unwrap_err();
@@ -156,7 +59,7 @@ fn a_sweep_with_another_model_does_not_reuse_the_cells_of_the_default_one() {
         &registry(f.clone()),
         &SweepOptions {
             model: Some(model.clone()),
-            ..sweep_opts(&out2)
+            ..gain_sweep_opts(&out2)
         },
     )
     .unwrap();
@@ -176,7 +79,7 @@ fn an_input_file_edited_in_place_is_noticed() {
     let spec = spec_with_input(&base, "fake", "arm.xml");
     let opts = SweepOptions {
         base_dir: base.clone(),
-        ..sweep_opts(&base.join("sw"))
+        ..gain_sweep_opts(&base.join("sw"))
     };
     let f = Fake::default();
     sweep::sweep(&spec, &registry(f.clone()), &opts).unwrap();
@@ -239,7 +142,7 @@ fn a_cell_file_of_another_identity_is_rerun_not_reused() {
     let d = tempfile::tempdir().unwrap();
     let out = d.path().join("sw");
     let f = Fake::default();
-    sweep::sweep(&fake_spec(), &registry(f.clone()), &sweep_opts(&out)).unwrap();
+    sweep::sweep(&fake_spec(), &registry(f.clone()), &gain_sweep_opts(&out)).unwrap();
     // Tamper: one cell claims another identity; one predates identities (no field).
     let files = cell_files(&out);
     for (k, p) in files.iter().take(2).enumerate() {
@@ -252,7 +155,7 @@ fn a_cell_file_of_another_identity_is_rerun_not_reused() {
         };
         std::fs::write(p, serde_json::to_string(&rec).unwrap()).unwrap();
     }
-    let r = sweep::sweep(&fake_spec(), &registry(f.clone()), &sweep_opts(&out)).unwrap();
+    let r = sweep::sweep(&fake_spec(), &registry(f.clone()), &gain_sweep_opts(&out)).unwrap();
     assert_eq!((r.ran, r.skipped), (2, 2));
     assert!(r.records.iter().all(|x| x.identity.is_some()));
 }
@@ -293,7 +196,12 @@ fn run_ids_and_resolved_specs_differ_with_model() {
 fn a_sweep_directory_of_an_older_layout_is_refused() {
     let d = tempfile::tempdir().unwrap();
     let out = d.path().join("sw");
-    sweep::sweep(&fake_spec(), &registry(Fake::default()), &sweep_opts(&out)).unwrap();
+    sweep::sweep(
+        &fake_spec(),
+        &registry(Fake::default()),
+        &gain_sweep_opts(&out),
+    )
+    .unwrap();
     let p = out.join("sweep.toml");
     let text = std::fs::read_to_string(&p).unwrap();
     let old: String = text
@@ -302,7 +210,12 @@ fn a_sweep_directory_of_an_older_layout_is_refused() {
         .map(|l| format!("{l}\n"))
         .collect();
     std::fs::write(&p, old).unwrap();
-    let e = sweep::sweep(&fake_spec(), &registry(Fake::default()), &sweep_opts(&out)).unwrap_err();
+    let e = sweep::sweep(
+        &fake_spec(),
+        &registry(Fake::default()),
+        &gain_sweep_opts(&out),
+    )
+    .unwrap_err();
     assert!(e.to_string().contains("earlier version"), "{e}");
 }
 
@@ -313,11 +226,11 @@ fn a_sweep_of_another_experiment_or_grid_does_not_overwrite_the_first() {
     let d = tempfile::tempdir().unwrap();
     let out = d.path().join("sw");
     let f = Fake::default();
-    sweep::sweep(&fake_spec(), &registry(f.clone()), &sweep_opts(&out)).unwrap();
+    sweep::sweep(&fake_spec(), &registry(f.clone()), &gain_sweep_opts(&out)).unwrap();
     let before = read_all(&out);
     // The case: another experiment, the same axis, the same directory.
     let other = spec_with_input(d.path(), "other", "");
-    let e = sweep::sweep(&other, &registry(f.clone()), &sweep_opts(&out)).unwrap_err();
+    let e = sweep::sweep(&other, &registry(f.clone()), &gain_sweep_opts(&out)).unwrap_err();
     assert!(
         e.to_string().contains("experiment `fake`, not `other`"),
         "{e}"
@@ -326,15 +239,15 @@ fn a_sweep_of_another_experiment_or_grid_does_not_overwrite_the_first() {
     for o in [
         SweepOptions {
             axes: vec!["gain=1,3".into()],
-            ..sweep_opts(&out)
+            ..gain_sweep_opts(&out)
         },
         SweepOptions {
             seeds: vec![0, 1, 2],
-            ..sweep_opts(&out)
+            ..gain_sweep_opts(&out)
         },
         SweepOptions {
             shard: Some((1, 2)),
-            ..sweep_opts(&out)
+            ..gain_sweep_opts(&out)
         },
     ] {
         let e = sweep::sweep(&fake_spec(), &registry(f.clone()), &o).unwrap_err();
@@ -347,7 +260,7 @@ fn a_sweep_of_another_experiment_or_grid_does_not_overwrite_the_first() {
         &registry(f.clone()),
         &SweepOptions {
             axes: vec!["control.starts=3".into(), "gain=1,2".into()],
-            ..sweep_opts(&d.path().join("sw3"))
+            ..gain_sweep_opts(&d.path().join("sw3"))
         },
     )
     .unwrap();
@@ -356,7 +269,7 @@ fn a_sweep_of_another_experiment_or_grid_does_not_overwrite_the_first() {
         &registry(f.clone()),
         &SweepOptions {
             axes: vec!["gain=1,2".into(), "control.starts=3".into()],
-            ..sweep_opts(&d.path().join("sw3"))
+            ..gain_sweep_opts(&d.path().join("sw3"))
         },
     )
     .unwrap();
@@ -374,7 +287,12 @@ fn a_sweep_into_a_directory_of_other_results_is_refused() {
     let out = d.path().join("mine");
     std::fs::create_dir_all(&out).unwrap();
     std::fs::write(out.join("summary.csv"), "my,own\n1,2\n").unwrap();
-    let e = sweep::sweep(&fake_spec(), &registry(Fake::default()), &sweep_opts(&out)).unwrap_err();
+    let e = sweep::sweep(
+        &fake_spec(),
+        &registry(Fake::default()),
+        &gain_sweep_opts(&out),
+    )
+    .unwrap_err();
     assert!(matches!(e, ExperimentError::OccupiedOut { .. }), "{e}");
     assert_eq!(
         std::fs::read_to_string(out.join("summary.csv")).unwrap(),
@@ -384,7 +302,12 @@ fn a_sweep_into_a_directory_of_other_results_is_refused() {
     let free = d.path().join("free");
     std::fs::create_dir_all(&free).unwrap();
     std::fs::write(free.join("notes.txt"), "x").unwrap();
-    sweep::sweep(&fake_spec(), &registry(Fake::default()), &sweep_opts(&free)).unwrap();
+    sweep::sweep(
+        &fake_spec(),
+        &registry(Fake::default()),
+        &gain_sweep_opts(&free),
+    )
+    .unwrap();
     assert!(free.join("notes.txt").exists());
 }
 
@@ -399,7 +322,7 @@ fn merge_never_replaces_an_input_a_sweep_or_an_earlier_merge() {
                 &registry(Fake::default()),
                 &SweepOptions {
                     shard: Some((k, 2)),
-                    ..sweep_opts(&sd)
+                    ..gain_sweep_opts(&sd)
                 },
             )
             .unwrap();
@@ -418,7 +341,7 @@ fn merge_never_replaces_an_input_a_sweep_or_an_earlier_merge() {
     sweep::sweep(
         &fake_spec(),
         &registry(Fake::default()),
-        &sweep_opts(&other_sweep),
+        &gain_sweep_opts(&other_sweep),
     )
     .unwrap();
     let e = sweep::merge(&shards, &other_sweep).unwrap_err();
@@ -443,7 +366,7 @@ fn merge_of_shares_of_different_sweeps_is_refused() {
         &registry(Fake::default()),
         &SweepOptions {
             shard: Some((1, 2)),
-            ..sweep_opts(&a)
+            ..gain_sweep_opts(&a)
         },
     )
     .unwrap();
@@ -453,27 +376,12 @@ fn merge_of_shares_of_different_sweeps_is_refused() {
         &SweepOptions {
             shard: Some((2, 2)),
             axes: vec!["gain=1,5".into()],
-            ..sweep_opts(&b)
+            ..gain_sweep_opts(&b)
         },
     )
     .unwrap();
     let e = sweep::merge(&[a, b], &d.path().join("m")).unwrap_err();
     assert!(matches!(e, ExperimentError::MixedShards { .. }), "{e}");
-}
-
-fn check_opts(root: &Path, update: bool) -> CheckOptions {
-    CheckOptions {
-        baseline: root.join("baseline"),
-        update,
-        only: vec![],
-        verbose: false,
-        run: RunOptions {
-            experiments_dir: common::data("specs"),
-            out: root.join("runs"),
-            jobs: Some(2),
-            ..RunOptions::default()
-        },
-    }
 }
 
 #[test]
@@ -821,7 +729,7 @@ fn cells_that_resolve_to_one_spec_are_refused() {
         &registry(Fake::default()),
         &SweepOptions {
             axes: vec!["gain=1,1.0".into()],
-            ..sweep_opts(d.path())
+            ..gain_sweep_opts(d.path())
         },
     )
     .unwrap_err();
@@ -830,11 +738,11 @@ fn cells_that_resolve_to_one_spec_are_refused() {
     for o in [
         SweepOptions {
             seeds: vec![u64::MAX],
-            ..sweep_opts(d.path())
+            ..gain_sweep_opts(d.path())
         },
         SweepOptions {
             jobs: Some(1_000_000),
-            ..sweep_opts(d.path())
+            ..gain_sweep_opts(d.path())
         },
     ] {
         let e = sweep::sweep(&fake_spec(), &registry(Fake::default()), &o).unwrap_err();
@@ -1109,18 +1017,6 @@ fn check_fails_closed_on_a_missing_empty_or_unreadable_baseline_file() {
 
 // ------------------------------------------------------------------ fit budget and progress
 
-fn rows_csv(dir: &Path, n: usize, crlf: bool) -> PathBuf {
-    let nl = if crlf { "\r\n" } else { "\n" };
-    let mut text = format!("x,y{nl}");
-    for i in 0..n {
-        let x = (i as f64 * 0.618).fract() * 4.0 - 2.0;
-        text.push_str(&format!("{x},{}{nl}", x.sin()));
-    }
-    let p = dir.join(format!("rows{n}.csv"));
-    std::fs::write(&p, text).unwrap();
-    p
-}
-
 #[test]
 fn fit_honours_its_sample_budget_and_reports_progress_on_large_data() {
     let d = tempfile::tempdir().unwrap();
@@ -1207,7 +1103,7 @@ fn sweep_and_merge_exit_1_when_a_claim_fails_in_some_cell() {
     // gain 10: err = 1.0 + 0.01 seed, above C1's 0.5 in every cell.
     let o = SweepOptions {
         axes: vec!["gain=10".into()],
-        ..sweep_opts(&d.path().join("sw"))
+        ..gain_sweep_opts(&d.path().join("sw"))
     };
     let mut out = Vec::new();
     let oc = sweep::sweep_command(
@@ -1234,7 +1130,7 @@ fn sweep_and_merge_exit_1_when_a_claim_fails_in_some_cell() {
         &registry(Fake::default()),
         &SweepOptions {
             axes: vec!["gain=1".into()],
-            ..sweep_opts(&d.path().join("sw2"))
+            ..gain_sweep_opts(&d.path().join("sw2"))
         },
         &mut out,
     )
@@ -1286,7 +1182,12 @@ fn merge_takes_two_runs_of_one_shard_that_differ_only_in_timings() {
     let a = d.path().join("a");
     let b = d.path().join("b");
     for dir in [&a, &b] {
-        sweep::sweep(&fake_spec(), &registry(Fake::default()), &sweep_opts(dir)).unwrap();
+        sweep::sweep(
+            &fake_spec(),
+            &registry(Fake::default()),
+            &gain_sweep_opts(dir),
+        )
+        .unwrap();
     }
     // The second run's wall clock differs: duration and the spec's skipped metric `wall_s`.
     for p in cell_files(&b) {
