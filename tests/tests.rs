@@ -4,24 +4,41 @@
 mod agent;
 /// The control studies' baselines: the simulator as a model, the PR2's stock PID.
 mod baselines;
+/// Every number checked where it is read (finite, in range, bounded).
+mod bounds;
+/// `check` against a baseline, failing closed.
+mod checks;
 /// The `model info` / `babble` / `fit` / `predict` commands.
 mod cli;
-/// Shared helpers: paths to fixtures and the built binary.
+/// The harness's commands through the binary (`list`, `run`, `--print-spec`).
+mod commands;
+/// Shared helpers: fixtures, the built binary, one-line errors, the fake study set up.
 mod common;
 /// Action selection, planning and the closed loop.
 mod control;
 /// The MuJoCo wrapper, the PR2 model and the arm environment.
 mod env;
-/// The experiment harness: specs, runs, sweeps, checks, plots.
-mod experiment;
+/// Exit codes and one-line errors.
+mod exit_codes;
 /// A study defined outside the crate (the harness's tests run it).
 mod fake_study;
+/// `fit` and `predict` on files: validated models, inputs never written over, sample budget.
+mod fit_files;
 /// The fit's knobs on `sensorimotor fit` and the model JSON's two likelihoods (issue 10).
 mod fit_flags;
 /// Gaussian process, optimisers and the forward model.
 mod gp;
-/// Nothing lost, nothing silently wrong (issue 13): result identity, no silent overwrite,
-/// checked and bounded numbers, validated models, `check` failing closed, exit codes.
-mod robustness;
+/// A result's identity: never reused on another model, input, experiment or layout.
+mod identity;
+/// No silent overwrite of inputs, sweeps, merges, the baseline.
+mod overwrite;
+/// `plot`: every figure as SVG and PNG.
+mod plots;
+/// Runs of the fake study: run directories, claims, exit codes, atomicity.
+mod runs;
+/// The harness's specs: defaults < file < `--set`, errors that name the key.
+mod specs;
+/// Sweeps: grid, summaries, failing cells, resume, shards, merge.
+mod sweeps;
 /// Closed-form dynamics for the control tests (also used by `benches/control.rs`).
 mod systems;

@@ -1,0 +1,152 @@
+//! `plot`: every figure as SVG and PNG, and what it does without data.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use sensorimotor::experiment::plot::{self, PlotOptions};
+
+use crate::common;
+
+fn write(p: &Path, s: &str) {
+    std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+    std::fs::write(p, s).unwrap();
+}
+
+fn synthetic_trajectory(payload: bool, wobble: f64) -> String {
+    let mut s = String::from("time,phase,q.j1,qd.j1,tau.j1,target.j1,q.j2,qd.j2,tau.j2,target.j2,pred_err,replaced,payload_kg,decide_s\n");
+    for i in 0..200 {
+        let t = i as f64 * 0.05;
+        let phase = if i < 40 { "babble" } else { "control" };
+        let target1 = if i < 100 { 0.5 } else { -0.3 };
+        let q1 = target1 * (1.0 - (-(t % 5.0)).exp()) + wobble * (3.0 * t).sin() * (-t).exp();
+        let p = if payload && (120..160).contains(&i) {
+            0.3
+        } else {
+            0.0
+        };
+        s.push_str(&format!(
+            "{t},{phase},{q1},{},{},{target1},{},{},{},0.2,{},{},{p},0.001\n",
+            (3.0 * t).cos(),
+            (2.0 * t).sin(),
+            0.1 * t.cos(),
+            -0.2,
+            t.cos(),
+            0.01 * (t - 6.0).abs(),
+            if p > 0.0 && i % 5 == 0 { 1 } else { 0 }
+        ));
+    }
+    s
+}
+
+#[test]
+fn plot_draws_every_figure_as_svg_and_png() {
+    let d = tempfile::tempdir().unwrap();
+    let seed = d.path().join("run/seed-0");
+    write(
+        &seed.join("trajectory.csv"),
+        &synthetic_trajectory(true, 0.0),
+    );
+    write(
+        &seed.join("trajectory_no_relevance.csv"),
+        &synthetic_trajectory(false, 0.3),
+    );
+    let mut grid = String::from("a.j1,a.j2,cost\n");
+    for i in 0..21 {
+        for j in 0..21 {
+            let (x, y) = (-1.0 + 0.1 * i as f64, -1.0 + 0.1 * j as f64);
+            grid.push_str(&format!(
+                "{x},{y},{}\n",
+                (x - 0.3).powi(2) + 2.0 * (y + 0.2).powi(2)
+            ));
+        }
+    }
+    write(&seed.join("cost_grid.csv"), &grid);
+    let mut paths = String::from("start,iter,a.j1,a.j2,cost\n");
+    for s in 0..3 {
+        for it in 0..10 {
+            let f = 0.7f64.powi(it);
+            let (x, y) = (0.3 + (s as f64 - 1.0) * 0.8 * f, -0.2 + 0.7 * f);
+            paths.push_str(&format!("{s},{it},{x},{y},0\n"));
+        }
+    }
+    write(&seed.join("rprop_paths.csv"), &paths);
+    let mut ard = String::from("iteration,output,input,weight\n");
+    for it in [0, 1, 5, 10, 20] {
+        for o in ["dq.j1", "dq.j2", "dqd.j1"] {
+            for i in ["q.j1", "q.j2", "qd.j1", "qd.j2", "tau.j1", "tau.j2"] {
+                ard.push_str(&format!(
+                    "{it},{o},{i},{}\n",
+                    ((it as f64 + o.len() as f64 * i.len() as f64) % 7.0) / 7.0
+                ));
+            }
+        }
+    }
+    write(&seed.join("ard.csv"), &ard);
+    let mut tree =
+        String::from("node,parent,on_path,cost,variance,q.j1,qd.j1,tau.j1,q.j2,qd.j2,tau.j2\n");
+    for n in 0..60 {
+        let parent = if n == 0 { -1 } else { (n - 1) / 2 };
+        let on_path = [0, 1, 3, 7, 15, 31].contains(&n) as i32;
+        let a = n as f64 * 0.37;
+        tree.push_str(&format!(
+            "{n},{parent},{on_path},{},0.01,{},{},{},0,0,0\n",
+            n as f64 * 0.1,
+            a.cos() * n as f64 / 60.0,
+            a.sin() * n as f64 / 60.0,
+            (a * 2.0).sin()
+        ));
+    }
+    write(&seed.join("tree.csv"), &tree);
+
+    let r = plot::plot(&d.path().join("run"), &PlotOptions::default()).unwrap();
+    assert_eq!(
+        r.drawn,
+        vec!["fig3", "fig6", "fig4", "fig5", "fig7", "fig8"],
+        "{:?}",
+        r.skipped
+    );
+    for fig in ["fig3", "fig4", "fig5", "fig6", "fig7", "fig8"] {
+        let svg = std::fs::read_to_string(seed.join(format!("figures/{fig}.svg"))).unwrap();
+        assert!(
+            svg.starts_with("<svg") && svg.len() > 5_000 && svg.contains("<text"),
+            "{fig}.svg is trivial"
+        );
+        let png = std::fs::read(seed.join(format!("figures/{fig}.png"))).unwrap();
+        assert_eq!(&png[1..4], b"PNG");
+        assert!(
+            png.len() > 10_000,
+            "{fig}.png is trivial ({} bytes)",
+            png.len()
+        );
+    }
+}
+
+#[test]
+fn plot_skips_figures_without_csvs_and_errors_without_any() {
+    let d = tempfile::tempdir().unwrap();
+    write(
+        &d.path().join("seed-2/trajectory.csv"),
+        &synthetic_trajectory(false, 0.0),
+    );
+    let r = plot::plot(
+        d.path(),
+        &PlotOptions {
+            out: Some(d.path().join("figs")),
+            ..PlotOptions::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(r.drawn, vec!["fig3"]);
+    let skipped: BTreeMap<String, String> = r.skipped.into_iter().collect();
+    assert!(skipped.contains_key("fig6") && skipped.contains_key("fig8"));
+    assert!(d.path().join("figs/fig3.png").is_file());
+    let empty = tempfile::tempdir().unwrap();
+    assert!(plot::plot(empty.path(), &PlotOptions::default()).is_err());
+    // Through the binary: no CSVs -> exit 2.
+    let o = common::bin()
+        .arg("plot")
+        .arg(empty.path())
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+}

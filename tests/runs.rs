@@ -1,0 +1,275 @@
+//! Runs of the fake study: the run directory's files, claims, exit codes, atomicity.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::Ordering;
+
+use sensorimotor::experiment::runner::{self, exit_code, Outcome, RunOptions};
+use sensorimotor::experiment::table::Csv;
+use sensorimotor::experiment::{error_chain, ExperimentError, Registry, Spec};
+
+use crate::common::{registry, run_opts, specs_dir, write_spec};
+use crate::fake_study::{Constant, Fake};
+
+fn run_dirs(exp_dir: &Path) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(exp_dir)
+        .map(|rd| rd.filter_map(|e| e.ok().map(|e| e.path())).collect())
+        .unwrap_or_default();
+    v.sort();
+    v
+}
+
+#[test]
+fn params_are_checked_once_and_shared_by_every_seed() {
+    let d = tempfile::tempdir().unwrap();
+    let f = Fake::default();
+    let spec = Spec::load(&specs_dir().join("fake.toml")).unwrap();
+    runner::run_spec(&spec, &registry(f.clone()), &run_opts(d.path())).unwrap();
+    assert_eq!(f.calls.load(Ordering::SeqCst), 5, "five seeds ran");
+    assert_eq!(
+        f.checks.load(Ordering::SeqCst),
+        1,
+        "the params were checked once"
+    );
+}
+
+#[test]
+fn one_registry_holds_studies_with_different_params() {
+    let d = tempfile::tempdir().unwrap();
+    let reg = Registry::new().with(Fake::default()).with(Constant);
+    assert_eq!(reg.names(), ["fake", "constant"]);
+    let constant = write_spec(
+        d.path(),
+        "constant",
+        "name = \"constant\"\ndescription = \"d\"\n[params]\nvalue = 2.5\n",
+    );
+    let r = runner::run_spec(
+        &Spec::load(&constant).unwrap(),
+        &reg,
+        &RunOptions {
+            overrides: vec!["value=4".into()],
+            ..run_opts(d.path())
+        },
+    )
+    .unwrap();
+    assert!(r.metrics.iter().all(|(_, m)| m["value"] == 4.0), "{r:?}");
+    let fake = runner::run_spec(
+        &Spec::load(&specs_dir().join("fake.toml")).unwrap(),
+        &reg,
+        &run_opts(d.path()),
+    )
+    .unwrap();
+    assert!(fake.passed());
+}
+
+#[test]
+fn run_writes_every_file_of_the_layout() {
+    let d = tempfile::tempdir().unwrap();
+    let mut printed = Vec::new();
+    let o = runner::run_target(
+        "fake",
+        &registry(Fake::default()),
+        &run_opts(d.path()),
+        &mut printed,
+    )
+    .unwrap();
+    assert_eq!(o, Outcome::Pass);
+    let dirs = run_dirs(&d.path().join("fake"));
+    assert_eq!(dirs.len(), 1, "{dirs:?}");
+    let run = &dirs[0];
+    let name = run.file_name().unwrap().to_str().unwrap();
+    assert!(name.contains("-s0-4-"), "{name}");
+    for f in [
+        "spec.resolved.toml",
+        "provenance.toml",
+        "metrics.csv",
+        "claims.json",
+    ] {
+        assert!(run.join(f).is_file(), "{f} missing");
+    }
+    for s in 0..5 {
+        for f in ["trajectory.csv", "ard.csv", "metrics.csv"] {
+            assert!(
+                run.join(format!("seed-{s}/{f}")).is_file(),
+                "seed-{s}/{f} missing"
+            );
+        }
+        let m = Csv::read(&run.join(format!("seed-{s}/metrics.csv"))).unwrap();
+        assert_eq!(m.rows.len(), 1);
+        assert_eq!(m.columns, vec!["seed", "err", "starts", "wall_s"]);
+    }
+    let m = Csv::read(&run.join("metrics.csv")).unwrap();
+    assert_eq!(m.rows.len(), 5);
+    assert_eq!(m.f64s("seed").unwrap(), vec![0.0, 1.0, 2.0, 3.0, 4.0]);
+    // The resolved spec is itself a valid spec with the merged params.
+    let resolved = Spec::load(&run.join("spec.resolved.toml")).unwrap();
+    assert_eq!(resolved.params["control"]["iters"].as_integer(), Some(20));
+    // Provenance.
+    let prov: toml::Table = std::fs::read_to_string(run.join("provenance.toml"))
+        .unwrap()
+        .parse()
+        .unwrap();
+    for k in [
+        "seeds",
+        "git_revision",
+        "git_dirty",
+        "mujoco_version",
+        "crate_version",
+        "host",
+        "start_time",
+        "duration_s",
+        "spec_hash",
+    ] {
+        assert!(prov.contains_key(k), "provenance lacks {k}");
+    }
+    assert!(prov["start_time"].as_str().unwrap().ends_with('Z'));
+    let text = String::from_utf8(printed).unwrap();
+    assert!(
+        text.contains("C1") && text.contains("PASS") && text.contains("error below threshold"),
+        "{text}"
+    );
+}
+
+#[test]
+fn claims_json_has_the_contract_keys_and_worst_case_values() {
+    let d = tempfile::tempdir().unwrap();
+    let r = runner::run_spec(
+        &Spec::load(&specs_dir().join("fake.toml")).unwrap(),
+        &registry(Fake::default()),
+        &run_opts(d.path()),
+    )
+    .unwrap();
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(r.run_dir.join("claims.json")).unwrap())
+            .unwrap();
+    let list = v.as_array().unwrap();
+    assert_eq!(list.len(), 2);
+    for c in list {
+        for k in ["id", "description", "value", "threshold", "passed"] {
+            assert!(c.get(k).is_some(), "claims.json entry lacks `{k}`: {c}");
+        }
+    }
+    let c1 = list.iter().find(|c| c["id"] == "C1").unwrap();
+    // err = 0.2 + 0.01 * seed: worst case over seeds 0..4 for "<" is the maximum.
+    assert!((c1["value"].as_f64().unwrap() - 0.24).abs() < 1e-12, "{c1}");
+    assert_eq!(c1["passed"], true);
+    assert_eq!(c1["per_seed"].as_array().unwrap().len(), 5);
+    assert_eq!(c1["note"], "fake note");
+}
+
+#[test]
+fn exit_codes_pass_fail_error() {
+    let d = tempfile::tempdir().unwrap();
+    let reg = registry(Fake::default());
+    let pass = runner::run_target("fake", &reg, &run_opts(d.path()), &mut Vec::new());
+    assert_eq!(exit_code(&pass), 0);
+    // gain = 5 -> err = 0.5.. fails C1 (< 0.5).
+    let fail = runner::run_target(
+        "fake",
+        &reg,
+        &RunOptions {
+            overrides: vec!["gain=5".into()],
+            ..run_opts(d.path())
+        },
+        &mut Vec::new(),
+    );
+    assert_eq!(exit_code(&fail), 1);
+    let err = runner::run_target("nosuch", &reg, &run_opts(d.path()), &mut Vec::new());
+    assert_eq!(exit_code(&err), 2);
+    assert!(err.unwrap_err().to_string().contains("available: fake"));
+    // A single seed via --seed.
+    let one = runner::run_spec(
+        &Spec::load(&specs_dir().join("fake.toml")).unwrap(),
+        &reg,
+        &RunOptions {
+            seed: Some(3),
+            ..run_opts(d.path())
+        },
+    )
+    .unwrap();
+    assert_eq!(one.metrics.len(), 1);
+    assert!(one
+        .run_dir
+        .file_name()
+        .unwrap()
+        .to_str()
+        .unwrap()
+        .contains("-s3-"));
+}
+
+#[test]
+fn run_by_path_and_all() {
+    let d = tempfile::tempdir().unwrap();
+    let specs = d.path().join("specs");
+    let body = std::fs::read_to_string(specs_dir().join("fake.toml")).unwrap();
+    write_spec(&specs, "fake", &body);
+    write_spec(
+        &specs,
+        "fake2",
+        &body.replace("name = \"fake\"", "name = \"fake2\""),
+    );
+    let o = RunOptions {
+        experiments_dir: specs.clone(),
+        ..run_opts(&d.path().join("runs"))
+    };
+    let reg = registry(Fake::default());
+    assert_eq!(
+        runner::run_target("all", &reg, &o, &mut Vec::new()).unwrap(),
+        Outcome::Pass
+    );
+    assert_eq!(run_dirs(&d.path().join("runs/fake")).len(), 1);
+    assert_eq!(run_dirs(&d.path().join("runs/fake2")).len(), 1);
+    let path = specs.join("fake2.toml");
+    assert_eq!(
+        runner::run_target(path.to_str().unwrap(), &reg, &o, &mut Vec::new()).unwrap(),
+        Outcome::Pass
+    );
+    assert_eq!(run_dirs(&d.path().join("runs/fake2")).len(), 2);
+}
+
+#[test]
+fn a_failing_seed_leaves_no_run_dir_and_runs_never_overwrite() {
+    let d = tempfile::tempdir().unwrap();
+    let spec = Spec::load(&specs_dir().join("fake.toml")).unwrap();
+    let first = runner::run_spec(&spec, &registry(Fake::default()), &run_opts(d.path())).unwrap();
+    let before = std::fs::read(first.run_dir.join("claims.json")).unwrap();
+    let second = runner::run_spec(&spec, &registry(Fake::default()), &run_opts(d.path())).unwrap();
+    assert_ne!(first.run_dir, second.run_dir, "a run id was reused");
+    assert_eq!(
+        std::fs::read(first.run_dir.join("claims.json")).unwrap(),
+        before
+    );
+    let e = runner::run_spec(
+        &spec,
+        &registry(Fake {
+            fail_seed: Some(3),
+            ..Fake::default()
+        }),
+        &run_opts(d.path()),
+    )
+    .unwrap_err();
+    assert!(
+        matches!(e, ExperimentError::StudyFailed { seed: 3, .. }),
+        "{e}"
+    );
+    let dirs = run_dirs(&d.path().join("fake"));
+    assert_eq!(dirs.len(), 2, "a failed run left a directory: {dirs:?}");
+    assert!(dirs.iter().all(|p| !p
+        .file_name()
+        .unwrap()
+        .to_str()
+        .unwrap()
+        .ends_with(".partial")));
+    // A panicking study is an error too (exit 2), not a crash.
+    let e = runner::run_spec(
+        &spec,
+        &registry(Fake::default()),
+        &RunOptions {
+            overrides: vec!["control.starts=13".into()],
+            ..run_opts(d.path())
+        },
+    )
+    .unwrap_err();
+    // The panic is the error's cause (its source), not part of its own message.
+    assert!(error_chain(&e).contains("panicked: unlucky starts"), "{e}");
+    assert_eq!(run_dirs(&d.path().join("fake")).len(), 2);
+}
