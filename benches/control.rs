@@ -95,17 +95,17 @@ fn benches(c: &mut Criterion) {
     let s = vec![0.1, -0.1, 0.0, 0.2, -0.2, 0.3, 0.0, -0.2, 0.1, 0.0];
     let t = vec![0.5, -0.5, 0.4, -0.3, 0.2, 0.0, 0.0, 0.0, 0.0, 0.0];
     g.bench_function("j5_n200", |b| {
-        b.iter(|| black_box(select_action(&model, &s, &t, &bounds, &cfg, &mut rng)))
+        b.iter(|| black_box(select_action(&model, &s, &t, &bounds, &cfg, &mut rng).unwrap()))
     });
     let par = SelectConfig {
         parallel_starts: true,
         ..SelectConfig::default()
     };
     g.bench_function("j5_n200_parallel_starts", |b| {
-        b.iter(|| black_box(select_action(&model, &s, &t, &bounds, &par, &mut rng)))
+        b.iter(|| black_box(select_action(&model, &s, &t, &bounds, &par, &mut rng).unwrap()))
     });
     let seq = SelectConfig::default();
-    let sel = select_action(&model, &s, &t, &bounds, &seq, &mut rng);
+    let sel = select_action(&model, &s, &t, &bounds, &seq, &mut rng).unwrap();
     let (mut m, mut jac, mut var) = (vec![0.0; 10], vec![0.0; 50], vec![0.0; 10]);
     let full = mean_time(|| {
         model.predict_mean_action_jacobian(black_box(&s), black_box(&sel.action), &mut m, &mut jac)
@@ -123,7 +123,7 @@ fn benches(c: &mut Criterion) {
         sel.iterations,
     );
     g.bench_function("j5_closed_form", |b| {
-        b.iter(|| black_box(select_action(&sys, &s, &t, &bounds, &cfg, &mut rng)))
+        b.iter(|| black_box(select_action(&sys, &s, &t, &bounds, &cfg, &mut rng).unwrap()))
     });
     g.finish();
 

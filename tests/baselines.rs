@@ -1,7 +1,7 @@
 //! The baselines of the control studies: the simulator as a model (`TrueModel`) and the PR2's
 //! stock joint PID (`Arm::run_pid`); the safety controller's and actuators' settings they share.
 
-use sensorimotor::control::{try_select_action_from, SelectConfig};
+use sensorimotor::control::{select_action_from, SelectConfig};
 use sensorimotor::dynamics::Dynamics;
 use sensorimotor::env::{Arm, ArmConfig, EnvError, PidGains, TrueModel};
 
@@ -126,7 +126,7 @@ fn the_papers_search_on_the_true_model_settles_a_light_joint() {
         tm.sync(&arm).unwrap();
         let s = arm.state();
         let starts = vec![vec![0.0], vec![2.0 * ((k % 3) as f64 - 1.0)]];
-        let sel = try_select_action_from(&tm, &s, &goal, &bounds, &cfg, &starts).unwrap();
+        let sel = select_action_from(&tm, &s, &goal, &bounds, &cfg, &starts).unwrap();
         let s1 = arm.step(&sel.action).unwrap();
         assert!(
             (sel.predicted_state[0] - s1[0]).abs() < 1e-12,

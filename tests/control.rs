@@ -3,8 +3,7 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use sensorimotor::control::{
-    action_cost, select_action, try_select_action_from, ActionObjective, OptimizerKind,
-    SelectConfig,
+    action_cost, select_action, select_action_from, ActionObjective, OptimizerKind, SelectConfig,
 };
 use sensorimotor::dynamics::Dynamics;
 use sensorimotor::plan::{
@@ -125,7 +124,7 @@ fn best_of_starts_within_5pct_of_grid_minimum() {
         let (mut worst, mut mean, mut within, mut iters) = (0.0f64, 0.0, 0, 0);
         for _ in 0..cases {
             let (s, t) = step_case(&mut rng);
-            let sel = select_action(model, &s, &t, &bounds, &cfg, &mut rng);
+            let sel = select_action(model, &s, &t, &bounds, &cfg, &mut rng).unwrap();
             let g = grid_min(model, &s, &t, &bounds, &cfg, 200);
             assert!(g > 0.0);
             let rel = (sel.cost - g) / g;
@@ -175,7 +174,7 @@ fn rprop_beats_gradient_descent_at_the_same_budget() {
         let costs: Vec<f64> = problems
             .iter()
             .map(|(s, t, starts, _)| {
-                try_select_action_from(&nl, s, t, &bounds, cfg, starts)
+                select_action_from(&nl, s, t, &bounds, cfg, starts)
                     .expect("select")
                     .cost
             })
@@ -228,6 +227,7 @@ fn selection_is_deterministic_for_a_seed() {
             &cfg,
             &mut ChaCha8Rng::seed_from_u64(seed),
         )
+        .unwrap()
     };
     let (a, b) = (run(9), run(9));
     let seq_cfg = SelectConfig {
@@ -241,7 +241,8 @@ fn selection_is_deterministic_for_a_seed() {
         &[(-7.0, 7.0), (-3.0, 3.0)],
         &seq_cfg,
         &mut ChaCha8Rng::seed_from_u64(9),
-    );
+    )
+    .unwrap();
     assert_eq!(a.action, c.action, "parallel and sequential starts differ");
     assert_eq!(a.cost.to_bits(), c.cost.to_bits());
     assert_eq!(a.action, b.action);
@@ -555,7 +556,7 @@ fn best_of_starts_within_5pct_of_grid_minimum_on_forward_model() {
     let mut worst: f64 = 0.0;
     for _ in 0..10 {
         let (s, t) = step_case(&mut rng);
-        let sel = select_action(&model, &s, &t, &bounds, &cfg, &mut rng);
+        let sel = select_action(&model, &s, &t, &bounds, &cfg, &mut rng).unwrap();
         let g = grid_min(&model, &s, &t, &bounds, &cfg, 150);
         let rel = (sel.cost - g) / g;
         worst = worst.max(rel);

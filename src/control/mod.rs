@@ -13,9 +13,8 @@ pub mod select;
 pub mod squash;
 
 pub use select::{
-    action_cost, action_cost_weighted, select_action, select_action_checked, try_select_action,
-    try_select_action_from, ActionObjective, ExtraStart, OptimizerKind, SelectConfig, Selection,
-    StartReport,
+    action_cost, action_cost_weighted, select_action, select_action_checked, select_action_from,
+    ActionObjective, ExtraStart, OptimizerKind, SelectConfig, Selection, StartReport,
 };
 pub use squash::Squash;
 

@@ -343,7 +343,8 @@ pub fn action_cost_weighted<D: Dynamics + ?Sized>(
 ///
 /// Starts are drawn uniformly in the action box (the parameter is the squash's inverse of that
 /// action, clamped to `|s| <= S_MAX`), so they cover the box, not a bell around its centre.
-/// Deterministic for a given `rng` state.
+/// Deterministic for a given `rng` state. Checks `cfg` on every call: for callers outside the
+/// loop (the loop and the planner check once and call [`select_action_checked`]).
 ///
 /// ```
 /// use rand::SeedableRng;
@@ -368,33 +369,18 @@ pub fn action_cost_weighted<D: Dynamics + ?Sized>(
 ///     }
 /// }
 /// let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
-/// let sel = select_action(&Mass, &[0.0, 0.0], &[0.5, 0.0], &[(-7.0, 7.0)], &SelectConfig::default(), &mut rng);
+/// let sel = select_action(&Mass, &[0.0, 0.0], &[0.5, 0.0], &[(-7.0, 7.0)], &SelectConfig::default(), &mut rng)?;
 /// // Pushing toward the target costs velocity; the optimum of Eq. (6) trades them off.
 /// assert!(sel.action[0] > 0.0 && sel.action[0] <= 7.0);
 /// // At most max_iters per start: 3 random starts and the zero-torque start (no previous action).
 /// let cfg = SelectConfig::default();
 /// assert!(sel.predicted_state[0] > 0.0 && sel.iterations <= cfg.max_iters * (cfg.starts + 1));
+/// # Ok::<(), sensorimotor::control::ControlError>(())
 /// ```
 ///
-/// # Panics
-/// On dimension mismatch or invalid bounds (caller bugs); use [`try_select_action`] to get a
-/// [`ControlError`] instead.
+/// # Errors
+/// A setting out of range, a dimension mismatch or invalid bounds, as a [`ControlError`].
 pub fn select_action<D: Dynamics + ?Sized>(
-    model: &D,
-    s: &[f64],
-    target: &[f64],
-    bounds: &[(f64, f64)],
-    cfg: &SelectConfig,
-    rng: &mut impl Rng,
-) -> Selection {
-    match try_select_action(model, s, target, bounds, cfg, rng) {
-        Ok(sel) => sel,
-        Err(e) => panic!("select_action: {e}"),
-    }
-}
-
-/// [`select_action`] returning an error on dimension mismatch or invalid bounds.
-pub fn try_select_action<D: Dynamics + ?Sized>(
     model: &D,
     s: &[f64],
     target: &[f64],
@@ -403,10 +389,12 @@ pub fn try_select_action<D: Dynamics + ?Sized>(
     rng: &mut impl Rng,
 ) -> Result<Selection, ControlError> {
     cfg.validate()?;
-    select_unchecked(model, s, target, bounds, cfg, None, rng)
+    check_dims(model, s, target, bounds)?;
+    let starts = draw_starts(bounds, cfg, None, rng);
+    search(model, s, target, bounds, cfg, &starts)
 }
 
-/// [`try_select_action`] with settings checked once by the caller: the loop's and the planner's
+/// [`select_action`] with settings checked once by the caller: the loop's and the planner's
 /// hot path (one call per control step and per tree extension). `previous` is the previous
 /// decision's action, the start of [`ExtraStart::Previous`] (ignored without it, or when
 /// `cfg.extra_starts` does not ask for it).
@@ -419,21 +407,19 @@ pub fn select_action_checked<D: Dynamics + ?Sized>(
     previous: Option<&[f64]>,
     rng: &mut impl Rng,
 ) -> Result<Selection, ControlError> {
-    select_unchecked(model, s, target, bounds, cfg, previous, rng)
+    check_dims(model, s, target, bounds)?;
+    let starts = draw_starts(bounds, cfg, previous, rng);
+    search(model, s, target, bounds, cfg, &starts)
 }
 
-/// The random starts first (the same random numbers with or without extra starts), then the
-/// extra ones.
-fn select_unchecked<D: Dynamics + ?Sized>(
-    model: &D,
-    s: &[f64],
-    target: &[f64],
+/// The starts of a search in valid `bounds`: the random ones first (the same random numbers
+/// with or without extra starts), then the extra ones.
+fn draw_starts(
     bounds: &[(f64, f64)],
     cfg: &SelectConfig,
     previous: Option<&[f64]>,
     rng: &mut impl Rng,
-) -> Result<Selection, ControlError> {
-    check_dims(model, s, target, bounds)?;
+) -> Vec<Vec<f64>> {
     let mut starts: Vec<Vec<f64>> = (0..cfg.starts.max(1))
         .map(|_| {
             bounds
@@ -454,7 +440,7 @@ fn select_unchecked<D: Dynamics + ?Sized>(
             (ExtraStart::Previous, _) => {}
         }
     }
-    select_from(model, s, target, bounds, cfg, &starts)
+    starts
 }
 
 /// One start: the optimiser from `a0` (its own objective and scratch, so starts can run in
@@ -508,8 +494,8 @@ fn run_start(
 }
 
 /// SteerToState from given initial actions (one start each; e.g. warm starts, or Fig. 4's
-/// initialisations). Actions outside the box are clamped to it.
-pub fn try_select_action_from<D: Dynamics + ?Sized>(
+/// initialisations) instead of `cfg`'s starts. Actions outside the box are clamped to it.
+pub fn select_action_from<D: Dynamics + ?Sized>(
     model: &D,
     s: &[f64],
     target: &[f64],
@@ -518,18 +504,6 @@ pub fn try_select_action_from<D: Dynamics + ?Sized>(
     initial_actions: &[Vec<f64>],
 ) -> Result<Selection, ControlError> {
     cfg.validate()?;
-    select_from(model, s, target, bounds, cfg, initial_actions)
-}
-
-/// The search from given initial actions, with settings the caller checked.
-fn select_from<D: Dynamics + ?Sized>(
-    model: &D,
-    s: &[f64],
-    target: &[f64],
-    bounds: &[(f64, f64)],
-    cfg: &SelectConfig,
-    initial_actions: &[Vec<f64>],
-) -> Result<Selection, ControlError> {
     check_dims(model, s, target, bounds)?;
     if initial_actions.is_empty() {
         return Err(ControlError::InvalidConfig {
@@ -547,6 +521,19 @@ fn select_from<D: Dynamics + ?Sized>(
             });
         }
     }
+    search(model, s, target, bounds, cfg, initial_actions)
+}
+
+/// The search from `initial_actions` (one or more, each of the action's length), with settings,
+/// dimensions and bounds the caller checked.
+fn search<D: Dynamics + ?Sized>(
+    model: &D,
+    s: &[f64],
+    target: &[f64],
+    bounds: &[(f64, f64)],
+    cfg: &SelectConfig,
+    initial_actions: &[Vec<f64>],
+) -> Result<Selection, ControlError> {
     // The state's part of the model is computed once and shared by the starts.
     let response = model.at_state(s);
     let run = |a0: &Vec<f64>| run_start(&*response, s, target, bounds, cfg, a0);
@@ -614,7 +601,7 @@ mod tests {
         let (s, t, b) = ([0.0, 0.0], [0.3, 0.0], [(-3.0, 3.0)]);
         let mut r1 = rand_chacha::ChaCha8Rng::seed_from_u64(7);
         let mut r2 = rand_chacha::ChaCha8Rng::seed_from_u64(7);
-        let a = try_select_action(&Linear, &s, &t, &b, &cfg, &mut r1).unwrap();
+        let a = select_action(&Linear, &s, &t, &b, &cfg, &mut r1).unwrap();
         let c = select_action_checked(&Linear, &s, &t, &b, &checked, None, &mut r2).unwrap();
         assert_eq!(a.action, c.action);
         assert_eq!(a.cost, c.cost);

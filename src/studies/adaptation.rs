@@ -10,7 +10,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::baselines::{self, Baselines};
-use super::common::{self, ArmSetup, Loop, TargetsConfig};
+use super::common::{self, ArmSetup, RunSettings, TargetsConfig};
 use crate::agent::{Agent, AgentConfig};
 use crate::error::SettingError;
 use crate::experiment::study::{RunCtx, RunOutput, Study, StudyError};
@@ -62,7 +62,7 @@ pub struct Adaptation;
 #[derive(Debug, Clone)]
 pub struct AdaptationRun {
     /// The loop's settings.
-    pub run: Loop,
+    pub run: RunSettings,
     /// Payload, kg.
     pub payload_kg: f64,
     /// See [`AdaptationParams::hold_iterations`].
@@ -99,7 +99,7 @@ impl Study for Adaptation {
             ));
         }
         Ok(AdaptationRun {
-            run: common::check_loop(p.arm, p.agent, p.targets)?,
+            run: common::check_run_settings(p.arm, p.agent, p.targets)?,
             payload_kg: p.payload_kg,
             hold_iterations: p.hold_iterations,
             torque_window: p.torque_window,

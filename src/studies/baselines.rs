@@ -15,7 +15,7 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
-use super::common::{self, Loop};
+use super::common::{self, RunSettings};
 use crate::agent::{goal_state, Agent, AgentConfig, Phase, Record};
 use crate::env::{Arm, PidGains, PidOutcome};
 use crate::error::SettingError;
@@ -71,7 +71,7 @@ pub fn true_model_agent(cfg: &Checked<AgentConfig>) -> Checked<AgentConfig> {
 
 /// Starts the agent of the true-model baseline on the same arm set-up and seed as the learned
 /// loop: the same babbling, so the same state and the same targets.
-pub fn start_true_model(ctx: &RunCtx, p: &Loop) -> crate::Result<Agent> {
+pub fn start_true_model(ctx: &RunCtx, p: &RunSettings) -> crate::Result<Agent> {
     let arm = common::load_arm(ctx, &p.arm)?;
     Agent::start(arm, true_model_agent(&p.agent), ctx.seed)
 }
@@ -107,7 +107,7 @@ impl PidRun {
     /// Runs it; `Ok(None)` with the joint that has no gains.
     pub fn run(
         ctx: &RunCtx,
-        p: &Loop,
+        p: &RunSettings,
         b: &Baselines,
         targets: &[Vec<f64>],
     ) -> crate::Result<Result<PidRun, String>> {

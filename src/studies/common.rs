@@ -190,7 +190,7 @@ impl TargetsConfig {
 /// environment (`params.arm.env`), the agent (`params.agent`) and the targets
 /// (`params.targets`).
 #[derive(Debug, Clone)]
-pub struct Loop {
+pub struct RunSettings {
     /// The arm (its `env` checked).
     pub arm: ArmSetup,
     /// The agent's settings.
@@ -199,7 +199,7 @@ pub struct Loop {
     pub targets: Checked<TargetsConfig>,
 }
 
-impl Loop {
+impl RunSettings {
     /// The files a run reads: the MJCF model ([`model_path`]); part of the result's identity
     /// ([`crate::experiment::study::Study::inputs`]).
     pub fn inputs(&self, ctx: &RunCtx) -> Vec<PathBuf> {
@@ -208,11 +208,11 @@ impl Loop {
 }
 
 /// Checks the loop's settings once; the error's key is relative to `[params]`.
-pub fn check_loop(
+pub fn check_run_settings(
     arm: ArmSetup,
     agent: AgentConfig,
     targets: TargetsConfig,
-) -> Result<Loop, SettingError> {
+) -> Result<RunSettings, SettingError> {
     arm.env
         .validate()
         .map_err(|e| SettingError::of(e).under("env").under("arm"))?;
@@ -224,7 +224,7 @@ pub fn check_loop(
             "set the controlled joints with `params.arm.joints` and leave this empty",
         ));
     }
-    Ok(Loop {
+    Ok(RunSettings {
         arm,
         agent: agent.checked().map_err(|e| e.under("agent"))?,
         targets: targets.checked().map_err(|e| e.under("targets"))?,
@@ -425,17 +425,17 @@ mod tests {
     /// A change to the loop's default settings.
     type Change = fn(&mut ArmSetup, &mut AgentConfig, &mut TargetsConfig);
 
-    /// The key of the first setting `check_loop` rejects, relative to `[params]`.
+    /// The key of the first setting `check_run_settings` rejects, relative to `[params]`.
     fn rejected(f: impl FnOnce(&mut ArmSetup, &mut AgentConfig, &mut TargetsConfig)) -> String {
         let (mut arm, mut agent, mut targets) = Default::default();
         f(&mut arm, &mut agent, &mut targets);
-        check_loop(arm, agent, targets).unwrap_err().key
+        check_run_settings(arm, agent, targets).unwrap_err().key
     }
 
     #[test]
-    fn check_loop_names_the_full_key_of_each_component() {
+    fn check_run_settings_names_the_full_key_of_each_component() {
         let (arm, agent, targets) = Default::default();
-        assert!(check_loop(arm, agent, targets).is_ok());
+        assert!(check_run_settings(arm, agent, targets).is_ok());
         let cases: [(&str, Change); 8] = [
             ("arm.env.control_period_s", |a, _, _| {
                 a.env.control_period_s = -1.0

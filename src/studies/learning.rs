@@ -8,7 +8,7 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use super::baselines::{self, Baselines, PidRun};
-use super::common::{self, ArmSetup, Loop, TargetsConfig};
+use super::common::{self, ArmSetup, RunSettings, TargetsConfig};
 use crate::agent::{Agent, AgentConfig};
 use crate::error::SettingError;
 use crate::experiment::study::{RunCtx, RunOutput, Study, StudyError};
@@ -31,8 +31,8 @@ pub struct LearningParams {
 /// `learning`'s checked params.
 #[derive(Debug, Clone)]
 pub struct LearningReady {
-    /// The loop.
-    pub run: Loop,
+    /// The loop's checked settings.
+    pub run: RunSettings,
     /// The references.
     pub baselines: Checked<Baselines>,
 }
@@ -134,7 +134,7 @@ impl Study for Learning {
 
     fn check(&self, p: LearningParams) -> Result<LearningReady, SettingError> {
         Ok(LearningReady {
-            run: common::check_loop(p.arm, p.agent, p.targets)?,
+            run: common::check_run_settings(p.arm, p.agent, p.targets)?,
             baselines: p.baselines.checked().map_err(|e| e.under("baselines"))?,
         })
     }

@@ -15,7 +15,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::common::{self, ArmSetup, Loop, TargetsConfig};
+use super::common::{self, ArmSetup, RunSettings, TargetsConfig};
 use crate::agent::{goal_state, Agent, AgentConfig};
 use crate::control::{action_cost, select_action_checked, OptimizerKind, SelectConfig};
 use crate::error::SettingError;
@@ -65,7 +65,7 @@ pub struct Optimisation;
 #[derive(Debug, Clone)]
 pub struct OptimisationRun {
     /// The loop's settings.
-    pub run: Loop,
+    pub run: RunSettings,
     /// See [`OptimisationParams::grid_points`].
     pub grid_points: usize,
     /// See [`OptimisationParams::cost_floor`].
@@ -119,7 +119,7 @@ impl Study for Optimisation {
             gd: with(OptimizerKind::GradientDescent, false)?,
             grid_points: p.grid_points,
             cost_floor: p.cost_floor,
-            run: common::check_loop(p.arm, p.agent, p.targets)?,
+            run: common::check_run_settings(p.arm, p.agent, p.targets)?,
         })
     }
 

@@ -13,7 +13,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::baselines::{self, Baselines, PidRun};
-use super::common::{self, ArmSetup, Loop, TargetsConfig};
+use super::common::{self, ArmSetup, RunSettings, TargetsConfig};
 use crate::agent::{Agent, AgentConfig};
 use crate::error::SettingError;
 use crate::experiment::study::columns as col;
@@ -60,7 +60,7 @@ pub struct Planning;
 #[derive(Debug, Clone)]
 pub struct PlanningRun {
     /// The loop's settings.
-    pub run: Loop,
+    pub run: RunSettings,
     /// See [`PlanningParams::warmup_targets`].
     pub warmup_targets: usize,
     /// The references.
@@ -73,7 +73,7 @@ impl Study for Planning {
     type Ready = PlanningRun;
 
     fn check(&self, p: PlanningParams) -> Result<PlanningRun, SettingError> {
-        let run = common::check_loop(p.arm, p.agent, p.targets)?;
+        let run = common::check_run_settings(p.arm, p.agent, p.targets)?;
         if p.warmup_targets >= run.targets.count.max(run.targets.explicit.len()) {
             return Err(SettingError::rule(
                 "warmup_targets",

@@ -10,7 +10,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::common::{self, ArmSetup, Loop, TargetsConfig};
+use super::common::{self, ArmSetup, RunSettings, TargetsConfig};
 use crate::agent::{Agent, AgentConfig, Phase};
 use crate::error::SettingError;
 use crate::experiment::study::{RunCtx, RunOutput, Study, StudyError, Table};
@@ -64,7 +64,7 @@ pub struct Relevance;
 #[derive(Debug, Clone)]
 pub struct RelevanceRun {
     /// The loop's settings (relevance determination on).
-    pub run: Loop,
+    pub run: RunSettings,
     /// The same agent with relevance determination off (part (b)).
     pub agent_without: Checked<AgentConfig>,
     /// See [`RelevanceParams::compare_joints`].
@@ -102,7 +102,7 @@ impl Study for Relevance {
         Ok(RelevanceRun {
             all_joints_targets,
             agent_without: without.checked().map_err(|e| e.under("agent"))?,
-            run: common::check_loop(p.arm, p.agent, p.targets)?,
+            run: common::check_run_settings(p.arm, p.agent, p.targets)?,
             compare_joints: p.compare_joints,
             snapshot_iterations: p.snapshot_iterations,
         })
