@@ -26,7 +26,7 @@ pub struct RunArgs {
     /// Experiment name, `all`, or a path to a spec file (`.toml`).
     pub target: String,
     /// Seed (overrides the spec's seeds: one run with this seed).
-    #[arg(long)]
+    #[arg(long, value_parser = super::args::seed, allow_hyphen_values = true)]
     pub seed: Option<u64>,
     /// Override a `[params]` key: `--set control.starts=5` (repeatable; last one wins). Keys are
     /// relative to `[params]` (a leading `params.` is accepted); values are TOML literals.
@@ -42,7 +42,7 @@ pub struct RunArgs {
     #[arg(long, default_value = "experiments")]
     pub experiments: PathBuf,
     /// Seeds run in parallel on this many threads (default: all cores).
-    #[arg(long)]
+    #[arg(long, value_parser = super::args::jobs, allow_hyphen_values = true)]
     pub jobs: Option<usize>,
     /// Print the resolved spec(s) (defaults < file < --set) and exit without running.
     #[arg(long)]
@@ -61,17 +61,17 @@ pub struct SweepArgs {
     #[arg(long = "set", value_name = "KEY=V1,V2,...")]
     pub set: Vec<String>,
     /// Seeds, as a half-open range `0..8`, `0..=7`, or a list `1,2,5`.
-    #[arg(long, default_value = "0..5")]
+    #[arg(long, default_value = "0..5", allow_hyphen_values = true)]
     pub seeds: String,
     /// Parallel jobs (default: all cores).
-    #[arg(long)]
+    #[arg(long, value_parser = super::args::jobs, allow_hyphen_values = true)]
     pub jobs: Option<usize>,
     /// Output directory (default: sweeps/<experiment>). Rerunning into the same directory skips
     /// finished cells.
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Take the K-th of N deterministic shares of the grid (`--shard 2/8`, K from 1).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub shard: Option<String>,
     /// Rerun cells recorded as failed (by default every recorded cell is skipped).
     #[arg(long)]
@@ -116,7 +116,7 @@ pub struct CheckArgs {
     #[arg(long, default_value = "experiments")]
     pub experiments: PathBuf,
     /// Seeds run in parallel on this many threads (default: all cores).
-    #[arg(long)]
+    #[arg(long, value_parser = super::args::jobs, allow_hyphen_values = true)]
     pub jobs: Option<usize>,
 }
 
@@ -125,7 +125,7 @@ pub struct PlotArgs {
     /// A run directory written by `sensorimotor run` (or one of its seed-<n>/ directories).
     pub run_dir: PathBuf,
     /// Which seed to draw (default: the lowest in the run).
-    #[arg(long)]
+    #[arg(long, value_parser = super::args::seed, allow_hyphen_values = true)]
     pub seed: Option<u64>,
     /// Output directory for the figures (default: <seed dir>/figures).
     #[arg(long)]

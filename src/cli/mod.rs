@@ -28,6 +28,7 @@ macro_rules! print {
     }};
 }
 
+mod args;
 mod exp_cmd;
 mod fit_cmd;
 mod model_cmd;
@@ -82,8 +83,8 @@ pub fn main() -> ExitCode {
             }
             let msg = e.to_string();
             let first = msg.lines().next().unwrap_or("invalid arguments");
-            eprintln!("{first}");
-            eprintln!("For more information, try '--help'.");
+            // One line: what is wrong, and where the flags are described.
+            eprintln!("{first} (see --help)");
             return ExitCode::from(2);
         }
     };

@@ -23,19 +23,19 @@ pub struct BabbleArgs {
     #[arg(long)]
     pub model: PathBuf,
     /// Number of (S, A, dS) samples (one per control period).
-    #[arg(long)]
+    #[arg(long, value_parser = super::args::babble_samples, allow_hyphen_values = true)]
     pub samples: usize,
     /// Seed of the random actions (same seed, same CSV, bit for bit).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, value_parser = super::args::seed, allow_hyphen_values = true)]
     pub seed: u64,
     /// Output CSV (columns q.<joint>, qd.<joint>, tau.<joint>, dq.<joint>, dqd.<joint>).
     #[arg(long)]
     pub out: PathBuf,
     /// Payload in the gripper (kg, 0..=2; needs a body named "payload").
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, value_parser = super::args::payload_kg, allow_hyphen_values = true)]
     pub payload_kg: f64,
     /// Control period (s); default 0.5.
-    #[arg(long)]
+    #[arg(long, value_parser = super::args::control_period_s, allow_hyphen_values = true)]
     pub control_period_s: Option<f64>,
 }
 
