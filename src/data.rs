@@ -29,6 +29,14 @@ pub enum DataError {
         /// The parser's message.
         message: String,
     },
+    /// Above one of the bounds on a CSV input (`MAX_CSV_BYTES`, `MAX_CSV_ROWS`).
+    #[error("{path}: {message}")]
+    TooLarge {
+        /// The file.
+        path: PathBuf,
+        /// Which bound, and what to do.
+        message: String,
+    },
     /// No header row, or an empty column name.
     #[error("{path}: {message}")]
     Header {
@@ -135,12 +143,24 @@ impl Table {
     }
 
     /// Parses CSV text (`path` only names it in errors).
-    pub fn from_reader<R: std::io::Read>(mut r: R, path: &Path) -> Result<Table, DataError> {
+    pub fn from_reader<R: std::io::Read>(r: R, path: &Path) -> Result<Table, DataError> {
+        use std::io::Read as _;
         let mut bytes = Vec::new();
-        r.read_to_end(&mut bytes).map_err(|source| DataError::Io {
-            path: path.into(),
-            source,
-        })?;
+        let max_bytes = crate::util::limits::MAX_CSV_BYTES;
+        r.take(max_bytes + 1)
+            .read_to_end(&mut bytes)
+            .map_err(|source| DataError::Io {
+                path: path.into(),
+                source,
+            })?;
+        if bytes.len() as u64 > max_bytes {
+            return Err(DataError::TooLarge {
+                path: path.into(),
+                message: format!(
+                    "is larger than MAX_CSV_BYTES = {max_bytes} bytes (1 GiB): split it, or fit a subset of its rows"
+                ),
+            });
+        }
         // Line numbers from the records' byte offsets: the csv crate's own line count is one
         // short per CRLF line ending.
         let line_starts = line_starts(&bytes);
@@ -173,14 +193,25 @@ impl Table {
                 message: "no header row: the first line must name the columns".into(),
             });
         }
+        let max_columns = crate::util::limits::MAX_CSV_COLUMNS;
+        if columns.len() > max_columns {
+            return Err(DataError::Header {
+                path: path.into(),
+                message: format!(
+                    "has {} columns, above MAX_CSV_COLUMNS = {max_columns}: every row is parsed into every column; keep the columns you fit",
+                    columns.len()
+                ),
+            });
+        }
         if let Some(i) = columns.iter().position(|c| c.is_empty()) {
             return Err(DataError::Header {
                 path: path.into(),
                 message: format!("column {} has an empty name in the header", i + 1),
             });
         }
-        for (i, c) in columns.iter().enumerate() {
-            if columns[..i].contains(c) {
+        let mut seen = std::collections::HashSet::with_capacity(columns.len());
+        for c in &columns {
+            if !seen.insert(c) {
                 return Err(DataError::Header {
                     path: path.into(),
                     message: format!("column `{c}` appears twice in the header"),
@@ -188,7 +219,16 @@ impl Table {
             }
         }
         let mut rows = Vec::new();
+        let max_rows = crate::util::limits::MAX_CSV_ROWS;
         for (k, rec) in rdr.records().enumerate() {
+            if k == max_rows {
+                return Err(DataError::TooLarge {
+                    path: path.into(),
+                    message: format!(
+                        "has more than MAX_CSV_ROWS = {max_rows} data rows: split it, or fit a subset of its rows"
+                    ),
+                });
+            }
             let rec = rec.map_err(csv_err)?;
             let line = rec.position().map_or(k as u64 + 2, |p| line_of(p.byte()));
             if rec.len() != columns.len() {

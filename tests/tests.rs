@@ -4,6 +4,9 @@
 mod agent;
 /// The control studies' baselines: the simulator as a model, the PR2's stock PID.
 mod baselines;
+/// Every number that work scales with has a documented bound (docs/FORMATS.md, Bounds), and a
+/// value just above it is exit 2 naming the key.
+mod bounds;
 /// The `model info` / `babble` / `fit` / `predict` commands.
 mod cli;
 /// Shared helpers: paths to fixtures and the built binary.
@@ -23,5 +26,10 @@ mod gp;
 /// Nothing lost, nothing silently wrong (issue 13): result identity, no silent overwrite,
 /// checked and bounded numbers, validated models, `check` failing closed, exit codes.
 mod robustness;
+/// No silently ignored or overwritten setting: every key of every spec changes the run or is
+/// rejected naming what governs it.
+mod silent_keys;
+/// The keys of every study's resolved spec, walked by the bounds and silent-key tests.
+mod spec_keys;
 /// Closed-form dynamics for the control tests (also used by `benches/control.rs`).
 mod systems;

@@ -28,7 +28,7 @@ use serde::{Deserialize, Serialize};
 use crate::control::{select_action_checked, SelectConfig};
 use crate::dynamics::Dynamics;
 use crate::env::{Arm, TrueModel};
-use crate::error::SettingError;
+use crate::error::{Inert, SettingError};
 use crate::model::{ForwardModel, ForwardModelConfig, ModelKind, UpdateReport};
 use crate::plan::{
     in_goal, plan_checked, Constraint, JointRanges, NoOvershootFrom, Plan, RrtStarConfig,
@@ -145,6 +145,14 @@ impl Validate for AgentConfig {
                 "= 0: must be at least 1",
             ));
         }
+        if let Some(reason) = crate::util::limits::over(
+            self.max_replans,
+            "MAX_PLAN_REPEATS",
+            crate::util::limits::MAX_PLAN_REPEATS,
+            "a whole RRT* plan each, per target",
+        ) {
+            return Err(SettingError::rule("max_replans", reason));
+        }
         if !(self.replan_tolerance > 0.0) {
             return Err(SettingError::rule("replan_tolerance", "must be > 0"));
         }
@@ -152,18 +160,6 @@ impl Validate for AgentConfig {
             return Err(SettingError::rule(
                 "learn_resolution",
                 format!("= {}: must be finite and > 0 (rad)", self.learn_resolution),
-            ));
-        }
-        // The model runs `fit_iters` Rprop iterations for the first fit and `refit_iters` for
-        // each refit; its `rprop.max_iters` is never read, so a value there is a mistake.
-        let default_iters = ForwardModelConfig::default().rprop.max_iters;
-        if self.model.rprop.max_iters != default_iters {
-            return Err(SettingError::rule(
-                "model.rprop.max_iters",
-                format!(
-                    "= {} has no effect: the first fit runs `model.fit_iters` and each refit `model.refit_iters` iterations; set those (and leave this at {default_iters})",
-                    self.model.rprop.max_iters
-                ),
             ));
         }
         self.model
@@ -198,7 +194,126 @@ impl Default for AgentConfig {
     }
 }
 
+/// What a study does with the loop, which decides which of its settings have an effect
+/// ([`AgentConfig::inert`]).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct LoopUse {
+    /// The study makes planned moves (`Agent::go_to_planned`): the planner and the replanning
+    /// settings are read.
+    pub plans: bool,
+    /// The study runs both optimisers of action selection itself (the optimisation study), so
+    /// neither optimiser's section is unused.
+    pub both_optimisers: bool,
+    /// The study also runs the loop with the simulator as the model (its true-model baseline),
+    /// which reads `model.true_step_factor` whatever `model.kind` is.
+    pub true_model_baseline: bool,
+}
+
 impl AgentConfig {
+    /// The keys (relative to the agent's section) that have no effect with these settings in a
+    /// study that uses the loop as `uses` says; the harness rejects a value given there
+    /// ([`Inert`]).
+    pub fn inert(&self, uses: LoopUse) -> Vec<Inert> {
+        let mut out = vec![
+            Inert::by(
+                "model.rprop.max_iters",
+                "model.fit_iters",
+                "the first fit runs `model.fit_iters` Rprop iterations per start, each refit `model.refit_iters`",
+            ),
+            Inert::unused("model.rprop.record_path", "the fit keeps no optimiser path"),
+        ];
+        match self.learn_threshold {
+            LearnThreshold::Task => {
+                let why = "= \"task\": each output's threshold is `learn_resolution` scaled by the action cost's weights";
+                out.push(Inert::by("model.tau_q_abs", "learn_threshold", why));
+                out.push(Inert::by("model.tau_q", "learn_threshold", why));
+            }
+            LearnThreshold::Rms => {
+                out.push(Inert::by(
+                    "learn_resolution",
+                    "learn_threshold",
+                    "= \"rms\": the thresholds are `model.tau_q` times each output's RMS (or `model.tau_q_abs`)",
+                ));
+                if self.model.tau_q_abs.is_empty() {
+                    out.push(Inert::by(
+                        "model.noise_below_threshold",
+                        "model.tau_q_abs",
+                        "= []: the noise cap applies only to thresholds given in the outputs' units",
+                    ));
+                } else {
+                    out.push(Inert::by(
+                        "model.tau_q",
+                        "model.tau_q_abs",
+                        "each output's threshold is given in its own units",
+                    ));
+                }
+            }
+        }
+        match self.model.kind {
+            ModelKind::Gp if !uses.true_model_baseline => out.push(Inert::by(
+                "model.true_step_factor",
+                "model.kind",
+                "= \"gp\" and no true-model baseline runs: the loop's model is the learned GP, not the simulator",
+            )),
+            ModelKind::Gp => {}
+            ModelKind::True => out.push(Inert::by(
+                "diagnose_true_best",
+                "model.kind",
+                "= \"true\": the loop's model is already the simulator",
+            )),
+        }
+        if !self.model.relevance {
+            for key in [
+                "model.relevance_threshold",
+                "model.retest_every",
+                "model.retest_on_change",
+            ] {
+                out.push(Inert::by(
+                    key,
+                    "model.relevance",
+                    "= false: every GP keeps every input",
+                ));
+            }
+        }
+        if !self.model.noise_prior.enabled {
+            for key in [
+                "model.noise_prior.log_std",
+                "model.noise_prior.median_rel",
+                "model.noise_prior.in_refits",
+            ] {
+                out.push(Inert::by(
+                    key,
+                    "model.noise_prior.enabled",
+                    "= false: the fit uses the plain likelihood",
+                ));
+            }
+        }
+        out.push(Inert::unused(
+            "select.record_paths",
+            "the loop keeps no search paths (the optimisation study records Fig. 4's itself)",
+        ));
+        out.extend(Inert::all_under(
+            self.select.inert(uses.both_optimisers),
+            "select",
+        ));
+        if uses.plans {
+            out.extend(Inert::all_under(self.planner.inert(), "planner"));
+        } else {
+            let why = "this study makes no planned moves (the planning studies do)";
+            for key in [
+                "planner",
+                "replan_tolerance",
+                "max_replans",
+                "after_plan",
+                "replan_keeps_move_direction",
+                "overshoot_tolerance",
+            ] {
+                out.push(Inert::unused(key, why));
+            }
+        }
+        out
+    }
+
     /// The forward model's settings with the loop's thresholds filled in
     /// ([`LearnThreshold::Task`]) for a state of `2 * n_joints` components.
     pub fn model_config(&self, n_joints: usize) -> ForwardModelConfig {

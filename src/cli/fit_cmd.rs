@@ -304,6 +304,7 @@ pub fn run_fit(a: FitArgs) -> anyhow::Result<ExitCode> {
         x = keep.iter().map(|&i| x[i].clone()).collect();
         y = keep.iter().map(|&i| y[i].clone()).collect();
     }
+    check_fittable(&a.data, &x, &a.inputs, &y, &a.outputs)?;
     let mut cfg = ForwardModelConfig {
         relevance: !a.no_relevance,
         restarts: a.restarts,
@@ -369,20 +370,112 @@ pub fn run_fit(a: FitArgs) -> anyhow::Result<ExitCode> {
         outputs.push(s);
     }
     println!("fit_seconds {fit_seconds:.4}");
+    let file = ModelFile {
+        fit_seconds,
+        inputs: a.inputs.clone(),
+        output_names: a.outputs.clone(),
+        outputs,
+        model,
+    };
+    // What is written is what `predict` accepts: the file read back passes its checks and
+    // predicts the training inputs finitely.
+    let json = serde_json::to_vec_pretty(&file)?;
+    usable_model(&json, &x, &a.data)?;
     if let Some(out) = &a.out {
-        let file = ModelFile {
-            fit_seconds,
-            inputs: a.inputs.clone(),
-            output_names: a.outputs.clone(),
-            outputs,
-            model,
-        };
-        let json = serde_json::to_vec_pretty(&file)?;
         sensorimotor::util::write_atomic(out, &json)
             .with_context(|| format!("writing {}", out.display()))?;
         println!("wrote {}", out.display());
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Largest magnitude of a value `fit` accepts: the GP squares differences and values, and the
+/// square of anything larger overflows (f64 reaches about 1.8e308).
+const MAX_FIT_MAGNITUDE: f64 = 1e150;
+
+/// Refuses data no GP fit can make meaningful, naming the column: fewer than two rows, values
+/// whose squares overflow, an input or output that never varies.
+fn check_fittable(
+    data: &std::path::Path,
+    x: &[Vec<f64>],
+    inputs: &[String],
+    y: &[Vec<f64>],
+    outputs: &[String],
+) -> anyhow::Result<()> {
+    if x.len() < 2 {
+        anyhow::bail!(
+            "{}: {} data row(s): a fit needs at least 2 (the GP's scales come from the data's spread)",
+            data.display(),
+            x.len()
+        );
+    }
+    for (rows, names, kind) in [(x, inputs, "input"), (y, outputs, "output")] {
+        for (j, name) in names.iter().enumerate() {
+            let col = rows.iter().map(|r| r[j]);
+            let (lo, hi) = col.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                (lo.min(v), hi.max(v))
+            });
+            let big = lo.abs().max(hi.abs());
+            if big > MAX_FIT_MAGNITUDE {
+                anyhow::bail!(
+                    "{}: {kind} column `{name}` holds {:e}, beyond {MAX_FIT_MAGNITUDE:e} in magnitude: the fit squares its values, which then overflow; rescale the column (e.g. to SI units)",
+                    data.display(),
+                    if hi.abs() >= lo.abs() { hi } else { lo }
+                );
+            }
+            if lo == hi {
+                anyhow::bail!(
+                    "{}: {kind} column `{name}` is {lo} in every row: {}",
+                    data.display(),
+                    if kind == "input" {
+                        "it tells the fit nothing; leave it out of --inputs"
+                    } else {
+                        "there is nothing to fit; leave it out of --outputs"
+                    }
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Refuses to write a model that `predict` would reject: `json` read back must pass
+/// [`check_model_file`], have a finite likelihood per output and predict every training input
+/// finitely.
+fn usable_model(json: &[u8], x: &[Vec<f64>], data: &std::path::Path) -> anyhow::Result<()> {
+    let fail = |what: String| {
+        anyhow::anyhow!(
+            "fitting {}: {what}; no model written: rescale or clean the data (see `sensorimotor fit --help`)",
+            data.display()
+        )
+    };
+    let file: ModelFile = serde_json::from_slice(json)
+        .map_err(|e| fail(format!("the model does not read back ({e})")))?;
+    check_model_file(&file, data).map_err(|e| fail(format!("the model would be refused: {e}")))?;
+    if let Some(o) = file
+        .outputs
+        .iter()
+        .find(|o| !o.log_marginal_likelihood.is_finite())
+    {
+        return Err(fail(format!(
+            "output `{}` has no finite log marginal likelihood",
+            o.name
+        )));
+    }
+    for (r, (m, v)) in file.model.predict_batch(x).iter().enumerate() {
+        if let Some(k) =
+            (0..m.len()).find(|&k| !(m[k].is_finite() && v[k].is_finite() && v[k] >= 0.0))
+        {
+            return Err(fail(format!(
+                "output `{}` predicts row {} non-finitely (mean {}, variance {})",
+                file.output_names[k],
+                r + 1,
+                m[k],
+                v[k]
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// The model file's summary must describe its model (an edited file is refused, not used).
@@ -396,6 +489,24 @@ fn check_model_file(file: &ModelFile, path: &std::path::Path) -> anyhow::Result<
     };
     m.validate()
         .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    // Each prediction solves against every output's training set.
+    for i in 0..m.n_outputs() {
+        if m.n_samples(i) > limits::MAX_MODEL_SAMPLES {
+            return Err(bad(format!(
+                "output `{}` has {} training samples, above MAX_MODEL_SAMPLES = {}",
+                m.output_names()[i],
+                m.n_samples(i),
+                limits::MAX_MODEL_SAMPLES
+            )));
+        }
+    }
+    if m.input_names().len() > limits::MAX_CSV_COLUMNS {
+        return Err(bad(format!(
+            "{} inputs, above MAX_CSV_COLUMNS = {}",
+            m.input_names().len(),
+            limits::MAX_CSV_COLUMNS
+        )));
+    }
     if file.inputs != m.input_names() {
         return Err(bad(format!(
             "`inputs` {:?} differ from the model's input names {:?}",
@@ -439,6 +550,18 @@ fn check_model_file(file: &ModelFile, path: &std::path::Path) -> anyhow::Result<
 
 pub fn run_predict(a: PredictArgs) -> anyhow::Result<ExitCode> {
     check_out_not_input("--out", &a.out, &[&a.model, &a.data])?;
+    // A model of MAX_MODEL_SAMPLES rows per output is a few MB of JSON; refuse what would not
+    // fit in memory before reading it.
+    let size = std::fs::metadata(&a.model)
+        .with_context(|| format!("reading {}", a.model.display()))?
+        .len();
+    if size > limits::MAX_CSV_BYTES {
+        anyhow::bail!(
+            "{}: {size} bytes is larger than a model written by `sensorimotor fit` can be (at most MAX_CSV_BYTES = {} bytes)",
+            a.model.display(),
+            limits::MAX_CSV_BYTES
+        );
+    }
     let text = std::fs::read_to_string(&a.model)
         .with_context(|| format!("reading {}", a.model.display()))?;
     let file: ModelFile = serde_json::from_str(&text).with_context(|| {

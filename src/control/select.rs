@@ -119,6 +119,47 @@ impl SelectConfig {
                 });
             }
         }
+        use crate::util::limits::{self, over};
+        for (key, value, name, bound, why) in [
+            (
+                "starts",
+                self.starts,
+                "MAX_SELECT_STARTS",
+                limits::MAX_SELECT_STARTS,
+                "a whole optimisation each, per decision",
+            ),
+            (
+                "max_iters",
+                self.max_iters,
+                "MAX_SELECT_ITERS",
+                limits::MAX_SELECT_ITERS,
+                "one model evaluation and gradient each, per start",
+            ),
+        ] {
+            if let Some(reason) = over(value, name, bound, why) {
+                return Err(ControlError::InvalidConfig {
+                    key: key.into(),
+                    reason,
+                });
+            }
+        }
+        if self.max_iters == 0 {
+            return Err(ControlError::InvalidConfig {
+                key: "max_iters".into(),
+                reason: "= 0: every start needs at least one iteration".into(),
+            });
+        }
+        for (i, e) in self.extra_starts.iter().enumerate() {
+            if self.extra_starts[..i].contains(e) {
+                return Err(ControlError::InvalidConfig {
+                    key: "extra_starts".into(),
+                    reason: format!(
+                        "lists `{}` twice: a start run twice finds the same minimum twice",
+                        serde_plain_name(e)
+                    ),
+                });
+            }
+        }
         let (section, checked) = match self.optimizer {
             OptimizerKind::Rprop => ("rprop", self.rprop.validate()),
             OptimizerKind::GradientDescent => ("gd", self.gd.validate()),
@@ -126,9 +167,50 @@ impl SelectConfig {
         checked.map_err(|source| ControlError::Optimiser { section, source })
     }
 
+    /// The keys that have no effect with these settings (relative to this section): the
+    /// optimisers' own `max_iters` and `record_path` (every start runs `max_iters` iterations and
+    /// records its path by `record_paths`), and, unless the caller runs both optimisers
+    /// (`both_optimisers`), the section of the optimiser `optimizer` does not choose.
+    pub fn inert(&self, both_optimisers: bool) -> Vec<crate::error::Inert> {
+        use crate::error::Inert;
+        let mut out = Vec::new();
+        for section in ["rprop", "gd"] {
+            out.push(Inert::by(
+                format!("{section}.max_iters"),
+                "max_iters",
+                "the iteration budget of every start",
+            ));
+            out.push(Inert::by(
+                format!("{section}.record_path"),
+                "record_paths",
+                "whether every start keeps its path",
+            ));
+        }
+        if !both_optimisers {
+            let (unused, chosen) = match self.optimizer {
+                OptimizerKind::Rprop => ("gd", "rprop"),
+                OptimizerKind::GradientDescent => ("rprop", "gradient_descent"),
+            };
+            out.push(Inert::by(
+                unused,
+                "optimizer",
+                format!("= \"{chosen}\": the `{unused}` settings are not used"),
+            ));
+        }
+        out
+    }
+
     /// The diagonal of `W` for a state of length `state_dim`.
     pub fn weights(&self, state_dim: usize) -> Vec<f64> {
         state_weights(state_dim, self.position_weight, self.velocity_weight)
+    }
+}
+
+/// The spec spelling of an extra start.
+fn serde_plain_name(e: &ExtraStart) -> &'static str {
+    match e {
+        ExtraStart::Zero => "zero",
+        ExtraStart::Previous => "previous",
     }
 }
 

@@ -188,6 +188,26 @@ impl Arm {
         resolve_safety(&model, &cfg, &mut joints)?;
         let dt = model.timestep();
         let ratio = cfg.control_period_s / dt;
+        let max_steps = crate::util::limits::MAX_STEPS_PER_PERIOD;
+        if ratio > max_steps as f64 {
+            return Err(EnvError::Config {
+                key: "control_period_s",
+                reason: format!(
+                    "{} s is {ratio:.0} steps of the model's timestep {dt} s, above MAX_STEPS_PER_PERIOD = {max_steps}: every babbling sample and control iteration simulates a period; raise the MJCF's <option timestep> or shorten the period",
+                    cfg.control_period_s
+                ),
+            });
+        }
+        let max_joints = crate::util::limits::MAX_JOINTS;
+        if joints.len() > max_joints {
+            return Err(EnvError::Config {
+                key: "joints",
+                reason: format!(
+                    "the model has {} controlled joints, above MAX_JOINTS = {max_joints}: the forward model is one GP per state component; choose a subset with `arm.joints`",
+                    joints.len()
+                ),
+            });
+        }
         let substeps = ratio.round();
         if substeps < 1.0 || (substeps - ratio).abs() > 1e-6 * ratio.max(1.0) {
             return Err(EnvError::Config {

@@ -190,6 +190,14 @@ impl ArmConfig {
                 format!("must be positive (N·m·s/rad), got {}", self.velocity_gain),
             );
         }
+        if let Some(reason) = crate::util::limits::over(
+            self.babble_max_redraws,
+            "MAX_BABBLE_REDRAWS",
+            crate::util::limits::MAX_BABBLE_REDRAWS,
+            "a period of simulation each, per babbling sample",
+        ) {
+            return bad("babble_max_redraws", reason);
+        }
         if !(self.babble_min_fraction.is_finite()
             && self.babble_min_fraction > 0.0
             && self.babble_min_fraction <= 1.0)

@@ -51,7 +51,9 @@ pub enum Status {
     Moved,
     /// In the baseline, absent now (a regression).
     Missing,
-    /// Absent from the baseline (reported, not a regression).
+    /// Absent from the baseline (a regression: a baseline that lacks a value its experiment
+    /// writes is damaged or older than the code, and `check` fails closed; refresh it with
+    /// `check --update` when the value is new).
     New,
     /// Not compared (`skip = true`).
     Skipped,
@@ -66,7 +68,7 @@ impl Status {
     pub fn is_regression(self) -> bool {
         matches!(
             self,
-            Status::Moved | Status::Missing | Status::ClaimRegressed
+            Status::Moved | Status::Missing | Status::New | Status::ClaimRegressed
         )
     }
 
@@ -75,7 +77,7 @@ impl Status {
             Status::Ok => "ok",
             Status::Moved => "MOVED",
             Status::Missing => "MISSING",
-            Status::New => "new",
+            Status::New => "NOT IN BASELINE",
             Status::Skipped => "skipped",
             Status::ClaimRegressed => "REGRESSED",
             Status::ClaimImproved => "improved",
@@ -478,6 +480,22 @@ pub fn check(registry: &Registry, opts: &CheckOptions, out: &mut dyn Write) -> R
     if opts.run.seed.is_some() || !opts.run.overrides.is_empty() || opts.run.model.is_some() {
         return Err(ExperimentError::CheckTakesDefaults);
     }
+    // The run directories must lie outside the baseline (an update replaces it whole, with
+    // whatever was written inside), and the baseline outside them; likewise the specs.
+    let run_out = &opts.run.out;
+    for (input, what) in [
+        (&opts.baseline, "--baseline"),
+        (&opts.run.experiments_dir, "--experiments"),
+    ] {
+        if crate::util::is_within(run_out, input) || crate::util::is_within(input, run_out) {
+            return Err(ExperimentError::OutputOverlaps {
+                flag: "check --out",
+                out: run_out.clone(),
+                input: input.clone(),
+                what,
+            });
+        }
+    }
     let dir = &opts.run.experiments_dir;
     let specs: Vec<Spec> = if opts.only.is_empty() {
         runner::specs_for_target("all", dir)?
@@ -585,6 +603,12 @@ pub fn check(registry: &Registry, opts: &CheckOptions, out: &mut dyn Write) -> R
         .iter()
         .filter(|r| opts.verbose || !matches!(r.status, Status::Ok | Status::Skipped))
         .collect();
+    if all_rows.iter().any(|r| r.status == Status::New) {
+        let _ = writeln!(
+            out,
+            "note: values the baseline lacks count as regressions (a damaged baseline fails closed); if they are new metrics, refresh the baseline with `sensorimotor check --update`"
+        );
+    }
     if shown.is_empty() {
         let _ = writeln!(out, "nothing moved");
     } else {

@@ -106,6 +106,19 @@ impl Identity {
         s
     }
 
+    /// What a result was computed on besides its spec: the input files by content (`--model`'s
+    /// among them, so the same file on two machines matches) and the crate version (a cell
+    /// file's `inputs`, compared by `merge`).
+    pub fn inputs_label(&self) -> String {
+        let mut parts: Vec<String> = self
+            .inputs
+            .iter()
+            .map(|i| format!("sha256:{}", &i.sha256[..12.min(i.sha256.len())]))
+            .collect();
+        parts.push(format!("sensorimotor {}", self.crate_version));
+        parts.join("; ")
+    }
+
     /// 16 hex digits of the SHA-256 of the identity: equal identities, equal hashes.
     pub fn hash(&self) -> String {
         crate::util::sha256_hex(self.canonical_text().as_bytes())[..16].to_string()

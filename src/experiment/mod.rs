@@ -168,6 +168,18 @@ pub enum ExperimentError {
         /// The input it overlaps.
         input: PathBuf,
     },
+    /// An output directory is, contains or lies inside an input directory of the command.
+    #[error("{flag} {}: overlaps {what} {} (one is inside the other); the run directories written there could replace or be replaced with it: choose an output directory outside it", out.display(), input.display())]
+    OutputOverlaps {
+        /// The output flag (`check --out`).
+        flag: &'static str,
+        /// The output directory.
+        out: PathBuf,
+        /// The input directory.
+        input: PathBuf,
+        /// The input's flag (`--baseline`).
+        what: &'static str,
+    },
     /// `merge --out` holds an earlier merge with results the new one lacks.
     #[error("{}: holds an earlier merge whose cell {cell} seed {seed} is {how} this one; merging into it would lose that result: give a new --out", dir.display())]
     MergeWouldLose {
@@ -258,6 +270,16 @@ pub enum ExperimentError {
         /// The error or the panic.
         #[source]
         source: Box<study::SeedFailure>,
+    },
+    /// The params do not fit the run's inputs (e.g. a target outside the arm's joint range),
+    /// found before any seed runs ([`study::Study::preflight`]).
+    #[error("experiment `{experiment}`")]
+    Unfit {
+        /// The experiment.
+        experiment: String,
+        /// What does not fit.
+        #[source]
+        source: Box<study::StudyError>,
     },
     /// A study returned a table whose name cannot be a file name.
     #[error("experiment `{experiment}`, seed {seed}: table name `{name}` is not a plain file name (letters, digits, `_`, `-`; not `trajectory` or `metrics`)")]

@@ -312,12 +312,28 @@ fn evaluate_claims(spec: &Spec, ok: &[(u64, RunOutput)]) -> Vec<ClaimResult> {
     claims::evaluate(&spec.claims, &seed_claims)
 }
 
+/// [`study::Study::preflight`] of a prepared experiment on the inputs of a run with `opts`
+/// (`seed` the run's first): what cannot run fails before anything does.
+pub(crate) fn preflight(prepared: &Prepared, seed: u64, opts: &RunOptions) -> Result<()> {
+    let name = &prepared.resolved.spec.name;
+    prepared
+        .study
+        .preflight(&ctx(name, seed, opts))
+        .map_err(|source| ExperimentError::Unfit {
+            experiment: name.clone(),
+            source: Box::new(source),
+        })
+}
+
 /// Runs one prepared experiment and publishes its run directory. Seeds run in parallel.
 pub fn run_prepared(prepared: &Prepared, opts: &RunOptions) -> Result<RunReport> {
     let resolved = &prepared.resolved;
     let spec = &resolved.spec;
     check_jobs(opts.jobs)?;
     let seeds = run_seeds_of(spec, opts)?;
+    if let Some(&first) = seeds.first() {
+        preflight(prepared, first, opts)?;
+    }
     let identity = Identity::of(
         resolved,
         prepared.study.as_ref(),

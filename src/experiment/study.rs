@@ -186,10 +186,22 @@ pub trait Study: Send + Sync + 'static {
     type Params: Serialize + DeserializeOwned + Default;
     /// What every seed's `run` is given: the params after [`Study::check`] (typically with each
     /// component's settings as a [`crate::util::Checked`] value).
-    type Ready: Send + Sync + 'static;
+    type Ready: Send + Sync + std::fmt::Debug + 'static;
     /// Checks the params once, before any seed runs: each component's own check, then the rules
     /// that involve several. The error's key is relative to `[params]` (`arm.env.control_period_s`).
     fn check(&self, params: Self::Params) -> Result<Self::Ready, SettingError>;
+    /// The keys of `[params]` that have no effect with these params (relative to `[params]`),
+    /// each with what governs it: a key another key overrides, or one these params never read.
+    /// The harness rejects a value there that differs from the study's default, naming the key
+    /// and what governs it, so no setting is silently ignored. Default: none.
+    fn inert(&self, _params: &Self::Params) -> Vec<crate::error::Inert> {
+        Vec::new()
+    }
+    /// Checks the params against the run's inputs before any seed runs (e.g. explicit targets
+    /// against the loaded arm's joint ranges), so what cannot run fails up front. Default: nothing.
+    fn preflight(&self, _params: &Self::Ready, _ctx: &RunCtx) -> Result<(), StudyError> {
+        Ok(())
+    }
     /// Runs one seed.
     fn run(&self, params: &Self::Ready, ctx: &RunCtx) -> Result<RunOutput, StudyError>;
     /// The files a run with these params reads (e.g. the MJCF model), resolved as `run` resolves
@@ -215,6 +227,11 @@ pub trait AnyStudy: Send + Sync {
 pub trait PreparedStudy: Send + Sync {
     /// Runs one seed.
     fn run(&self, ctx: &RunCtx) -> Result<RunOutput, StudyError>;
+    /// [`Study::preflight`].
+    fn preflight(&self, ctx: &RunCtx) -> Result<(), StudyError>;
+    /// The checked params every seed is given, as text (their `Debug` form): what a run of these
+    /// params resolves to.
+    fn describe(&self) -> String;
     /// The files a run reads ([`Study::inputs`]).
     fn inputs(&self, ctx: &RunCtx) -> Vec<std::path::PathBuf>;
 }
@@ -241,6 +258,78 @@ pub enum ParamsCause {
     /// The study's check rejected it.
     #[error(transparent)]
     Check(crate::error::SettingCause),
+    /// It differs from the study's default but has no effect with these params
+    /// ([`Study::inert`]).
+    #[error("= {value} has no effect: {}; remove it (the default is {default})",
+        if governed_by.is_empty() { why.clone() } else { format!("`params.{governed_by}` governs it ({why})") })]
+    NoEffect {
+        /// The value given, as TOML.
+        value: String,
+        /// The study's default there, as TOML (`none` where the default has no such key).
+        default: String,
+        /// The key that governs it, relative to `[params]` (empty: a fact about the study).
+        governed_by: String,
+        /// How it is governed.
+        why: String,
+    },
+}
+
+/// The first leaf under the dotted `key` where `resolved` differs from `defaults` (numbers
+/// compared by value, so `1` equals `1.0`): its full key, its value and the default, as TOML.
+fn first_change(
+    resolved: &toml::Table,
+    defaults: &toml::Table,
+    key: &str,
+) -> Option<(String, String, String)> {
+    let get = |t: &toml::Table| -> Option<toml::Value> {
+        let mut parts = key.split('.');
+        let mut v = t.get(parts.next()?)?;
+        for p in parts {
+            v = v.as_table()?.get(p)?;
+        }
+        Some(v.clone())
+    };
+    let r = get(resolved)?;
+    diff(key, &r, get(defaults).as_ref())
+}
+
+/// [`first_change`] on two values at `path`.
+fn diff(path: &str, r: &toml::Value, d: Option<&toml::Value>) -> Option<(String, String, String)> {
+    use toml::Value;
+    let show = |v: &Value| v.to_string();
+    match (r, d) {
+        (Value::Table(rt), Some(Value::Table(dt))) => rt
+            .iter()
+            .find_map(|(k, rv)| diff(&format!("{path}.{k}"), rv, dt.get(k))),
+        (Value::Table(rt), None) => rt
+            .iter()
+            .find_map(|(k, rv)| diff(&format!("{path}.{k}"), rv, None)),
+        (r, Some(d)) if same_value(r, d) => None,
+        (r, d) => Some((
+            path.to_string(),
+            show(r),
+            d.map_or_else(|| "none".to_string(), show),
+        )),
+    }
+}
+
+/// Whether two TOML values are equal, numbers by value.
+fn same_value(a: &toml::Value, b: &toml::Value) -> bool {
+    use toml::Value;
+    match (a, b) {
+        (Value::Integer(x), Value::Float(y)) | (Value::Float(y), Value::Integer(x)) => {
+            (*x as f64) == *y
+        }
+        (Value::Array(x), Value::Array(y)) => {
+            x.len() == y.len() && x.iter().zip(y).all(|(a, b)| same_value(a, b))
+        }
+        (Value::Table(x), Value::Table(y)) => {
+            x.len() == y.len()
+                && x.iter()
+                    .all(|(k, v)| y.get(k).is_some_and(|w| same_value(v, w)))
+        }
+        (a, b) => a == b,
+    }
 }
 
 /// Why one seed failed.
@@ -289,6 +378,12 @@ impl<S: Study> PreparedStudy for Prepared<S> {
     fn run(&self, ctx: &RunCtx) -> Result<RunOutput, StudyError> {
         self.study.run(&self.params, ctx)
     }
+    fn preflight(&self, ctx: &RunCtx) -> Result<(), StudyError> {
+        self.study.preflight(&self.params, ctx)
+    }
+    fn describe(&self) -> String {
+        format!("{:?}", self.params)
+    }
     fn inputs(&self, ctx: &RunCtx) -> Vec<std::path::PathBuf> {
         self.study.inputs(&self.params, ctx)
     }
@@ -306,6 +401,23 @@ impl<S: Study> AnyStudy for Erased<S> {
                 key: e.path().to_string(),
                 cause: ParamsCause::Schema(super::TomlError(Box::new(e.into_inner()))),
             })?;
+        let inert = self.0.inert(&typed);
+        if !inert.is_empty() {
+            let defaults = self.default_params().unwrap_or_default();
+            for i in &inert {
+                if let Some((key, value, default)) = first_change(params, &defaults, &i.key) {
+                    return Err(ParamsError {
+                        key,
+                        cause: ParamsCause::NoEffect {
+                            value,
+                            default,
+                            governed_by: i.governed_by.clone(),
+                            why: i.why.clone(),
+                        },
+                    });
+                }
+            }
+        }
         let checked = self.0.check(typed).map_err(|e| ParamsError {
             key: e.key,
             cause: ParamsCause::Check(e.source),

@@ -255,6 +255,71 @@ impl ForwardModelConfig {
         if self.fit_iters == 0 {
             return bad("fit_iters", "must be >= 1 (Rprop iterations per start)");
         }
+        use crate::util::limits::{self, over};
+        let iters = "Rprop iterations per start, one likelihood evaluation each";
+        let starts = "a whole fit of the output each";
+        for (key, value, name, bound, why) in [
+            (
+                "fit_iters",
+                self.fit_iters,
+                "MAX_MODEL_FIT_ITERS",
+                limits::MAX_MODEL_FIT_ITERS,
+                iters,
+            ),
+            (
+                "refit_iters",
+                self.refit_iters,
+                "MAX_MODEL_FIT_ITERS",
+                limits::MAX_MODEL_FIT_ITERS,
+                iters,
+            ),
+            (
+                "screen_iters",
+                self.screen_iters,
+                "MAX_MODEL_FIT_ITERS",
+                limits::MAX_MODEL_FIT_ITERS,
+                iters,
+            ),
+            (
+                "restarts",
+                self.restarts,
+                "MAX_MODEL_RESTARTS",
+                limits::MAX_MODEL_RESTARTS,
+                starts,
+            ),
+            (
+                "small_restarts",
+                self.small_restarts,
+                "MAX_MODEL_RESTARTS",
+                limits::MAX_MODEL_RESTARTS,
+                starts,
+            ),
+            (
+                "screen_samples",
+                self.screen_samples,
+                "MAX_MODEL_SAMPLES",
+                limits::MAX_MODEL_SAMPLES,
+                "the screening subsample is fitted like a training set",
+            ),
+            (
+                "polish_thresholds",
+                self.polish_thresholds.len(),
+                "MAX_POLISH_STARTS",
+                limits::MAX_POLISH_STARTS,
+                "entries, one extra start of the initial fit each",
+            ),
+            (
+                "polish_noise_factors",
+                self.polish_noise_factors.len(),
+                "MAX_POLISH_STARTS",
+                limits::MAX_POLISH_STARTS,
+                "entries, one extra start of the initial fit each",
+            ),
+        ] {
+            if let Some(reason) = over(value, name, bound, why) {
+                return Err(ModelError::InvalidConfig { key, reason });
+            }
+        }
         // the GP settings (start_noise_frac, rprop, bounds, polish_thresholds, noise_prior)
         self.gp_cfg(self.fit_iters, 0)
             .validate()

@@ -89,7 +89,7 @@ impl OutputModel {
         let keep_local: Vec<usize> = if cfg.relevance {
             let imax = (0..w.len()).fold(0, |b, k| if w[k] > w[b] { k } else { b });
             (0..w.len())
-                .filter(|&k| k == imax || w[k] >= cfg.relevance_threshold)
+                .filter(|&k| k == imax || (w[k] >= cfg.relevance_threshold && w[k] > 0.0))
                 .collect()
         } else {
             (0..w.len()).collect()

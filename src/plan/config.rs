@@ -109,6 +109,80 @@ impl RrtStarConfig {
         if self.max_nodes < 1 {
             return bad("max_nodes", "must be >= 1".into());
         }
+        use crate::util::limits::{self, over};
+        let per = "an action selection each, per iteration";
+        for (key, value, name, bound, why) in [
+            (
+                "max_nodes",
+                self.max_nodes,
+                "MAX_PLAN_NODES",
+                limits::MAX_PLAN_NODES,
+                "each iteration scans the tree",
+            ),
+            (
+                "max_iterations",
+                self.max_iterations,
+                "MAX_PLAN_ITERATIONS",
+                limits::MAX_PLAN_ITERATIONS,
+                "an action selection each",
+            ),
+            (
+                "sample_attempts",
+                self.sample_attempts,
+                "MAX_PLAN_REPEATS",
+                limits::MAX_PLAN_REPEATS,
+                "redraws per iteration",
+            ),
+            (
+                "max_neighbours",
+                self.max_neighbours,
+                "MAX_PLAN_REPEATS",
+                limits::MAX_PLAN_REPEATS,
+                per,
+            ),
+            (
+                "goal_connect_steps",
+                self.goal_connect_steps,
+                "MAX_PLAN_REPEATS",
+                limits::MAX_PLAN_REPEATS,
+                per,
+            ),
+            (
+                "extend_starts",
+                self.extend_starts,
+                "MAX_SELECT_STARTS",
+                limits::MAX_SELECT_STARTS,
+                "a whole optimisation each, per extension",
+            ),
+            (
+                "rewire_starts",
+                self.rewire_starts,
+                "MAX_SELECT_STARTS",
+                limits::MAX_SELECT_STARTS,
+                "a whole optimisation each, per re-steering",
+            ),
+            (
+                "rewire_max_iters",
+                self.rewire_max_iters,
+                "MAX_SELECT_ITERS",
+                limits::MAX_SELECT_ITERS,
+                "one model evaluation each, per start",
+            ),
+        ] {
+            if let Some(reason) = over(value, name, bound, why) {
+                return bad(key, reason);
+            }
+        }
+        // Zero would be run as one: refused rather than silently changed.
+        for (key, value) in [
+            ("extend_starts", self.extend_starts),
+            ("rewire_starts", self.rewire_starts),
+            ("rewire_max_iters", self.rewire_max_iters),
+        ] {
+            if value == 0 {
+                return bad(key, "= 0: must be at least 1".into());
+            }
+        }
         if !(0.0..=1.0).contains(&self.goal_bias) {
             return bad("goal_bias", format!("{} must be in [0, 1]", self.goal_bias));
         }
@@ -154,6 +228,27 @@ impl RrtStarConfig {
         self.select.validate().map_err(PlanError::from)
     }
 
+    /// The keys that have no effect with these settings (relative to this section):
+    /// `select.starts` and `select.record_paths` (every selection of the planner takes its starts
+    /// from `extend_starts` or `rewire_starts` and records no paths), and what
+    /// [`SelectConfig::inert`] lists under `select`.
+    pub fn inert(&self) -> Vec<crate::error::Inert> {
+        use crate::error::Inert;
+        let mut out = vec![
+            Inert::by(
+                "select.starts",
+                "extend_starts",
+                "extensions run `extend_starts` random starts; choose-parent, rewiring and goal connections `rewire_starts`",
+            ),
+            Inert::unused(
+                "select.record_paths",
+                "the planner keeps no search paths",
+            ),
+        ];
+        out.extend(Inert::all_under(self.select.inert(false), "select"));
+        out
+    }
+
     /// The action selections the planner steers with, derived from `select` once per plan:
     /// extending toward a sample (`extend_starts`), the cheaper re-steering of choose-parent and
     /// rewiring (`rewire_starts`, `rewire_max_iters`), and the goal connection (its velocity
@@ -161,10 +256,10 @@ impl RrtStarConfig {
     pub(super) fn steering(&self) -> Result<Steering, PlanError> {
         let mut extend = self.select.clone();
         extend.record_paths = false;
-        extend.starts = self.extend_starts.max(1);
+        extend.starts = self.extend_starts;
         let mut cheap = self.select.clone();
-        cheap.starts = self.rewire_starts.max(1);
-        cheap.max_iters = self.rewire_max_iters.max(1);
+        cheap.starts = self.rewire_starts;
+        cheap.max_iters = self.rewire_max_iters;
         cheap.record_paths = false;
         let mut connect = cheap.clone();
         connect.velocity_weight = self.goal_connect_velocity_weight;

@@ -78,7 +78,26 @@ impl Study for Adaptation {
     type Params = AdaptationParams;
     type Ready = AdaptationRun;
 
+    fn inert(&self, p: &AdaptationParams) -> Vec<crate::error::Inert> {
+        let uses = crate::agent::LoopUse {
+            true_model_baseline: p.baselines.true_model,
+            ..Default::default()
+        };
+        let mut out = common::loop_inert(&p.agent, uses, &p.targets);
+        out.extend(crate::error::Inert::all_under(
+            p.baselines.inert(false),
+            "baselines",
+        ));
+        out
+    }
+
+    fn preflight(&self, p: &AdaptationRun, ctx: &RunCtx) -> Result<(), StudyError> {
+        common::preflight_loop(ctx, &p.run).map(|_| ())
+    }
+
     fn check(&self, p: AdaptationParams) -> Result<AdaptationRun, SettingError> {
+        // Each component's own check (and bounds) first, then this study's rules.
+        let run = common::check_loop(p.arm.clone(), p.agent.clone(), p.targets.clone())?;
         if !(0.0..=2.0).contains(&p.payload_kg) {
             return Err(SettingError::rule(
                 "payload_kg",
@@ -92,6 +111,14 @@ impl Study for Adaptation {
                 "the adaptation study needs exactly two targets",
             ));
         }
+        if let Some(reason) = crate::util::limits::over(
+            p.hold_iterations,
+            "MAX_TARGET_ITERATIONS",
+            crate::util::limits::MAX_TARGET_ITERATIONS,
+            "control iterations held at the target, twice",
+        ) {
+            return Err(SettingError::rule("hold_iterations", reason));
+        }
         if p.torque_window == 0 || p.torque_window > p.hold_iterations {
             return Err(SettingError::rule(
                 "torque_window",
@@ -99,7 +126,7 @@ impl Study for Adaptation {
             ));
         }
         Ok(AdaptationRun {
-            run: common::check_loop(p.arm, p.agent, p.targets)?,
+            run,
             payload_kg: p.payload_kg,
             hold_iterations: p.hold_iterations,
             torque_window: p.torque_window,

@@ -49,6 +49,44 @@ impl Default for Baselines {
     }
 }
 
+impl Baselines {
+    /// The keys (relative to this section) that have no effect with these settings, in a study
+    /// that runs the PID baseline when `runs_pid` (the adaptation study does not).
+    pub fn inert(&self, runs_pid: bool) -> Vec<crate::error::Inert> {
+        use crate::error::Inert;
+        if !runs_pid {
+            let why = "this study runs no PID baseline";
+            return vec![Inert::unused("pid", why), Inert::unused("pid_gains", why)];
+        }
+        if !self.pid {
+            return vec![Inert::by(
+                "pid_gains",
+                "pid",
+                "= false: the PID baseline does not run",
+            )];
+        }
+        Vec::new()
+    }
+}
+
+impl Baselines {
+    /// Every joint `pid_gains` names must be a controlled joint of `arm` (gains for any other
+    /// would be silently ignored).
+    pub fn check_against(&self, arm: &Arm) -> Result<(), crate::experiment::study::StudyError> {
+        let names: Vec<&str> = arm.joints().iter().map(|j| j.name.as_str()).collect();
+        match self.pid_gains.keys().find(|j| !names.contains(&j.as_str())) {
+            Some(j) => Err(crate::experiment::study::StudyError::Unfit {
+                key: format!("baselines.pid_gains.{j}"),
+                reason: format!(
+                    "names no controlled joint of the arm ({}): its gains would be ignored",
+                    names.join(", ")
+                ),
+            }),
+            None => Ok(()),
+        }
+    }
+}
+
 impl Validate for Baselines {
     type Error = SettingError;
     fn validate(&self) -> Result<(), SettingError> {

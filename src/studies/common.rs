@@ -11,7 +11,7 @@ use crate::agent::{Agent, AgentConfig, Record};
 use crate::env::{Arm, ArmConfig};
 use crate::error::SettingError;
 use crate::experiment::study::columns as col;
-use crate::experiment::study::{Cell, RunCtx, Table};
+use crate::experiment::study::{Cell, RunCtx, StudyError, Table};
 use crate::util::{limits, Checked, Validate};
 
 /// The arm a study runs on.
@@ -130,6 +130,14 @@ impl Validate for TargetsConfig {
                 ),
             ));
         }
+        if let Some(reason) = limits::over(
+            t.len().saturating_mul(t.iterations),
+            "MAX_RUN_ITERATIONS",
+            limits::MAX_RUN_ITERATIONS,
+            "control iterations over the targets (targets x iterations), a period of simulation and a decision each",
+        ) {
+            return Err(SettingError::rule("iterations", reason));
+        }
         if !(t.tolerance.is_finite() && t.tolerance > 0.0) {
             return Err(SettingError::rule(
                 "tolerance",
@@ -171,6 +179,24 @@ impl Validate for TargetsConfig {
 }
 
 impl TargetsConfig {
+    /// The keys (relative to this section) that have no effect with these settings: with
+    /// explicit targets, those that shape the seeded ones.
+    pub fn inert(&self) -> Vec<crate::error::Inert> {
+        if self.explicit.is_empty() {
+            return Vec::new();
+        }
+        ["count", "step", "margin"]
+            .into_iter()
+            .map(|k| {
+                crate::error::Inert::by(
+                    k,
+                    "explicit",
+                    "the targets are the explicit ones, not seeded steps",
+                )
+            })
+            .collect()
+    }
+
     /// How many targets a run visits.
     pub fn len(&self) -> usize {
         if self.explicit.is_empty() {
@@ -231,6 +257,32 @@ pub fn check_loop(
     })
 }
 
+/// The inert keys of a study's loop sections (`arm`, `agent`, `targets`), relative to
+/// `[params]`.
+pub fn loop_inert(
+    agent: &AgentConfig,
+    uses: crate::agent::LoopUse,
+    targets: &TargetsConfig,
+) -> Vec<crate::error::Inert> {
+    // One owner for the controlled joints: the study passes `arm.joints` to the environment.
+    let mut out = vec![crate::error::Inert::by(
+        "arm.env.joints",
+        "arm.joints",
+        "the controlled joints of a study are set there",
+    )];
+    out.extend(crate::error::Inert::all_under(agent.inert(uses), "agent"));
+    out.extend(crate::error::Inert::all_under(targets.inert(), "targets"));
+    out
+}
+
+/// The preflight of a study's loop ([`crate::experiment::study::Study::preflight`]): the arm
+/// loads, and it can reach the targets. Returns the loaded arm for the study's own checks.
+pub fn preflight_loop(ctx: &RunCtx, run: &Loop) -> Result<Arm, StudyError> {
+    let arm = load_arm(ctx, &run.arm)?;
+    check_targets(&arm, &run.targets, "targets")?;
+    Ok(arm)
+}
+
 /// Resolves the model path of a study (the `--model` override wins).
 pub fn model_path(ctx: &RunCtx, setup: &ArmSetup) -> PathBuf {
     match ctx.model_override {
@@ -282,7 +334,62 @@ pub fn initial_pose(arm: &Arm) -> Vec<f64> {
         .collect()
 }
 
-/// The study's targets: explicit, or seeded steps from the current pose.
+/// Whether the arm can reach every target `cfg` asks for, checked once the arm is loaded and
+/// before anything runs: explicit targets inside each joint's usable range, one position per
+/// joint; seeded targets need a range wider than twice `margin` (`key` names the section,
+/// relative to `[params]`, e.g. `targets`).
+pub fn check_targets(arm: &Arm, cfg: &TargetsConfig, key: &str) -> Result<(), StudyError> {
+    let joints = arm.joints();
+    let unfit = |k: String, reason: String| Err(StudyError::Unfit { key: k, reason });
+    if cfg.explicit.is_empty() {
+        for j in joints {
+            if let Some((lo, hi)) = j.usable_range {
+                if hi - lo <= 2.0 * cfg.margin {
+                    return unfit(
+                        format!("{key}.margin"),
+                        format!(
+                            "= {} rad leaves no room for targets on joint `{}`, whose usable range [{lo:.4}, {hi:.4}] is {:.4} wide: lower the margin below half the range, or give `{key}.explicit` targets",
+                            cfg.margin,
+                            j.name,
+                            hi - lo
+                        ),
+                    );
+                }
+            }
+        }
+        return Ok(());
+    }
+    for (i, t) in cfg.explicit.iter().enumerate() {
+        if t.len() != joints.len() {
+            return unfit(
+                format!("{key}.explicit[{i}]"),
+                format!(
+                    "has {} positions but the arm has {} controlled joints ({}): give one per joint",
+                    t.len(),
+                    joints.len(),
+                    joints.iter().map(|j| j.name.as_str()).collect::<Vec<_>>().join(", ")
+                ),
+            );
+        }
+        for (v, j) in t.iter().zip(joints) {
+            if let Some((lo, hi)) = j.usable_range {
+                if !(lo..=hi).contains(v) {
+                    return unfit(
+                        format!("{key}.explicit[{i}]"),
+                        format!(
+                            "puts joint `{}` at {v}, outside its usable range [{lo:.4}, {hi:.4}]: the arm cannot reach it",
+                            j.name
+                        ),
+                    );
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The study's targets: explicit, or seeded steps from the current pose, each inside the usable
+/// range shrunk by `margin` ([`check_targets`] has made sure there is room).
 pub fn make_targets(arm: &Arm, cfg: &TargetsConfig, seed: u64) -> Vec<Vec<f64>> {
     if !cfg.explicit.is_empty() {
         return cfg.explicit.clone();
@@ -301,7 +408,13 @@ pub fn make_targets(arm: &Arm, cfg: &TargetsConfig, seed: u64) -> Vec<Vec<f64>> 
                 if v < lo || v > hi {
                     v = prev[j] - sign * cfg.step;
                 }
-                v = v.clamp(lo.min(hi), hi.max(lo));
+                // Never an inverted interval: with no room (refused by `check_targets` before a
+                // run) the middle of the range.
+                v = if lo <= hi {
+                    v.clamp(lo, hi)
+                } else {
+                    0.5 * (lo + hi)
+                };
             }
             t[j] = v;
         }
@@ -436,7 +549,7 @@ mod tests {
     fn check_loop_names_the_full_key_of_each_component() {
         let (arm, agent, targets) = Default::default();
         assert!(check_loop(arm, agent, targets).is_ok());
-        let cases: [(&str, Change); 8] = [
+        let cases: [(&str, Change); 7] = [
             ("arm.env.control_period_s", |a, _, _| {
                 a.env.control_period_s = -1.0
             }),
@@ -445,9 +558,6 @@ mod tests {
             }),
             ("agent.babble_samples", |_, g, _| g.babble_samples = 1),
             ("agent.model.tau_k", |_, g, _| g.model.tau_k = 2.0),
-            ("agent.model.rprop.max_iters", |_, g, _| {
-                g.model.rprop.max_iters = 5
-            }),
             ("agent.select.rprop.tol_value", |_, g, _| {
                 g.select.rprop.tol_value = -1.0
             }),

@@ -132,6 +132,24 @@ impl Study for Learning {
     type Params = LearningParams;
     type Ready = LearningReady;
 
+    fn inert(&self, p: &LearningParams) -> Vec<crate::error::Inert> {
+        let uses = crate::agent::LoopUse {
+            true_model_baseline: p.baselines.true_model,
+            ..Default::default()
+        };
+        let mut out = common::loop_inert(&p.agent, uses, &p.targets);
+        out.extend(crate::error::Inert::all_under(
+            p.baselines.inert(true),
+            "baselines",
+        ));
+        out
+    }
+
+    fn preflight(&self, p: &LearningReady, ctx: &RunCtx) -> Result<(), StudyError> {
+        let arm = common::preflight_loop(ctx, &p.run)?;
+        p.baselines.check_against(&arm)
+    }
+
     fn check(&self, p: LearningParams) -> Result<LearningReady, SettingError> {
         Ok(LearningReady {
             run: common::check_loop(p.arm, p.agent, p.targets)?,

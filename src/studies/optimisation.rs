@@ -83,6 +83,18 @@ impl Study for Optimisation {
     type Params = OptimisationParams;
     type Ready = OptimisationRun;
 
+    fn inert(&self, p: &OptimisationParams) -> Vec<crate::error::Inert> {
+        let uses = crate::agent::LoopUse {
+            both_optimisers: true,
+            ..Default::default()
+        };
+        common::loop_inert(&p.agent, uses, &p.targets)
+    }
+
+    fn preflight(&self, p: &OptimisationRun, ctx: &RunCtx) -> Result<(), StudyError> {
+        common::preflight_loop(ctx, &p.run).map(|_| ())
+    }
+
     fn check(&self, p: OptimisationParams) -> Result<OptimisationRun, SettingError> {
         if p.grid_points < 5 {
             return Err(SettingError::rule(

@@ -72,9 +72,28 @@ impl Study for Planning {
     type Params = PlanningParams;
     type Ready = PlanningRun;
 
+    fn inert(&self, p: &PlanningParams) -> Vec<crate::error::Inert> {
+        let uses = crate::agent::LoopUse {
+            plans: true,
+            true_model_baseline: p.baselines.true_model,
+            ..Default::default()
+        };
+        let mut out = common::loop_inert(&p.agent, uses, &p.targets);
+        out.extend(crate::error::Inert::all_under(
+            p.baselines.inert(true),
+            "baselines",
+        ));
+        out
+    }
+
+    fn preflight(&self, p: &PlanningRun, ctx: &RunCtx) -> Result<(), StudyError> {
+        let arm = common::preflight_loop(ctx, &p.run)?;
+        p.baselines.check_against(&arm)
+    }
+
     fn check(&self, p: PlanningParams) -> Result<PlanningRun, SettingError> {
         let run = common::check_loop(p.arm, p.agent, p.targets)?;
-        if p.warmup_targets >= run.targets.count.max(run.targets.explicit.len()) {
+        if p.warmup_targets >= run.targets.len() {
             return Err(SettingError::rule(
                 "warmup_targets",
                 "must be smaller than the number of targets",

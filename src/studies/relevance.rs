@@ -80,12 +80,54 @@ impl Study for Relevance {
     type Params = RelevanceParams;
     type Ready = RelevanceRun;
 
+    fn inert(&self, p: &RelevanceParams) -> Vec<crate::error::Inert> {
+        let mut out = common::loop_inert(&p.agent, Default::default(), &p.targets);
+        let all = &p.all_joints_targets;
+        if all.count == 0 && all.explicit.is_empty() {
+            for k in ["step", "margin", "iterations", "tolerance"] {
+                out.push(crate::error::Inert::by(
+                    format!("all_joints_targets.{k}"),
+                    "all_joints_targets.count",
+                    "= 0: parts (c, d) are skipped",
+                ));
+            }
+        } else {
+            out.extend(crate::error::Inert::all_under(
+                all.inert(),
+                "all_joints_targets",
+            ));
+        }
+        out
+    }
+
+    fn preflight(&self, p: &RelevanceRun, ctx: &RunCtx) -> Result<(), StudyError> {
+        let arm = common::preflight_loop(ctx, &p.run)?;
+        if let Some(t) = &p.all_joints_targets {
+            common::check_targets(&arm, t, "all_joints_targets")?;
+        }
+        // Part (b) on the compared joints.
+        let mut setup = p.run.arm.clone();
+        setup.joints = p.compare_joints.clone();
+        let arm = common::load_arm(ctx, &setup)?;
+        common::check_targets(&arm, &p.run.targets, "targets")
+    }
+
     fn check(&self, p: RelevanceParams) -> Result<RelevanceRun, SettingError> {
         if !p.agent.model.relevance {
             return Err(SettingError::rule(
                 "agent.model.relevance",
                 "= false: this study compares with and without; keep it true",
             ));
+        }
+        if let Some(&it) = p.snapshot_iterations.iter().max() {
+            if let Some(reason) = crate::util::limits::over(
+                it,
+                "MAX_RUN_ITERATIONS",
+                crate::util::limits::MAX_RUN_ITERATIONS,
+                "the run goes on until its last snapshot, a control iteration each",
+            ) {
+                return Err(SettingError::rule("snapshot_iterations", reason));
+            }
         }
         let mut without = p.agent.clone();
         without.model.relevance = false;

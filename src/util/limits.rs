@@ -63,3 +63,74 @@ pub const MAX_FIT_RESTARTS: usize = 1_000;
 
 /// Most Rprop iterations per start of `fit --max-iters`.
 pub const MAX_FIT_ITERS: usize = 100_000;
+
+/// Most MuJoCo steps in one control period (`control_period_s` / the MJCF's `timestep`): every
+/// babbling sample, control iteration and true-model rollout simulates a period. At the PR2's
+/// cost (about 12 µs per step) 100 000 steps are about a second per period; the PR2's 0.5 s at
+/// 1 ms is 500 steps. Checked when the model is loaded, so it bounds the MJCF's own timestep.
+pub const MAX_STEPS_PER_PERIOD: usize = 100_000;
+
+/// Most controlled (motor-driven) joints of an arm: the forward model is one GP per state
+/// component (2 per joint) over 3 inputs per joint, and each decision searches an action of
+/// one value per joint. The paper's arm has 5; a humanoid has about 30.
+pub const MAX_JOINTS: usize = 64;
+
+/// Most columns of a CSV header (`fit`, `predict`): each row is parsed into every column.
+pub const MAX_CSV_COLUMNS: usize = 10_000;
+
+/// Most data rows of a CSV read by `fit` or `predict` (`fit` refuses more than its sample
+/// budget, but only after reading them; `predict` solves against the training set per row).
+pub const MAX_CSV_ROWS: usize = 1_000_000;
+
+/// Largest CSV file read by `fit` or `predict`, bytes (1 GiB): it is read into memory whole.
+pub const MAX_CSV_BYTES: u64 = 1 << 30;
+
+/// Most Rprop iterations per start of the model's fits (`agent.model.fit_iters`,
+/// `agent.model.refit_iters`, `agent.model.screen_iters`): as [`MAX_FIT_ITERS`], one likelihood
+/// evaluation each.
+pub const MAX_MODEL_FIT_ITERS: usize = MAX_FIT_ITERS;
+
+/// Most random starts of the model's initial fit (`agent.model.restarts`,
+/// `agent.model.small_restarts`): as [`MAX_FIT_RESTARTS`].
+pub const MAX_MODEL_RESTARTS: usize = MAX_FIT_RESTARTS;
+
+/// Most entries of the polish lists (`agent.model.polish_thresholds`,
+/// `agent.model.polish_noise_factors`): one extra start of the initial fit each.
+pub const MAX_POLISH_STARTS: usize = 100;
+
+/// Most random starts of one action selection (`select.starts`, `planner.extend_starts`,
+/// `planner.rewire_starts`): a whole optimisation each, per control step or per tree extension.
+pub const MAX_SELECT_STARTS: usize = 1_000;
+
+/// Most optimiser iterations per start of one action selection (`select.max_iters`,
+/// `planner.rewire_max_iters`): one model evaluation and gradient each (the paper's is 20).
+pub const MAX_SELECT_ITERS: usize = 100_000;
+
+/// Most samples (iterations) of one RRT* plan (`planner.max_iterations`): an action selection
+/// each (about 1 ms on the PR2's two joints).
+pub const MAX_PLAN_ITERATIONS: usize = 100_000;
+
+/// Most nodes of one RRT* tree (`planner.max_nodes`): each iteration scans the tree for its
+/// nearest nodes.
+pub const MAX_PLAN_NODES: usize = 100_000;
+
+/// Most neighbours of a new node (`planner.max_neighbours`), redraws of a sample
+/// (`planner.sample_attempts`), control periods of a goal connection
+/// (`planner.goal_connect_steps`) and replans per target (`agent.max_replans`): each is an action
+/// selection (or a whole plan), per iteration.
+pub const MAX_PLAN_REPEATS: usize = 10_000;
+
+/// Most control iterations of one run, over its targets (`targets.count` × `targets.iterations`,
+/// a relevance snapshot's iteration, an adaptation hold): each is a period of simulation and a
+/// decision with a model update (about 10 ms to 1 s), so 1 000 000 is hours to days.
+pub const MAX_RUN_ITERATIONS: usize = 1_000_000;
+
+/// Most redraws of one babbling action whose joint would leave its range
+/// (`arm.env.babble_max_redraws`): a period of simulation each.
+pub const MAX_BABBLE_REDRAWS: usize = 1_000;
+
+/// Why `value` is refused when it is above `bound` (the constant `name`), for an error message:
+/// `= 200001 is above MAX_MODEL_FIT_ITERS = 100000: <why>`; `None` within the bound.
+pub fn over(value: usize, name: &str, bound: usize, why: &str) -> Option<String> {
+    (value > bound).then(|| format!("= {value} is above {name} = {bound}: {why}"))
+}

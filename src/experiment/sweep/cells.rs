@@ -55,6 +55,11 @@ pub struct CellRecord {
     /// record only if it matches. Absent in files written before it was recorded (never reused).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub identity: Option<String>,
+    /// What the cell was computed on, beyond its spec: every input file by content
+    /// (`sha256:<12 hex digits>`, `;`-joined), `--model`, and the crate version. `merge` refuses
+    /// to join cells computed on other inputs. Absent in files written before it was recorded.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inputs: Option<String>,
     /// How it ended (`"ok"` or `"error"` in the file).
     pub status: CellStatus,
     /// The error or panic message, for a failed cell.

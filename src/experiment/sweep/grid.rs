@@ -154,7 +154,7 @@ pub fn parse_axis(arg: &str) -> Result<(String, Vec<Value>)> {
     Ok((key, vals))
 }
 
-/// The axes by key (a key given twice: the last one wins).
+/// The axes by key (the sweep refuses a key given twice before this).
 pub fn axes_by_key(axes: &[(String, Vec<Value>)]) -> BTreeMap<String, Vec<Value>> {
     let mut by_key: BTreeMap<String, Vec<Value>> = BTreeMap::new();
     for (k, v) in axes {
@@ -179,8 +179,8 @@ pub fn grid_size(axes: &[(String, Vec<Value>)]) -> Result<usize> {
     Ok(n as usize)
 }
 
-/// The grid: the cartesian product of the axes, keys in sorted order (a key given twice: the
-/// last one wins). Each cell maps key → value.
+/// The grid: the cartesian product of the axes, keys in sorted order. Each cell maps key →
+/// value.
 pub fn grid(axes: &[(String, Vec<Value>)]) -> Vec<BTreeMap<String, Value>> {
     let by_key = axes_by_key(axes);
     let mut cells = vec![BTreeMap::new()];

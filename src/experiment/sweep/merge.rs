@@ -139,6 +139,8 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeReport> {
     let mut experiment: Option<(String, PathBuf)> = None;
     let mut sweep: Option<(SweepMeta, PathBuf)> = None;
     let mut wall_clock = BTreeSet::new();
+    let mut identities: BTreeMap<String, (Option<String>, PathBuf)> = BTreeMap::new();
+    let mut inputs_seen: Option<(String, PathBuf)> = None;
     for input in inputs {
         let d = shard_dir(input);
         if let Ok(text) = std::fs::read_to_string(d.join("sweep.toml")) {
@@ -183,6 +185,40 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeReport> {
                     })
                 }
                 _ => {}
+            }
+            // Each cell's own identity: every record of a cell (any seed, any shard) was
+            // computed from the same spec on the same inputs, and every cell on the same inputs.
+            if let Some((first, first_dir)) = identities.get(&rec.cell) {
+                if *first != rec.identity {
+                    return Err(ExperimentError::MixedShards {
+                        first: first_dir.clone(),
+                        second: d.clone(),
+                        what: format!(
+                            "cell `{}` has result identity {} there and {} here (another spec, model file or version)",
+                            rec.cell,
+                            first.as_deref().unwrap_or("(not recorded)"),
+                            rec.identity.as_deref().unwrap_or("(not recorded)")
+                        ),
+                    });
+                }
+            } else {
+                identities.insert(rec.cell.clone(), (rec.identity.clone(), d.clone()));
+            }
+            if let Some(now) = &rec.inputs {
+                match &inputs_seen {
+                    Some((first, first_dir)) if first != now => {
+                        return Err(ExperimentError::MixedShards {
+                            first: first_dir.clone(),
+                            second: d.clone(),
+                            what: format!(
+                                "cell `{}` was computed on {now}, an earlier one on {first}",
+                                rec.cell
+                            ),
+                        });
+                    }
+                    Some(_) => {}
+                    None => inputs_seen = Some((now.clone(), d.clone())),
+                }
             }
             let key = (rec.cell.clone(), rec.seed);
             match by_item.get(&key) {

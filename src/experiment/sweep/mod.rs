@@ -151,6 +151,8 @@ struct GridCell {
     prepared: Prepared,
     /// Hash of the cell's identity (what its cell files must carry to be reused).
     identity_hash: String,
+    /// [`Identity::inputs_label`] of the cell.
+    inputs: String,
 }
 
 /// `key=[v1, v2]` per axis in key order, `;`-joined: two sweeps have the same grid iff these
@@ -295,6 +297,23 @@ fn check_sweep_args(opts: &SweepOptions) -> Result<(Axes, usize)> {
         .iter()
         .map(|a| parse_axis(a))
         .collect::<Result<_>>()?;
+    // One axis per key: a second `--set` of the same key would silently replace the first.
+    for (i, (k, v)) in axes.iter().enumerate() {
+        if let Some((_, first)) = axes[..i].iter().find(|(k0, _)| k0 == k) {
+            let list = |v: &[Value]| v.iter().map(Value::to_string).collect::<Vec<_>>().join(",");
+            return Err(ExperimentError::InvalidKey {
+                origin: "--set".into(),
+                key: format!("params.{k}"),
+                reason: format!(
+                    "is given as two axes (`--set {k}={}` and `--set {k}={}`): give one axis with every value, `--set {k}={},{}`",
+                    list(first),
+                    list(v),
+                    list(first),
+                    list(v)
+                ),
+            });
+        }
+    }
     let n_cells = grid_size(&axes)?;
     check_bound(
         "sweep grid (items: cells x seeds)",
@@ -340,6 +359,7 @@ fn prepare_cells(
             values,
             prepared,
             identity_hash,
+            inputs: identity.inputs_label(),
         });
     }
     Ok((base, base_identity, cells))
@@ -350,6 +370,17 @@ pub fn sweep(spec: &Spec, registry: &Registry, opts: &SweepOptions) -> Result<Sw
     let n_seeds = opts.seeds.len();
     // Prepare every cell before anything runs: a bad axis stops everything.
     let (base, base_identity, cells) = prepare_cells(spec, registry, opts, &axes, n_cells)?;
+    // Every cell on the run's inputs before anything runs (e.g. targets the arm cannot reach).
+    if let Some(&first) = opts.seeds.first() {
+        let inputs = RunOptions {
+            model: opts.model.clone(),
+            base_dir: opts.base_dir.clone(),
+            ..RunOptions::default()
+        };
+        for c in &cells {
+            runner::preflight(&c.prepared, first, &inputs)?;
+        }
+    }
     // The sweep directory: this sweep's (resumed) or new.
     let dir = opts
         .out
@@ -543,6 +574,7 @@ fn run_cell(experiment: &str, cell: &GridCell, t: &Todo, opts: &RunOptions) -> C
         seed: t.seed,
         spec_hash: prepared.resolved.hash(),
         identity: Some(cell.identity_hash.clone()),
+        inputs: Some(cell.inputs.clone()),
         status,
         error,
         metrics,
