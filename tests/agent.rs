@@ -576,7 +576,10 @@ fn reference_labels(
 ) -> std::collections::BTreeMap<String, Vec<String>> {
     let out = tempfile::tempdir().unwrap();
     let mut all: Vec<&str> = sets.to_vec();
-    all.push("baselines.pid_gains={shoulder={p=40.0,i=5.0,d=2.0,i_clamp=1.0},elbow={p=20.0,i=2.0,d=1.0,i_clamp=0.5}}");
+    // The adaptation study runs no PID baseline, so gains there would have no effect (refused).
+    if experiment != "adaptation" {
+        all.push("baselines.pid_gains={shoulder={p=40.0,i=5.0,d=2.0,i_clamp=1.0},elbow={p=20.0,i=2.0,d=1.0,i_clamp=0.5}}");
+    }
     run_on_test_arm(experiment, &all, out.path(), true);
     let dir = std::fs::read_dir(out.path().join(experiment))
         .unwrap()

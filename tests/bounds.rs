@@ -215,7 +215,7 @@ fn chain_mjcf(n: usize, timestep: f64) -> String {
     let mut motors = String::new();
     for i in 0..n {
         bodies.push_str(&format!(
-            "<body name=\"b{i}\" pos=\"0 0 0.1\"><joint name=\"j{i}\" type=\"hinge\" axis=\"0 1 0\" range=\"-1 1\"/><geom type=\"capsule\" size=\"0.02\" fromto=\"0 0 0 0 0 0.1\" mass=\"0.1\"/>"
+            "<body name=\"b{i}\" pos=\"0 0 0.1\"><joint name=\"j{i}\" type=\"hinge\" axis=\"0 1 0\" limited=\"true\" range=\"-1 1\"/><geom type=\"capsule\" size=\"0.02\" fromto=\"0 0 0 0 0 0.1\" mass=\"0.1\"/>"
         ));
         motors.push_str(&format!(
             "<motor name=\"m{i}\" joint=\"j{i}\" ctrlrange=\"-1 1\" ctrllimited=\"true\"/>"

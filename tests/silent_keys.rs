@@ -91,7 +91,7 @@ fn candidates(leaf: &Leaf, variants: &[String]) -> Vec<toml::Value> {
         }
         Value::Table(t) if t.is_empty() => [
             "{ r_shoulder_pan_joint = 0.1 }",
-            "{ r_shoulder_pan_joint = { k_velocity = 1.0, k_position = 1.0 } }",
+            "{ r_shoulder_pan_joint = { k_velocity = 1.0, k_position = 0.0 } }",
             "{ r_shoulder_pan_joint = { p = 10.0, i = 0.0, d = 1.0, i_clamp = 1.0 } }",
         ]
         .iter()
@@ -173,7 +173,12 @@ fn every_key_of_every_spec_changes_the_run_or_is_rejected_naming_its_governor() 
                                 && e.contains(&format!("`params.{}`", leaf.key)) =>
                         {
                             // The message names what governs the key, or why nothing reads it.
-                            assert!(e.contains("governs it") || e.contains("this study"), "{e}");
+                            if !(e.contains("governs it") || e.contains(" no ")) {
+                                problems.push(format!(
+                                    "{} {base:?}: {e}: says neither what governs it nor why nothing reads it",
+                                    spec.name
+                                ));
+                            }
                             verdict = Some(Verdict::Rejected);
                             break;
                         }

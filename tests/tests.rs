@@ -13,6 +13,8 @@ mod cli;
 mod common;
 /// Action selection, planning and the closed loop.
 mod control;
+/// No data lost: outputs never inside the inputs or the baseline they replace.
+mod data_loss;
 /// The MuJoCo wrapper, the PR2 model and the arm environment.
 mod env;
 /// The experiment harness: specs, runs, sweeps, checks, plots.
@@ -23,6 +25,12 @@ mod fake_study;
 mod fit_flags;
 /// Gaussian process, optimisers and the forward model.
 mod gp;
+/// A result that means nothing is refused, not reported.
+mod meaningful;
+/// Messages that name the flag or key, the value and the fix.
+mod messages;
+/// Running the binary as a hostile user would (the tests by class).
+mod probe_util;
 /// Nothing lost, nothing silently wrong (issue 13): result identity, no silent overwrite,
 /// checked and bounded numbers, validated models, `check` failing closed, exit codes.
 mod robustness;

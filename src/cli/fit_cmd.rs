@@ -86,7 +86,10 @@ fn parse_max_samples(s: &str) -> Result<usize, String> {
             "{v} is outside 2..={} (MAX_MODEL_SAMPLES: the exact GP's fit costs O(N^3) per likelihood evaluation)",
             limits::MAX_MODEL_SAMPLES
         )),
-        Err(_) => Err(format!("`{s}` is not a whole number of rows (e.g. 1000)")),
+        Err(_) => Err(format!(
+            "`{s}` is not a whole number of rows in 2..={} (e.g. 1000)",
+            limits::MAX_MODEL_SAMPLES
+        )),
     }
 }
 
@@ -98,7 +101,8 @@ fn parse_restarts(s: &str) -> Result<usize, String> {
             limits::MAX_FIT_RESTARTS
         )),
         Err(_) => Err(format!(
-            "`{s}` is not a count of starts: give a whole number >= 0 (e.g. 8)"
+            "`{s}` is not a count of starts: give a whole number in 0..={} (e.g. 8)",
+            limits::MAX_FIT_RESTARTS
         )),
     }
 }
@@ -117,7 +121,8 @@ fn parse_max_iters(s: &str) -> Result<usize, String> {
         )),
         Ok(v) => Ok(v),
         Err(_) => Err(format!(
-            "`{s}` is not a whole number of iterations (e.g. 200)"
+            "`{s}` is not a whole number of iterations in 1..={} (e.g. 200)",
+            limits::MAX_FIT_ITERS
         )),
     }
 }
@@ -276,6 +281,11 @@ fn check_names(kind: &str, names: &[String]) -> anyhow::Result<()> {
 pub fn run_fit(a: FitArgs) -> anyhow::Result<ExitCode> {
     check_names("inputs", &a.inputs)?;
     check_names("outputs", &a.outputs)?;
+    if let Some(both) = a.outputs.iter().find(|o| a.inputs.contains(o)) {
+        anyhow::bail!(
+            "`{both}` is in both --inputs and --outputs: a model that predicts a column from itself means nothing; give each column one role"
+        );
+    }
     if let Some(out) = &a.out {
         check_out_not_input("--out", out, &[&a.data])?;
     }

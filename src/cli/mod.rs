@@ -84,7 +84,7 @@ pub fn main() -> ExitCode {
             let msg = e.to_string();
             let first = msg.lines().next().unwrap_or("invalid arguments");
             // One line: what is wrong, and where the flags are described.
-            eprintln!("{first} (see --help)");
+            eprintln!("{} (see --help)", printable(first));
             return ExitCode::from(2);
         }
     };
@@ -147,8 +147,24 @@ fn dispatch(command: Command) -> ExitCode {
         Err(e) if is_broken_pipe(&e) => ExitCode::SUCCESS,
         Err(e) => {
             let line = sensorimotor::experiment::join_causes(e.chain().map(|c| c.to_string()));
-            eprintln!("error: {line}");
+            eprintln!("error: {}", printable(&line));
             ExitCode::from(2)
         }
     }
+}
+
+/// An error line as the terminal shows it: control characters in a path or name the user gave
+/// (a tab, an escape sequence, a newline) are written escaped (`\t`, `\u{1b}`, `\n`), so the
+/// message stays one readable line and cannot drive the terminal.
+fn printable(line: &str) -> String {
+    line.chars()
+        .flat_map(|c| {
+            let escaped: Vec<char> = if c.is_control() {
+                c.escape_default().collect()
+            } else {
+                vec![c]
+            };
+            escaped
+        })
+        .collect()
 }

@@ -404,8 +404,26 @@ pub struct TomlError(pub Box<toml::de::Error>);
 
 impl std::fmt::Display for TomlError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.0.message().trim())
+        f.write_str(&readable_types(self.0.message().trim()))
     }
+}
+
+/// A deserialiser's message with Rust's type names (`expected usize`) in words a spec's author
+/// reads (`expected a whole number >= 0`), the type name kept in parentheses.
+fn readable_types(message: &str) -> String {
+    let mut m = message.to_string();
+    for (rust, words) in [
+        ("expected usize", "expected a whole number >= 0 (usize)"),
+        ("expected u64", "expected a whole number >= 0 (u64)"),
+        ("expected u32", "expected a whole number >= 0 (u32)"),
+        ("expected i64", "expected a whole number (i64)"),
+        ("expected f64", "expected a number (f64)"),
+        ("expected a sequence", "expected an array"),
+        ("expected a map", "expected a table"),
+    ] {
+        m = m.replace(rust, words);
+    }
+    m
 }
 
 impl std::error::Error for TomlError {}
@@ -493,8 +511,23 @@ pub(crate) fn write_file(path: &std::path::Path, bytes: &[u8]) -> Result<()> {
     crate::util::write_atomic(path, bytes).map_err(|e| ExperimentError::io("writing", path, e))
 }
 
-/// Reads a file to a string, with the path in the error.
+/// Reads a file to a string, with the path in the error. Every file the harness reads (specs,
+/// baselines, cell files, a run's CSVs for `plot`) goes through here, so the bound on its size
+/// ([`crate::util::limits::MAX_CSV_BYTES`], it is read whole) holds for all of them.
 pub(crate) fn read_file(path: &std::path::Path) -> Result<String> {
+    let max = crate::util::limits::MAX_CSV_BYTES;
+    if let Ok(meta) = std::fs::metadata(path) {
+        if meta.is_file() && meta.len() > max {
+            return Err(ExperimentError::io(
+                "reading",
+                path,
+                std::io::Error::other(format!(
+                    "{} bytes is above MAX_CSV_BYTES = {max} (the file is read into memory whole)",
+                    meta.len()
+                )),
+            ));
+        }
+    }
     std::fs::read_to_string(path).map_err(|e| ExperimentError::io("reading", path, e))
 }
 

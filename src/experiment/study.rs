@@ -260,18 +260,33 @@ pub enum ParamsCause {
     Check(crate::error::SettingCause),
     /// It differs from the study's default but has no effect with these params
     /// ([`Study::inert`]).
-    #[error("= {value} has no effect: {}; remove it (the default is {default})",
-        if governed_by.is_empty() { why.clone() } else { format!("`params.{governed_by}` governs it ({why})") })]
-    NoEffect {
-        /// The value given, as TOML.
-        value: String,
-        /// The study's default there, as TOML (`none` where the default has no such key).
-        default: String,
-        /// The key that governs it, relative to `[params]` (empty: a fact about the study).
-        governed_by: String,
-        /// How it is governed.
-        why: String,
-    },
+    #[error("{0}")]
+    NoEffect(Box<NoEffect>),
+}
+
+/// A value given at a key that has no effect ([`ParamsCause::NoEffect`]).
+#[derive(Debug)]
+pub struct NoEffect {
+    /// The value given, as TOML.
+    pub value: String,
+    /// The study's default there, as TOML (`none` where the default has no such key).
+    pub default: String,
+    /// The key that governs it, relative to `[params]` (empty: a fact about the study).
+    pub governed_by: String,
+    /// How it is governed.
+    pub why: String,
+}
+
+impl fmt::Display for NoEffect {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "= {} has no effect: ", self.value)?;
+        if self.governed_by.is_empty() {
+            f.write_str(&self.why)?;
+        } else {
+            write!(f, "`params.{}` governs it ({})", self.governed_by, self.why)?;
+        }
+        write!(f, "; remove it (the default is {})", self.default)
+    }
 }
 
 /// The first leaf under the dotted `key` where `resolved` differs from `defaults` (numbers
@@ -408,12 +423,12 @@ impl<S: Study> AnyStudy for Erased<S> {
                 if let Some((key, value, default)) = first_change(params, &defaults, &i.key) {
                     return Err(ParamsError {
                         key,
-                        cause: ParamsCause::NoEffect {
+                        cause: ParamsCause::NoEffect(Box::new(NoEffect {
                             value,
                             default,
                             governed_by: i.governed_by.clone(),
                             why: i.why.clone(),
-                        },
+                        })),
                     });
                 }
             }

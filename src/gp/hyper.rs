@@ -166,19 +166,20 @@ impl HyperBounds {
 
     /// Checks that every bound is positive, finite and ordered; the error names the field.
     pub fn validate(&self) -> Result<(), super::GpError> {
+        // Keys relative to the settings that hold these bounds (`bounds.<field>`).
         let pairs = [
             (
-                "signal_var_rel",
+                ["bounds.signal_var_rel_min", "bounds.signal_var_rel_max"],
                 self.signal_var_rel_min,
                 self.signal_var_rel_max,
             ),
             (
-                "noise_var_rel",
+                ["bounds.noise_var_rel_min", "bounds.noise_var_rel_max"],
                 self.noise_var_rel_min,
                 self.noise_var_rel_max,
             ),
             (
-                "lengthscale_rel",
+                ["bounds.lengthscale_rel_min", "bounds.lengthscale_rel_max"],
                 self.lengthscale_rel_min,
                 self.lengthscale_rel_max,
             ),
@@ -191,10 +192,14 @@ impl HyperBounds {
                 });
             }
         }
-        for (name, lo, hi) in pairs {
+        for ([min_key, max_key], lo, hi) in pairs {
             if !(lo > 0.0 && hi >= lo && hi.is_finite()) {
                 return Err(super::GpError::InvalidConfig {
-                    key: name,
+                    key: if lo > 0.0 && lo.is_finite() {
+                        max_key
+                    } else {
+                        min_key
+                    },
                     reason: format!(
                         "bounds [{lo}, {hi}] must be positive, finite and ordered (min <= max)"
                     ),

@@ -137,10 +137,33 @@ pub fn remove_stale_temp_files(dir: &Path) -> usize {
 /// synced, then renamed over `path`. A crash leaves either the old file or the new one, never a
 /// half-written file. The parent directory is created if missing.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    use std::io::ErrorKind;
+    // A path that exists and is no regular file (a device such as /dev/null or /dev/stdout, a
+    // fifo) is written in place: renaming over it would replace the device with a plain file.
+    if let Ok(meta) = std::fs::metadata(path) {
+        if meta.is_dir() {
+            return Err(std::io::Error::new(
+                ErrorKind::IsADirectory,
+                "is a directory: give a file path",
+            ));
+        }
+        if !meta.is_file() {
+            let mut f = std::fs::OpenOptions::new().write(true).open(path)?;
+            f.write_all(bytes)?;
+            return f.flush();
+        }
+    }
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
     };
+    // Name the ancestor that is a file (`create_dir_all` would only say "File exists").
+    if let Some(file) = dir.ancestors().find(|a| a.is_file()) {
+        return Err(std::io::Error::new(
+            ErrorKind::NotADirectory,
+            format!("{} is a file, not a directory", file.display()),
+        ));
+    }
     std::fs::create_dir_all(dir)?;
     let mut tmp = tempfile_in(dir, path)?;
     let result = (|| {

@@ -152,6 +152,20 @@ pub fn plot(dir: &Path, opts: &PlotOptions) -> Result<PlotReport> {
     } else {
         None
     };
+    // Rows without one finite joint position draw nothing: no figure.
+    let traj = match traj {
+        Some(t) if !has_positions(&t) => {
+            for fig in ["fig3", "fig6", "fig7"] {
+                rep.skipped.push((
+                    fig.to_string(),
+                    "trajectory.csv has no finite joint position".into(),
+                ));
+            }
+            None
+        }
+        t => t,
+    };
+    let traj_drawable = traj.is_some() || !traj_path.is_file();
     match &traj {
         Some(t) => {
             let f = render(&Fig3(t), "fig3", &out)?;
@@ -170,6 +184,7 @@ pub fn plot(dir: &Path, opts: &PlotOptions) -> Result<PlotReport> {
                 ));
             }
         }
+        None if !traj_drawable => {}
         None => {
             if !skip_empty(&mut rep, &["fig3", "fig6"], "trajectory.csv") {
                 rep.skipped
@@ -181,16 +196,33 @@ pub fn plot(dir: &Path, opts: &PlotOptions) -> Result<PlotReport> {
     }
     if !skip_empty(&mut rep, &["fig4"], "cost_grid.csv") {
         if let Some(f4) = fig4::read(&data)? {
-            let f = render(&f4, "fig4", &out)?;
-            done(&mut rep, "fig4", f);
+            if f4
+                .grid
+                .iter()
+                .any(|p| p.0.is_finite() && p.1.is_finite() && p.2.is_finite())
+            {
+                let f = render(&f4, "fig4", &out)?;
+                done(&mut rep, "fig4", f);
+            } else {
+                rep.skipped
+                    .push(("fig4".into(), "cost_grid.csv has no finite cost".into()));
+            }
         } else {
             rep.skipped.push(("fig4".into(), "no cost_grid.csv".into()));
         }
     }
     if !skip_empty(&mut rep, &["fig5"], "ard.csv") {
         if let Some(f5) = fig5::read(&data)? {
-            let f = render(&f5, "fig5", &out)?;
-            done(&mut rep, "fig5", f);
+            let shown = |k: &(i64, usize, usize)| f5.iterations.contains(&k.0);
+            if f5.w.iter().any(|(k, w)| shown(k) && w.is_finite()) {
+                let f = render(&f5, "fig5", &out)?;
+                done(&mut rep, "fig5", f);
+            } else {
+                rep.skipped.push((
+                    "fig5".into(),
+                    "ard.csv has no finite weight at a drawn iteration".into(),
+                ));
+            }
         } else {
             rep.skipped.push(("fig5".into(), "no ard.csv".into()));
         }
@@ -199,9 +231,16 @@ pub fn plot(dir: &Path, opts: &PlotOptions) -> Result<PlotReport> {
     if !skip_empty(&mut rep, &["fig7"], "trajectory_no_relevance.csv") {
         if let (Some(t), true) = (&traj, nr.is_file()) {
             let b = Traj::read(&nr)?;
-            let f = render(&Fig7(t, &b), "fig7", &out)?;
-            done(&mut rep, "fig7", f);
-        } else {
+            if has_positions(&b) {
+                let f = render(&Fig7(t, &b), "fig7", &out)?;
+                done(&mut rep, "fig7", f);
+            } else {
+                rep.skipped.push((
+                    "fig7".into(),
+                    "trajectory_no_relevance.csv has no finite joint position".into(),
+                ));
+            }
+        } else if traj_drawable {
             rep.skipped.push((
                 "fig7".into(),
                 "needs trajectory.csv and trajectory_no_relevance.csv".into(),
@@ -210,11 +249,27 @@ pub fn plot(dir: &Path, opts: &PlotOptions) -> Result<PlotReport> {
     }
     if !skip_empty(&mut rep, &["fig8"], "tree.csv") {
         if let Some(f8) = fig8::read(&data, opts.joint.as_deref())? {
-            let f = render(&f8, "fig8", &out)?;
-            done(&mut rep, "fig8", f);
+            if f8.nodes.iter().any(|n| n.q.is_finite() && n.qd.is_finite()) {
+                let f = render(&f8, "fig8", &out)?;
+                done(&mut rep, "fig8", f);
+            } else {
+                rep.skipped.push((
+                    "fig8".into(),
+                    format!(
+                        "tree.csv has no node with a finite q and qd of `{}`",
+                        f8.joint
+                    ),
+                ));
+            }
         } else {
             rep.skipped.push(("fig8".into(), "no tree.csv".into()));
         }
     }
     Ok(rep)
+}
+
+/// Whether a trajectory has at least one finite joint position (else its figures would be
+/// drawn with nothing in them).
+fn has_positions(t: &Traj) -> bool {
+    t.q.iter().flatten().any(|v| v.is_finite())
 }
