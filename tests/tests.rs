@@ -16,6 +16,8 @@ mod commands;
 mod common;
 /// Action selection, planning and the closed loop.
 mod control;
+/// No data lost: outputs never inside the inputs or the baseline they replace.
+mod data_loss;
 /// The MuJoCo wrapper, the PR2 model and the arm environment.
 mod env;
 /// Exit codes and one-line errors.
@@ -40,5 +42,19 @@ mod runs;
 mod specs;
 /// Sweeps: grid, summaries, failing cells, resume, shards, merge.
 mod sweeps;
+/// A result that means nothing is refused, not reported.
+mod meaningful;
+/// Messages that name the flag or key, the value and the fix.
+mod messages;
+/// Running the binary as a hostile user would (the tests by class).
+mod probe_util;
+/// No silently ignored or overwritten setting: every key of every spec changes the run or is
+/// rejected naming what governs it.
+mod silent_keys;
+/// The keys of every study's resolved spec, walked by the bounds and silent-key tests.
+mod spec_keys;
 /// Closed-form dynamics for the control tests (also used by `benches/control.rs`).
 mod systems;
+/// Every number that work scales with has a documented bound (docs/FORMATS.md, Bounds), and a
+/// value just above it is exit 2 naming the key.
+mod work_bounds;

@@ -28,6 +28,7 @@ macro_rules! print {
     }};
 }
 
+mod args;
 mod exp_cmd;
 mod fit_cmd;
 mod model_cmd;
@@ -82,8 +83,8 @@ pub fn main() -> ExitCode {
             }
             let msg = e.to_string();
             let first = msg.lines().next().unwrap_or("invalid arguments");
-            eprintln!("{first}");
-            eprintln!("For more information, try '--help'.");
+            // One line: what is wrong, and where the flags are described.
+            eprintln!("{} (see --help)", printable(first));
             return ExitCode::from(2);
         }
     };
@@ -146,8 +147,24 @@ fn dispatch(command: Command) -> ExitCode {
         Err(e) if is_broken_pipe(&e) => ExitCode::SUCCESS,
         Err(e) => {
             let line = sensorimotor::experiment::join_causes(e.chain().map(|c| c.to_string()));
-            eprintln!("error: {line}");
+            eprintln!("error: {}", printable(&line));
             ExitCode::from(2)
         }
     }
+}
+
+/// An error line as the terminal shows it: control characters in a path or name the user gave
+/// (a tab, an escape sequence, a newline) are written escaped (`\t`, `\u{1b}`, `\n`), so the
+/// message stays one readable line and cannot drive the terminal.
+fn printable(line: &str) -> String {
+    line.chars()
+        .flat_map(|c| {
+            let escaped: Vec<char> = if c.is_control() {
+                c.escape_default().collect()
+            } else {
+                vec![c]
+            };
+            escaped
+        })
+        .collect()
 }
