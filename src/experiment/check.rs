@@ -17,6 +17,7 @@ use super::runner::{self, Outcome, RunOptions, RunReport};
 use super::spec::{self, CheckSpec, Spec};
 use super::table::{parse_f64, Csv};
 use super::{read_file, write_file, ExperimentError, Registry, Result};
+use crate::util::stats::mean;
 
 /// Files of a run directory that make up a baseline.
 pub const BASELINE_FILES: [&str; 4] = [
@@ -98,15 +99,6 @@ pub struct Row {
     pub allowed: Option<f64>,
     /// Status.
     pub status: Status,
-}
-
-fn mean(xs: &[f64]) -> f64 {
-    let v: Vec<f64> = xs.iter().copied().filter(|x| !x.is_nan()).collect();
-    if v.is_empty() {
-        f64::NAN
-    } else {
-        v.iter().sum::<f64>() / v.len() as f64
-    }
 }
 
 /// Per-seed metrics from a run-level `metrics.csv`.
@@ -453,23 +445,8 @@ pub fn format_rows(rows: &[&Row]) -> String {
             ]
         })
         .collect();
-    let mut w = header.clone().map(|h| h.len());
-    for c in &cells {
-        for (i, x) in c.iter().enumerate() {
-            w[i] = w[i].max(x.chars().count());
-        }
-    }
-    let mut out = String::new();
-    for c in std::iter::once(&header).chain(cells.iter()) {
-        let line: Vec<String> = c
-            .iter()
-            .enumerate()
-            .map(|(i, x)| format!("{x:<width$}", width = w[i]))
-            .collect();
-        out.push_str(line.join("  ").trim_end());
-        out.push('\n');
-    }
-    out
+    let rows: Vec<Vec<String>> = cells.into_iter().map(Vec::from).collect();
+    crate::util::text_table(&header, &rows)
 }
 
 /// `sensorimotor check`: runs the default experiments and compares them with the baseline

@@ -314,32 +314,7 @@ pub fn format_table(results: &[ClaimResult]) -> String {
             row
         })
         .collect();
-    let mut w: Vec<usize> = header.iter().map(|h| h.chars().count()).collect();
-    for r in &rows {
-        for (i, c) in r.iter().enumerate() {
-            w[i] = w[i].max(c.chars().count());
-        }
-    }
-    let line = |cells: &[String]| -> String {
-        let mut s = String::new();
-        for (i, c) in cells.iter().enumerate() {
-            if i > 0 {
-                s.push_str("  ");
-            }
-            let pad = w[i] - c.chars().count();
-            s.push_str(c);
-            if i + 1 < cells.len() {
-                s.push_str(&" ".repeat(pad));
-            }
-        }
-        s.push('\n');
-        s
-    };
-    let mut out = line(&header.iter().map(|h| h.to_string()).collect::<Vec<_>>());
-    out.push_str(&line(&w.iter().map(|&n| "-".repeat(n)).collect::<Vec<_>>()));
-    for r in &rows {
-        out.push_str(&line(r));
-    }
+    let mut out = crate::util::text_table(&header, &rows);
     for r in results.iter().filter(|r| !r.note.is_empty()) {
         out.push_str(&format!("  note {}: {}\n", r.id, r.note));
     }

@@ -177,7 +177,7 @@ pub fn prediction_metrics(agent: &Agent, prefix: &str, m: &mut BTreeMap<String, 
         let e: Vec<f64> = recs.iter().map(|r| (r.q[j] - r.pred_q[j]).abs()).collect();
         m.insert(
             format!("{prefix}pred_err_q_median.{name}"),
-            common::percentile(&e, 50.0),
+            crate::util::stats::percentile(&e, 50.0),
         );
     }
 }

@@ -402,17 +402,6 @@ pub fn ard_rows(agent: &Agent, iteration: usize, table: &mut Table) {
     }
 }
 
-/// Percentile (nearest rank) of a slice; NaN for an empty one.
-pub fn percentile(v: &[f64], p: f64) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    let mut s = v.to_vec();
-    s.sort_by(f64::total_cmp);
-    let rank = ((p / 100.0) * s.len() as f64).ceil().max(1.0) as usize;
-    s[rank.min(s.len()) - 1]
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -12,6 +12,7 @@ use super::common::{self, ArmSetup, Loop, TargetsConfig};
 use crate::agent::{Agent, AgentConfig};
 use crate::error::SettingError;
 use crate::experiment::study::{RunCtx, RunOutput, Study, StudyError};
+use crate::util::stats::mean;
 use crate::util::{Checked, Validate};
 
 /// `[params]` of `learning`.
@@ -159,13 +160,13 @@ impl Study for Learning {
             .collect();
         let decide: Vec<f64> = control.iter().map(|r| r.decide_s()).collect();
         let c1 = agent.babble_robot_s + agent.first_fit_s;
-        let p99 = common::percentile(&decide, 99.0);
+        let p99 = crate::util::stats::percentile(&decide, 99.0);
         let max_decide = decide.iter().copied().fold(0.0, f64::max);
         let m = &mut out.metrics;
         m.insert("babble_robot_s".into(), agent.babble_robot_s);
         m.insert("first_fit_s".into(), agent.first_fit_s);
         m.insert("babble_plus_fit_s".into(), c1);
-        m.insert("decide_p50_s".into(), common::percentile(&decide, 50.0));
+        m.insert("decide_p50_s".into(), crate::util::stats::percentile(&decide, 50.0));
         m.insert("decide_p99_s".into(), p99);
         m.insert("decide_max_s".into(), max_decide);
         m.insert("decide_p99_over_period".into(), p99 / period);
@@ -257,10 +258,3 @@ pub(crate) fn max_abs_err(q: &[f64], t: &[f64]) -> f64 {
         .fold(0.0, f64::max)
 }
 
-pub(crate) fn mean(v: &[f64]) -> f64 {
-    if v.is_empty() {
-        f64::NAN
-    } else {
-        v.iter().sum::<f64>() / v.len() as f64
-    }
-}

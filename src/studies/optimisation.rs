@@ -341,11 +341,11 @@ impl Queries {
         m.insert("rprop_excess_worst".into(), self.excess_worst);
         m.insert(
             "rprop_excess_mean".into(),
-            super::learning::mean(&self.excesses),
+            crate::util::stats::mean(&self.excesses),
         );
         m.insert(
             "rprop_over_grid_mean".into(),
-            super::learning::mean(&self.ratios),
+            crate::util::stats::mean(&self.ratios),
         );
         m.insert("rprop_cost_mean".into(), self.sum_rprop / n);
         m.insert("gd_cost_mean".into(), self.sum_gd / n);

@@ -104,7 +104,7 @@ impl Study for Planning {
         let m = &mut out.metrics;
         learned.metrics("", m);
         m.insert("plans".into(), plan_s.len() as f64);
-        m.insert("plan_mean_s".into(), super::learning::mean(plan_s));
+        m.insert("plan_mean_s".into(), crate::util::stats::mean(plan_s));
         m.insert(
             "plan_max_s".into(),
             plan_s.iter().copied().fold(0.0, f64::max),

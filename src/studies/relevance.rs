@@ -335,7 +335,7 @@ fn compare(
             .filter(|r| r.phase != Phase::Babble)
             .collect();
         let mean_of = |f: &dyn Fn(&crate::agent::Record) -> f64| {
-            super::learning::mean(&ctl.iter().map(|r| f(r)).collect::<Vec<_>>())
+            crate::util::stats::mean(&ctl.iter().map(|r| f(r)).collect::<Vec<_>>())
         };
         c.decide_mean[k] = mean_of(&|r| r.decide_s());
         c.refit_mean[k] = mean_of(&|r| r.refit_s);

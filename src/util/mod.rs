@@ -1,10 +1,15 @@
 //! Small helpers shared by every module: atomic file writes, checked values ([`Checked`]), the
-//! bounds on work-scaling numbers ([`limits`]), content hashes and same-file tests.
+//! bounds on work-scaling numbers ([`limits`]), statistics ([`stats`]: means, intervals, paired
+//! tests, and the one rule for non-finite values), terminal tables ([`text_table`]), content
+//! hashes and same-file tests.
 
 mod checked;
 pub mod limits;
+pub mod stats;
+mod text_table;
 
 pub use checked::{Checked, Validate};
+pub use text_table::text_table;
 
 use std::io::Write;
 use std::path::{Path, PathBuf};

@@ -8,6 +8,7 @@
 //! cells/<cell>-<hash>-seed<s>.json   one finished (cell, seed), written atomically
 //! summary.csv            one row per (cell, seed) of this share
 //! aggregate.csv          one row per cell: mean, std, 95% t-interval per metric, claim pass rate
+//! aggregate_long.csv     the same statistics, one row per cell and metric or claim
 //! ```
 //! A rerun skips every (cell, seed) whose cell file exists with the same identity (experiment,
 //! resolved spec, input files' SHA-256, crate version; failed ones too, unless `retry_failed`);
@@ -20,7 +21,7 @@
 //! |---|---|
 //! | `grid.rs` | `--seeds`, `--shard`, the axes, their product, cell keys |
 //! | `cells.rs` | the cell files ([`CellRecord`], [`CellStatus`]): what resuming reads |
-//! | `summary.rs` | `summary.csv`, `aggregate.csv` |
+//! | `summary.rs` | `summary.csv`, `aggregate.csv`, `aggregate_long.csv` |
 //! | `merge.rs` | `merge`: shards into one sweep directory |
 //! | this file | the sweep: prepare every cell, resume, run the rest in parallel |
 
@@ -32,7 +33,7 @@ mod summary;
 pub use cells::{cell_file_name, CellClaim, CellRecord, CellStatus};
 pub use grid::{cell_key, grid, grid_size, in_shard, parse_axis, parse_seeds, parse_shard};
 pub use merge::{merge, merge_command, MergeReport};
-pub use summary::{mean_std_ci, t975, write_summaries};
+pub use summary::write_summaries;
 
 use std::collections::BTreeMap;
 use std::io::Write;

@@ -1,0 +1,376 @@
+//! Statistics, in one place: means, standard deviations, percentiles and intervals, over the
+//! seeds of a sweep or a comparison and over the values a study summarises within a run; the
+//! paired tests `compare` reports. Distributions come from `statrs` (Student's t, binomial,
+//! normal); the rest is arithmetic.
+//!
+//! **The NaN rule, for every function here:** a statistic is computed over the *finite* values
+//! of its input. NaN, `inf` and `-inf` are left out, and `n` (where a function returns one)
+//! counts the values kept. With no finite value a mean is NaN; with fewer than two, a standard
+//! deviation and an interval are NaN. A caller for whom a non-finite value is itself the result
+//! (a claim measured as NaN fails) looks at it before calling.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use statrs::distribution::{Binomial, ContinuousCDF, DiscreteCDF, Normal, StudentsT};
+
+/// The finite values of `xs`, in order.
+pub fn finite(xs: &[f64]) -> Vec<f64> {
+    xs.iter().copied().filter(|x| x.is_finite()).collect()
+}
+
+/// Mean of the finite values (NaN if there is none).
+pub fn mean(xs: &[f64]) -> f64 {
+    let v = finite(xs);
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.iter().sum::<f64>() / v.len() as f64
+}
+
+/// Sample standard deviation (divisor `n - 1`) of the finite values (NaN for fewer than two).
+pub fn std_dev(xs: &[f64]) -> f64 {
+    let v = finite(xs);
+    if v.len() < 2 {
+        return f64::NAN;
+    }
+    let m = v.iter().sum::<f64>() / v.len() as f64;
+    (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt()
+}
+
+/// Percentile `p` (in [0, 100]) of the finite values by the nearest rank: the smallest value
+/// with at least `p`% of the values at or below it (NaN if there is none).
+pub fn percentile(xs: &[f64], p: f64) -> f64 {
+    let mut s = finite(xs);
+    if s.is_empty() {
+        return f64::NAN;
+    }
+    s.sort_by(f64::total_cmp);
+    let rank = ((p / 100.0) * s.len() as f64).ceil().max(1.0) as usize;
+    s[rank.min(s.len()) - 1]
+}
+
+/// Quantile `q` (in [0, 1]) of sorted values by linear interpolation between the order
+/// statistics at positions `q (n - 1)` (Hyndman and Fan's type 7, R's and numpy's default).
+pub fn quantile_sorted(sorted: &[f64], q: f64) -> f64 {
+    match sorted.len() {
+        0 => f64::NAN,
+        1 => sorted[0],
+        n => {
+            let h = q.clamp(0.0, 1.0) * (n - 1) as f64;
+            let (i, f) = (h.floor() as usize, h - h.floor());
+            if i + 1 < n {
+                sorted[i] + f * (sorted[i + 1] - sorted[i])
+            } else {
+                sorted[n - 1]
+            }
+        }
+    }
+}
+
+/// The `p` quantile of Student's t with `df` degrees of freedom (NaN for `df = 0`).
+pub fn t_quantile(p: f64, df: usize) -> f64 {
+    if df == 0 {
+        return f64::NAN;
+    }
+    StudentsT::new(0.0, 1.0, df as f64)
+        .map(|t| t.inverse_cdf(p))
+        .unwrap_or(f64::NAN)
+}
+
+/// Count, mean, standard deviation and the 95% Student-t interval of the mean of the finite
+/// values: `mean ± t(0.975, n - 1) · std / sqrt(n)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Summary {
+    /// Finite values used.
+    pub n: usize,
+    /// Their mean (NaN for none).
+    pub mean: f64,
+    /// Their sample standard deviation (NaN for fewer than two).
+    pub std: f64,
+    /// Lower end of the 95% t-interval of the mean (NaN for fewer than two).
+    pub ci95_lo: f64,
+    /// Upper end.
+    pub ci95_hi: f64,
+}
+
+impl Summary {
+    /// The summary of the finite values of `xs`.
+    pub fn of(xs: &[f64]) -> Summary {
+        let v = finite(xs);
+        let n = v.len();
+        let (mean, std) = (mean(&v), std_dev(&v));
+        let half = t_quantile(0.975, n.saturating_sub(1)) * std / (n as f64).sqrt();
+        Summary {
+            n,
+            mean,
+            std,
+            ci95_lo: mean - half,
+            ci95_hi: mean + half,
+        }
+    }
+}
+
+/// A seeded percentile bootstrap of a mean: `resamples` means of `n` values drawn with
+/// replacement (ChaCha8 seeded with `seed`, a fresh stream per interval, so an interval depends
+/// only on its data), and the 2.5% and 97.5% quantiles of those means ([`quantile_sorted`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Bootstrap {
+    /// Resamples per interval.
+    pub resamples: usize,
+    /// Seed of the resampling.
+    pub seed: u64,
+}
+
+impl Default for Bootstrap {
+    /// 10 000 resamples, seed 0. Percentile intervals need the tails of the resampled
+    /// distribution: Efron and Tibshirani ask for at least 1 000 resamples; ten times that makes
+    /// the end points' Monte Carlo error (the 2.5% quantile of B draws has a standard error of
+    /// about sqrt(0.025 * 0.975 / B) in probability, 0.0016 at B = 10 000) negligible beside
+    /// the seeds' own spread, for about 10^5 draws per interval of 10 seeds.
+    fn default() -> Self {
+        Bootstrap {
+            resamples: 10_000,
+            seed: 0,
+        }
+    }
+}
+
+impl Bootstrap {
+    fn interval(&self, mut stat: impl FnMut(&mut ChaCha8Rng) -> f64) -> (f64, f64) {
+        let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
+        let mut means: Vec<f64> = (0..self.resamples).map(|_| stat(&mut rng)).collect();
+        means.sort_by(f64::total_cmp);
+        (
+            quantile_sorted(&means, 0.025),
+            quantile_sorted(&means, 0.975),
+        )
+    }
+
+    /// 95% interval of the mean of the finite values of `xs` (NaN for fewer than two).
+    pub fn mean_ci(&self, xs: &[f64]) -> (f64, f64) {
+        let v = finite(xs);
+        if v.len() < 2 || self.resamples == 0 {
+            return (f64::NAN, f64::NAN);
+        }
+        self.interval(|rng| resampled_mean(&v, rng))
+    }
+
+    /// 95% interval of `mean(b) - mean(a)` for two independent samples (each resampled on its
+    /// own; NaN when either has fewer than two finite values).
+    pub fn diff_ci(&self, a: &[f64], b: &[f64]) -> (f64, f64) {
+        let (a, b) = (finite(a), finite(b));
+        if a.len() < 2 || b.len() < 2 || self.resamples == 0 {
+            return (f64::NAN, f64::NAN);
+        }
+        self.interval(|rng| {
+            let ma = resampled_mean(&a, rng);
+            resampled_mean(&b, rng) - ma
+        })
+    }
+}
+
+/// The mean of `v.len()` values drawn from `v` with replacement (indices drawn as `u64`, so the
+/// stream is the same on every platform).
+fn resampled_mean(v: &[f64], rng: &mut ChaCha8Rng) -> f64 {
+    let n = v.len() as u64;
+    let s: f64 = (0..n).map(|_| v[rng.gen_range(0..n) as usize]).sum();
+    s / n as f64
+}
+
+/// An exact two-sided sign test of the paired differences.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SignTest {
+    /// Non-zero finite differences (zeros carry no sign and are left out).
+    pub n: usize,
+    /// How many of them are positive.
+    pub positive: usize,
+    /// `min(1, 2 P(X <= min(k, n - k)))` with `X ~ Binomial(n, 1/2)`; 1 when `n = 0`.
+    pub p: f64,
+}
+
+/// The exact sign test of `diffs` (finite values; zeros dropped).
+pub fn sign_test(diffs: &[f64]) -> SignTest {
+    let d: Vec<f64> = finite(diffs).into_iter().filter(|x| *x != 0.0).collect();
+    let n = d.len();
+    let positive = d.iter().filter(|x| **x > 0.0).count();
+    let k = positive.min(n - positive);
+    let p = if n == 0 {
+        1.0
+    } else {
+        Binomial::new(0.5, n as u64)
+            .map(|b| (2.0 * b.cdf(k as u64)).min(1.0))
+            .unwrap_or(f64::NAN)
+    };
+    SignTest { n, positive, p }
+}
+
+/// Up to this many non-zero differences the signed-rank test is exact; beyond, the normal
+/// approximation (whose error at that size is far below any p-value's use). The exact
+/// distribution costs `n^3` additions: 6.4e7 at 400, a fraction of a second.
+pub const WILCOXON_EXACT_MAX: usize = 400;
+
+/// Wilcoxon's signed-rank test of the paired differences, two-sided.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Wilcoxon {
+    /// Non-zero finite differences (zeros dropped, Wilcoxon's convention).
+    pub n: usize,
+    /// Sum of the ranks of `|d|` over the positive differences (tied `|d|` share their mean
+    /// rank).
+    pub w_plus: f64,
+    /// `P(|W+ - E| >= |w+ - E|)` under random signs; 1 when `n = 0`.
+    pub p: f64,
+    /// Whether `p` is exact (the sign-flip distribution of the observed ranks, ties included)
+    /// or the normal approximation with the tie correction (`n > WILCOXON_EXACT_MAX`).
+    pub exact: bool,
+}
+
+/// Wilcoxon's signed-rank test of `diffs` (finite values; zeros dropped; tied absolute values
+/// get their mean rank, and the exact distribution is that of those ranks).
+pub fn wilcoxon_signed_rank(diffs: &[f64]) -> Wilcoxon {
+    let mut d: Vec<f64> = finite(diffs).into_iter().filter(|x| *x != 0.0).collect();
+    let n = d.len();
+    if n == 0 {
+        return Wilcoxon {
+            n,
+            w_plus: 0.0,
+            p: 1.0,
+            exact: true,
+        };
+    }
+    d.sort_by(|a, b| a.abs().total_cmp(&b.abs()));
+    // Doubled ranks: a tie group over positions i..j (0-based) has mean rank (i + j + 2) / 2,
+    // an integer when doubled.
+    let mut r2 = vec![0usize; n];
+    let mut tie_term = 0.0;
+    let mut i = 0;
+    while i < n {
+        let mut j = i;
+        while j + 1 < n && d[j + 1].abs() == d[i].abs() {
+            j += 1;
+        }
+        for r in &mut r2[i..=j] {
+            *r = i + j + 2;
+        }
+        let t = (j - i + 1) as f64;
+        tie_term += t * t * t - t;
+        i = j + 1;
+    }
+    let w2: usize = (0..n).filter(|&k| d[k] > 0.0).map(|k| r2[k]).sum();
+    let total2: usize = r2.iter().sum();
+    let w_plus = w2 as f64 / 2.0;
+    if n <= WILCOXON_EXACT_MAX {
+        // prob[s]: probability that the doubled positive rank sum is s under random signs.
+        let mut prob = vec![0.0f64; total2 + 1];
+        prob[0] = 1.0;
+        let mut reach = 0;
+        for &r in &r2 {
+            reach += r;
+            for s in (0..=reach).rev() {
+                let with = if s >= r { prob[s - r] } else { 0.0 };
+                prob[s] = 0.5 * (prob[s] + with);
+            }
+        }
+        let dev = (2 * w2).abs_diff(total2);
+        let p: f64 = (0..=total2)
+            .filter(|&s| (2 * s).abs_diff(total2) >= dev)
+            .map(|s| prob[s])
+            .sum();
+        return Wilcoxon {
+            n,
+            w_plus,
+            p: p.min(1.0),
+            exact: true,
+        };
+    }
+    let nf = n as f64;
+    let mu = nf * (nf + 1.0) / 4.0;
+    let var = nf * (nf + 1.0) * (2.0 * nf + 1.0) / 24.0 - tie_term / 48.0;
+    let z = ((w_plus - mu).abs() - 0.5).max(0.0) / var.sqrt();
+    let p = Normal::new(0.0, 1.0)
+        .map(|nd| (2.0 * nd.sf(z)).min(1.0))
+        .unwrap_or(f64::NAN);
+    Wilcoxon {
+        n,
+        w_plus,
+        p,
+        exact: false,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn non_finite_values_are_left_out_everywhere() {
+        let xs = [1.0, 2.0, 3.0, f64::NAN, f64::INFINITY];
+        assert_eq!(mean(&xs), 2.0);
+        assert_eq!(std_dev(&xs), 1.0);
+        assert_eq!(percentile(&xs, 100.0), 3.0);
+        assert!(mean(&[f64::NAN]).is_nan() && std_dev(&[1.0]).is_nan());
+        let s = Summary::of(&xs);
+        assert_eq!((s.n, s.mean, s.std), (3, 2.0, 1.0));
+        // t(0.975, 2) = 4.302653 (tables give 4.303).
+        let half = 4.302_652_729_911_275 / 3f64.sqrt();
+        assert!((s.ci95_hi - 2.0 - half).abs() < 1e-9 && (2.0 - s.ci95_lo - half).abs() < 1e-9);
+        assert!(Summary::of(&[1.0]).ci95_lo.is_nan());
+    }
+
+    #[test]
+    fn t_quantiles_match_the_tables() {
+        for (df, t) in [(1, 12.706), (10, 2.228), (30, 2.042), (120, 1.980)] {
+            assert!((t_quantile(0.975, df) - t).abs() < 5e-4, "df {df}");
+        }
+        assert!(t_quantile(0.975, 0).is_nan());
+    }
+
+    #[test]
+    fn percentiles_and_quantiles() {
+        let v = [5.0, 1.0, 4.0, 2.0, 3.0];
+        assert_eq!(percentile(&v, 50.0), 3.0);
+        assert_eq!(percentile(&v, 99.0), 5.0);
+        assert_eq!(quantile_sorted(&[1.0, 2.0, 3.0, 4.0], 0.5), 2.5);
+        assert_eq!(quantile_sorted(&[1.0, 2.0], 1.0), 2.0);
+    }
+
+    #[test]
+    fn bootstrap_is_seeded_and_covers_the_mean() {
+        let b = Bootstrap::default();
+        let xs: Vec<f64> = (0..20).map(|i| (i as f64 * 0.37).sin()).collect();
+        let (lo, hi) = b.mean_ci(&xs);
+        assert_eq!((lo, hi), b.mean_ci(&xs));
+        assert!(lo < mean(&xs) && mean(&xs) < hi);
+        let other = Bootstrap { seed: 1, ..b }.mean_ci(&xs);
+        assert_ne!((lo, hi), other);
+        assert!(b.mean_ci(&[1.0]).0.is_nan());
+        let (dl, dh) = b.diff_ci(&xs, &xs.iter().map(|x| x + 10.0).collect::<Vec<_>>());
+        assert!(dl < 10.0 && 10.0 < dh);
+    }
+
+    #[test]
+    fn sign_test_is_exact() {
+        // 6 of 7 non-zero differences positive: 2 (1 + 7) / 2^7 = 0.125.
+        let t = sign_test(&[1.5, -0.5, 2.0, 3.0, 0.0, 4.0, 5.0, 6.0]);
+        assert_eq!((t.n, t.positive), (7, 6));
+        assert!((t.p - 0.125).abs() < 1e-12, "{}", t.p);
+        assert!((sign_test(&[1.0; 10]).p - 2.0 / 1024.0).abs() < 1e-12);
+        assert_eq!(sign_test(&[0.0, 0.0]).p, 1.0);
+    }
+
+    #[test]
+    fn signed_rank_test_is_exact() {
+        // Ranks 1..7, the negative one has rank 1: P(W- <= 1) = 2 / 128, two-sided 4 / 128.
+        let w = wilcoxon_signed_rank(&[1.5, -0.5, 2.0, 3.0, 0.0, 4.0, 5.0, 6.0]);
+        assert_eq!((w.n, w.w_plus, w.exact), (7, 27.0, true));
+        assert!((w.p - 4.0 / 128.0).abs() < 1e-12, "{}", w.p);
+        // Ties: |d| = 1, 1, 2 -> ranks 1.5, 1.5, 3; w+ = 4.5 (d = -1, 1, 2). The doubled sums
+        // over the 8 sign patterns are 0, 3, 3, 6, 6, 9, 9, 12, centred on 6: |2s - 12| >= 6
+        // for s in {0, 3, 9, 12} (doubled), i.e. 6 of 8 patterns -> p = 0.75.
+        let w = wilcoxon_signed_rank(&[-1.0, 1.0, 2.0]);
+        assert_eq!(w.w_plus, 4.5);
+        assert!((w.p - 0.75).abs() < 1e-12, "{}", w.p);
+        let big: Vec<f64> = (1..=500).map(|i| i as f64).collect();
+        let w = wilcoxon_signed_rank(&big);
+        assert!(!w.exact && w.p < 1e-50);
+    }
+}
