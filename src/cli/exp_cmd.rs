@@ -1,4 +1,4 @@
-//! `list`, `run`, `sweep`, `merge`, `check`, `plot`: thin glue from clap to
+//! `list`, `run`, `sweep`, `merge`, `check`, `plot`, `compare`: thin glue from clap to
 //! [`sensorimotor::experiment`]; the studies come from [`registry`].
 //! Exit codes: 0 pass, 1 a claim failed / a regression / a failed sweep cell, 2 error.
 
@@ -9,10 +9,12 @@ use anyhow::Context;
 use clap::Args;
 
 use sensorimotor::experiment::check::{self, CheckOptions};
-use sensorimotor::experiment::plot::{self, PlotOptions};
+use sensorimotor::experiment::compare::{self, arms, CompareOptions};
+use sensorimotor::experiment::plot::{self, PlotOptions, SweepPlotOptions};
 use sensorimotor::experiment::runner::{self, RunOptions};
 use sensorimotor::experiment::sweep::{self, SweepOptions};
 use sensorimotor::experiment::Registry;
+use sensorimotor::util::stats::Bootstrap;
 
 #[derive(Debug, Args)]
 pub struct ListArgs {
@@ -122,17 +124,68 @@ pub struct CheckArgs {
 
 #[derive(Debug, Args)]
 pub struct PlotArgs {
-    /// A run directory written by `sensorimotor run` (or one of its seed-<n>/ directories).
+    /// A run directory written by `sensorimotor run` (or one of its seed-<n>/ directories), or a
+    /// sweep directory written by `sweep` or `merge` (its claims and metrics against its axes).
     pub run_dir: PathBuf,
-    /// Which seed to draw (default: the lowest in the run).
+    /// Which seed to draw (default: the lowest in the run; run directories only).
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Output directory for the figures (default: <seed dir>/figures).
+    /// Output directory for the figures (default: <seed dir>/figures, or <sweep dir>/figures).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Joint shown in Fig. 8 (default: the first in tree.csv).
+    /// Joint shown in Fig. 8 (default: the first in tree.csv; run directories only).
     #[arg(long)]
     pub joint: Option<String>,
+    /// Sweep directories: a metric (or glob pattern, e.g. 'settled_fraction.*') to draw besides
+    /// every claim (repeatable).
+    #[arg(long = "metric", value_name = "NAME")]
+    pub metric: Vec<String>,
+    #[command(flatten)]
+    pub bootstrap: BootstrapArgs,
+}
+
+/// The bootstrap of the intervals (`compare`, `plot` of a sweep).
+#[derive(Debug, Args)]
+pub struct BootstrapArgs {
+    /// Bootstrap resamples per 95% interval (1000 to 1000000).
+    #[arg(long, default_value_t = Bootstrap::default().resamples)]
+    pub resamples: usize,
+    /// Seed of the bootstrap resampling.
+    #[arg(long, default_value_t = Bootstrap::default().seed)]
+    pub bootstrap_seed: u64,
+}
+
+impl BootstrapArgs {
+    fn bootstrap(&self) -> Bootstrap {
+        Bootstrap {
+            resamples: self.resamples,
+            seed: self.bootstrap_seed,
+        }
+    }
+}
+
+#[derive(Debug, Args)]
+pub struct CompareArgs {
+    /// Arms: run directories, sweep directories (every cell an arm, labelled by its axis values),
+    /// or SWEEP_DIR@cell (one cell, e.g. 'sweeps/learning@agent.babble_samples=40').
+    #[arg(required = true, value_name = "ARM")]
+    pub arms: Vec<String>,
+    /// A metric (or glob pattern, e.g. 'settled_fraction.*') to compare besides every claim
+    /// (repeatable).
+    #[arg(long = "metric", value_name = "NAME")]
+    pub metric: Vec<String>,
+    /// The reference arm, by label (default: the first arm).
+    #[arg(long, value_name = "LABEL")]
+    pub against: Option<String>,
+    /// Write comparison.csv, comparison.md, comparison.json and one figure per claim and metric
+    /// into this directory (new, empty, or an earlier comparison's).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Compare arms of different experiments.
+    #[arg(long)]
+    pub allow_mixed: bool,
+    #[command(flatten)]
+    pub bootstrap: BootstrapArgs,
 }
 
 /// The studies the program runs: the paper's ([`sensorimotor::studies`]).
@@ -226,19 +279,22 @@ pub fn run_check(a: CheckArgs) -> anyhow::Result<ExitCode> {
 }
 
 pub fn run_plot(a: PlotArgs) -> anyhow::Result<ExitCode> {
+    if arms::is_sweep_dir(&a.run_dir) {
+        return run_plot_sweep(a);
+    }
+    if !a.metric.is_empty() {
+        anyhow::bail!(
+            "plot --metric: {} is not a sweep directory; --metric draws a sweep's metrics (a run directory's figures are Figs. 3-8)",
+            a.run_dir.display()
+        );
+    }
     let opts = PlotOptions {
         seed: a.seed,
         out: a.out,
         joint: a.joint,
     };
     let r = plot::plot(&a.run_dir, &opts)?;
-    println!("figures from {}:", r.data_dir.display());
-    for f in &r.files {
-        println!("  wrote {}", f.display());
-    }
-    for (fig, why) in &r.skipped {
-        println!("  skipped {fig}: {why}");
-    }
+    print_plot_report(&r)?;
     if r.drawn.is_empty() {
         anyhow::bail!(
             "no figure drawn from {}: none of the CSVs in docs/FORMATS.md is there",
@@ -246,6 +302,52 @@ pub fn run_plot(a: PlotArgs) -> anyhow::Result<ExitCode> {
         );
     }
     Ok(ExitCode::SUCCESS)
+}
+
+fn print_plot_report(r: &plot::PlotReport) -> anyhow::Result<()> {
+    println!("figures from {}:", r.data_dir.display());
+    for f in &r.files {
+        println!("  wrote {}", f.display());
+    }
+    for (fig, why) in &r.skipped {
+        println!("  skipped {fig}: {why}");
+    }
+    Ok(())
+}
+
+fn run_plot_sweep(a: PlotArgs) -> anyhow::Result<ExitCode> {
+    if a.seed.is_some() || a.joint.is_some() {
+        anyhow::bail!(
+            "plot {}: --seed and --joint choose a run's figures; a sweep directory's figures cover every cell and seed (drop them)",
+            a.run_dir.display()
+        );
+    }
+    let opts = SweepPlotOptions {
+        metrics: a.metric,
+        out: a.out,
+        bootstrap: a.bootstrap.bootstrap(),
+    };
+    let r = plot::plot_sweep(&a.run_dir, &opts)?;
+    print_plot_report(&r)?;
+    if r.drawn.is_empty() {
+        anyhow::bail!(
+            "no figure drawn from {}: no cell measured any of its claims or the --metric metrics",
+            r.data_dir.display()
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+pub fn run_compare(a: CompareArgs) -> anyhow::Result<ExitCode> {
+    let opts = CompareOptions {
+        metrics: a.metric,
+        against: a.against,
+        out: a.out,
+        allow_mixed: a.allow_mixed,
+        bootstrap: a.bootstrap.bootstrap(),
+    };
+    let mut out = std::io::stdout().lock();
+    Ok(code(compare::compare_command(&a.arms, &opts, &mut out)?))
 }
 
 /// `--model other.xml` as an absolute path (runs resolve it from other directories), or an error

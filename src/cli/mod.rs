@@ -1,6 +1,6 @@
 //! Command-line definition (clap derive) and dispatch. Each area's subcommands live in their own
 //! file: `model_cmd.rs` (model info, babble), `fit_cmd.rs` (fit, predict), `exp_cmd.rs` (list, run,
-//! sweep, merge, check, plot). The binary is where the studies meet the harness: `exp_cmd.rs`
+//! sweep, merge, check, plot, compare). The binary is where the studies meet the harness: `exp_cmd.rs`
 //! fills the [`sensorimotor::experiment::Registry`] with [`sensorimotor::studies`].
 //!
 //! Output to stdout goes through this module's `println!`, which returns the write error instead
@@ -63,8 +63,12 @@ enum Command {
     Merge(exp_cmd::MergeArgs),
     /// Run the default experiments and compare their metrics with a committed baseline.
     Check(exp_cmd::CheckArgs),
-    /// Draw the paper's figures from a run directory.
+    /// Draw the paper's figures from a run directory, or a sweep's claims and metrics against its
+    /// axes.
     Plot(exp_cmd::PlotArgs),
+    /// Compare arms (run directories, sweep cells) over seeds: intervals, paired differences,
+    /// signed-rank and sign tests.
+    Compare(exp_cmd::CompareArgs),
 }
 
 /// Parses the command line, runs the command and maps the outcome to an exit code.
@@ -139,6 +143,7 @@ fn dispatch(command: Command) -> ExitCode {
         Command::Merge(a) => exp_cmd::run_merge(a),
         Command::Check(a) => exp_cmd::run_check(a),
         Command::Plot(a) => exp_cmd::run_plot(a),
+        Command::Compare(a) => exp_cmd::run_compare(a),
     };
     match result {
         Ok(code) => code,

@@ -20,10 +20,12 @@
 //! | [`run_dir`] | run directories: reserve an id, write a seed's files, publish atomically |
 //! | [`sweep`] | `sweep` and `merge`: grids, shards, resumable cell files, summaries |
 //! | [`check`] | `check`: compare with `results/baseline/`, `--update` to refresh it |
-//! | [`plot`] | `plot`: Figs. 3-8 as SVG and PNG, one file per figure |
+//! | [`compare`] | `compare`: arms (runs, sweep cells) side by side: intervals over seeds, paired differences and tests |
+//! | [`plot`] | `plot`: Figs. 3-8 as SVG and PNG, one file per figure; a sweep's and a comparison's interval figures |
 
 pub mod check;
 pub mod claims;
+pub mod compare;
 pub mod identity;
 pub mod overrides;
 pub mod plot;
@@ -366,6 +368,38 @@ pub enum ExperimentError {
         /// The drawing backend's error.
         #[source]
         source: plot::DrawError,
+    },
+    /// A flag's value is out of its range (below a minimum; above a bound is `OverBound`).
+    #[error("{flag}: {reason}")]
+    BadFlag {
+        /// The flag and its value (`--resamples 10`).
+        flag: String,
+        /// What is wrong and the valid range.
+        reason: String,
+    },
+    /// A `compare` argument (or `plot`'s sweep directory) is not something to compare.
+    #[error("compare {arg}: {reason}")]
+    BadArm {
+        /// The argument as given.
+        arg: String,
+        /// What is wrong and what to give instead.
+        reason: String,
+    },
+    /// `compare` was asked for something its arms do not allow.
+    #[error("compare: {reason}")]
+    CompareRefused {
+        /// What is wrong and how to fix it.
+        reason: String,
+    },
+    /// A `--metric` pattern is invalid or matches nothing.
+    #[error("{command} --metric `{pattern}`: {reason}")]
+    BadMetric {
+        /// `compare` or `plot`.
+        command: String,
+        /// The pattern as given.
+        pattern: String,
+        /// What is wrong (the metrics there are).
+        reason: String,
     },
     /// No TrueType font to draw text with.
     #[error("plot: {message}")]

@@ -26,6 +26,11 @@ pub const MAX_SWEEP_ITEMS: usize = 1_000_000;
 /// largest common machines have 256 hardware threads.
 pub const MAX_JOBS: usize = 256;
 
+/// Most bootstrap resamples per interval (`compare --resamples`, `plot --resamples`): each draws
+/// one value per seed, for every arm (or cell) and every claim and metric compared, so 10^6
+/// resamples of 10 seeds are 10^7 draws per interval, seconds each.
+pub const MAX_BOOTSTRAP_RESAMPLES: usize = 1_000_000;
+
 /// Longest control period, seconds (`control_period_s`, `--control-period-s`): one period is
 /// `period / timestep` MuJoCo steps (10 000 at the PR2's 1 ms), per babbling sample and per
 /// control iteration. The paper's is 0.5 s.

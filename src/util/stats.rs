@@ -135,6 +135,11 @@ impl Default for Bootstrap {
     }
 }
 
+/// Fewest resamples a percentile interval is computed from: its end points are the 2.5% and
+/// 97.5% quantiles of the resampled means, which fewer than 1 000 resamples place too coarsely
+/// (Efron and Tibshirani's advice).
+pub const MIN_RESAMPLES: usize = 1_000;
+
 impl Bootstrap {
     fn interval(&self, mut stat: impl FnMut(&mut ChaCha8Rng) -> f64) -> (f64, f64) {
         let mut rng = ChaCha8Rng::seed_from_u64(self.seed);

@@ -1,4 +1,5 @@
-//! `plot`: the paper's figures (Figs. 3-8) from a run directory's CSVs, as SVG and PNG.
+//! `plot`: the paper's figures (Figs. 3-8) from a run directory's CSVs, as SVG and PNG; and
+//! (`sweep_fig.rs`) a sweep's claims and metrics against its axes, and `compare`'s figures.
 //!
 //! Drawn with `plotters` (SVG backend + bitmap backend, PNG encoded with `image`). Text goes
 //! through plotters' `ab_glyph` feature with a TrueType font read at run time
@@ -14,9 +15,11 @@ mod fig6;
 mod fig7;
 mod fig8;
 mod style;
+mod sweep_fig;
 mod traj;
 
 pub use style::{ensure_font, viridis, DrawError, FONT_CANDIDATES};
+pub use sweep_fig::{compare_figure, plot_sweep, SweepPlotOptions, MAX_PANELS};
 
 use std::path::{Path, PathBuf};
 

@@ -66,7 +66,7 @@ fn wall_clock_metrics(dir: &Path) -> BTreeSet<String> {
 }
 
 /// The cell files of a directory, sorted.
-fn read_cells(d: &Path) -> Result<Vec<(PathBuf, CellRecord)>> {
+pub(crate) fn read_cells(d: &Path) -> Result<Vec<(PathBuf, CellRecord)>> {
     let cells = d.join("cells");
     let rd = std::fs::read_dir(&cells)
         .map_err(|e| ExperimentError::io("reading the cell files of", &cells, e))?;

@@ -32,6 +32,7 @@ mod summary;
 
 pub use cells::{cell_file_name, CellClaim, CellRecord, CellStatus};
 pub use grid::{cell_key, grid, grid_size, in_shard, parse_axis, parse_seeds, parse_shard};
+pub(crate) use merge::read_cells;
 pub use merge::{merge, merge_command, MergeReport};
 pub use summary::write_summaries;
 
@@ -186,6 +187,7 @@ fn claim_sweep_dir(dir: &Path, meta: &SweepMeta) -> Result<()> {
             "cells",
             "summary.csv",
             "aggregate.csv",
+            "aggregate_long.csv",
             "spec.resolved.toml",
             "merge.toml",
         ] {

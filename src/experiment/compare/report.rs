@@ -1,0 +1,401 @@
+//! The comparison as a terminal table, `comparison.csv` (tidy: one row per arm × claim or
+//! metric), `comparison.md`, `comparison.json`, and one interval figure per claim or metric.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+use super::{CompareReport, Kind, Pairing, Row};
+use crate::experiment::claims::fmt_value;
+use crate::experiment::identity::InputFile;
+use crate::experiment::table::{fmt_f64, strings_to_csv};
+use crate::experiment::{plot, to_json, write_file, ExperimentError, Result};
+use crate::util::stats::WILCOXON_EXACT_MAX;
+
+pub(super) const CSV: &str = "comparison.csv";
+pub(super) const MD: &str = "comparison.md";
+pub(super) const JSON: &str = "comparison.json";
+
+/// The statistics used, in words (the tables' footer, `comparison.md`, `comparison.json`).
+#[derive(Debug, Clone, Serialize)]
+struct Statistics {
+    interval: String,
+    resamples: usize,
+    bootstrap_seed: u64,
+    difference: String,
+    tests: String,
+    missing: String,
+}
+
+fn statistics(r: &CompareReport) -> Statistics {
+    Statistics {
+        interval: "95% percentile bootstrap of the mean over seeds".into(),
+        resamples: r.bootstrap.resamples,
+        bootstrap_seed: r.bootstrap.seed,
+        difference: format!(
+            "arm - reference (`{}`): paired = the mean of the per-seed differences over the seeds both arms measured, its interval a bootstrap of those differences; unpaired (no shared seed) = the difference of the means, each arm resampled on its own, no test",
+            r.reference
+        ),
+        tests: format!(
+            "two-sided Wilcoxon signed-rank (zero differences dropped, tied |d| share their mean rank; exact up to {WILCOXON_EXACT_MAX} pairs, normal approximation beyond) and two-sided exact sign test, on the paired differences"
+        ),
+        missing: "failed seeds and non-finite values are left out of every statistic; a failed seed counts as not passed".into(),
+    }
+}
+
+fn f(x: Option<f64>) -> String {
+    x.map(fmt_value).unwrap_or_else(|| "-".into())
+}
+
+fn interval(lo: Option<f64>, hi: Option<f64>) -> String {
+    match (lo, hi) {
+        (Some(a), Some(b)) => format!("[{}, {}]", fmt_value(a), fmt_value(b)),
+        _ => "-".into(),
+    }
+}
+
+/// One row for the terminal and Markdown tables.
+fn cells(r: &Row) -> Vec<String> {
+    let metric = match (&r.comparison, r.threshold) {
+        (Some(c), Some(t)) => format!("{} ({c} {})", r.metric, fmt_value(t)),
+        _ => r.metric.clone(),
+    };
+    let n = if r.n == r.n_seeds {
+        r.n.to_string()
+    } else {
+        format!("{}/{}", r.n, r.n_seeds)
+    };
+    let pass = r
+        .passed
+        .map(|p| format!("{p}/{}", r.n_seeds))
+        .unwrap_or_else(|| "-".into());
+    let (diff, diff_ci, pairs, pw, ps) = match r.pairing {
+        Pairing::Reference => (
+            "(reference)".into(),
+            String::new(),
+            String::new(),
+            String::new(),
+            String::new(),
+        ),
+        Pairing::Paired => (
+            f(r.diff_mean),
+            interval(r.diff_ci95_lo, r.diff_ci95_hi),
+            r.n_shared.to_string(),
+            match (r.p_wilcoxon, r.wilcoxon_exact) {
+                (Some(p), Some(false)) => format!("{} (normal)", fmt_value(p)),
+                (p, _) => f(p),
+            },
+            f(r.p_sign),
+        ),
+        Pairing::Unpaired => (
+            f(r.diff_mean),
+            interval(r.diff_ci95_lo, r.diff_ci95_hi),
+            "unpaired".into(),
+            "-".into(),
+            "-".into(),
+        ),
+    };
+    vec![
+        metric,
+        r.arm.clone(),
+        n,
+        f(r.mean),
+        interval(r.ci95_lo, r.ci95_hi),
+        pass,
+        diff,
+        diff_ci,
+        pairs,
+        pw,
+        ps,
+    ]
+}
+
+const HEADER: [&str; 11] = [
+    "claim / metric",
+    "arm",
+    "n",
+    "mean",
+    "95% CI",
+    "pass",
+    "diff vs ref",
+    "diff 95% CI",
+    "pairs",
+    "p signed-rank",
+    "p sign",
+];
+
+fn experiments(r: &CompareReport) -> String {
+    let mut e: Vec<&str> = r.arms.iter().map(|a| a.experiment.as_str()).collect();
+    e.dedup();
+    e.sort_unstable();
+    e.dedup();
+    e.iter()
+        .map(|x| format!("`{x}`"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The table printed by `compare`, with a line naming the arms and the statistics below.
+pub(super) fn terminal(r: &CompareReport) -> String {
+    let rows: Vec<Vec<String>> = r.rows.iter().map(cells).collect();
+    let s = statistics(r);
+    let mut out = format!(
+        "compare: {} arms of {}; reference `{}`\n",
+        r.arms.len(),
+        experiments(r),
+        r.reference
+    );
+    out.push_str(&crate::util::text_table(&HEADER, &rows));
+    out.push_str(&format!(
+        "95% CI: percentile bootstrap of the mean over seeds, {} resamples, seed {}. diff = arm - reference, paired over shared seeds (`pairs`), else unpaired. p: two-sided Wilcoxon signed-rank (exact) and exact sign test on the paired differences.\n",
+        s.resamples, s.bootstrap_seed
+    ));
+    out
+}
+
+fn md_escape(s: &str) -> String {
+    s.replace('|', "\\|")
+}
+
+fn markdown(r: &CompareReport) -> String {
+    let s = statistics(r);
+    let mut out = format!(
+        "# Comparison of {} arms of {}\n\nReference arm: `{}`.\n\n",
+        r.arms.len(),
+        experiments(r),
+        r.reference
+    );
+    out.push_str(&format!(
+        "- Intervals: {}, {} resamples, seed {}.\n- Differences: {}.\n- Tests: {}.\n- Missing values: {}.\n\n",
+        s.interval, s.resamples, s.bootstrap_seed, s.difference, s.tests, s.missing
+    ));
+    out.push_str(&format!("| {} |\n", HEADER.join(" | ")));
+    out.push_str(&format!("|{}\n", "---|".repeat(HEADER.len())));
+    for row in &r.rows {
+        let c: Vec<String> = cells(row).iter().map(|c| md_escape(c)).collect();
+        out.push_str(&format!("| {} |\n", c.join(" | ")));
+    }
+    out.push_str("\n## Arms\n\n| arm | kind | source | experiment | seeds | input files | sensorimotor |\n|---|---|---|---|---|---|---|\n");
+    for a in &r.arms {
+        let inputs: Vec<String> = a
+            .inputs
+            .iter()
+            .map(|i| format!("{} (sha256 {})", i.path, &i.sha256[..12.min(i.sha256.len())]))
+            .collect();
+        out.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {} | {} |\n",
+            md_escape(&a.label),
+            match a.kind {
+                super::ArmKind::Run => "run",
+                super::ArmKind::Cell => "sweep cell",
+            },
+            md_escape(&a.source.display().to_string()),
+            a.experiment,
+            crate::experiment::run_dir::seeds_label(&a.seed_list()),
+            md_escape(&inputs.join(", ")),
+            a.crate_version
+        ));
+    }
+    if !r.warnings.is_empty() {
+        out.push_str("\n## Warnings\n\n");
+        for w in &r.warnings {
+            out.push_str(&format!("- {}\n", md_escape(w)));
+        }
+    }
+    out
+}
+
+const CSV_COLUMNS: [&str; 24] = [
+    "metric",
+    "kind",
+    "arm",
+    "reference",
+    "pairing",
+    "n_seeds",
+    "n",
+    "mean",
+    "std",
+    "ci95_lo",
+    "ci95_hi",
+    "pass_rate",
+    "passed",
+    "threshold",
+    "comparison",
+    "n_shared",
+    "diff_mean",
+    "diff_ci95_lo",
+    "diff_ci95_hi",
+    "p_wilcoxon",
+    "wilcoxon_exact",
+    "p_sign",
+    "resamples",
+    "bootstrap_seed",
+];
+
+fn csv(r: &CompareReport) -> Result<Vec<u8>> {
+    let x = |v: Option<f64>| v.map(fmt_f64).unwrap_or_default();
+    let header: Vec<String> = CSV_COLUMNS.iter().map(|c| c.to_string()).collect();
+    let rows: Vec<Vec<String>> = r
+        .rows
+        .iter()
+        .map(|row| {
+            vec![
+                row.metric.clone(),
+                row.kind.as_str().into(),
+                row.arm.clone(),
+                r.reference.clone(),
+                row.pairing.as_str().into(),
+                row.n_seeds.to_string(),
+                row.n.to_string(),
+                x(row.mean),
+                x(row.std),
+                x(row.ci95_lo),
+                x(row.ci95_hi),
+                x(row.pass_rate),
+                row.passed.map(|p| p.to_string()).unwrap_or_default(),
+                x(row.threshold),
+                row.comparison.clone().unwrap_or_default(),
+                if row.pairing == Pairing::Paired {
+                    row.n_shared.to_string()
+                } else {
+                    String::new()
+                },
+                x(row.diff_mean),
+                x(row.diff_ci95_lo),
+                x(row.diff_ci95_hi),
+                x(row.p_wilcoxon),
+                row.wilcoxon_exact
+                    .map(|e| if e { "1" } else { "0" }.to_string())
+                    .unwrap_or_default(),
+                x(row.p_sign),
+                r.bootstrap.resamples.to_string(),
+                r.bootstrap.seed.to_string(),
+            ]
+        })
+        .collect();
+    strings_to_csv(&header, &rows)
+}
+
+#[derive(Serialize)]
+struct ArmJson<'a> {
+    label: &'a str,
+    kind: &'a super::ArmKind,
+    source: String,
+    experiment: &'a str,
+    cell: &'a str,
+    params: &'a BTreeMap<String, String>,
+    seeds: Vec<u64>,
+    inputs: &'a [InputFile],
+    crate_version: &'a str,
+}
+
+#[derive(Serialize)]
+struct Json<'a> {
+    reference: &'a str,
+    statistics: Statistics,
+    arms: Vec<ArmJson<'a>>,
+    warnings: &'a [String],
+    rows: &'a [Row],
+    files: Vec<String>,
+}
+
+/// The figures' file names for a claim or metric (`compare_<name>.svg`, `.png`).
+fn figure_stem(name: &str, kind: Kind) -> String {
+    let safe: String = name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '.' || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    match kind {
+        Kind::Claim => format!("compare_claim_{safe}"),
+        Kind::Metric => format!("compare_{safe}"),
+    }
+}
+
+/// Writes the three files and the figures into `dir` (each atomically; every file is computed
+/// before the first is written). Files of an earlier comparison there that this one does not
+/// write (figures of other metrics) are removed. Returns the files written.
+pub(super) fn write_all(r: &CompareReport, dir: &Path) -> Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(dir).map_err(|e| ExperimentError::io("creating", dir, e))?;
+    let earlier: Vec<String> = std::fs::read_to_string(dir.join(JSON))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .and_then(|v| {
+            v.get("files")?.as_array().map(|a| {
+                a.iter()
+                    .filter_map(|x| x.as_str().map(String::from))
+                    .collect()
+            })
+        })
+        .unwrap_or_default();
+    let mut quantities: Vec<(&str, Kind)> = Vec::new();
+    for row in &r.rows {
+        if !quantities.contains(&(row.metric.as_str(), row.kind)) {
+            quantities.push((row.metric.as_str(), row.kind));
+        }
+    }
+    let figures: Vec<(String, Vec<&Row>)> = quantities
+        .iter()
+        .map(|(m, k)| {
+            (
+                figure_stem(m, *k),
+                r.rows
+                    .iter()
+                    .filter(|row| row.metric == *m && row.kind == *k)
+                    .collect(),
+            )
+        })
+        .collect();
+    let mut names: Vec<String> = vec![CSV.into(), MD.into(), JSON.into()];
+    for (stem, _) in &figures {
+        names.push(format!("{stem}.svg"));
+        names.push(format!("{stem}.png"));
+    }
+    let json = Json {
+        reference: &r.reference,
+        statistics: statistics(r),
+        arms: r
+            .arms
+            .iter()
+            .map(|a| ArmJson {
+                label: &a.label,
+                kind: &a.kind,
+                source: a.source.display().to_string(),
+                experiment: &a.experiment,
+                cell: &a.cell,
+                params: &a.params,
+                seeds: a.seed_list(),
+                inputs: &a.inputs,
+                crate_version: &a.crate_version,
+            })
+            .collect(),
+        warnings: &r.warnings,
+        rows: &r.rows,
+        files: names.clone(),
+    };
+    let csv_bytes = csv(r)?;
+    let md = markdown(r);
+    let json_bytes = to_json("comparison.json", &json)?;
+    let mut written = Vec::new();
+    for (stem, rows) in &figures {
+        written.extend(plot::compare_figure(rows, &r.reference, stem, dir)?);
+    }
+    for (name, bytes) in [(CSV, &csv_bytes), (MD, &md.into_bytes()), (JSON, &json_bytes)] {
+        let p = dir.join(name);
+        write_file(&p, bytes)?;
+        written.push(p);
+    }
+    for old in earlier {
+        let is_ours = old.starts_with("compare_") && !old.contains('/') && !old.contains('\\');
+        if is_ours && !names.contains(&old) {
+            let _ = std::fs::remove_file(dir.join(&old));
+        }
+    }
+    Ok(written)
+}
