@@ -8,6 +8,8 @@ mod baselines;
 mod cli;
 /// Shared helpers: paths to fixtures and the built binary.
 mod common;
+/// `compare` (intervals over seeds, paired differences, tests) and `plot SWEEP_DIR`.
+mod compare;
 /// Action selection, planning and the closed loop.
 mod control;
 /// The MuJoCo wrapper, the PR2 model and the arm environment.

@@ -166,7 +166,10 @@ impl Study for Learning {
         m.insert("babble_robot_s".into(), agent.babble_robot_s);
         m.insert("first_fit_s".into(), agent.first_fit_s);
         m.insert("babble_plus_fit_s".into(), c1);
-        m.insert("decide_p50_s".into(), crate::util::stats::percentile(&decide, 50.0));
+        m.insert(
+            "decide_p50_s".into(),
+            crate::util::stats::percentile(&decide, 50.0),
+        );
         m.insert("decide_p99_s".into(), p99);
         m.insert("decide_max_s".into(), max_decide);
         m.insert("decide_p99_over_period".into(), p99 / period);
@@ -257,4 +260,3 @@ pub(crate) fn max_abs_err(q: &[f64], t: &[f64]) -> f64 {
         .map(|(a, b)| (a - b).abs())
         .fold(0.0, f64::max)
 }
-

@@ -33,7 +33,10 @@ mod tests {
     fn columns_align_two_spaces_apart() {
         let t = text_table(
             &["id", "what"],
-            &[vec!["C1".into(), "ä wide".into()], vec!["C22".into(), "x".into()]],
+            &[
+                vec!["C1".into(), "ä wide".into()],
+                vec!["C22".into(), "x".into()],
+            ],
         );
         assert_eq!(t, "id   what\n---- -------\nC1   ä wide\nC22  x\n");
     }

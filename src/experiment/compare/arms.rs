@@ -81,7 +81,8 @@ fn bad(arg: &str, reason: impl Into<String>) -> ExperimentError {
 
 /// Whether `dir` is a sweep or merged directory (`cells/` and `sweep.toml` or `merge.toml`).
 pub fn is_sweep_dir(dir: &Path) -> bool {
-    dir.join("cells").is_dir() && (dir.join("sweep.toml").is_file() || dir.join("merge.toml").is_file())
+    dir.join("cells").is_dir()
+        && (dir.join("sweep.toml").is_file() || dir.join("merge.toml").is_file())
 }
 
 /// Whether `dir` is a run directory (`provenance.toml` and `metrics.csv`).
@@ -111,26 +112,49 @@ pub fn load(arg: &str) -> Result<Vec<Arm>> {
             let want = &arg[i + 1..];
             let arms = load_sweep(arg, dir)?;
             let labels: Vec<String> = arms.iter().map(|a| a.cell.clone()).collect();
-            return arms
+            let hits: Vec<Arm> = arms
                 .into_iter()
-                .find(|a| a.cell == want || unquoted(&a.cell) == want)
-                .map(|a| vec![a])
-                .ok_or_else(|| {
-                    bad(
-                        arg,
-                        format!(
-                            "{} has no cell `{want}`; its cells: {}",
-                            dir.display(),
-                            labels.join(" | ")
-                        ),
-                    )
-                });
+                .filter(|a| names_cell(want, &a.cell))
+                .collect();
+            return match hits.len() {
+                1 => Ok(hits),
+                0 => Err(bad(
+                    arg,
+                    format!(
+                        "{} has no cell `{want}`; its cells: {}",
+                        dir.display(),
+                        labels.join(" | ")
+                    ),
+                )),
+                n => Err(bad(
+                    arg,
+                    format!(
+                        "`{want}` names {n} cells of {}: {}; give more of the axis values",
+                        dir.display(),
+                        hits.iter()
+                            .map(|a| a.cell.as_str())
+                            .collect::<Vec<_>>()
+                            .join(" | ")
+                    ),
+                )),
+            };
         }
     }
     Err(bad(
         arg,
         "no such directory; give a run directory, a sweep directory, or SWEEP_DIR@cell",
     ))
+}
+
+/// Whether `want` names the cell `key`: the key itself, or some of its `key=value` pairs
+/// (string quotes optional: `kind=gp` for `kind="gp"`).
+fn names_cell(want: &str, key: &str) -> bool {
+    if want == key || unquoted(key) == want {
+        return true;
+    }
+    let have = unquoted(key);
+    let pairs: Vec<&str> = have.split(',').collect();
+    !want.is_empty() && unquoted(want).split(',').all(|w| pairs.contains(&w))
 }
 
 /// A cell key with TOML's string quotes removed (`kind="gp"` → `kind=gp`), as a shell user
@@ -190,7 +214,10 @@ fn load_sweep(arg: &str, dir: &Path) -> Result<Vec<Arm>> {
     if records.is_empty() {
         return Err(bad(
             arg,
-            format!("{} holds no finished cell yet (cells/ is empty)", dir.display()),
+            format!(
+                "{} holds no finished cell yet (cells/ is empty)",
+                dir.display()
+            ),
         ));
     }
     // One arm per cell key, in grid order.
@@ -288,12 +315,9 @@ fn load_run(arg: &str, dir: &Path) -> Result<Arm> {
     let specs = claim_specs(arg, dir)?;
     let metrics_path = dir.join("metrics.csv");
     let csv = Csv::read(&metrics_path)?;
-    let seed_col = csv.index("seed").ok_or_else(|| {
-        bad(
-            arg,
-            format!("{}: no `seed` column", metrics_path.display()),
-        )
-    })?;
+    let seed_col = csv
+        .index("seed")
+        .ok_or_else(|| bad(arg, format!("{}: no `seed` column", metrics_path.display())))?;
     let mut seeds: Vec<SeedResult> = Vec::new();
     for row in &csv.rows {
         let seed: u64 = row
@@ -302,7 +326,10 @@ fn load_run(arg: &str, dir: &Path) -> Result<Arm> {
             .ok_or_else(|| {
                 bad(
                     arg,
-                    format!("{}: a row whose seed is not a number", metrics_path.display()),
+                    format!(
+                        "{}: a row whose seed is not a number",
+                        metrics_path.display()
+                    ),
                 )
             })?;
         if seeds.iter().any(|s| s.seed == seed) {
@@ -336,13 +363,14 @@ fn load_run(arg: &str, dir: &Path) -> Result<Arm> {
         });
     }
     let claims_path = dir.join("claims.json");
-    let claims: Vec<ClaimResult> = serde_json::from_str(&read_file(&claims_path)?).map_err(
-        |source| ExperimentError::BadJson {
-            path: claims_path.clone(),
-            what: "a claims.json written by `run`",
-            source,
-        },
-    )?;
+    let claims: Vec<ClaimResult> =
+        serde_json::from_str(&read_file(&claims_path)?).map_err(|source| {
+            ExperimentError::BadJson {
+                path: claims_path.clone(),
+                what: "a claims.json written by `run`",
+                source,
+            }
+        })?;
     for c in &claims {
         for v in &c.per_seed {
             let Some(s) = seeds.iter_mut().find(|s| s.seed == v.seed) else {
@@ -392,5 +420,9 @@ mod tests {
         );
         assert_eq!(v, "0.1.0");
         assert_eq!(unquoted("kind=\"gp\",n=3"), "kind=gp,n=3");
+        assert!(names_cell("n=3", "kind=\"gp\",n=3"));
+        assert!(names_cell("kind=gp", "kind=\"gp\",n=3"));
+        assert!(!names_cell("n=4", "kind=\"gp\",n=3"));
+        assert!(!names_cell("n=", "kind=\"gp\",n=3"));
     }
 }

@@ -297,8 +297,8 @@ fn unique_labels(arms: &mut [Arm]) -> Result<()> {
         if clash {
             let dir = arms::dir_name(&a.source);
             a.label = match a.kind {
-                ArmKind::Cell if !a.cell.is_empty() => format!("{dir}@{}", a.cell),
-                _ => format!(
+                ArmKind::Cell => format!("{dir}@{}", a.label),
+                ArmKind::Run => format!(
                     "{}/{dir}",
                     a.source
                         .parent()
@@ -337,7 +337,10 @@ pub fn select(arms: &[Arm], patterns: &[String], command: &str) -> Result<Vec<(S
         .iter()
         .flat_map(|a| a.seeds.iter().flat_map(|s| s.metrics.keys()))
         .collect();
-    let mut out: Vec<(String, Kind)> = claims.iter().map(|c| (c.to_string(), Kind::Claim)).collect();
+    let mut out: Vec<(String, Kind)> = claims
+        .iter()
+        .map(|c| (c.to_string(), Kind::Claim))
+        .collect();
     let mut chosen: BTreeSet<&String> = BTreeSet::new();
     for p in patterns {
         let glob = glob::Pattern::new(p).map_err(|e| ExperimentError::BadMetric {
@@ -549,7 +552,11 @@ fn check_out(args: &[String], dir: &Path) -> Result<()> {
     for a in args {
         let input = match Path::new(a).is_dir() {
             true => PathBuf::from(a),
-            false => match a.match_indices('@').map(|(i, _)| &a[..i]).find(|p| Path::new(p).is_dir()) {
+            false => match a
+                .match_indices('@')
+                .map(|(i, _)| &a[..i])
+                .find(|p| Path::new(p).is_dir())
+            {
                 Some(p) => PathBuf::from(p),
                 None => continue,
             },

@@ -181,7 +181,13 @@ fn markdown(r: &CompareReport) -> String {
         let inputs: Vec<String> = a
             .inputs
             .iter()
-            .map(|i| format!("{} (sha256 {})", i.path, &i.sha256[..12.min(i.sha256.len())]))
+            .map(|i| {
+                format!(
+                    "{} (sha256 {})",
+                    i.path,
+                    &i.sha256[..12.min(i.sha256.len())]
+                )
+            })
             .collect();
         out.push_str(&format!(
             "| {} | {} | {} | {} | {} | {} | {} |\n",
@@ -318,9 +324,10 @@ fn figure_stem(name: &str, kind: Kind) -> String {
     }
 }
 
-/// Writes the three files and the figures into `dir` (each atomically; every file is computed
-/// before the first is written). Files of an earlier comparison there that this one does not
-/// write (figures of other metrics) are removed. Returns the files written.
+/// Writes the figures, then the three files, into `dir` (each file atomically; the three are
+/// computed before the first figure is written, so a failure leaves no half-written file and
+/// an earlier comparison's tables in place). Figures of an earlier comparison there that this
+/// one does not draw (other metrics) are removed. Returns the files written.
 pub(super) fn write_all(r: &CompareReport, dir: &Path) -> Result<Vec<PathBuf>> {
     std::fs::create_dir_all(dir).map_err(|e| ExperimentError::io("creating", dir, e))?;
     let earlier: Vec<String> = std::fs::read_to_string(dir.join(JSON))
@@ -384,9 +391,13 @@ pub(super) fn write_all(r: &CompareReport, dir: &Path) -> Result<Vec<PathBuf>> {
     let json_bytes = to_json("comparison.json", &json)?;
     let mut written = Vec::new();
     for (stem, rows) in &figures {
-        written.extend(plot::compare_figure(rows, &r.reference, stem, dir)?);
+        written.extend(plot::compare_figure(rows, stem, dir)?);
     }
-    for (name, bytes) in [(CSV, &csv_bytes), (MD, &md.into_bytes()), (JSON, &json_bytes)] {
+    for (name, bytes) in [
+        (CSV, &csv_bytes),
+        (MD, &md.into_bytes()),
+        (JSON, &json_bytes),
+    ] {
         let p = dir.join(name);
         write_file(&p, bytes)?;
         written.push(p);
@@ -394,7 +405,17 @@ pub(super) fn write_all(r: &CompareReport, dir: &Path) -> Result<Vec<PathBuf>> {
     for old in earlier {
         let is_ours = old.starts_with("compare_") && !old.contains('/') && !old.contains('\\');
         if is_ours && !names.contains(&old) {
-            let _ = std::fs::remove_file(dir.join(&old));
+            let p = dir.join(&old);
+            match std::fs::remove_file(&p) {
+                Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                    return Err(ExperimentError::io(
+                        "removing an earlier comparison's figure",
+                        &p,
+                        e,
+                    ))
+                }
+                _ => {}
+            }
         }
     }
     Ok(written)

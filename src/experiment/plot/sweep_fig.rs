@@ -157,7 +157,9 @@ fn draw_interval_panel<DB: DrawingBackend<ErrorType: 'static>>(
                 vec![(q.x - cap, q.lo), (q.x + cap, q.lo)],
                 vec![(q.x - cap, q.hi), (q.x + cap, q.hi)],
             ] {
-                chart.draw_series(std::iter::once(PathElement::new(seg, style))).s()?;
+                chart
+                    .draw_series(std::iter::once(PathElement::new(seg, style)))
+                    .s()?;
             }
         }
         if q.mean.is_finite() {
@@ -179,7 +181,12 @@ fn pad((lo, hi): (f64, f64)) -> (f64, f64) {
 struct GridFigure {
     caption: String,
     columns: Vec<(IntervalPanel, Option<IntervalPanel>)>,
+    /// Lines of text under the panels (what the numbered ticks stand for).
+    key: Vec<String>,
 }
+
+/// Height of one line of [`GridFigure::key`], pixels.
+const KEY_LINE: u32 = 18;
 
 impl GridFigure {
     fn grid(&self) -> (usize, usize) {
@@ -201,10 +208,31 @@ impl Figure for GridFigure {
         let (cols, rows) = self.grid();
         let w = (cols as u32 * 440).max(760);
         let h = 50 + rows as u32 * self.rows_per_cell() as u32 * 300;
-        (w, h)
+        let key = if self.key.is_empty() {
+            0
+        } else {
+            12 + KEY_LINE * self.key.len() as u32
+        };
+        (w, h + key)
     }
     fn draw<DB: DrawingBackend<ErrorType: 'static>>(&self, root: &DrawingArea<DB, Shift>) -> R {
         let root = root.titled(&self.caption, (FONT, 16)).s()?;
+        let root = if self.key.is_empty() {
+            root
+        } else {
+            let h = root.dim_in_pixel().1;
+            let (top, bottom) = root.split_vertically(h - 12 - KEY_LINE * self.key.len() as u32);
+            for (i, line) in self.key.iter().enumerate() {
+                bottom
+                    .draw(&Text::new(
+                        line.clone(),
+                        (72, (i as u32 * KEY_LINE) as i32),
+                        (FONT, 13),
+                    ))
+                    .s()?;
+            }
+            top
+        };
         let (cols, rows) = self.grid();
         let per = self.rows_per_cell();
         let cells = root.split_evenly((rows * per, cols));
@@ -246,16 +274,27 @@ fn threshold_of(spec: Option<&ClaimSpec>) -> Option<(f64, String)> {
 }
 
 /// `compare --out`: one figure of a claim or metric across the arms (`stem.svg`, `stem.png`
-/// in `dir`), the reference arm highlighted.
-pub fn compare_figure(rows: &[&Row], reference: &str, stem: &str, dir: &Path) -> Result<Vec<PathBuf>> {
+/// in `dir`), the reference arm highlighted, the arms numbered and named in a key.
+pub fn compare_figure(rows: &[&Row], stem: &str, dir: &Path) -> Result<Vec<PathBuf>> {
     super::ensure_font()?;
     let Some(first) = rows.first() else {
         return Ok(Vec::new());
     };
-    let ticks: Vec<(f64, String)> = rows
+    // Arms are numbered on the axis (labels are long) and named in the key under the panels.
+    let ticks: Vec<(f64, String)> = (0..rows.len())
+        .map(|i| (i as f64, (i + 1).to_string()))
+        .collect();
+    let key: Vec<String> = rows
         .iter()
         .enumerate()
-        .map(|(i, r)| (i as f64, r.arm.clone()))
+        .map(|(i, r)| {
+            let reference = if r.pairing == Pairing::Reference {
+                " (reference)"
+            } else {
+                ""
+            };
+            format!("{}: {}{reference}", i + 1, r.arm)
+        })
         .collect();
     let nan = |x: Option<f64>| x.unwrap_or(f64::NAN);
     let points = rows
@@ -281,8 +320,8 @@ pub fn compare_figure(rows: &[&Row], reference: &str, stem: &str, dir: &Path) ->
         Kind::Metric => first.metric.clone(),
     };
     let value = IntervalPanel {
-        title: format!("{what} (reference: {reference})"),
-        xlabel: "arm".into(),
+        title: what.clone(),
+        xlabel: "arm (key below)".into(),
         ylabel: what.clone(),
         ticks: ticks.clone(),
         points,
@@ -291,7 +330,7 @@ pub fn compare_figure(rows: &[&Row], reference: &str, stem: &str, dir: &Path) ->
     };
     let pass = (first.kind == Kind::Claim).then(|| IntervalPanel {
         title: format!("{what}: pass rate over seeds"),
-        xlabel: "arm".into(),
+        xlabel: "arm (key below)".into(),
         ylabel: "pass rate".into(),
         ticks,
         points: rows
@@ -311,6 +350,7 @@ pub fn compare_figure(rows: &[&Row], reference: &str, stem: &str, dir: &Path) ->
     let fig = GridFigure {
         caption: format!("compare: {what}, mean over seeds, 95% bootstrap CI"),
         columns: vec![(value, pass)],
+        key,
     };
     render(&fig, stem, dir)
 }
@@ -361,7 +401,10 @@ pub fn plot_sweep(dir: &Path, opts: &SweepPlotOptions) -> Result<PlotReport> {
     };
     super::ensure_font()?;
     let keys: Vec<String> = {
-        let mut k: Vec<String> = cells.iter().flat_map(|a| a.params.keys().cloned()).collect();
+        let mut k: Vec<String> = cells
+            .iter()
+            .flat_map(|a| a.params.keys().cloned())
+            .collect();
         k.sort();
         k.dedup();
         k
@@ -373,7 +416,12 @@ pub fn plot_sweep(dir: &Path, opts: &SweepPlotOptions) -> Result<PlotReport> {
         .rev()
         .max_by_key(|k| axis_positions(&cells, k).len())
         .cloned();
-    let rest: Vec<String> = keys.iter().filter(|k| Some(*k) != xkey.as_ref()).cloned().collect();
+    // Axes of one value (fixed settings) make no panels.
+    let rest: Vec<String> = keys
+        .iter()
+        .filter(|k| Some(*k) != xkey.as_ref() && axis_positions(&cells, k).len() > 1)
+        .cloned()
+        .collect();
     let xpos: Vec<(String, f64)> = match &xkey {
         Some(k) => axis_positions(&cells, k),
         None => vec![("(no axis)".into(), 0.0)],
@@ -507,6 +555,7 @@ pub fn plot_sweep(dir: &Path, opts: &SweepPlotOptions) -> Result<PlotReport> {
                 opts.bootstrap.seed
             ),
             columns,
+            key: Vec::new(),
         };
         let files = render(&fig, &stem, &out)?;
         rep.drawn.push(stem);

@@ -123,7 +123,15 @@ pub fn write_summaries(dir: &Path, records: &[CellRecord]) -> Result<()> {
     header.extend(pkeys.iter().map(|k| format!("param_{k}")));
     header.extend(
         [
-            "metric", "kind", "n_seeds", "n", "mean", "std", "ci95_lo", "ci95_hi", "pass_rate",
+            "metric",
+            "kind",
+            "n_seeds",
+            "n",
+            "mean",
+            "std",
+            "ci95_lo",
+            "ci95_hi",
+            "pass_rate",
         ]
         .map(String::from),
     );

@@ -1,0 +1,509 @@
+//! `compare` and `plot SWEEP_DIR` on small sweeps of `learning` made here (one target, a few
+//! seeds: seconds each), the statistics on hand-made sets with known p-values, and bad input.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+use assert_cmd::Command;
+use sensorimotor::experiment::sweep::{self, SweepOptions};
+use sensorimotor::experiment::table::Csv;
+use sensorimotor::experiment::{Registry, Spec};
+use sensorimotor::util::stats;
+
+use super::common::root;
+
+/// The sweeps every test here reads, made once per test binary.
+struct Fixture {
+    /// `agent.babble_samples=10,20`, seeds 0..4: two cells that share every seed (one axis).
+    one_axis: PathBuf,
+    /// `agent.babble_samples=10,20` x `agent.select.starts=1,3`, seeds 0..2 (two axes).
+    two_axes: PathBuf,
+    /// `agent.babble_samples=10`, seeds 10..12: no seed in common with the others.
+    other_seeds: PathBuf,
+}
+
+/// A cheap `learning`: one target of a few iterations after the babbling.
+const CHEAP: [&str; 2] = ["targets.count=1", "targets.iterations=6"];
+
+fn run_sweep(out: &Path, axes: &[&str], seeds: Vec<u64>) {
+    let spec = Spec::load(&root().join("experiments/learning.toml")).unwrap();
+    let registry = sensorimotor::studies::register(Registry::new());
+    let opts = SweepOptions {
+        axes: axes
+            .iter()
+            .chain(CHEAP.iter())
+            .map(|a| a.to_string())
+            .collect(),
+        seeds,
+        jobs: Some(2),
+        out: Some(out.to_path_buf()),
+        progress: false,
+        base_dir: root(),
+        ..SweepOptions::default()
+    };
+    let r = sweep::sweep(&spec, &registry, &opts).unwrap();
+    assert_eq!(r.failed, 0, "{:?}", r.records);
+}
+
+fn fixture() -> &'static Fixture {
+    static F: OnceLock<Fixture> = OnceLock::new();
+    F.get_or_init(|| {
+        let base = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+            .join(format!("compare-fixture-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&base);
+        let f = Fixture {
+            one_axis: base.join("one_axis"),
+            two_axes: base.join("two_axes"),
+            other_seeds: base.join("other_seeds"),
+        };
+        run_sweep(
+            &f.one_axis,
+            &["agent.babble_samples=10,20"],
+            vec![0, 1, 2, 3],
+        );
+        run_sweep(
+            &f.two_axes,
+            &["agent.babble_samples=10,20", "agent.select.starts=1,3"],
+            vec![0, 1],
+        );
+        run_sweep(&f.other_seeds, &["agent.babble_samples=10"], vec![10, 11]);
+        f
+    })
+}
+
+fn bin() -> Command {
+    let mut c = Command::cargo_bin("sensorimotor").unwrap();
+    c.current_dir(root());
+    c
+}
+
+fn s(p: &Path) -> String {
+    p.display().to_string()
+}
+
+/// `comparison.csv` as (metric, arm) → column → cell.
+fn comparison(dir: &Path) -> BTreeMap<(String, String), BTreeMap<String, String>> {
+    let c = Csv::read(&dir.join("comparison.csv")).unwrap();
+    c.rows
+        .iter()
+        .map(|r| {
+            let m: BTreeMap<String, String> =
+                c.columns.iter().cloned().zip(r.iter().cloned()).collect();
+            ((m["metric"].clone(), m["arm"].clone()), m)
+        })
+        .collect()
+}
+
+/// Per-seed values of `column` for the rows of `summary.csv` whose `param_<key>` is `value`.
+fn summary_values(dir: &Path, key: &str, value: &str, column: &str) -> BTreeMap<u64, f64> {
+    let c = Csv::read(&dir.join("summary.csv")).unwrap();
+    let (p, seed, col) = (
+        c.index(&format!("param_{key}")).unwrap(),
+        c.index("seed").unwrap(),
+        c.index(column).unwrap(),
+    );
+    c.rows
+        .iter()
+        .filter(|r| r[p] == value)
+        .map(|r| (r[seed].parse().unwrap(), r[col].parse().unwrap()))
+        .collect()
+}
+
+fn num(m: &BTreeMap<String, String>, k: &str) -> f64 {
+    m[k].parse().unwrap_or_else(|_| panic!("{k} = {:?}", m[k]))
+}
+
+#[test]
+fn paired_difference_is_the_mean_of_the_per_seed_differences() {
+    let f = fixture();
+    let out = tempfile::tempdir().unwrap();
+    let o = bin()
+        .args(["compare", &s(&f.one_axis), "--metric", "tracking_err_*"])
+        .args(["--out", &s(out.path())])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains("reference `agent.babble_samples=10`"),
+        "{stdout}"
+    );
+    let rows = comparison(out.path());
+    let arm = "agent.babble_samples=20".to_string();
+    for (metric, column) in [
+        ("C1", "claim_C1"),
+        ("C3", "claim_C3"),
+        ("tracking_err_mean_rad", "tracking_err_mean_rad"),
+    ] {
+        let a = summary_values(&f.one_axis, "agent.babble_samples", "10", column);
+        let b = summary_values(&f.one_axis, "agent.babble_samples", "20", column);
+        let diffs: Vec<f64> = a.iter().map(|(s, x)| b[s] - x).collect();
+        let expect = diffs.iter().sum::<f64>() / diffs.len() as f64;
+        let row = &rows[&(metric.to_string(), arm.clone())];
+        assert_eq!(row["pairing"], "paired", "{row:?}");
+        assert_eq!(row["n_shared"], "4");
+        let got = num(row, "diff_mean");
+        assert!(
+            (got - expect).abs() <= 1e-12 * expect.abs().max(1.0),
+            "{metric}: {got} vs {expect}"
+        );
+        let (lo, hi) = (num(row, "diff_ci95_lo"), num(row, "diff_ci95_hi"));
+        assert!(lo <= got && got <= hi, "{metric}: {lo} {got} {hi}");
+        // The p-values are those of the per-seed differences.
+        assert_eq!(num(row, "p_sign"), stats::sign_test(&diffs).p);
+        assert_eq!(
+            num(row, "p_wilcoxon"),
+            stats::wilcoxon_signed_rank(&diffs).p
+        );
+        let reference = &rows[&(metric.to_string(), "agent.babble_samples=10".to_string())];
+        assert_eq!(reference["pairing"], "reference");
+        assert_eq!(reference["resamples"], "10000");
+        assert_eq!(reference["bootstrap_seed"], "0");
+    }
+    for f in [
+        "comparison.md",
+        "comparison.json",
+        "compare_claim_C3.svg",
+        "compare_claim_C3.png",
+    ] {
+        assert!(out.path().join(f).is_file(), "{f} missing");
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.path().join("comparison.json")).unwrap())
+            .unwrap();
+    assert_eq!(json["statistics"]["resamples"], 10000);
+    assert_eq!(json["arms"].as_array().unwrap().len(), 2);
+    // Same inputs, same files.
+    let again = tempfile::tempdir().unwrap();
+    bin()
+        .args(["compare", &s(&f.one_axis), "--metric", "tracking_err_*"])
+        .args(["--out", &s(again.path())])
+        .assert()
+        .success();
+    assert_eq!(
+        std::fs::read(out.path().join("comparison.csv")).unwrap(),
+        std::fs::read(again.path().join("comparison.csv")).unwrap()
+    );
+}
+
+#[test]
+fn the_interval_widens_when_seeds_are_dropped() {
+    let f = fixture();
+    // The same sweep with seeds 2 and 3 of every cell removed.
+    let d = tempfile::tempdir().unwrap();
+    let fewer = d.path().join("fewer");
+    std::fs::create_dir_all(fewer.join("cells")).unwrap();
+    for name in ["sweep.toml", "spec.resolved.toml"] {
+        std::fs::copy(f.one_axis.join(name), fewer.join(name)).unwrap();
+    }
+    for e in std::fs::read_dir(f.one_axis.join("cells")).unwrap() {
+        let p = e.unwrap().path();
+        let name = p.file_name().unwrap().to_str().unwrap().to_string();
+        if !(name.ends_with("-seed2.json") || name.ends_with("-seed3.json")) {
+            std::fs::copy(&p, fewer.join("cells").join(name)).unwrap();
+        }
+    }
+    let width = |dir: &Path| {
+        let out = tempfile::tempdir().unwrap();
+        bin()
+            .args(["compare", &s(dir), "--metric", "tracking_err_mean_rad"])
+            .args(["--out", &s(out.path())])
+            .assert()
+            .success();
+        let rows = comparison(out.path());
+        let r = &rows[&(
+            "tracking_err_mean_rad".to_string(),
+            "agent.babble_samples=20".to_string(),
+        )];
+        let n = r["n_shared"].clone();
+        (
+            num(r, "ci95_hi") - num(r, "ci95_lo"),
+            num(r, "diff_ci95_hi") - num(r, "diff_ci95_lo"),
+            n,
+        )
+    };
+    let (all, all_diff, n_all) = width(&f.one_axis);
+    let (few, few_diff, n_few) = width(&fewer);
+    assert_eq!((n_all.as_str(), n_few.as_str()), ("4", "2"));
+    assert!(
+        few > all,
+        "interval of the mean: {few} (2 seeds) vs {all} (4 seeds)"
+    );
+    assert!(
+        few_diff > all_diff,
+        "interval of the difference: {few_diff} (2 seeds) vs {all_diff} (4 seeds)"
+    );
+}
+
+#[test]
+fn sign_and_signed_rank_tests_on_a_hand_made_set() {
+    // Differences 1.5, -0.5, 2, 3, 0, 4, 5, 6: the zero is dropped, 6 of 7 are positive.
+    // Sign test: 2 (1 + 7) / 2^7 = 0.125. Signed ranks: the negative one has rank 1, so
+    // P(W- <= 1) = 2 / 2^7 and the two-sided p = 4 / 128 = 0.03125 (scipy.stats.wilcoxon agrees).
+    let d = [1.5, -0.5, 2.0, 3.0, 0.0, 4.0, 5.0, 6.0];
+    let t = stats::sign_test(&d);
+    assert_eq!((t.n, t.positive), (7, 6));
+    assert!((t.p - 0.125).abs() < 1e-12, "{}", t.p);
+    let w = stats::wilcoxon_signed_rank(&d);
+    assert!(w.exact && (w.p - 0.03125).abs() < 1e-12, "{w:?}");
+    // Ten differences of one sign: both tests give 2 / 2^10.
+    let ten = [0.3; 10];
+    assert!((stats::sign_test(&ten).p - 2.0 / 1024.0).abs() < 1e-12);
+    assert!((stats::wilcoxon_signed_rank(&ten).p - 2.0 / 1024.0).abs() < 1e-12);
+}
+
+#[test]
+fn arms_without_shared_seeds_are_compared_unpaired() {
+    let f = fixture();
+    let a = format!(
+        "{}@agent.babble_samples=10,agent.select.starts=3",
+        s(&f.two_axes)
+    );
+    let out = tempfile::tempdir().unwrap();
+    let o = bin()
+        .args(["compare", &a, &s(&f.other_seeds)])
+        .args(["--metric", "tracking_err_mean_rad", "--out", &s(out.path())])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("unpaired"), "{stdout}");
+    let rows = comparison(out.path());
+    let other: Vec<&BTreeMap<String, String>> = rows
+        .values()
+        .filter(|r| r["pairing"] != "reference")
+        .collect();
+    assert!(!other.is_empty());
+    for r in other {
+        assert_eq!(r["pairing"], "unpaired", "{r:?}");
+        assert_eq!(r["n_shared"], "");
+        assert_eq!(r["p_wilcoxon"], "");
+        assert_eq!(r["p_sign"], "");
+        let reference = &rows[&(r["metric"].clone(), r["reference"].clone())];
+        let expect = num(r, "mean") - num(reference, "mean");
+        assert!((num(r, "diff_mean") - expect).abs() < 1e-12, "{r:?}");
+    }
+}
+
+/// The text of every `<text>` element of an SVG.
+fn svg_texts(svg: &str) -> Vec<String> {
+    svg.split("<text")
+        .skip(1)
+        .filter_map(|t| {
+            let body = &t[t.find('>')? + 1..];
+            Some(body[..body.find("</text>")?].trim().to_string())
+        })
+        .collect()
+}
+
+#[test]
+fn plot_draws_a_one_axis_sweep() {
+    let f = fixture();
+    let out = tempfile::tempdir().unwrap();
+    let o = bin()
+        .args(["plot", &s(&f.one_axis), "--metric", "tracking_err_mean_rad"])
+        .args(["--out", &s(out.path())])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for stem in [
+        "sweep_claim_C1",
+        "sweep_claim_C2",
+        "sweep_claim_C3",
+        "sweep_tracking_err_mean_rad",
+    ] {
+        assert!(
+            out.path().join(format!("{stem}.png")).is_file(),
+            "{stem}.png"
+        );
+        let svg = std::fs::read_to_string(out.path().join(format!("{stem}.svg"))).unwrap();
+        let texts = svg_texts(&svg);
+        assert!(
+            texts.iter().any(|t| t == "agent.babble_samples"),
+            "x label: {texts:?}"
+        );
+        for tick in ["10", "20"] {
+            assert!(texts.iter().any(|t| t == tick), "tick {tick}: {texts:?}");
+        }
+        // One point per cell; a claim has its pass rate below (one more point per cell).
+        let points = svg.matches("<circle").count();
+        let per_cell = if stem.starts_with("sweep_claim") {
+            2
+        } else {
+            1
+        };
+        assert_eq!(points, 2 * per_cell, "{stem}");
+        if stem.starts_with("sweep_claim") {
+            assert!(texts.iter().any(|t| t == "pass rate"), "{texts:?}");
+            assert!(
+                texts.iter().any(|t| t.contains("dashed: threshold")),
+                "{texts:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn plot_draws_a_two_axis_sweep_as_small_multiples() {
+    let f = fixture();
+    let out = tempfile::tempdir().unwrap();
+    bin()
+        .args(["plot", &s(&f.two_axes), "--metric", "tracking_err_mean_rad"])
+        .args(["--out", &s(out.path())])
+        .assert()
+        .success();
+    let svg = std::fs::read_to_string(out.path().join("sweep_tracking_err_mean_rad.svg")).unwrap();
+    let texts = svg_texts(&svg);
+    // Both axes have two values: x is the first in key order, one panel per value of the other.
+    for panel in ["agent.select.starts=1", "agent.select.starts=3"] {
+        assert!(texts.iter().any(|t| t == panel), "panel {panel}: {texts:?}");
+    }
+    assert_eq!(
+        texts
+            .iter()
+            .filter(|t| *t == "agent.babble_samples")
+            .count(),
+        2
+    );
+    assert_eq!(svg.matches("<circle").count(), 4);
+    let c3 = std::fs::read_to_string(out.path().join("sweep_claim_C3.svg")).unwrap();
+    assert_eq!(c3.matches("<circle").count(), 8);
+}
+
+/// Runs `sensorimotor <args>` and expects exit 2 with one line on stderr containing `needle`.
+fn fails_with_one_line(args: &[&str], needle: &str) {
+    let o = bin().args(args).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+    assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
+    assert!(
+        err.starts_with("error: ") && err.contains(needle),
+        "{args:?}: {err}"
+    );
+}
+
+#[test]
+fn bad_inputs_exit_2_with_one_line() {
+    let f = fixture();
+    let (one, other) = (s(&f.one_axis), s(&f.other_seeds));
+    fails_with_one_line(&["compare", "/no/such/dir", &one], "no such directory");
+    fails_with_one_line(&["compare", "src", &one], "neither a run directory");
+    fails_with_one_line(
+        &["compare", &format!("{one}@agent.babble_samples=99"), &other],
+        "has no cell `agent.babble_samples=99`",
+    );
+    fails_with_one_line(&["compare", &other], "at least two arms");
+    fails_with_one_line(&["compare", &one, "--against", "nope"], "--against `nope`");
+    fails_with_one_line(
+        &["compare", &one, "--metric", "no_such_*"],
+        "matches no metric",
+    );
+    fails_with_one_line(&["compare", &one, "--resamples", "10"], "--resamples 10");
+    let inside = f.one_axis.join("cmp");
+    fails_with_one_line(&["compare", &one, "--out", &s(&inside)], "would replace it");
+    assert!(!inside.exists());
+    fails_with_one_line(&["plot", &one, "--metric", "nope"], "plot --metric `nope`");
+    fails_with_one_line(&["plot", &one, "--seed", "1"], "--seed and --joint");
+    // Arms of another experiment: refused unless --allow-mixed.
+    let d = tempfile::tempdir().unwrap();
+    let mixed = d.path().join("mixed");
+    copy_sweep(&f.other_seeds, &mixed, |t| {
+        t.replace(
+            "\"experiment\": \"learning\"",
+            "\"experiment\": \"renamed\"",
+        )
+    });
+    fails_with_one_line(&["compare", &one, &s(&mixed)], "--allow-mixed");
+    bin()
+        .args(["compare", &one, &s(&mixed), "--allow-mixed"])
+        .assert()
+        .success();
+}
+
+/// Copies a sweep directory, passing each cell file's text through `edit`.
+fn copy_sweep(from: &Path, to: &Path, edit: impl Fn(&str) -> String) {
+    std::fs::create_dir_all(to.join("cells")).unwrap();
+    for name in ["sweep.toml", "spec.resolved.toml"] {
+        std::fs::copy(from.join(name), to.join(name)).unwrap();
+    }
+    for e in std::fs::read_dir(from.join("cells")).unwrap() {
+        let p = e.unwrap().path();
+        let text = std::fs::read_to_string(&p).unwrap();
+        std::fs::write(to.join("cells").join(p.file_name().unwrap()), edit(&text)).unwrap();
+    }
+}
+
+#[test]
+fn arms_on_other_model_files_are_compared_with_a_warning() {
+    let f = fixture();
+    let d = tempfile::tempdir().unwrap();
+    let edited = d.path().join("edited");
+    copy_sweep(&f.other_seeds, &edited, |t| t.to_string());
+    // The copy's sweep.toml records another SHA-256 for the model file.
+    let meta = std::fs::read_to_string(edited.join("sweep.toml")).unwrap();
+    let at = meta.find("sha256 = \"").unwrap() + "sha256 = \"".len();
+    let mut changed = meta.clone();
+    changed.replace_range(at..at + 4, "0000");
+    assert_ne!(changed, meta);
+    std::fs::write(edited.join("sweep.toml"), changed).unwrap();
+    let o = bin()
+        .args(["compare", &s(&f.other_seeds), &s(&edited)])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("warning: the arms ran on different model files"),
+        "{err}"
+    );
+    // Same cells in both: the labels are made unique by the directory names.
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("edited@agent.babble_samples=10"), "{out}");
+}
+
+#[test]
+fn aggregate_long_has_a_row_per_cell_and_quantity() {
+    let f = fixture();
+    let long = Csv::read(&f.one_axis.join("aggregate_long.csv")).unwrap();
+    let wide = Csv::read(&f.one_axis.join("aggregate.csv")).unwrap();
+    for c in [
+        "cell",
+        "param_agent.babble_samples",
+        "metric",
+        "kind",
+        "n",
+        "mean",
+        "std",
+        "ci95_lo",
+        "ci95_hi",
+    ] {
+        assert!(long.index(c).is_some(), "{c}: {:?}", long.columns);
+    }
+    let (m, k, mean) = (
+        long.index("metric").unwrap(),
+        long.index("kind").unwrap(),
+        long.index("mean").unwrap(),
+    );
+    let cell = long.index("cell").unwrap();
+    let first_cell = &long.rows[0][cell];
+    let row = long
+        .rows
+        .iter()
+        .find(|r| &r[cell] == first_cell && r[m] == "tracking_err_mean_rad" && r[k] == "metric")
+        .unwrap();
+    // The same statistic as the wide file's.
+    assert_eq!(
+        row[mean],
+        wide.strings("tracking_err_mean_rad_mean").unwrap()[0]
+    );
+    let claim = long
+        .rows
+        .iter()
+        .find(|r| &r[cell] == first_cell && r[m] == "C3" && r[k] == "claim")
+        .unwrap();
+    assert_eq!(
+        claim[long.index("pass_rate").unwrap()],
+        wide.strings("claim_C3_pass_rate").unwrap()[0]
+    );
+}
