@@ -15,7 +15,7 @@ use super::common::root;
 
 /// The sweeps every test here reads, made once per test binary.
 struct Fixture {
-    /// `agent.babble_samples=10,20`, seeds 0..4: two cells that share every seed (one axis).
+    /// `agent.babble_samples=10,20`, seeds 0..10: two cells that share every seed (one axis).
     one_axis: PathBuf,
     /// `agent.babble_samples=10,20` x `agent.select.starts=1,3`, seeds 0..2 (two axes).
     two_axes: PathBuf,
@@ -49,8 +49,8 @@ fn run_sweep(out: &Path, axes: &[&str], seeds: Vec<u64>) {
 fn fixture() -> &'static Fixture {
     static F: OnceLock<Fixture> = OnceLock::new();
     F.get_or_init(|| {
-        let base = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
-            .join(format!("compare-fixture-{}", std::process::id()));
+        // One fixed directory, remade by each run of the tests (no leftovers pile up).
+        let base = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("compare-fixture");
         let _ = std::fs::remove_dir_all(&base);
         let f = Fixture {
             one_axis: base.join("one_axis"),
@@ -60,7 +60,7 @@ fn fixture() -> &'static Fixture {
         run_sweep(
             &f.one_axis,
             &["agent.babble_samples=10,20"],
-            vec![0, 1, 2, 3],
+            (0..10).collect(),
         );
         run_sweep(
             &f.two_axes,
@@ -142,7 +142,7 @@ fn paired_difference_is_the_mean_of_the_per_seed_differences() {
         let expect = diffs.iter().sum::<f64>() / diffs.len() as f64;
         let row = &rows[&(metric.to_string(), arm.clone())];
         assert_eq!(row["pairing"], "paired", "{row:?}");
-        assert_eq!(row["n_shared"], "4");
+        assert_eq!(row["n_shared"], "10");
         let got = num(row, "diff_mean");
         assert!(
             (got - expect).abs() <= 1e-12 * expect.abs().max(1.0),
@@ -190,7 +190,7 @@ fn paired_difference_is_the_mean_of_the_per_seed_differences() {
 #[test]
 fn the_interval_widens_when_seeds_are_dropped() {
     let f = fixture();
-    // The same sweep with seeds 2 and 3 of every cell removed.
+    // The same sweep with seeds 5 to 9 of every cell removed.
     let d = tempfile::tempdir().unwrap();
     let fewer = d.path().join("fewer");
     std::fs::create_dir_all(fewer.join("cells")).unwrap();
@@ -200,7 +200,7 @@ fn the_interval_widens_when_seeds_are_dropped() {
     for e in std::fs::read_dir(f.one_axis.join("cells")).unwrap() {
         let p = e.unwrap().path();
         let name = p.file_name().unwrap().to_str().unwrap().to_string();
-        if !(name.ends_with("-seed2.json") || name.ends_with("-seed3.json")) {
+        if !(5..10).any(|k| name.ends_with(&format!("-seed{k}.json"))) {
             std::fs::copy(&p, fewer.join("cells").join(name)).unwrap();
         }
     }
@@ -225,14 +225,14 @@ fn the_interval_widens_when_seeds_are_dropped() {
     };
     let (all, all_diff, n_all) = width(&f.one_axis);
     let (few, few_diff, n_few) = width(&fewer);
-    assert_eq!((n_all.as_str(), n_few.as_str()), ("4", "2"));
+    assert_eq!((n_all.as_str(), n_few.as_str()), ("10", "5"));
     assert!(
         few > all,
-        "interval of the mean: {few} (2 seeds) vs {all} (4 seeds)"
+        "interval of the mean: {few} (5 seeds) vs {all} (10 seeds)"
     );
     assert!(
         few_diff > all_diff,
-        "interval of the difference: {few_diff} (2 seeds) vs {all_diff} (4 seeds)"
+        "interval of the difference: {few_diff} (5 seeds) vs {all_diff} (10 seeds)"
     );
 }
 

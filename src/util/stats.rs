@@ -110,9 +110,20 @@ impl Summary {
     }
 }
 
-/// A seeded percentile bootstrap of a mean: `resamples` means of `n` values drawn with
-/// replacement (ChaCha8 seeded with `seed`, a fresh stream per interval, so an interval depends
-/// only on its data), and the 2.5% and 97.5% quantiles of those means ([`quantile_sorted`]).
+/// A seeded **expanded percentile bootstrap** of a mean (Hesterberg, "What teachers should know
+/// about the bootstrap", The American Statistician 69, 2015): `resamples` means of `n` values
+/// drawn with replacement (ChaCha8 seeded with `seed`, a fresh stream per interval, so an
+/// interval depends only on its data), and their quantiles at [`expanded_level`]`(n)` and its
+/// complement ([`quantile_sorted`]).
+///
+/// Why expanded: the plain percentile interval (the 2.5% and 97.5% quantiles) is too narrow
+/// for the few seeds a benchmark runs. It estimates the spread with divisor `n` instead of
+/// `n - 1` and uses normal instead of Student-t tails: for normal data its coverage of a
+/// nominal 95% is 0.85 at 5 seeds, 0.90 at 10 and 0.92 at 20, and with fewer seeds it hardly
+/// widens. Moving its levels to where a t-interval would put them (`Φ(-sqrt(n/(n-1)) t(0.975,
+/// n-1))`) gives 0.92, 0.95 and 0.95 (simulated, `docs/results/compare.md`) and converges to the
+/// plain interval as `n` grows. No bootstrap reaches beyond the data: with 2 or 3 seeds the
+/// interval is the range of the resampled means and covers about 0.5 and 0.75 of the time.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Bootstrap {
     /// Resamples per interval.
@@ -135,20 +146,30 @@ impl Default for Bootstrap {
     }
 }
 
+/// The lower quantile level of the expanded percentile interval of a mean of `n` values (the
+/// upper is its complement): `Φ(-sqrt(n / (n - 1)) t(0.975, n - 1))`; 0.025 in the limit, 0.0095
+/// at 10 values, 0.0011 at 5, effectively 0 (the range) at 2 and 3. NaN for `n < 2`.
+pub fn expanded_level(n: usize) -> f64 {
+    if n < 2 {
+        return f64::NAN;
+    }
+    let nf = n as f64;
+    let z = -(nf / (nf - 1.0)).sqrt() * t_quantile(0.975, n - 1);
+    Normal::new(0.0, 1.0).map(|d| d.cdf(z)).unwrap_or(f64::NAN)
+}
+
 /// Fewest resamples a percentile interval is computed from: its end points are the 2.5% and
 /// 97.5% quantiles of the resampled means, which fewer than 1 000 resamples place too coarsely
 /// (Efron and Tibshirani's advice).
 pub const MIN_RESAMPLES: usize = 1_000;
 
 impl Bootstrap {
-    fn interval(&self, mut stat: impl FnMut(&mut ChaCha8Rng) -> f64) -> (f64, f64) {
+    fn interval(&self, n: usize, mut stat: impl FnMut(&mut ChaCha8Rng) -> f64) -> (f64, f64) {
         let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
         let mut means: Vec<f64> = (0..self.resamples).map(|_| stat(&mut rng)).collect();
         means.sort_by(f64::total_cmp);
-        (
-            quantile_sorted(&means, 0.025),
-            quantile_sorted(&means, 0.975),
-        )
+        let q = expanded_level(n);
+        (quantile_sorted(&means, q), quantile_sorted(&means, 1.0 - q))
     }
 
     /// 95% interval of the mean of the finite values of `xs` (NaN for fewer than two).
@@ -157,17 +178,17 @@ impl Bootstrap {
         if v.len() < 2 || self.resamples == 0 {
             return (f64::NAN, f64::NAN);
         }
-        self.interval(|rng| resampled_mean(&v, rng))
+        self.interval(v.len(), |rng| resampled_mean(&v, rng))
     }
 
     /// 95% interval of `mean(b) - mean(a)` for two independent samples (each resampled on its
-    /// own; NaN when either has fewer than two finite values).
+    /// own, expanded for the smaller; NaN when either has fewer than two finite values).
     pub fn diff_ci(&self, a: &[f64], b: &[f64]) -> (f64, f64) {
         let (a, b) = (finite(a), finite(b));
         if a.len() < 2 || b.len() < 2 || self.resamples == 0 {
             return (f64::NAN, f64::NAN);
         }
-        self.interval(|rng| {
+        self.interval(a.len().min(b.len()), |rng| {
             let ma = resampled_mean(&a, rng);
             resampled_mean(&b, rng) - ma
         })
@@ -350,6 +371,51 @@ mod tests {
         assert!(b.mean_ci(&[1.0]).0.is_nan());
         let (dl, dh) = b.diff_ci(&xs, &xs.iter().map(|x| x + 10.0).collect::<Vec<_>>());
         assert!(dl < 10.0 && 10.0 < dh);
+    }
+
+    #[test]
+    fn expanded_levels() {
+        assert!((expanded_level(1_000_000) - 0.025).abs() < 1e-4);
+        assert!(expanded_level(3) < 1e-6 && expanded_level(1).is_nan());
+        assert!(expanded_level(5) < expanded_level(10) && expanded_level(10) < 0.025);
+    }
+
+    /// Normal values from ChaCha8 (Box-Muller), for the simulations below.
+    fn normals(rng: &mut ChaCha8Rng, n: usize) -> Vec<f64> {
+        (0..n)
+            .map(|_| {
+                let (u, v): (f64, f64) = (rng.gen_range(1e-12..1.0), rng.gen());
+                (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_interval_covers_and_widens_as_seeds_are_dropped() {
+        // 400 data sets of 10 standard normal values: the interval of the mean covers 0 about
+        // 95% of the time (a binomial standard error of 1.1%: 0.91 to 0.99 is within 3.6 of
+        // them), and the interval of the first 5 values is wider on average.
+        let b = Bootstrap {
+            resamples: 2_000,
+            seed: 3,
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(42);
+        let (mut covered, mut w10, mut w5) = (0, 0.0, 0.0);
+        let sets = 400;
+        for _ in 0..sets {
+            let x = normals(&mut rng, 10);
+            let (lo, hi) = b.mean_ci(&x);
+            covered += usize::from(lo <= 0.0 && 0.0 <= hi);
+            w10 += hi - lo;
+            let (lo5, hi5) = b.mean_ci(&x[..5]);
+            w5 += hi5 - lo5;
+        }
+        let coverage = covered as f64 / sets as f64;
+        assert!((0.91..=0.99).contains(&coverage), "coverage {coverage}");
+        assert!(
+            w5 > 1.2 * w10,
+            "mean widths: 5 values {w5}, 10 values {w10}"
+        );
     }
 
     #[test]

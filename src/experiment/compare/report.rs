@@ -30,7 +30,7 @@ struct Statistics {
 
 fn statistics(r: &CompareReport) -> Statistics {
     Statistics {
-        interval: "95% percentile bootstrap of the mean over seeds".into(),
+        interval: "95% expanded percentile bootstrap of the mean over seeds (Hesterberg 2015: the percentile interval at the levels Phi(-sqrt(n/(n-1)) t(0.975, n-1)) and its complement)".into(),
         resamples: r.bootstrap.resamples,
         bootstrap_seed: r.bootstrap.seed,
         difference: format!(
@@ -148,10 +148,26 @@ pub(super) fn terminal(r: &CompareReport) -> String {
     );
     out.push_str(&crate::util::text_table(&HEADER, &rows));
     out.push_str(&format!(
-        "95% CI: percentile bootstrap of the mean over seeds, {} resamples, seed {}. diff = arm - reference, paired over shared seeds (`pairs`), else unpaired. p: two-sided Wilcoxon signed-rank (exact) and exact sign test on the paired differences.\n",
+        "95% CI: expanded percentile bootstrap of the mean over seeds, {} resamples, seed {}. diff = arm - reference, paired over shared seeds (`pairs`), else unpaired. p: two-sided Wilcoxon signed-rank (exact) and exact sign test on the paired differences.\n",
         s.resamples, s.bootstrap_seed
     ));
+    if let Some(n) = few_seeds(r) {
+        out.push_str(&format!("note: {n}\n"));
+    }
     out
+}
+
+/// Fewest seeds below which a bootstrap interval says little (it cannot reach past the data:
+/// simulated coverage of a nominal 95% is about 0.5 at 2 seeds, 0.75 at 3, 0.92 at 5).
+const FEW_SEEDS: usize = 5;
+
+/// A note when some interval rests on fewer than [`FEW_SEEDS`] values.
+fn few_seeds(r: &CompareReport) -> Option<String> {
+    let few = r.rows.iter().any(|row| {
+        (2..FEW_SEEDS).contains(&row.n)
+            || (row.pairing == Pairing::Paired && (2..FEW_SEEDS).contains(&row.n_shared))
+    });
+    few.then(|| format!("some intervals rest on fewer than {FEW_SEEDS} seeds; a bootstrap cannot reach past the data, so they are too narrow (about 0.5 coverage at 2 seeds, 0.75 at 3): run more seeds"))
 }
 
 fn md_escape(s: &str) -> String {
@@ -170,6 +186,9 @@ fn markdown(r: &CompareReport) -> String {
         "- Intervals: {}, {} resamples, seed {}.\n- Differences: {}.\n- Tests: {}.\n- Missing values: {}.\n\n",
         s.interval, s.resamples, s.bootstrap_seed, s.difference, s.tests, s.missing
     ));
+    if let Some(n) = few_seeds(r) {
+        out.push_str(&format!("Note: {n}.\n\n"));
+    }
     out.push_str(&format!("| {} |\n", HEADER.join(" | ")));
     out.push_str(&format!("|{}\n", "---|".repeat(HEADER.len())));
     for row in &r.rows {
