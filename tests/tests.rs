@@ -14,6 +14,8 @@ mod cli;
 mod commands;
 /// Shared helpers: fixtures, the built binary, one-line errors, the fake study set up.
 mod common;
+/// `compare` (intervals over seeds, paired differences, tests) and `plot SWEEP_DIR`.
+mod compare;
 /// Action selection, planning and the closed loop.
 mod control;
 /// No data lost: outputs never inside the inputs or the baseline they replace.
