@@ -274,6 +274,65 @@ impl ForwardModel {
         Ok(rep)
     }
 
+    /// The same model with every input kept: each output's GP over all inputs on its own training
+    /// set, with its last fitted hyperparameters (a dropped input's `lambda_j` as it was dropped
+    /// with) and relevance determination off, so that its refits consider and keep every input.
+    /// It predicts like a model that never dropped anything from the hyperparameters this one
+    /// found, and lets the cost of relevance determination be measured at equal work
+    /// ([`ForwardModel::refit_kept`] on both).
+    pub fn with_all_inputs(&self) -> Result<ForwardModel, ModelError> {
+        let n_in = self.n_inputs();
+        let all: Vec<usize> = (0..n_in).collect();
+        let mut m = self.clone();
+        m.cfg.relevance = false;
+        for (om, name) in m.outputs.iter_mut().zip(&self.output_names) {
+            let h = om.gp.hyperparams();
+            let hyp = crate::gp::Hyperparams {
+                inv_sq_lengthscales: om.lambda_full.clone(),
+                ..h
+            };
+            let targets = om.gp.train_targets().to_vec();
+            om.gp = ExactGp::from_flat(om.x.clone(), n_in, targets, hyp).map_err(|source| {
+                ModelError::Gp {
+                    output: name.clone(),
+                    source,
+                }
+            })?;
+            om.kept = all.clone();
+        }
+        Ok(m)
+    }
+
+    /// One warm refit of every output on the inputs it keeps: Algorithm 2's refit without
+    /// re-testing dropped inputs, every output in parallel as in [`ForwardModel::update`]. With
+    /// `full_budget` the optimiser's stopping tolerances are off, so every refit runs exactly
+    /// `refit_iters` iterations: two models then do the same number of likelihood evaluations
+    /// whatever their distance from an optimum. The loop refits through `update`; this is what
+    /// the `relevance` study and `benches/relevance.rs` time (claim C5d).
+    pub fn refit_kept(&mut self, full_budget: bool) -> Result<(), ModelError> {
+        let mut c = self.cfg.clone();
+        c.retest_every = 0;
+        c.retest_on_change = 0;
+        if full_budget {
+            c.rprop.tol_grad = 0.0;
+            c.rprop.tol_value = 0.0;
+        }
+        let (n_in, now) = (self.n_inputs(), self.next_stamp);
+        let names = &self.output_names;
+        self.outputs
+            .par_iter_mut()
+            .enumerate()
+            .map(|(i, om)| {
+                om.refit(n_in, now, &c.for_output(i))
+                    .map_err(|source| ModelError::Gp {
+                        output: names[i].clone(),
+                        source,
+                    })
+            })
+            .collect::<Result<Vec<()>, _>>()?;
+        Ok(())
+    }
+
     /// Checks a model read back from a file before it is used (`sensorimotor predict`): its
     /// settings; names present and distinct; one output model per output name; per output, the
     /// training set's shape (`n x inputs`), stamps, kept inputs (increasing, in range, the GP's

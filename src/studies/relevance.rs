@@ -1,19 +1,33 @@
 //! `relevance`: [Paper] Sec. IV-D, Figs. 5 and 7, claim C5. (a) On all controlled joints,
-//! relevance determination converges to own-joint inputs: for most outputs `dq_i`, `dqd_i` the
-//! kept inputs are the joint's own velocity and torque (its own position allowed). (b) In the
-//! 2-joint setting the same targets are tracked with and without relevance determination; with it
-//! the task converges faster and steadier (smaller integrated tracking error). The paper makes
-//! that comparison on two joints only, "as including more joints is hardly computational
-//! traceable" without relevance determination; (c, d) repeat it on all controlled joints (ours):
-//! the integrated tracking error without / with (C5c) and the mean decision time without / with
-//! (C5d, the paper's "reduce computational loads"), both measured in the same run.
+//! relevance determination converges to own-joint inputs: "in most cases, `dq^i` and `dqdot^i`
+//! are governed by `qdot^i` and `tau^i`". C5a counts the outputs whose own joint velocity and
+//! torque each have a larger relevance weight than every input of another joint (own position
+//! anywhere; [`crate::model::relevance::own_joint_dominates`]); the stricter count of outputs that
+//! keep *only* own-joint inputs is the metric `own_joint_output_fraction_strict` and C5a's
+//! reference value. (b) In the 2-joint setting the same targets are tracked with and without
+//! relevance determination; with it the task converges faster and steadier (smaller integrated
+//! tracking error). The paper makes that comparison on two joints only, "as including more joints
+//! is hardly computational traceable" without relevance determination; (c) repeats it on all
+//! controlled joints (ours): the integrated tracking error without / with. (d) The paper's
+//! "reduces computational loads", at equal work (ours): on the with-relevance loop's final
+//! training sets, the time of one refit of every output plus one action selection with every
+//! input, over the same with each output's kept inputs ([`EqualWork`]); the ratio of the two
+//! loops' mean decision times, which learn different numbers of samples, is kept as the metric
+//! `all_joints_decide_ratio_without_over_with` and C5d's reference value.
 
+use std::time::Instant;
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use super::common::{self, ArmSetup, Loop, TargetsConfig};
 use crate::agent::{Agent, AgentConfig, Phase};
+use crate::control::{select_action_checked, SelectConfig};
 use crate::error::SettingError;
 use crate::experiment::study::{RunCtx, RunOutput, Study, StudyError, Table};
+use crate::model::relevance::own_joint_dominates;
+use crate::model::ForwardModel;
 use crate::util::{Checked, Validate};
 
 /// `[params]` of `relevance`.
@@ -32,8 +46,14 @@ pub struct RelevanceParams {
     /// of part (a)); `count = 0` skips it (no C5c, C5d). Default: 4 targets of 15 iterations,
     /// as part (a) (on the PR2 and this machine it adds about 1 s per seed, both runs).
     pub all_joints_targets: TargetsConfig,
-    /// Iterations after the first fit at which the ARD weights are written (Fig. 5).
+    /// Iterations after the first fit at which the ARD weights are written (Fig. 5); the final
+    /// iteration's, which C5a judges, are written too.
     pub snapshot_iterations: Vec<usize>,
+    /// C5d: timed pairs (all inputs, kept inputs) of one refit plus one action selection; the
+    /// claim is the ratio of the medians (default: 31, ours, chosen before measuring: an odd
+    /// count, about 1 s per seed on the PR2's five joints, and enough that a minority of slow
+    /// repetitions cannot move a median). At least 1.
+    pub equal_work_repeats: usize,
 }
 
 impl Default for RelevanceParams {
@@ -48,6 +68,7 @@ impl Default for RelevanceParams {
                 ..TargetsConfig::default()
             },
             snapshot_iterations: vec![0, 1, 10, 20],
+            equal_work_repeats: 31,
             all_joints_targets: TargetsConfig {
                 count: 4,
                 iterations: 15,
@@ -73,6 +94,8 @@ pub struct RelevanceRun {
     pub snapshot_iterations: Vec<usize>,
     /// See [`RelevanceParams::all_joints_targets`] (`None`: skipped).
     pub all_joints_targets: Option<Checked<TargetsConfig>>,
+    /// See [`RelevanceParams::equal_work_repeats`].
+    pub equal_work_repeats: usize,
 }
 
 impl Study for Relevance {
@@ -85,6 +108,12 @@ impl Study for Relevance {
             return Err(SettingError::rule(
                 "agent.model.relevance",
                 "= false: this study compares with and without; keep it true",
+            ));
+        }
+        if p.equal_work_repeats == 0 {
+            return Err(SettingError::rule(
+                "equal_work_repeats",
+                "= 0: C5d needs at least one timed pair; give 1 or more (default 31)",
             ));
         }
         let mut without = p.agent.clone();
@@ -105,6 +134,7 @@ impl Study for Relevance {
             run: common::check_loop(p.arm, p.agent, p.targets)?,
             compare_joints: p.compare_joints,
             snapshot_iterations: p.snapshot_iterations,
+            equal_work_repeats: p.equal_work_repeats,
         })
     }
 
@@ -122,10 +152,12 @@ impl Study for Relevance {
         let targets = common::make_targets(&agent.arm, &p.targets, ctx.seed);
         let mut ard = Table::default();
         let snaps = &pr.snapshot_iterations;
+        // (iteration, governed-by-own-joint fraction, strict fraction)
         let mut snapshot_fractions = Vec::new();
+        let fractions = |m: &ForwardModel| (own_joint_fraction(m), own_joint_fraction_strict(m));
         if snaps.contains(&0) {
             common::ard_rows(&agent, 0, &mut ard);
-            snapshot_fractions.push((0, own_joint_fraction(&agent.model, agent.n_joints())));
+            snapshot_fractions.push((0, fractions(&agent.model)));
         }
         let last_snap = snaps.iter().copied().max().unwrap_or(0);
         let mut ti = 0usize;
@@ -135,15 +167,16 @@ impl Study for Relevance {
             ti += 1;
             if snaps.contains(&agent.iterations()) {
                 common::ard_rows(&agent, agent.iterations(), &mut ard);
-                snapshot_fractions.push((
-                    agent.iterations(),
-                    own_joint_fraction(&agent.model, agent.n_joints()),
-                ));
+                snapshot_fractions.push((agent.iterations(), fractions(&agent.model)));
             }
+        }
+        // The final weights, which C5a judges (Fig. 5 shows them beside the snapshots).
+        if !snaps.contains(&agent.iterations()) {
+            common::ard_rows(&agent, agent.iterations(), &mut ard);
         }
         let n = agent.n_joints();
         let total_kept: usize = (0..2 * n).map(|i| agent.model.kept_inputs(i).len()).sum();
-        let own_fraction = own_joint_fraction(&agent.model, n);
+        let (own_fraction, own_strict) = fractions(&agent.model);
         out.tables.insert("ard".into(), ard);
         let joints = common::joint_names(&agent.arm);
         out.trajectory = common::trajectory_table(
@@ -176,9 +209,11 @@ impl Study for Relevance {
         let (iae, worst_settle, decide_mean) = (b.iae, b.worst_settle, b.decide_mean);
         let m = &mut out.metrics;
         m.insert("own_joint_output_fraction".into(), own_fraction);
-        // The same fraction at the ARD snapshots (Fig. 5's iterations; the claim is at the end).
-        for (it, f) in snapshot_fractions {
+        m.insert("own_joint_output_fraction_strict".into(), own_strict);
+        // The same fractions at the ARD snapshots (Fig. 5's iterations; the claim is at the end).
+        for (it, (f, strict)) in snapshot_fractions {
             m.insert(format!("own_joint_output_fraction_at_{it}"), f);
+            m.insert(format!("own_joint_output_fraction_strict_at_{it}"), strict);
         }
         m.insert(
             "kept_inputs_mean".into(),
@@ -246,10 +281,26 @@ impl Study for Relevance {
                 );
             }
             m.insert("all_joints_kept_inputs_mean".into(), c.kept_inputs_mean);
+            // (d) At equal work, on the with-relevance loop's final training sets.
+            let eq = match &c.final_with {
+                Some((agent, target)) => {
+                    EqualWork::of(agent, target, ctx.seed)?.measure(pr.equal_work_repeats)?
+                }
+                None => EqualWorkTimes::default(),
+            };
+            eq.metrics(m);
             out.claim_values.insert("C5c".into(), c.iae_ratio());
-            out.claim_values.insert("C5d".into(), c.decide_ratio());
+            out.claim_values.insert("C5d".into(), eq.ratio());
+            out.references.entry("C5d".into()).or_default().insert(
+                "mean decision time of the two loops, without / with".into(),
+                c.decide_ratio(),
+            );
         }
         out.claim_values.insert("C5a".into(), own_fraction);
+        out.references.entry("C5a".into()).or_default().insert(
+            "strict: outputs keeping only own-joint inputs".into(),
+            own_strict,
+        );
         out.claim_values
             .insert("C5b".into(), iae[1] / iae[0].max(1e-300));
         Ok(out)
@@ -277,6 +328,9 @@ struct Comparison {
     kept_inputs_mean: f64,
     /// The trajectories.
     tables: [Table; 2],
+    /// The loop with relevance determination at its end, and the last target it steered to
+    /// (`None` without targets).
+    final_with: Option<(Agent, Vec<f64>)>,
 }
 
 impl Comparison {
@@ -286,6 +340,68 @@ impl Comparison {
     fn decide_ratio(&self) -> f64 {
         self.decide_mean[1] / self.decide_mean[0].max(1e-300)
     }
+}
+
+/// One loop tracking the seeded targets of `targets_cfg` on the joints of `setup`: the agent at
+/// its end, the targets, the integrated tracking error and the worst settling (see
+/// [`Comparison`]).
+struct Tracked {
+    agent: Agent,
+    targets: Vec<Vec<f64>>,
+    iae: f64,
+    worst_settle: usize,
+}
+
+fn track(
+    ctx: &RunCtx,
+    setup: &ArmSetup,
+    cfg: Checked<AgentConfig>,
+    targets_cfg: &TargetsConfig,
+) -> Result<Tracked, StudyError> {
+    let arm = common::load_arm(ctx, setup)?;
+    let mut a = Agent::start(arm, cfg, ctx.seed)?;
+    let targets = common::make_targets(&a.arm, targets_cfg, ctx.seed);
+    let (mut iae, mut worst_settle) = (0.0, 0);
+    for t in &targets {
+        let m = a.go_to(t, targets_cfg.iterations, targets_cfg.tolerance)?;
+        worst_settle = worst_settle.max(m.settled_after.unwrap_or(targets_cfg.iterations + 1));
+        for r in &a.records[m.first_record..] {
+            iae +=
+                r.q.iter()
+                    .zip(t)
+                    .map(|(q, t)| (q - t).abs())
+                    .fold(0.0, f64::max);
+        }
+    }
+    Ok(Tracked {
+        agent: a,
+        targets,
+        iae,
+        worst_settle,
+    })
+}
+
+/// The loop of parts (c, d) with relevance determination on all controlled joints, at its end,
+/// and the last target it steered to: C5d's training sets ([`EqualWork::of`]).
+/// `benches/relevance.rs` times the same.
+pub fn all_joints_loop(ctx: &RunCtx, pr: &RelevanceRun) -> Result<(Agent, Vec<f64>), StudyError> {
+    let t = pr
+        .all_joints_targets
+        .as_ref()
+        .ok_or_else(|| StudyError::Unfit {
+            key: "all_joints_targets".into(),
+            reason: "count = 0 skips the all-joints comparison; give targets (default 4)".into(),
+        })?;
+    let tr = track(ctx, &pr.run.arm, pr.run.agent.clone(), t)?;
+    let last = tr
+        .targets
+        .last()
+        .cloned()
+        .ok_or_else(|| StudyError::Unfit {
+            key: "all_joints_targets".into(),
+            reason: "no targets to track; give `count` >= 1 or `explicit` targets".into(),
+        })?;
+    Ok((tr.agent, last))
 }
 
 /// Tracks the same seeded targets on the joints of `setup`, with then without relevance
@@ -307,6 +423,7 @@ fn compare(
         pred_err_mean: [0.0; 2],
         kept_inputs_mean: 0.0,
         tables: [Table::default(), Table::default()],
+        final_with: None,
     };
     for (k, relevance) in [true, false].into_iter().enumerate() {
         let cfg = if relevance {
@@ -314,21 +431,10 @@ fn compare(
         } else {
             pr.agent_without.clone()
         };
-        let arm = common::load_arm(ctx, setup)?;
-        let mut a = Agent::start(arm, cfg, ctx.seed)?;
-        let targets = common::make_targets(&a.arm, targets_cfg, ctx.seed);
-        for t in &targets {
-            let m = a.go_to(t, targets_cfg.iterations, targets_cfg.tolerance)?;
-            c.worst_settle[k] =
-                c.worst_settle[k].max(m.settled_after.unwrap_or(targets_cfg.iterations + 1));
-            for r in &a.records[m.first_record..] {
-                c.iae[k] +=
-                    r.q.iter()
-                        .zip(t)
-                        .map(|(q, t)| (q - t).abs())
-                        .fold(0.0, f64::max);
-            }
-        }
+        let tr = track(ctx, setup, cfg, targets_cfg)?;
+        let a = tr.agent;
+        c.iae[k] = tr.iae;
+        c.worst_settle[k] = tr.worst_settle;
         let ctl: Vec<&crate::agent::Record> = a
             .records
             .iter()
@@ -345,22 +451,43 @@ fn compare(
             c.added[k] = r.added;
             c.replaced[k] = r.replaced;
         }
+        let joints = common::joint_names(&a.arm);
+        c.tables[k] =
+            common::trajectory_table(&joints, &crate::agent::output_names(&joints), &a.records);
         if relevance {
             let n = a.n_joints();
             let kept: usize = (0..2 * n).map(|i| a.model.kept_inputs(i).len()).sum();
             c.kept_inputs_mean = kept as f64 / (2 * n) as f64;
+            c.final_with = tr.targets.last().cloned().map(|t| (a, t));
         }
-        let joints = common::joint_names(&a.arm);
-        c.tables[k] =
-            common::trajectory_table(&joints, &crate::agent::output_names(&joints), &a.records);
     }
     Ok(c)
 }
 
-/// C5a's measure: the fraction of the `2n` outputs whose kept inputs are only their own joint's
-/// (position, velocity, torque) and include its velocity and torque. Output `i` belongs to joint
-/// `i % n`; inputs are `[q, qd, tau]`.
-fn own_joint_fraction(model: &crate::model::ForwardModel, n: usize) -> f64 {
+/// C5a's measure: the fraction of the model's outputs whose own joint velocity and torque each
+/// have a larger relevance weight ([`ForwardModel::relevance_weights`], as of each output's last
+/// fit, over its training set) than every input of another joint
+/// ([`own_joint_dominates`]; own position anywhere). An output whose names do not follow the
+/// `dq.<j>`/`dqd.<j>` over `q.<j>`/`qd.<j>`/`tau.<j>` layout does not count.
+pub fn own_joint_fraction(model: &ForwardModel) -> f64 {
+    let n_out = model.n_outputs();
+    let own = (0..n_out)
+        .filter(|&i| {
+            own_joint_dominates(
+                &model.relevance_weights(i),
+                model.input_names(),
+                &model.output_names()[i],
+            ) == Some(true)
+        })
+        .count();
+    own as f64 / n_out.max(1) as f64
+}
+
+/// The strict measure (C5a's reference): the fraction of the `2n` outputs whose kept inputs are
+/// only their own joint's (position, velocity, torque) and include its velocity and torque.
+/// Output `i` belongs to joint `i % n`; inputs are `[q, qd, tau]`.
+pub fn own_joint_fraction_strict(model: &ForwardModel) -> f64 {
+    let n = model.n_outputs() / 2;
     let own = (0..2 * n)
         .filter(|&i| {
             let j = i % n;
@@ -371,5 +498,219 @@ fn own_joint_fraction(model: &crate::model::ForwardModel, n: usize) -> f64 {
                 && kept.contains(&(2 * n + j))
         })
         .count();
-    own as f64 / (2 * n) as f64
+    own as f64 / (2 * n).max(1) as f64
+}
+
+/// C5d at equal work (ours; [Paper] Sec. IV-D says only that relevance determination "reduces
+/// computational loads"): the with-relevance loop's final model, and on the same training sets
+/// (every output's own) the same model with every input kept
+/// ([`ForwardModel::with_all_inputs`]), each doing what a decision of the loop does after
+/// learning a sample in every output: one warm refit of every output
+/// ([`ForwardModel::refit_kept`], its full `refit_iters` budget, so both run the same number of
+/// likelihood evaluations) and one action selection from the loop's last state toward its last
+/// target (the loop's search, its full iteration budget, the same random starts). Only the inputs
+/// differ.
+#[derive(Debug, Clone)]
+pub struct EqualWork {
+    /// Each output's kept inputs (index 0) and every input (index 1).
+    models: [ForwardModel; 2],
+    state: Vec<f64>,
+    steer_to: Vec<f64>,
+    bounds: Vec<(f64, f64)>,
+    select: Checked<SelectConfig>,
+    previous: Option<Vec<f64>>,
+    seed: u64,
+}
+
+/// One timed decision: CPU time of the timing thread and wall time, refit and selection (s).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct DecisionTime {
+    /// CPU time of the refit.
+    pub refit_cpu_s: f64,
+    /// CPU time of the action selection.
+    pub select_cpu_s: f64,
+    /// Wall time of refit plus selection.
+    pub wall_s: f64,
+}
+
+/// [`EqualWork::measure`]'s result: medians over the repetitions, index 0 kept inputs, 1 all.
+#[derive(Debug, Clone, Default)]
+pub struct EqualWorkTimes {
+    /// Median CPU time of refit + selection.
+    pub cpu_s: [f64; 2],
+    /// Of it, the median refit and median selection.
+    pub refit_cpu_s: [f64; 2],
+    pub select_cpu_s: [f64; 2],
+    /// Median wall time of refit + selection.
+    pub wall_s: [f64; 2],
+    /// Mean kept inputs per output (index 0) and the model's inputs (index 1).
+    pub inputs_mean: [f64; 2],
+    /// Mean training-set size per output.
+    pub samples_mean: f64,
+    /// Timed pairs.
+    pub repeats: usize,
+}
+
+impl EqualWorkTimes {
+    /// C5d: median CPU time with all inputs over that with the kept inputs (NaN if not measured).
+    pub fn ratio(&self) -> f64 {
+        if self.repeats == 0 {
+            return f64::NAN;
+        }
+        self.cpu_s[1] / self.cpu_s[0].max(1e-300)
+    }
+
+    /// The same ratio of median wall times.
+    pub fn wall_ratio(&self) -> f64 {
+        if self.repeats == 0 {
+            return f64::NAN;
+        }
+        self.wall_s[1] / self.wall_s[0].max(1e-300)
+    }
+
+    fn metrics(&self, m: &mut std::collections::BTreeMap<String, f64>) {
+        for (k, w) in ["with", "without"].iter().enumerate() {
+            m.insert(
+                format!("equal_work_decide_cpu_{w}_relevance_s"),
+                self.cpu_s[k],
+            );
+            m.insert(
+                format!("equal_work_refit_cpu_{w}_relevance_s"),
+                self.refit_cpu_s[k],
+            );
+            m.insert(
+                format!("equal_work_select_cpu_{w}_relevance_s"),
+                self.select_cpu_s[k],
+            );
+            m.insert(
+                format!("equal_work_decide_wall_{w}_relevance_s"),
+                self.wall_s[k],
+            );
+            m.insert(
+                format!("equal_work_inputs_mean_{w}_relevance"),
+                self.inputs_mean[k],
+            );
+        }
+        m.insert("equal_work_samples_mean".into(), self.samples_mean);
+        m.insert("equal_work_repeats".into(), self.repeats as f64);
+        m.insert("equal_work_ratio_without_over_with".into(), self.ratio());
+        m.insert(
+            "equal_work_wall_ratio_without_over_with".into(),
+            self.wall_ratio(),
+        );
+    }
+}
+
+impl EqualWork {
+    /// The fixture from a loop with relevance determination at its end and the target it last
+    /// steered to; `seed` seeds the action search's random starts (the same for both models).
+    pub fn of(agent: &Agent, target_q: &[f64], seed: u64) -> Result<EqualWork, StudyError> {
+        let kept = agent.model.clone();
+        let all = kept.with_all_inputs()?;
+        let mut select = agent.cfg.select.clone();
+        // The full iteration budget in both, as for the refit (the search has no value
+        // tolerance by default; this also turns off its gradient tolerance).
+        select.rprop.tol_grad = 0.0;
+        select.gd.tol_grad = 0.0;
+        select.gd.tol_value = 0.0;
+        // One thread does all the work being timed (see `measure`).
+        select.parallel_starts = false;
+        let previous = agent
+            .records
+            .last()
+            .filter(|r| r.phase != Phase::Babble)
+            .map(|r| r.tau.clone());
+        Ok(EqualWork {
+            models: [kept, all],
+            state: agent.arm.state(),
+            steer_to: crate::agent::goal_state(target_q),
+            bounds: agent.arm.joints().iter().map(|j| j.action_bounds).collect(),
+            select: select.checked()?,
+            previous,
+            seed,
+        })
+    }
+
+    /// The model with each output's kept inputs (`all_inputs = false`) or with every input.
+    pub fn model(&self, all_inputs: bool) -> &ForwardModel {
+        &self.models[usize::from(all_inputs)]
+    }
+
+    /// One refit of every output of `model` (a copy of [`EqualWork::model`], which it changes)
+    /// plus one action selection on the refitted model, timed on the calling thread. Run it on
+    /// a one-thread pool (as [`EqualWork::measure`] does) for the CPU time to hold all the work.
+    pub fn decide(&self, model: &mut ForwardModel) -> Result<DecisionTime, StudyError> {
+        let wall = Instant::now();
+        let t0 = cpu_time::ThreadTime::now();
+        model.refit_kept(true)?;
+        let t1 = cpu_time::ThreadTime::now();
+        let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
+        let sel = select_action_checked(
+            &*model,
+            &self.state,
+            &self.steer_to,
+            &self.bounds,
+            &self.select,
+            self.previous.as_deref(),
+            &mut rng,
+        )?;
+        let t2 = cpu_time::ThreadTime::now();
+        std::hint::black_box(sel);
+        Ok(DecisionTime {
+            refit_cpu_s: t1.duration_since(t0).as_secs_f64(),
+            select_cpu_s: t2.duration_since(t1).as_secs_f64(),
+            wall_s: wall.elapsed().as_secs_f64(),
+        })
+    }
+
+    /// `repeats` timed pairs, interleaved (the pair's order alternates, after one untimed warm-up
+    /// pair) on a one-thread pool, so the CPU time of that thread is all the work of a decision
+    /// and the other processes of a shared machine do not count in it; the medians of each.
+    pub fn measure(&self, repeats: usize) -> Result<EqualWorkTimes, StudyError> {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .map_err(|e| crate::Error::Io {
+                context: "building the one-thread pool that times C5d".into(),
+                source: std::io::Error::other(e),
+            })?;
+        let samples: Vec<[DecisionTime; 2]> = pool.install(|| {
+            let once = |k: usize| {
+                let mut m = self.models[k].clone();
+                self.decide(&mut m)
+            };
+            once(0)?;
+            once(1)?;
+            (0..repeats)
+                .map(|r| {
+                    let mut pair = [DecisionTime::default(); 2];
+                    for k in if r % 2 == 0 { [0, 1] } else { [1, 0] } {
+                        pair[k] = once(k)?;
+                    }
+                    Ok(pair)
+                })
+                .collect::<Result<_, StudyError>>()
+        })?;
+        let median = |k: usize, f: &dyn Fn(&DecisionTime) -> f64| {
+            let v: Vec<f64> = samples.iter().map(|p| f(&p[k])).collect();
+            common::percentile(&v, 50.0)
+        };
+        let mut t = EqualWorkTimes {
+            repeats,
+            ..EqualWorkTimes::default()
+        };
+        for k in 0..2 {
+            t.cpu_s[k] = median(k, &|d| d.refit_cpu_s + d.select_cpu_s);
+            t.refit_cpu_s[k] = median(k, &|d| d.refit_cpu_s);
+            t.select_cpu_s[k] = median(k, &|d| d.select_cpu_s);
+            t.wall_s[k] = median(k, &|d| d.wall_s);
+            let m = &self.models[k];
+            let kept: usize = (0..m.n_outputs()).map(|i| m.kept_inputs(i).len()).sum();
+            t.inputs_mean[k] = kept as f64 / m.n_outputs().max(1) as f64;
+        }
+        let m = &self.models[0];
+        let n: usize = (0..m.n_outputs()).map(|i| m.n_samples(i)).sum();
+        t.samples_mean = n as f64 / m.n_outputs().max(1) as f64;
+        Ok(t)
+    }
 }
