@@ -416,7 +416,7 @@ fn learning_settles_on_a_seven_joint_arm() {
 
 /// Reads `metrics.csv` (one seed) of the only run directory under `out/exp` as a map, and the
 /// claims of `claims.json` by id.
-fn run_metrics(
+pub(crate) fn run_metrics(
     out: &std::path::Path,
     exp: &str,
 ) -> (
@@ -466,7 +466,7 @@ fn run_on_test_arm(exp: &str, sets: &[&str], out: &std::path::Path, true_model: 
     assert!(matches!(o.status.code(), Some(0) | Some(1)), "{exp}: {o:?}");
 }
 
-fn run_small(exp: &str, sets: &[&str], out: &std::path::Path) {
+pub(crate) fn run_small(exp: &str, sets: &[&str], out: &std::path::Path) {
     run_on_test_arm(exp, sets, out, false);
 }
 
@@ -492,14 +492,30 @@ fn relevance_study_reports_the_all_joint_comparison() {
         )
     );
     assert_eq!(c5c, m["all_joints_iae_ratio_without_over_with"]);
+    // C5d: at equal work (CPU time, all inputs over kept); the loops' ratio is its reference
     let c5d = c["C5d"]["value"].as_f64().unwrap();
     assert_eq!(
         c5d,
+        ratio(
+            "equal_work_decide_cpu_without_relevance_s",
+            "equal_work_decide_cpu_with_relevance_s"
+        )
+    );
+    assert_eq!(c5d, m["equal_work_ratio_without_over_with"]);
+    assert_eq!(
+        c["C5d"]["references"][0]["value"].as_f64().unwrap(),
         ratio(
             "all_joints_decide_mean_without_relevance_s",
             "all_joints_decide_mean_with_relevance_s"
         )
     );
+    assert_eq!(m["equal_work_inputs_mean_without_relevance"], 6.0);
+    assert!(m["equal_work_inputs_mean_with_relevance"] <= 6.0);
+    for w in ["with", "without"] {
+        let cpu = m[&format!("equal_work_decide_cpu_{w}_relevance_s")];
+        assert!(cpu > 0.0, "{w}: {cpu}");
+        assert!(m[&format!("equal_work_refit_cpu_{w}_relevance_s")] <= cpu);
+    }
     for w in ["with", "without"] {
         let d = m[&format!("all_joints_decide_mean_{w}_relevance_s")];
         let parts = m[&format!("all_joints_refit_mean_{w}_relevance_s")]

@@ -20,6 +20,8 @@ mod fake_study;
 mod fit_flags;
 /// Gaussian process, optimisers and the forward model.
 mod gp;
+/// The `relevance` study's measures (C5a from the written weights, C5d's equal-work fixture).
+mod relevance;
 /// Nothing lost, nothing silently wrong (issue 13): result identity, no silent overwrite,
 /// checked and bounded numbers, validated models, `check` failing closed, exit codes.
 mod robustness;

@@ -1,4 +1,8 @@
-//! Fig. 5: the relevance weights over iterations (`ard.csv`).
+//! Fig. 5: the relevance weights over iterations (`ard.csv`): the paper's iterations 0, 1, 10
+//! and 20, and the run's last, whose weights claim C5a judges. Each panel's caption counts the
+//! outputs governed by their own joint under C5a's rule
+//! ([`crate::model::relevance::own_joint_dominates`], applied to the same weights), and the own
+//! velocity and torque cells of every output are outlined.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -10,6 +14,7 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::style::*;
+use crate::model::relevance::{own_joint_dominates, split_name};
 
 pub(super) struct Fig5 {
     pub(super) iterations: Vec<i64>,
@@ -17,10 +22,49 @@ pub(super) struct Fig5 {
     pub(super) inputs: Vec<String>,
     // (iteration, output index, input index) -> weight
     pub(super) w: BTreeMap<(i64, usize, usize), f64>,
+    /// The last iteration in the file (the loop's end, C5a's).
+    pub(super) last: Option<i64>,
+    /// Per shown iteration: outputs governed by their own joint (C5a's rule), outputs judged.
+    pub(super) governed: BTreeMap<i64, (usize, usize)>,
+}
+
+impl Fig5 {
+    /// The weights of output `o` at iteration `it`, in input order (0 where the file has none).
+    fn weights(&self, it: i64, o: usize) -> Vec<f64> {
+        (0..self.inputs.len())
+            .map(|i| self.w.get(&(it, o, i)).copied().unwrap_or(0.0))
+            .collect()
+    }
+
+    fn count_governed(&mut self) {
+        for &it in &self.iterations {
+            let judged: Vec<bool> = (0..self.outputs.len())
+                .filter_map(|o| {
+                    own_joint_dominates(&self.weights(it, o), &self.inputs, &self.outputs[o])
+                })
+                .collect();
+            let k = judged.iter().filter(|g| **g).count();
+            self.governed.insert(it, (k, judged.len()));
+        }
+    }
+
+    /// The input indices of output `o`'s own joint velocity and torque.
+    fn own_cells(&self, o: usize) -> Vec<usize> {
+        let Some((_, joint)) = split_name(&self.outputs[o]) else {
+            return vec![];
+        };
+        (0..self.inputs.len())
+            .filter(|&i| {
+                split_name(&self.inputs[i])
+                    .is_some_and(|(k, j)| j == joint && matches!(k, "qd" | "tau"))
+            })
+            .collect()
+    }
 }
 impl Figure for Fig5 {
     fn size(&self) -> (u32, u32) {
-        (1500, 1300)
+        let rows = self.iterations.len().div_ceil(2).max(1) as u32;
+        (1500, 100 + 600 * rows)
     }
     fn draw<DB: DrawingBackend<ErrorType: 'static>>(&self, root: &DrawingArea<DB, Shift>) -> R {
         let root = root
@@ -43,8 +87,17 @@ impl Figure for Fig5 {
             };
             let longest =
                 |v: &[String]| v.iter().map(|s| s.chars().count()).max().unwrap_or(1) as u32;
+            let mut caption = format!("iteration {it}");
+            if self.last == Some(it) {
+                caption.push_str(" (end, C5a)");
+            }
+            if let Some(&(k, total)) = self.governed.get(&it) {
+                if total > 0 {
+                    caption.push_str(&format!(": {k} of {total} outputs governed by own qd, tau"));
+                }
+            }
             let mut chart = ChartBuilder::on(area)
-                .caption(format!("iteration {it}"), (FONT, 18))
+                .caption(caption, (FONT, 18))
                 .margin(6)
                 .x_label_area_size((longest(inputs) * 7 + 10).min(220))
                 .y_label_area_size((longest(outputs) * 7 + 10).min(220))
@@ -76,6 +129,20 @@ impl Figure for Fig5 {
                         )
                     },
                 ))
+                .s()?;
+            // Own velocity and torque of each output, outlined.
+            chart
+                .draw_series((0..no).flat_map(|o| {
+                    self.own_cells(o).into_iter().map(move |i| {
+                        Rectangle::new(
+                            [
+                                (SegmentValue::Exact(i), SegmentValue::Exact(o)),
+                                (SegmentValue::Exact(i + 1), SegmentValue::Exact(o + 1)),
+                            ],
+                            RGBColor(230, 120, 0).stroke_width(2),
+                        )
+                    })
+                }))
                 .s()?;
             // Input names below the x axis, rotated and anchored at the axis (plotters centres
             // rotated mesh labels on the tick, which would run them into the heat map).
@@ -135,15 +202,21 @@ pub(super) fn read(dir: &Path) -> Result<Option<Fig5>> {
         .collect();
     all.sort_unstable();
     all.dedup();
+    let last = all.last().copied();
     let wanted: Vec<i64> = [0, 1, 10, 20]
         .into_iter()
         .filter(|i| all.contains(i))
         .collect();
-    let iterations = if wanted.is_empty() {
+    let mut iterations: Vec<i64> = if wanted.is_empty() {
         all.into_iter().take(4).collect()
     } else {
         wanted
     };
+    if let Some(l) = last {
+        if !iterations.contains(&l) {
+            iterations.push(l);
+        }
+    }
     let mut map = BTreeMap::new();
     for k in 0..it.len() {
         if !it[k].is_finite() {
@@ -157,10 +230,51 @@ pub(super) fn read(dir: &Path) -> Result<Option<Fig5>> {
         };
         map.insert((it[k] as i64, o, i), w[k]);
     }
-    Ok(Some(Fig5 {
+    let mut f = Fig5 {
         iterations,
         outputs,
         inputs,
         w: map,
-    }))
+        last,
+        governed: BTreeMap::new(),
+    };
+    f.count_governed();
+    Ok(Some(f))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The panels are the paper's iterations and the last; each counts the outputs C5a's rule
+    /// calls governed, from the same weights.
+    #[test]
+    fn panels_count_what_c5a_counts() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut text = String::from("iteration,output,input,weight\n");
+        let inputs = ["q.a", "q.b", "qd.a", "qd.b", "tau.a", "tau.b"];
+        // at 0 both outputs governed; at 1 and at the end (7) only dq.a (dq.b's cross
+        // velocity qd.a outweighs its own torque)
+        let rows: [(i64, &str, [f64; 6]); 6] = [
+            (0, "dq.a", [0.5, 0.0, 1.0, 0.0, 0.6, 0.05]),
+            (0, "dq.b", [0.0, 0.2, 0.0, 1.0, 0.0, 0.3]),
+            (1, "dq.a", [0.5, 0.0, 1.0, 0.0, 0.6, 0.05]),
+            (1, "dq.b", [0.0, 0.2, 0.4, 1.0, 0.0, 0.3]),
+            (7, "dq.a", [0.5, 0.0, 1.0, 0.0, 0.6, 0.05]),
+            (7, "dq.b", [0.0, 0.2, 0.4, 1.0, 0.0, 0.3]),
+        ];
+        for (it, o, w) in rows {
+            for (i, v) in inputs.iter().zip(w) {
+                text.push_str(&format!("{it},{o},{i},{v}\n"));
+            }
+        }
+        std::fs::write(dir.path().join("ard.csv"), text).unwrap();
+        let f = read(dir.path()).unwrap().unwrap();
+        assert_eq!(f.iterations, [0, 1, 7]);
+        assert_eq!(f.last, Some(7));
+        assert_eq!(f.governed[&0], (2, 2));
+        assert_eq!(f.governed[&1], (1, 2));
+        assert_eq!(f.governed[&7], (1, 2));
+        assert_eq!(f.own_cells(1), [3, 5]);
+    }
 }
