@@ -76,7 +76,8 @@ pub struct ForwardModelConfig {
     /// say so; 0 = never (default), which is the paper's procedure: each refit considers only the
     /// inputs kept at the previous one ([Paper] Sec. IV-D). Ours, kept as an option (the default
     /// was 10 until 2026-12): a timer re-tests whether or not anything changed; on the PR2 the
-    /// weak cross-joint inputs it brings back lower claim C5a's own-joint fraction.
+    /// weak cross-joint inputs it brings back lower the `relevance` study's strict own-joint
+    /// fraction.
     pub retest_every: usize,
     /// Re-test on change (ours; the paper leaves open how dropped inputs come back when the world
     /// changes): when Algorithm 2 replaces one of an output's samples (a poorly predicted
@@ -88,7 +89,7 @@ pub struct ForwardModelConfig {
     /// made relevant, e.g. the position of a joint that now carries an uncompensated payload) are
     /// all tested. Measured on the default specs, seeds 0-4 (2026-12-15): adaptation's C6b
     /// (worst iterations to re-acquire, budget 10) is 16 with 0, 9 with 5, 10 or 20; relevance's
-    /// C5a (own-joint fraction) is 0.4-0.6 with 0 and 0.1-0.3 with 1, 5, 10 or 20. The window
+    /// strict own-joint fraction is 0.4-0.6 with 0 and 0.1-0.3 with 1, 5, 10 or 20. The window
     /// length barely matters because on the PR2 Algorithm 2 also replaces samples in a static
     /// world (where the learned model is poor near samples it has, e.g. while holding a target):
     /// on five joints, in 36-54 of 59 control iterations, so the window is open most of the time.

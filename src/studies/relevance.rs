@@ -292,15 +292,15 @@ impl Study for Relevance {
             out.claim_values.insert("C5c".into(), c.iae_ratio());
             out.claim_values.insert("C5d".into(), eq.ratio());
             out.references.entry("C5d".into()).or_default().insert(
-                "mean decision time of the two loops, without / with".into(),
+                "old measure: mean decision time of the two loops, without / with".into(),
                 c.decide_ratio(),
             );
         }
         out.claim_values.insert("C5a".into(), own_fraction);
-        out.references.entry("C5a".into()).or_default().insert(
-            "strict: outputs keeping only own-joint inputs".into(),
-            own_strict,
-        );
+        out.references
+            .entry("C5a".into())
+            .or_default()
+            .insert("strict: only own-joint inputs kept".into(), own_strict);
         out.claim_values
             .insert("C5b".into(), iae[1] / iae[0].max(1e-300));
         Ok(out)
