@@ -232,6 +232,12 @@ impl Study for Relevance {
         );
         m.insert("decide_mean_with_relevance_s".into(), decide_mean[0]);
         m.insert("decide_mean_without_relevance_s".into(), decide_mean[1]);
+        // What C5b's two loops differ by: the inputs kept, the samples learned, the prediction.
+        m.insert("compare_kept_inputs_mean".into(), b.kept_inputs_mean);
+        for (k, w) in ["with", "without"].iter().enumerate() {
+            m.insert(format!("added_{w}_relevance"), b.added[k] as f64);
+            m.insert(format!("pred_err_mean_{w}_relevance"), b.pred_err_mean[k]);
+        }
         if let Some(c) = &c {
             m.insert("all_joints_iae_with_relevance".into(), c.iae[0]);
             m.insert("all_joints_iae_without_relevance".into(), c.iae[1]);
@@ -538,8 +544,9 @@ pub struct DecisionTime {
 pub struct EqualWorkTimes {
     /// Median CPU time of refit + selection.
     pub cpu_s: [f64; 2],
-    /// Of it, the median refit and median selection.
+    /// Of it, the median refit.
     pub refit_cpu_s: [f64; 2],
+    /// Of it, the median action selection.
     pub select_cpu_s: [f64; 2],
     /// Median wall time of refit + selection.
     pub wall_s: [f64; 2],
