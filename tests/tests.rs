@@ -55,6 +55,8 @@ mod probe_util;
 mod silent_keys;
 /// The keys of every study's resolved spec, walked by the bounds and silent-key tests.
 mod spec_keys;
+/// The `relevance` study's measures (C5a from the written weights, C5d's equal-work fixture).
+mod relevance;
 /// Closed-form dynamics for the control tests (also used by `benches/control.rs`).
 mod systems;
 /// Every number that work scales with has a documented bound (docs/FORMATS.md, Bounds), and a

@@ -134,6 +134,10 @@ pub const MAX_RUN_ITERATIONS: usize = 1_000_000;
 /// (`arm.env.babble_max_redraws`): a period of simulation each.
 pub const MAX_BABBLE_REDRAWS: usize = 1_000;
 
+/// Most timed pairs of C5d's equal-work comparison (`equal_work_repeats` of `relevance`): each
+/// is a refit of every output and an action selection, twice (about 10 ms to 1 s).
+pub const MAX_EQUAL_WORK_REPEATS: usize = 10_000;
+
 /// Why `value` is refused when it is above `bound` (the constant `name`), for an error message:
 /// `= 200001 is above MAX_MODEL_FIT_ITERS = 100000: <why>`; `None` within the bound.
 pub fn over(value: usize, name: &str, bound: usize, why: &str) -> Option<String> {
