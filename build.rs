@@ -4,7 +4,7 @@
 //! `src/mujoco/sys.rs`. Every `mj*` function is imported as `extern "C-unwind"`
 //! (`override_abi`), so that the Rust error handler installed in `mju_user_error` may panic and
 //! unwind back through MuJoCo's frames to a `catch_unwind` in the wrapper (see
-//! `../shared/mujoco-2.2.md`, "Errors and warnings").
+//! `src/mujoco/mod.rs`, "Errors never end the process").
 //!
 //! Missing headers or a missing libclang end the build with a message naming the Debian packages.
 

@@ -1,6 +1,6 @@
 <!--
   PR2 right arm for sensorimotor: MuJoCo 2.2.2 MJCF written from the PR2's public robot description
-  (pr2_description, melodic-devel; facts in ../shared/pr2-right-arm.md). One URDF link = one body,
+  (pr2_description, melodic-devel; facts and sources in docs/pr2-model.md). One URDF link = one body,
   same frames, masses, centres of mass and full inertia tensors; joint axes, hard limits and damping
   as in the URDF. All origins have rpy 0, so body frames are translations only (except the welded
   elbow, below).
@@ -16,7 +16,7 @@
   them exactly, with no constraint forces and no extra state; the arm environment sees only the five
   motor-driven joints.
 
-  Actuators (facts sheet, "Actuators"): each controlled joint's `armature` is the reflected rotor
+  Actuators (docs/pr2-model.md, "Actuators"): each controlled joint's `armature` is the reflected rotor
   inertia J N^2 of its Maxon motor(s) through its reduction (PR2 manual part table, actuators.conf,
   090224_link_data_with_motor_info.xls): pan 0.0550, lift 0.0529, forearm roll 0.0283 kg m^2, and
   2 J N^2 = 0.0250 kg m^2 on each wrist joint (two motors through the differential, no cross term).
@@ -34,7 +34,7 @@
   0.0336 (0.0253, of which 0.0200 dummies), wrist flex 0.0109 + 0.0250 = 0.0359 (0.0209), wrist
   roll 0.0008 + 0.0250 = 0.0258 (0.0108); pan 3.616 (3.670), lift 2.415 (2.452).
 
-  Safety controller (facts sheet; pr2_mechanism_model's JointState::enforceLimits), per joint, as
+  Safety controller (docs/pr2-model.md; pr2_mechanism_model's JointState::enforceLimits), per joint, as
   <numeric name="safety:<joint>" data="k_velocity k_position soft_lower soft_upper"> (or just
   k_velocity for the continuous rolls), read by the environment: pan 10 / 100 / soft range, lift
   10 / 100, forearm roll 1, wrist flex 4 / 20, wrist roll 2. The velocity limit is the paper's
@@ -44,7 +44,7 @@
   <numeric name="pid:<joint>" data="p i d i_clamp">, for the PID reference baseline.
 
   Gripper: palm, both fingers and finger tips as welded bodies (finger joints held at 0 rad; the
-  paper does not actuate the gripper). The finger links' inertias are not in the facts sheet and are
+  paper does not actuate the gripper). The finger links' inertia tensors are
   approximated as diagonal tensors of the right order (1e-4 kg m^2); the tips are exact. The small
   helper links (slider 0.01, screw 0.01, accelerometer 0.001 kg) are omitted (0.021 kg).
 

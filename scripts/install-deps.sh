@@ -4,8 +4,9 @@
 #   libclang-dev       libclang for bindgen
 #   libmujoco-samples  mujoco-testspeed (the speed reference of benches/mujoco.rs)
 #   fonts-dejavu-core  the font the plots are drawn with
+#   python3            scripts/claims_table.py (the README's claims table; its --check is a test)
 set -euo pipefail
-pkgs=(libmujoco-dev libclang-dev libmujoco-samples fonts-dejavu-core)
+pkgs=(libmujoco-dev libclang-dev libmujoco-samples fonts-dejavu-core python3)
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
