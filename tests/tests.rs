@@ -10,6 +10,9 @@ mod cli;
 mod common;
 /// Action selection, planning and the closed loop.
 mod control;
+/// The documentation: every command of README.md and docs/ runs, every link stays inside the
+/// repository, the README's claims table agrees with the baseline.
+mod docs;
 /// The MuJoCo wrapper, the PR2 model and the arm environment.
 mod env;
 /// The experiment harness: specs, runs, sweeps, checks, plots.

@@ -69,14 +69,14 @@ pub struct ArmConfig {
     pub joints: Vec<String>,
     /// Armature (reflected rotor inertia, kg·m² for hinges, kg for slides) to set on named
     /// joints, replacing the model's value: a sensitivity knob, e.g. `armature =
-    /// { r_wrist_roll_joint = 0.2 }`. Default empty: the model's own values. (The PR2
-    /// description gives no rotor inertia; the committed model has none.)
+    /// { r_wrist_roll_joint = 0.2 }`. Default empty: the model's own values (the committed PR2
+    /// model carries its motors' reflected rotor inertia, see `docs/pr2-model.md`).
     pub armature: std::collections::BTreeMap<String, f64>,
     /// Dry joint friction (`frictionloss`, N·m for hinges, N for slides) to set on named joints,
     /// replacing the model's value: a sensitivity knob, e.g. `frictionloss = {
     /// r_forearm_roll_joint = 0.38 }`. Default empty: the model's own values. (No source gives the
-    /// PR2's joint friction, so the committed model has none; `../shared/pr2-right-arm.md` gives a
-    /// rough lower bound from the motors' no-load currents.)
+    /// PR2's joint friction, so the committed model has none; `docs/pr2-model.md` gives a rough
+    /// lower bound from the motors' no-load currents.)
     pub frictionloss: std::collections::BTreeMap<String, f64>,
 }
 
