@@ -304,11 +304,9 @@ fn cut(cmd: &str, resolve_only: bool) -> (String, Option<String>) {
     let mut e = Edit::new(cmd);
     let mut leaves_out = true;
     match (subcommand(cmd).as_str(), resolve_only) {
-        ("run", false) => {
-            if !e.has("--print-spec") {
-                e.default("--seed", "0");
-                e.set("--true-model", "false");
-            }
+        ("run", false) if !e.has("--print-spec") => {
+            e.default("--seed", "0");
+            e.set("--true-model", "false");
         }
         ("run", true) => {
             e.switch("--print-spec");
