@@ -14,8 +14,9 @@
 //!   commands may use what its earlier commands wrote (`babble`, then `fit` on its CSV).
 //! - The test narrows the work and nothing else ([`cut`]): `run` takes one seed (`--seed 0`
 //!   unless a seed is given) without the true-model reference (`--true-model false`); `sweep`
-//!   one seed (`--seeds 0..1`) on one thread; `check` one experiment (`--only optimisation`
-//!   unless `--only` is given). Every other flag, key and value runs as written.
+//!   one seed (`--seeds 0..1`); `check` one experiment (`--only optimisation` unless `--only` is
+//!   given); each on one thread (`--jobs 1`), so that the test binary's other tests, some of
+//!   them timed, keep their cores. Every other flag, key and value runs as written.
 //! - The results pages (`docs/results/`) record measurements of minutes to hours, so there `run`
 //!   only resolves its spec (`--print-spec`), and `sweep` resolves and checks every cell of its
 //!   grid but runs none (a `--shard` whose share is empty). Keys, values, models and seeds are
@@ -307,6 +308,7 @@ fn cut(cmd: &str, resolve_only: bool) -> (String, Option<String>) {
         ("run", false) if !e.has("--print-spec") => {
             e.default("--seed", "0");
             e.set("--true-model", "false");
+            e.set("--jobs", "1");
         }
         ("run", true) => {
             e.switch("--print-spec");
@@ -317,7 +319,10 @@ fn cut(cmd: &str, resolve_only: bool) -> (String, Option<String>) {
             e.set("--jobs", "1");
         }
         ("sweep", true) => e.set("--shard", &empty_shard()),
-        ("check", _) => e.default("--only", "optimisation"),
+        ("check", _) => {
+            e.default("--only", "optimisation");
+            e.set("--jobs", "1");
+        }
         _ => {}
     }
     if e.has("--print-spec") {
@@ -526,7 +531,10 @@ fn the_cut_narrows_only_the_work() {
         "sensorimotor run learning --true-model true   # a comment",
         false,
     );
-    assert_eq!(c, "sensorimotor run learning --true-model false --seed 0");
+    assert_eq!(
+        c,
+        "sensorimotor run learning --true-model false --seed 0 --jobs 1"
+    );
     assert_eq!(out, None);
     let (c, _) = cut(
         "sensorimotor run adaptation --seed 3 --set payload_kg=0.5",
@@ -534,7 +542,7 @@ fn the_cut_narrows_only_the_work() {
     );
     assert_eq!(
         c,
-        "sensorimotor run adaptation --seed 3 --set payload_kg=0.5 --true-model false"
+        "sensorimotor run adaptation --seed 3 --set payload_kg=0.5 --true-model false --jobs 1"
     );
     let (c, out) = cut(
         "sensorimotor sweep x --set 'a=\"p\",\"q\"' --seeds 0..20 --jobs \"${N}\" --out s/x",
@@ -557,7 +565,7 @@ fn the_cut_narrows_only_the_work() {
     assert_eq!(c, "sensorimotor run x --out r --print-spec");
     assert_eq!(out, None);
     let (c, _) = cut("sensorimotor check", false);
-    assert_eq!(c, "sensorimotor check --only optimisation");
+    assert_eq!(c, "sensorimotor check --only optimisation --jobs 1");
 }
 
 #[test]
