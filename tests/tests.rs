@@ -20,6 +20,9 @@ mod compare;
 mod control;
 /// No data lost: outputs never inside the inputs or the baseline they replace.
 mod data_loss;
+/// The documentation: every command of README.md and docs/ runs, every link stays inside the
+/// repository, the README's claims table agrees with the baseline.
+mod docs;
 /// The MuJoCo wrapper, the PR2 model and the arm environment.
 mod env;
 /// Exit codes and one-line errors.
