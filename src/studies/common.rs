@@ -277,7 +277,7 @@ pub fn loop_inert(
 
 /// The preflight of a study's loop ([`crate::experiment::study::Study::preflight`]): the arm
 /// loads, and it can reach the targets. Returns the loaded arm for the study's own checks.
-pub fn preflight_loop(ctx: &RunCtx, run: &Loop) -> Result<Arm, StudyError> {
+pub fn preflight_loop(ctx: &RunCtx, run: &RunSettings) -> Result<Arm, StudyError> {
     let arm = load_arm(ctx, &run.arm)?;
     check_targets(&arm, &run.targets, "targets")?;
     Ok(arm)

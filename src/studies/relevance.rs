@@ -750,7 +750,7 @@ impl EqualWork {
         })?;
         let median = |k: usize, f: &dyn Fn(&DecisionTime) -> f64| {
             let v: Vec<f64> = samples.iter().map(|p| f(&p[k])).collect();
-            common::percentile(&v, 50.0)
+            crate::util::stats::percentile(&v, 50.0)
         };
         let mut t = EqualWorkTimes {
             repeats,
