@@ -75,6 +75,13 @@ impl Error {
             Error::Model(crate::model::ModelError::InvalidConfig { key, .. }) => {
                 Some(key.to_string())
             }
+            Error::Model(crate::model::ModelError::FitConfig { key, .. }) => {
+                Some(if key.is_empty() {
+                    "fit".to_string()
+                } else {
+                    format!("fit.{key}")
+                })
+            }
             Error::Control(e) => control(e),
             Error::Plan(PlanError::InvalidConfig { key, .. }) => Some(key.clone()),
             Error::Plan(PlanError::Control(e)) => control(e).map(|k| format!("select.{k}")),

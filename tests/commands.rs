@@ -96,10 +96,13 @@ fn bad_nested_agent_setting_fails_before_the_run_naming_the_key() {
             "arm.env.control_period_s=-1",
             ["params.arm.env.control_period_s", "positive"],
         ),
-        // Never read by the model: an error, not silently ignored.
+        // A moved key: an error naming where the setting is now.
         (
             "agent.model.rprop.max_iters=5",
-            ["params.agent.model.rprop.max_iters", "refit_iters"],
+            [
+                "`params.agent.model.rprop.max_iters` has moved",
+                "set `params.agent.model.fit.rprop.max_iters` instead",
+            ],
         ),
     ] {
         let o = common::bin()

@@ -79,12 +79,12 @@ fn same_seed_same_model_and_the_seed_reaches_the_fit() {
     assert_eq!(model(&p("a.json")), model(&p("b.json")));
     // the settings are recorded in the model
     let m = model(&p("a.json"));
-    assert_eq!(m["model"]["cfg"]["seed"], 5);
-    assert_eq!(m["model"]["cfg"]["restarts"], 3);
+    assert_eq!(m["model"]["cfg"]["fit"]["seed"], 5);
+    assert_eq!(m["model"]["cfg"]["fit"]["restarts"], 3);
     // a budget of one iteration per start gives another (worse or equal) fit
     fit(&["--max-iters", "1", "--restarts", "0"], &p("c.json")).success();
     let c = model(&p("c.json"));
-    assert_eq!(c["model"]["cfg"]["fit_iters"], 1);
+    assert_eq!(c["model"]["cfg"]["fit"]["rprop"]["max_iters"], 1);
     for (oc, oa) in c["outputs"]
         .as_array()
         .unwrap()

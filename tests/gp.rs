@@ -234,11 +234,11 @@ fn ard_finds_the_two_relevant_inputs_of_fifteen() {
         .enumerate()
         .all(|(j, v)| (j == 3 || j == 11) == (*v > 0.0)));
     // without relevance determination every input is kept
-    let cfg = ForwardModelConfig {
+    let mut cfg = ForwardModelConfig {
         relevance: false,
-        fit_iters: 30,
         ..Default::default()
     };
+    cfg.fit.rprop.max_iters = 30;
     let all = ForwardModel::fit(&x, &y, names("x", 15), names("y", 1), cfg).unwrap();
     assert_eq!(all.kept_inputs(0).len(), 15);
 }

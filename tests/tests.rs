@@ -30,6 +30,8 @@ mod fit_flags;
 mod gp;
 /// A result's identity: never reused on another model, input, experiment or layout.
 mod identity;
+/// Moved `[params]` keys: the old spelling is an error naming the new key.
+mod moved_keys;
 /// No silent overwrite of inputs, sweeps, merges, the baseline.
 mod overwrite;
 /// `plot`: every figure as SVG and PNG.

@@ -154,18 +154,6 @@ impl Validate for AgentConfig {
                 format!("= {}: must be finite and > 0 (rad)", self.learn_resolution),
             ));
         }
-        // The model runs `fit_iters` Rprop iterations for the first fit and `refit_iters` for
-        // each refit; its `rprop.max_iters` is never read, so a value there is a mistake.
-        let default_iters = ForwardModelConfig::default().rprop.max_iters;
-        if self.model.rprop.max_iters != default_iters {
-            return Err(SettingError::rule(
-                "model.rprop.max_iters",
-                format!(
-                    "= {} has no effect: the first fit runs `model.fit_iters` and each refit `model.refit_iters` iterations; set those (and leave this at {default_iters})",
-                    self.model.rprop.max_iters
-                ),
-            ));
-        }
         self.model
             .validate()
             .map_err(|e| SettingError::of(e).under("model"))?;

@@ -50,12 +50,12 @@ pub struct FitArgs {
     /// Random starts of each output's hyperparameter fit beyond the data-scaled, linear-regime
     /// and polish starts (a count, >= 0). Fits of at most 50 rows run at least 8 (they take
     /// milliseconds; the library's `small_restarts`).
-    #[arg(long, value_name = "N", default_value_t = ForwardModelConfig::default().restarts,
+    #[arg(long, value_name = "N", default_value_t = ForwardModelConfig::default().fit.restarts,
           value_parser = parse_restarts, allow_hyphen_values = true)]
     pub restarts: usize,
     /// Rprop iteration budget of each start (iterations, >= 1; one iteration is one evaluation
     /// of the log marginal likelihood and its gradient).
-    #[arg(long, value_name = "N", default_value_t = ForwardModelConfig::default().fit_iters,
+    #[arg(long, value_name = "N", default_value_t = ForwardModelConfig::default().fit.rprop.max_iters,
           value_parser = parse_max_iters, allow_hyphen_values = true)]
     pub max_iters: usize,
     /// Drop an input whose relevance weight (its sensitivity relative to the strongest input's,
@@ -65,7 +65,7 @@ pub struct FitArgs {
     pub relevance_threshold: f64,
     /// Seed of the random starts (an integer in [0, 2^64)); output i uses seed + i. The same
     /// data and seed give the same model, bit for bit, whatever the thread count.
-    #[arg(long, value_name = "SEED", default_value_t = ForwardModelConfig::default().seed,
+    #[arg(long, value_name = "SEED", default_value_t = ForwardModelConfig::default().fit.seed,
           value_parser = parse_seed, allow_hyphen_values = true)]
     pub seed: u64,
     /// Sample budget: data with more rows is refused (the exact GP's fit costs O(N^3) per
@@ -306,12 +306,12 @@ pub fn run_fit(a: FitArgs) -> anyhow::Result<ExitCode> {
     }
     let mut cfg = ForwardModelConfig {
         relevance: !a.no_relevance,
-        restarts: a.restarts,
-        fit_iters: a.max_iters,
         relevance_threshold: a.relevance_threshold,
-        seed: a.seed,
         ..Default::default()
     };
+    cfg.fit.restarts = a.restarts;
+    cfg.fit.rprop.max_iters = a.max_iters;
+    cfg.fit.seed = a.seed;
     cfg.max_samples = cfg.max_samples.max(x.len());
     let t = Instant::now();
     let progress = FitProgress::new(x.len(), &a.outputs);
@@ -441,12 +441,19 @@ pub fn run_predict(a: PredictArgs) -> anyhow::Result<ExitCode> {
     check_out_not_input("--out", &a.out, &[&a.model, &a.data])?;
     let text = std::fs::read_to_string(&a.model)
         .with_context(|| format!("reading {}", a.model.display()))?;
-    let file: ModelFile = serde_json::from_str(&text).with_context(|| {
-        format!(
-            "{} is not a model written by `sensorimotor fit --out`",
-            a.model.display()
-        )
-    })?;
+    let file: ModelFile = serde_json::from_str::<serde_json::Value>(&text)
+        .and_then(|mut v| {
+            if let Some(cfg) = v.pointer_mut("/model/cfg") {
+                ForwardModelConfig::upgrade_flat_json(cfg);
+            }
+            serde_json::from_value(v)
+        })
+        .with_context(|| {
+            format!(
+                "{} is not a model written by `sensorimotor fit --out`",
+                a.model.display()
+            )
+        })?;
     check_model_file(&file, &a.model)?;
     let model = file.model;
     let table = Table::read(&a.data)?;

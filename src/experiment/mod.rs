@@ -37,7 +37,7 @@ pub mod sweep;
 pub mod table;
 
 pub use claims::{ClaimResult, ClaimSpec, Comparison};
-pub use registry::Registry;
+pub use registry::{MovedKey, Registry};
 pub use runner::{Outcome, Prepared, RunOptions, RunReport};
 pub use spec::{ResolvedSpec, Spec};
 
@@ -57,6 +57,16 @@ pub enum ExperimentError {
         key: String,
         /// The keys that are valid at that level.
         valid: Vec<String>,
+    },
+    /// A spec file or `--set` uses a key that has moved ([`MovedKey`]).
+    #[error("{origin}: `{key}` has moved: set `{new}` instead")]
+    MovedKey {
+        /// Where the old key was given (the spec file, or `--set`).
+        origin: String,
+        /// The old key, `params.`-prefixed.
+        key: String,
+        /// The key that holds the setting now, `params.`-prefixed.
+        new: String,
     },
     /// A spec key has a wrong type or an invalid value.
     #[error("{origin}: key `{key}`: {reason}")]

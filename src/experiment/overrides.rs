@@ -8,6 +8,7 @@
 
 use toml::Value;
 
+use super::registry::MovedKey;
 use super::{ExperimentError, Result};
 
 /// `defaults` < `file` < `overrides` (`key=value` arguments, applied in order).
@@ -23,6 +24,54 @@ pub fn resolve(
         set_path(&mut params, &key, value)?;
     }
     Ok(params)
+}
+
+/// Rejects every moved key ([`MovedKey`]) that the spec's `[params]` (`file`, from `origin`) or
+/// a `--set` in `overrides` still uses: the error names the key that holds the setting now.
+pub fn reject_moved(
+    file: &toml::Table,
+    origin: &str,
+    overrides: &[String],
+    moved: &[MovedKey],
+) -> Result<()> {
+    let error = |origin: &str, old: &str, new: &str| ExperimentError::MovedKey {
+        origin: origin.to_string(),
+        key: format!("params.{old}"),
+        new: format!("params.{new}"),
+    };
+    for m in moved {
+        if has_path(file, &m.old) {
+            return Err(error(origin, &m.old, &m.new));
+        }
+    }
+    for arg in overrides {
+        let (key, _) = parse_override(arg)?;
+        for m in moved {
+            // The key itself, or one below it (`agent.model.rprop.step_init` under
+            // `agent.model.rprop`): the new key keeps the part below.
+            if let Some(rest) = key.strip_prefix(m.old.as_str()) {
+                if rest.is_empty() || rest.starts_with('.') {
+                    return Err(error("--set", &key, &format!("{}{rest}", m.new)));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Whether the dotted `key` exists in `table`.
+fn has_path(table: &toml::Table, key: &str) -> bool {
+    let mut t = table;
+    let parts: Vec<&str> = key.split('.').collect();
+    for (i, part) in parts.iter().enumerate() {
+        match t.get(*part) {
+            None => return false,
+            Some(_) if i + 1 == parts.len() => return true,
+            Some(Value::Table(inner)) => t = inner,
+            Some(_) => return false,
+        }
+    }
+    false
 }
 
 fn invalid(origin: &str, key: impl Into<String>, reason: impl Into<String>) -> ExperimentError {

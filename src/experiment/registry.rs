@@ -6,11 +6,24 @@ use std::sync::Arc;
 
 use super::study::{AnyStudy, Erased, Study};
 
+/// A `[params]` key that has moved: its old dotted spelling (relative to `[params]`) and the key
+/// that holds the setting now. A spec file or `--set` that uses the old spelling (or a key below
+/// it) is an error naming the new one ([`super::ExperimentError::MovedKey`]), never silently
+/// dropped.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct MovedKey {
+    /// The old spelling, e.g. `agent.model.fit_iters`.
+    pub old: String,
+    /// Where the setting is now, e.g. `agent.model.fit.rprop.max_iters`.
+    pub new: String,
+}
+
 /// A name → study lookup, in registration order (for error messages and `list`).
 #[derive(Default, Clone)]
 pub struct Registry {
     studies: Vec<Arc<dyn AnyStudy>>,
     names: Vec<String>,
+    moved: Vec<MovedKey>,
 }
 
 impl Registry {
@@ -42,6 +55,17 @@ impl Registry {
     /// The registered names.
     pub fn names(&self) -> &[String] {
         &self.names
+    }
+
+    /// The registry with `keys` added to the moved `[params]` keys of its studies.
+    pub fn with_moved_keys(mut self, keys: impl IntoIterator<Item = MovedKey>) -> Self {
+        self.moved.extend(keys);
+        self
+    }
+
+    /// The moved `[params]` keys ([`MovedKey`]).
+    pub fn moved_keys(&self) -> &[MovedKey] {
+        &self.moved
     }
 }
 

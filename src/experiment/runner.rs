@@ -185,6 +185,11 @@ pub fn prepare(spec: &Spec, registry: &Registry, overrides: &[String]) -> Result
             study: spec.study.clone(),
             source,
         })?;
+    let origin = match &spec.source {
+        Some(p) => p.display().to_string(),
+        None => format!("experiment `{}`", spec.name),
+    };
+    super::overrides::reject_moved(&spec.params, &origin, overrides, registry.moved_keys())?;
     let resolved = spec.resolve(&defaults, overrides)?;
     let prepared =
         study

@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::ModelError;
-use crate::gp::{GpFitConfig, HyperBounds, NoisePrior};
+use crate::gp::GpFitConfig;
 use crate::optim::RpropConfig;
 
 /// Which training sample Algorithm 2 replaces when a poorly predicted sample lands close to the
@@ -53,6 +53,28 @@ pub enum ModelKind {
     /// learning loses from what the controller's structure loses. Nothing is learned.
     True,
 }
+
+/// The GP fit's settings, by their field name in the flat layout of [`ForwardModelConfig`] (a
+/// model file of `sensorimotor fit --out` in that layout still reads) and their path in its `fit`
+/// section. In order: `rprop` before `fit_iters`, which is its `max_iters`.
+pub const MOVED_INTO_FIT: &[(&str, &str)] = &[
+    ("rprop", "fit.rprop"),
+    ("fit_iters", "fit.rprop.max_iters"),
+    ("bounds", "fit.bounds"),
+    ("start_noise_frac", "fit.start_noise_frac"),
+    ("linear_start", "fit.linear_start"),
+    ("polish_max_samples", "fit.polish_max_samples"),
+    ("polish_thresholds", "fit.polish_thresholds"),
+    ("polish_noise_factors", "fit.polish_noise_factors"),
+    ("restarts", "fit.restarts"),
+    ("small_restarts", "fit.small_restarts"),
+    ("small_max_samples", "fit.small_max_samples"),
+    ("seed", "fit.seed"),
+    ("start_tol_value", "fit.start_tol_value"),
+    ("screen_samples", "fit.screen_samples"),
+    ("screen_iters", "fit.screen_iters"),
+    ("noise_prior", "fit.noise_prior"),
+];
 
 /// Settings of the forward model. Defaults: the paper's where it gives one, else ours (said so).
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -124,51 +146,14 @@ pub struct ForwardModelConfig {
     /// a sample that replaces nothing first evicts that output's **oldest** sample (FIFO): the
     /// world may have changed since it was recorded, and it keeps the newest experience.
     pub max_samples: usize,
-    /// Rprop iterations of the initial fit, per start (default: 200, formerly 100: a budget that
-    /// rarely binds, as the fit stops once it gains under 0.01 nats in 5 iterations; >= 1).
-    pub fit_iters: usize,
+    /// How each output's GP is fitted ([`GpFitConfig`], its defaults): the optimiser, the
+    /// hyperparameter bounds, the starts. `fit.rprop.max_iters` is the initial fit's Rprop budget
+    /// per start (default: 200, a budget that rarely binds, as the fit stops once it gains under
+    /// 0.01 nats in 5 iterations; >= 1); each refit runs [`Self::refit_iters`] instead. Output
+    /// `i`'s random starts are seeded with `fit.seed + i`.
+    pub fit: GpFitConfig,
     /// Rprop iterations of each warm-started refit after an update (default: 20).
     pub refit_iters: usize,
-    /// The hyperparameter optimiser (its `max_iters` is replaced by `fit_iters`/`refit_iters`;
-    /// default: iRprop+ with `step_init` 0.5 log-units, `tol_grad` 1e-4, `tol_value` 0.01 nats
-    /// over 5 iterations).
-    pub rprop: RpropConfig,
-    /// Hyperparameter bounds relative to the data's scales (default: [`HyperBounds::default`]).
-    pub bounds: HyperBounds,
-    /// Start noise variance as a fraction of `mean(y^2)` for a cold fit (default: 0.01).
-    pub start_noise_frac: f64,
-    /// Initial fits also start in the kernel's nearly linear regime (see
-    /// [`GpFitConfig::linear_start`]; default: 1000; 0 = off, the former behaviour; refits never
-    /// do).
-    pub linear_start: f64,
-    /// Initial fits of up to this many samples also run the polish starts (see
-    /// [`GpFitConfig::polish_max_samples`]; default: 100 000, every N; refits never do).
-    pub polish_max_samples: usize,
-    /// The polish starts' sensitivity thresholds (see [`GpFitConfig::polish_thresholds`];
-    /// default: `[0.01, 0.05]`).
-    pub polish_thresholds: Vec<f64>,
-    /// The noise polish starts' factors on `sn` (see [`GpFitConfig::polish_noise_factors`];
-    /// default: `[0.1, 10]`).
-    pub polish_noise_factors: Vec<f64>,
-    /// Random starts of each output's initial fit beyond the data-scaled one (see
-    /// [`GpFitConfig::restarts`]; default: as there; refits never restart).
-    pub restarts: usize,
-    /// Random starts of an initial fit of at most `small_max_samples` samples (see
-    /// [`GpFitConfig::small_restarts`]; default: 8).
-    pub small_restarts: usize,
-    /// The largest N at which `small_restarts` apply (default: 50).
-    pub small_max_samples: usize,
-    /// Seed of the random starts; output `i` uses `seed + i` (default: 0).
-    pub seed: u64,
-    /// Value tolerance of each start of an initial fit (see [`GpFitConfig::start_tol_value`]).
-    pub start_tol_value: f64,
-    /// Subsample rows of the random starts' screening (see [`GpFitConfig::screen_samples`]).
-    pub screen_samples: usize,
-    /// Rprop iterations of each screened start (see [`GpFitConfig::screen_iters`]).
-    pub screen_iters: usize,
-    /// The weak prior on each output's noise (see [`NoisePrior`]; default: on).
-    /// [`NoisePrior::off`] is the paper's plain likelihood.
-    pub noise_prior: NoisePrior,
     /// Refit an output even when its training set did not change in an update (default: false:
     /// the objective is then identical and the warm start already sits at its optimum).
     pub refit_unchanged: bool,
@@ -176,7 +161,6 @@ pub struct ForwardModelConfig {
 
 impl Default for ForwardModelConfig {
     fn default() -> Self {
-        let gp = GpFitConfig::default();
         ForwardModelConfig {
             kind: ModelKind::Gp,
             true_step_factor: 1,
@@ -190,29 +174,42 @@ impl Default for ForwardModelConfig {
             tau_k: 0.99,
             replace: ReplaceRule::Interfering,
             max_samples: 300,
-            fit_iters: 200,
+            fit: GpFitConfig::default(),
             refit_iters: 20,
-            rprop: gp.rprop,
-            bounds: gp.bounds,
-            start_noise_frac: gp.start_noise_frac,
-            linear_start: gp.linear_start,
-            polish_max_samples: gp.polish_max_samples,
-            polish_thresholds: gp.polish_thresholds,
-            polish_noise_factors: gp.polish_noise_factors,
-            restarts: gp.restarts,
-            small_restarts: gp.small_restarts,
-            small_max_samples: gp.small_max_samples,
-            seed: gp.seed,
-            start_tol_value: gp.start_tol_value,
-            screen_samples: gp.screen_samples,
-            screen_iters: gp.screen_iters,
-            noise_prior: gp.noise_prior,
             refit_unchanged: false,
         }
     }
 }
 
 impl ForwardModelConfig {
+    /// Brings serialised settings in the flat layout (the fit's settings beside the model's, see
+    /// [`MOVED_INTO_FIT`]) into the current one, in place; settings already in the current
+    /// layout are left as they are. For reading model files: a spec in the flat layout is an
+    /// error naming the new keys instead.
+    pub fn upgrade_flat_json(cfg: &mut serde_json::Value) {
+        let Some(obj) = cfg.as_object_mut() else {
+            return;
+        };
+        for (old, new) in MOVED_INTO_FIT {
+            let Some(v) = obj.remove(*old) else {
+                continue;
+            };
+            let mut parts: Vec<&str> = new.split('.').collect();
+            let last = parts.pop().expect("a path has a last part");
+            let mut at = &mut *obj;
+            for p in parts {
+                let entry = at
+                    .entry(p)
+                    .or_insert_with(|| serde_json::Value::Object(Default::default()));
+                let Some(inner) = entry.as_object_mut() else {
+                    return;
+                };
+                at = inner;
+            }
+            at.insert(last.to_string(), v);
+        }
+    }
+
     /// Checks every setting; the error names the field to fix.
     pub fn validate(&self) -> Result<(), ModelError> {
         let bad = |key: &'static str, reason: &str| {
@@ -252,31 +249,30 @@ impl ForwardModelConfig {
                 ),
             });
         }
-        if self.fit_iters == 0 {
-            return bad("fit_iters", "must be >= 1 (Rprop iterations per start)");
+        if self.fit.rprop.max_iters == 0 {
+            return Err(ModelError::FitConfig {
+                key: "rprop.max_iters",
+                reason: "must be >= 1 (Rprop iterations per start of the initial fit)".into(),
+            });
         }
-        // the GP settings (start_noise_frac, rprop, bounds, polish_thresholds, noise_prior)
-        self.gp_cfg(self.fit_iters, 0)
-            .validate()
-            .map_err(|e| match e {
-                crate::gp::GpError::InvalidConfig { key, reason } => {
-                    ModelError::InvalidConfig { key, reason }
-                }
-                e => ModelError::InvalidConfig {
-                    key: "gp",
-                    reason: e.to_string(),
-                },
-            })
+        self.fit.validate().map_err(|e| match e {
+            crate::gp::GpError::InvalidConfig { key, reason } => {
+                ModelError::FitConfig { key, reason }
+            }
+            e => ModelError::FitConfig {
+                key: "",
+                reason: e.to_string(),
+            },
+        })
     }
 
-    /// The GP fit settings for `iters` Rprop iterations per start and random-start seed `seed`.
     /// The settings of output `i`'s GP: its noise capped at its threshold when
     /// `noise_below_threshold` (see [`ForwardModelConfig::tau_q_abs`]).
     pub(super) fn for_output(&self, i: usize) -> std::borrow::Cow<'_, ForwardModelConfig> {
         match self.tau_q_abs.get(i) {
             Some(&t) if self.noise_below_threshold && t > 0.0 && t < f64::MAX => {
                 let mut c = self.clone();
-                c.bounds.noise_std_max_abs = Some(match self.bounds.noise_std_max_abs {
+                c.fit.bounds.noise_std_max_abs = Some(match self.fit.bounds.noise_std_max_abs {
                     Some(b) => b.min(t),
                     None => t,
                 });
@@ -286,26 +282,15 @@ impl ForwardModelConfig {
         }
     }
 
+    /// The GP fit settings for `iters` Rprop iterations per start and random-start seed `seed`.
     pub(super) fn gp_cfg(&self, iters: usize, seed: u64) -> GpFitConfig {
         GpFitConfig {
-            bounds: self.bounds.clone(),
-            start_noise_frac: self.start_noise_frac,
-            linear_start: self.linear_start,
-            polish_max_samples: self.polish_max_samples,
-            polish_thresholds: self.polish_thresholds.clone(),
-            polish_noise_factors: self.polish_noise_factors.clone(),
-            restarts: self.restarts,
-            small_restarts: self.small_restarts,
-            small_max_samples: self.small_max_samples,
             seed,
-            start_tol_value: self.start_tol_value,
-            screen_samples: self.screen_samples,
-            screen_iters: self.screen_iters,
-            noise_prior: self.noise_prior.clone(),
             rprop: RpropConfig {
                 max_iters: iters,
-                ..self.rprop.clone()
+                ..self.fit.rprop.clone()
             },
+            ..self.fit.clone()
         }
     }
 }
@@ -313,6 +298,28 @@ impl ForwardModelConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn flat_settings_read_as_the_nested_ones() {
+        let nested = ForwardModelConfig::default();
+        let mut flat = serde_json::to_value(&nested).unwrap();
+        let fit = flat.as_object_mut().unwrap().remove("fit").unwrap();
+        let o = flat.as_object_mut().unwrap();
+        for (k, v) in fit.as_object().unwrap() {
+            o.insert(k.clone(), v.clone());
+        }
+        o.insert("fit_iters".into(), serde_json::json!(7));
+        ForwardModelConfig::upgrade_flat_json(&mut flat);
+        let back: ForwardModelConfig = serde_json::from_value(flat).unwrap();
+        assert_eq!(back.fit.rprop.max_iters, 7);
+        let mut want = serde_json::to_value(&nested).unwrap();
+        want["fit"]["rprop"]["max_iters"] = serde_json::json!(7);
+        assert_eq!(serde_json::to_value(&back).unwrap(), want);
+        // The current layout is left alone.
+        let mut cur = serde_json::to_value(&nested).unwrap();
+        ForwardModelConfig::upgrade_flat_json(&mut cur);
+        assert_eq!(cur, serde_json::to_value(&nested).unwrap());
+    }
 
     #[test]
     fn config_validation_names_the_field() {

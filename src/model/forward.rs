@@ -152,8 +152,8 @@ impl ForwardModel {
                     n_in,
                     (0..n_in).collect(),
                     None,
-                    cfg.fit_iters,
-                    cfg.seed.wrapping_add(i as u64),
+                    cfg.fit.rprop.max_iters,
+                    cfg.fit.seed.wrapping_add(i as u64),
                     &cfg.for_output(i),
                 )
                 .map(|(om, _)| {
@@ -356,7 +356,7 @@ impl ForwardModel {
             // this output's own data (a huge `signal_var` would predict garbage).
             let xs: Vec<f64> = (0..n).flat_map(|s| om.gp.train_input(s).to_vec()).collect();
             let scales = crate::gp::DataScales::of(&xs, k.len(), om.gp.train_targets());
-            let (lo, hi) = self.cfg.bounds.log_bounds(&scales);
+            let (lo, hi) = self.cfg.fit.bounds.log_bounds(&scales);
             let h = om.gp.hyperparams();
             let names: Vec<String> = ["signal_var".to_string(), "noise_std".to_string()]
                 .into_iter()

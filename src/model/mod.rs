@@ -20,7 +20,7 @@ mod forward;
 mod output;
 pub mod relevance;
 
-pub use config::{ForwardModelConfig, ModelKind, ReplaceRule};
+pub use config::{ForwardModelConfig, ModelKind, ReplaceRule, MOVED_INTO_FIT};
 pub use forward::{ForwardModel, UpdateReport};
 
 /// Test helpers shared by this module's unit tests.
@@ -88,6 +88,14 @@ pub enum ModelError {
     #[error("invalid forward-model setting `{key}`: {reason}")]
     InvalidConfig {
         /// The config field.
+        key: &'static str,
+        /// What is allowed.
+        reason: String,
+    },
+    /// A setting of the GPs' fit (the `fit` section) out of range.
+    #[error("invalid forward-model setting `fit.{key}`: {reason}")]
+    FitConfig {
+        /// The field of the `fit` section (empty: the section as a whole).
         key: &'static str,
         /// What is allowed.
         reason: String,

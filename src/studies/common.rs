@@ -12,6 +12,7 @@ use crate::env::{Arm, ArmConfig};
 use crate::error::SettingError;
 use crate::experiment::study::columns as col;
 use crate::experiment::study::{Cell, RunCtx, Table};
+use crate::experiment::MovedKey;
 use crate::util::{limits, Checked, Validate};
 
 /// The arm a study runs on.
@@ -184,6 +185,20 @@ impl TargetsConfig {
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
+}
+
+/// The `[params]` keys of the studies' loop settings that have moved, and where each setting is
+/// now: the GP fit's settings are one section of the forward model's, `agent.model.fit` (the
+/// GP's own [`crate::gp::GpFitConfig`]), whose Rprop budget is the initial fit's
+/// ([`crate::model::MOVED_INTO_FIT`]).
+pub fn moved_keys() -> Vec<MovedKey> {
+    crate::model::MOVED_INTO_FIT
+        .iter()
+        .map(|(old, new)| MovedKey {
+            old: format!("agent.model.{old}"),
+            new: format!("agent.model.{new}"),
+        })
+        .collect()
 }
 
 /// The settings every study's loop runs with, each checked by its component: the arm's
@@ -436,7 +451,7 @@ mod tests {
     fn check_run_settings_names_the_full_key_of_each_component() {
         let (arm, agent, targets) = Default::default();
         assert!(check_run_settings(arm, agent, targets).is_ok());
-        let cases: [(&str, Change); 8] = [
+        let cases: [(&str, Change); 9] = [
             ("arm.env.control_period_s", |a, _, _| {
                 a.env.control_period_s = -1.0
             }),
@@ -445,8 +460,11 @@ mod tests {
             }),
             ("agent.babble_samples", |_, g, _| g.babble_samples = 1),
             ("agent.model.tau_k", |_, g, _| g.model.tau_k = 2.0),
-            ("agent.model.rprop.max_iters", |_, g, _| {
-                g.model.rprop.max_iters = 5
+            ("agent.model.fit.rprop.max_iters", |_, g, _| {
+                g.model.fit.rprop.max_iters = 0
+            }),
+            ("agent.model.fit.start_noise_frac", |_, g, _| {
+                g.model.fit.start_noise_frac = 0.0
             }),
             ("agent.select.rprop.tol_value", |_, g, _| {
                 g.select.rprop.tol_value = -1.0

@@ -1,9 +1,10 @@
 //! The paper's studies, by name: what `sensorimotor run <name>` runs. Each is an
 //! [`crate::experiment::study::Study`]: a `[params]` type whose defaults are the paper's settings,
-//! a `check` (the loop's components through [`common::check_run_settings`], then the study's own rules)
-//! and a `run` that drives the loop of [`crate::agent`] on the simulated arm and returns its
-//! trajectory, tables, metrics and claim values; the harness in [`crate::experiment`] applies the
-//! spec's thresholds. [`register`] adds them to the binary's registry.
+//! a `check` (the loop's components through [`common::check_run_settings`], then the study's own
+//! rules) and a `run` that drives the loop of [`crate::agent`] on the simulated arm and returns
+//! its trajectory, tables, metrics and claim values; the harness in [`crate::experiment`] applies
+//! the spec's thresholds. [`register`] adds them to the binary's registry, with the `[params]`
+//! keys that have moved ([`common::moved_keys`]).
 //!
 //! | study | paper | claims |
 //! |---|---|---|
@@ -66,6 +67,7 @@ pub fn register(registry: Registry) -> Registry {
         .with(Relevance)
         .with(Adaptation)
         .with(Planning)
+        .with_moved_keys(common::moved_keys())
 }
 
 #[cfg(test)]
