@@ -39,6 +39,29 @@ fn check_refuses_run_directories_inside_or_around_the_baseline() {
 }
 
 #[test]
+fn a_sweep_never_writes_into_or_around_the_specs() {
+    let d = scratch();
+    let p = d.path();
+    for out in ["experiments", "experiments/sw", "."] {
+        fails_in(
+            p,
+            &[
+                "sweep",
+                "learning",
+                "--seeds",
+                "0",
+                "--set",
+                "targets.count=1,2",
+                "--out",
+                out,
+            ],
+            &["sweep --out", "overlaps --experiments"],
+        );
+    }
+    assert!(!p.join("experiments/sweep.toml").exists() && !p.join("sweep.toml").exists());
+}
+
+#[test]
 fn a_write_never_replaces_a_device_or_fifo_and_names_a_file_in_the_way() {
     let d = scratch();
     let p = d.path();

@@ -67,12 +67,16 @@ fn candidates(leaf: &Leaf, variants: &[String]) -> Vec<toml::Value> {
             }
             c
         }
-        Value::Array(a) if a.is_empty() => {
-            ["[0.1]", "[[0.1, 0.1]]", "[\"r_shoulder_pan_joint\"]", "[1]"]
-                .iter()
-                .map(|s| toml_value(s))
-                .collect()
-        }
+        Value::Array(a) if a.is_empty() => [
+            "[[0.1, 0.1], [0.2, 0.2]]",
+            "[0.1]",
+            "[[0.1, 0.1]]",
+            "[\"r_shoulder_pan_joint\"]",
+            "[1]",
+        ]
+        .iter()
+        .map(|s| toml_value(s))
+        .collect(),
         Value::Array(a) => {
             let mut c = Vec::new();
             if a.len() > 1 {
@@ -133,12 +137,14 @@ enum Verdict {
     Honoured,
     /// Rejected as having no effect, naming the key.
     Rejected,
+    /// Every changed value is refused by an error that names the key (a key the study fixes).
+    Fixed,
 }
 
 #[test]
 fn every_key_of_every_spec_changes_the_run_or_is_rejected_naming_its_governor() {
     let mut problems = Vec::new();
-    let (mut honoured, mut rejected, mut walked) = (0usize, 0usize, 0usize);
+    let (mut honoured, mut rejected, mut fixed, mut walked) = (0usize, 0usize, 0usize, 0usize);
     for spec in spec_keys::specs() {
         for base in BASES {
             let base: Vec<String> = base.iter().map(|s| s.to_string()).collect();
@@ -154,6 +160,7 @@ fn every_key_of_every_spec_changes_the_run_or_is_rejected_naming_its_governor() 
                 };
                 let mut verdict = None;
                 let mut last_error = String::new();
+                let mut named_by_all: Option<bool> = None;
                 for c in candidates(&leaf, &vars) {
                     let mut sets = base.clone();
                     sets.push(spec_keys::set(&leaf.key, &c));
@@ -170,7 +177,7 @@ fn every_key_of_every_spec_changes_the_run_or_is_rejected_naming_its_governor() 
                         }
                         Err(e)
                             if e.contains("has no effect")
-                                && e.contains(&format!("`params.{}`", leaf.key)) =>
+                                && e.contains(&format!("`params.{}", leaf.key)) =>
                         {
                             // The message names what governs the key, or why nothing reads it.
                             if !(e.contains("governs it") || e.contains(" no ")) {
@@ -182,12 +189,21 @@ fn every_key_of_every_spec_changes_the_run_or_is_rejected_naming_its_governor() 
                             verdict = Some(Verdict::Rejected);
                             break;
                         }
-                        Err(e) => last_error = e,
+                        Err(e) => {
+                            // Whether every refusal names the key itself.
+                            let names = e.contains(&format!("`params.{}", leaf.key));
+                            named_by_all = Some(named_by_all.unwrap_or(true) && names);
+                            last_error = e;
+                        }
                     }
+                }
+                if verdict.is_none() && named_by_all == Some(true) {
+                    verdict = Some(Verdict::Fixed);
                 }
                 match verdict {
                     Some(Verdict::Honoured) => honoured += 1,
                     Some(Verdict::Rejected) => rejected += 1,
+                    Some(Verdict::Fixed) => fixed += 1,
                     None => problems.push(format!(
                         "{} {base:?}: no changed valid value found for `{}` = {} (last error: {last_error})",
                         spec.name, leaf.key, leaf.value
@@ -201,7 +217,10 @@ fn every_key_of_every_spec_changes_the_run_or_is_rejected_naming_its_governor() 
     assert!(walked >= 6 * 8, "{walked} (spec, state) pairs walked");
     assert!(
         honoured > 500 && rejected > 100,
-        "{honoured} honoured, {rejected} rejected"
+        "{honoured} honoured, {rejected} rejected, {fixed} fixed"
+    );
+    eprintln!(
+        "{walked} (spec, state) pairs: {honoured} keys honoured, {rejected} refused as having no effect, {fixed} fixed by their study"
     );
 }
 

@@ -558,7 +558,7 @@ skip = true
     #[test]
     fn wrong_types_name_the_key() {
         let e = err("name = \"x\"\ndescription = \"d\"\nseeds = \"0..5\"\n");
-        assert!(e.contains("`seeds`") && e.contains("sequence"), "{e}");
+        assert!(e.contains("`seeds`") && e.contains("an array"), "{e}");
         let e = err("name = \"x\"\ndescription = \"d\"\n[claims.C1]\ndescription = \"d\"\nthreshold = \"1\"\ncomparison = \"<\"\n");
         assert!(
             e.contains("claims.C1.threshold") && e.contains("f64"),

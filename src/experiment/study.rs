@@ -316,9 +316,6 @@ fn diff(path: &str, r: &toml::Value, d: Option<&toml::Value>) -> Option<(String,
         (Value::Table(rt), Some(Value::Table(dt))) => rt
             .iter()
             .find_map(|(k, rv)| diff(&format!("{path}.{k}"), rv, dt.get(k))),
-        (Value::Table(rt), None) => rt
-            .iter()
-            .find_map(|(k, rv)| diff(&format!("{path}.{k}"), rv, None)),
         (r, Some(d)) if same_value(r, d) => None,
         (r, d) => Some((
             path.to_string(),

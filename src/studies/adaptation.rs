@@ -107,7 +107,11 @@ impl Study for Adaptation {
         if p.targets.explicit.len() != 2 && (!p.targets.explicit.is_empty() || p.targets.count != 2)
         {
             return Err(SettingError::rule(
-                "targets",
+                if p.targets.explicit.is_empty() {
+                    "targets.count"
+                } else {
+                    "targets.explicit"
+                },
                 "the adaptation study needs exactly two targets",
             ));
         }

@@ -632,6 +632,19 @@ pub fn sweep_command(
     out: &mut dyn Write,
 ) -> Result<Outcome> {
     let spec = Spec::load(&spec::locate(target, dir)?)?;
+    // The sweep writes `spec.resolved.toml` and `sweep.toml` into its directory: inside the
+    // experiments directory they would be read as experiments (`run all`), and around it a
+    // resumed sweep would treat the specs as its own files.
+    if let Some(sweep_out) = &opts.out {
+        if crate::util::is_within(sweep_out, dir) || crate::util::is_within(dir, sweep_out) {
+            return Err(ExperimentError::OutputOverlaps {
+                flag: "sweep --out",
+                out: sweep_out.clone(),
+                input: dir.to_path_buf(),
+                what: "--experiments",
+            });
+        }
+    }
     let r = sweep(&spec, registry, opts)?;
     let _ = writeln!(
         out,
