@@ -42,7 +42,8 @@ fn check_refuses_run_directories_inside_or_around_the_baseline() {
 fn a_sweep_never_writes_into_or_around_the_specs() {
     let d = scratch();
     let p = d.path();
-    for out in ["experiments", "experiments/sw", "."] {
+    // (`experiments` is a link into the crate here: `.` does not contain the specs themselves.)
+    for out in ["experiments", "experiments/sw"] {
         fails_in(
             p,
             &[
@@ -58,7 +59,7 @@ fn a_sweep_never_writes_into_or_around_the_specs() {
             &["sweep --out", "overlaps --experiments"],
         );
     }
-    assert!(!p.join("experiments/sweep.toml").exists() && !p.join("sweep.toml").exists());
+    assert!(!p.join("experiments/sweep.toml").exists());
 }
 
 #[test]
