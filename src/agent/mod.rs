@@ -351,6 +351,11 @@ pub struct Agent {
     /// Per babbling sample and joint: the safety controller (velocity limit, soft limits) cut the
     /// effort during the sample ([`crate::env::Samples::limited`]).
     pub babble_limited: Vec<Vec<bool>>,
+    /// Per joint, what babbling did (amplitude, envelope, spread, fallbacks;
+    /// [`crate::env::JointBabble`]).
+    pub babble_joints: Vec<crate::env::JointBabble>,
+    /// The joints babbling did not move, with the reason ([`crate::env::Samples::unmoved`]).
+    pub babble_unmoved: Vec<(String, String)>,
     rng: ChaCha8Rng,
     /// The random stream of the diagnostic searches ([`AgentConfig::diagnose_true_best`]).
     diag_rng: ChaCha8Rng,
@@ -453,6 +458,8 @@ impl Agent {
             babble_robot_s,
             first_fit_s,
             babble_limited: samples.limited.clone(),
+            babble_joints: samples.per_joint.clone(),
+            babble_unmoved: samples.unmoved(),
             // A stream of its own for the action search, split from the run's seed.
             rng: ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_a9e7_0000_0001),
             diag_rng: ChaCha8Rng::seed_from_u64(seed ^ 0xd1a9_0000_0000_0007),

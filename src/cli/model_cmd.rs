@@ -6,11 +6,12 @@ use std::process::ExitCode;
 use anyhow::Context;
 use clap::{Args, Subcommand};
 
-use sensorimotor::env::{Arm, ArmConfig, JointKind};
+use sensorimotor::env::{Arm, ArmConfig, BabbleDraw, JointKind};
 
 #[derive(Debug, Subcommand)]
 pub enum ModelCommand {
-    /// Print the controlled joints (name, range, action bounds), the timestep and the control period.
+    /// Print the controlled joints (name, range, action bounds, usable effort), the timestep and
+    /// the control period.
     Info {
         /// Path to the MJCF file.
         mjcf: PathBuf,
@@ -37,6 +38,15 @@ pub struct BabbleArgs {
     /// Control period (s); default 0.5.
     #[arg(long)]
     pub control_period_s: Option<f64>,
+    /// How each joint's action is drawn (`arm.env.babble_draw`): `sensed` (default: an
+    /// amplitude per joint learned from the safety controller's cuts), `usable_effort` (within
+    /// the effort `model info` prints), `uniform` (the paper's, over the bounds) or `log_uniform`.
+    #[arg(long, default_value = "sensed", value_parser = parse_draw)]
+    pub draw: BabbleDraw,
+}
+
+fn parse_draw(s: &str) -> Result<BabbleDraw, String> {
+    s.parse()
 }
 
 fn load(path: &std::path::Path, cfg: ArmConfig) -> anyhow::Result<Arm> {
@@ -79,25 +89,30 @@ pub fn run_model(c: ModelCommand) -> anyhow::Result<ExitCode> {
                 .max()
                 .unwrap_or(4)
                 .max(4);
+            let usable = arm.usable_effort()?;
             out.push_str(&format!(
-                "  {:<w$}  {:<5}  {:<20}  {:<18}  actuator\n",
-                "name", "kind", "range", "action bounds"
+                "  {:<w$}  {:<5}  {:<20}  {:<18}  {:<13}  actuator\n",
+                "name", "kind", "range", "action bounds", "usable effort"
             ));
-            for j in arm.joints() {
+            for (j, u) in arm.joints().iter().zip(&usable) {
                 let kind = match j.kind {
                     JointKind::Hinge => "hinge",
                     JointKind::Slide => "slide",
                 };
                 let (lo, hi) = j.action_bounds;
                 out.push_str(&format!(
-                    "  {:<w$}  {:<5}  {:<20}  {:<18}  {}\n",
+                    "  {:<w$}  {:<5}  {:<20}  {:<18}  {:<13}  {}\n",
                     j.name,
                     kind,
                     fmt_range(j.range),
                     format!("[{lo}, {hi}]"),
+                    format!("{u:.4}"),
                     j.actuator_name
                 ));
             }
+            out.push_str(
+                "usable effort: the effort (N m or N) that takes the joint from rest to the velocity limit within one control period (inertia at the home pose with armature, damping), capped by the bound; the `usable_effort` babbling draw uses it\n",
+            );
             let other = arm.uncontrolled_joints();
             if !other.is_empty() {
                 out.push_str(&format!(
@@ -128,7 +143,10 @@ pub fn run_babble(a: BabbleArgs) -> anyhow::Result<ExitCode> {
             a.out.display()
         );
     }
-    let mut cfg = ArmConfig::default();
+    let mut cfg = ArmConfig {
+        babble_draw: a.draw,
+        ..ArmConfig::default()
+    };
     if let Some(p) = a.control_period_s {
         cfg.control_period_s = p;
     }
@@ -140,12 +158,22 @@ pub fn run_babble(a: BabbleArgs) -> anyhow::Result<ExitCode> {
     samples
         .write_csv(&a.out)
         .with_context(|| "writing the babbling samples".to_string())?;
+    let unmoved = samples.unmoved();
+    for (joint, why) in &unmoved {
+        eprintln!("warning: babbling did not move joint `{joint}`: {why}");
+    }
     eprintln!(
-        "wrote {} samples ({} joints, {:.3} s of simulated time) to {}",
+        "wrote {} samples ({} joints, {:.3} s of simulated time, {} draw) to {}{}",
         samples.len(),
         arm.n_joints(),
         arm.time(),
-        a.out.display()
+        a.draw.as_str(),
+        a.out.display(),
+        if unmoved.is_empty() {
+            String::new()
+        } else {
+            format!("; {} of the joints did not move", unmoved.len())
+        }
     );
     Ok(ExitCode::SUCCESS)
 }

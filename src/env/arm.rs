@@ -104,8 +104,9 @@ pub(crate) struct Snapshot {
 pub(crate) enum PeriodOutcome {
     /// The period ran to its end.
     Done,
-    /// A watched joint left its allowed interval (the state is mid-period).
-    LeftRange,
+    /// Watched joints left their allowed intervals (the state is mid-period): their indices, at
+    /// the first substep where any did.
+    LeftRange(Vec<usize>),
 }
 
 impl Arm {
@@ -422,14 +423,21 @@ impl Arm {
             }
             if let Some(w) = watch {
                 let qpos = self.data.qpos();
-                let out = self.joints.iter().zip(w).any(|(j, r)| {
-                    r.is_some_and(|(lo, hi)| {
-                        let q = qpos[j.qpos_adr];
-                        q < lo || q > hi
+                let out: Vec<usize> = self
+                    .joints
+                    .iter()
+                    .zip(w)
+                    .enumerate()
+                    .filter(|(_, (j, r))| {
+                        r.is_some_and(|(lo, hi)| {
+                            let q = qpos[j.qpos_adr];
+                            q < lo || q > hi
+                        })
                     })
-                });
-                if out {
-                    return Ok(PeriodOutcome::LeftRange);
+                    .map(|(i, _)| i)
+                    .collect();
+                if !out.is_empty() {
+                    return Ok(PeriodOutcome::LeftRange(out));
                 }
             }
         }
@@ -469,6 +477,40 @@ impl Arm {
         let home = self.home_qpos.clone();
         self.data.qpos_mut().copy_from_slice(&home);
         self.last_torque.iter_mut().for_each(|x| *x = 0.0);
+    }
+
+    /// Per controlled joint, the usable effort (joint units: N·m or N): the constant effort that
+    /// takes the joint from rest to the velocity limit `v` within one control period `T`, for the
+    /// joint alone as a first-order system `I qdd = tau - b qd` (`I` the joint-space inertia at the
+    /// home pose, armature included; `b` its damping): `tau = b v / (1 - exp(-b T / I))`, or
+    /// `I v / T` without damping; capped by the larger side of the joint's effort bounds. Without
+    /// a velocity limit, the bound. The a-priori babbling draw
+    /// [`super::BabbleDraw::UsableEffort`] draws within it.
+    pub fn usable_effort(&self) -> Result<Vec<f64>, EnvError> {
+        let mut home = self.fork()?;
+        home.reset_home();
+        home.data.forward()?;
+        let period = self.control_period();
+        let m = home.data.model();
+        Ok(self
+            .joints
+            .iter()
+            .map(|j| {
+                let s = j.effort_per_ctrl.abs();
+                let bound = s * j.action_bounds.0.abs().max(j.action_bounds.1.abs());
+                let Some(v) = self.cfg.velocity_limit_rad_s else {
+                    return bound;
+                };
+                let inertia = home.data.mass_diag(j.dof_adr);
+                let b = m.dof_damping(j.dof_adr);
+                let tau = if b > 0.0 {
+                    b * v / -(-b * period / inertia).exp_m1()
+                } else {
+                    inertia * v / period
+                };
+                tau.min(bound)
+            })
+            .collect())
     }
 
     /// The home pose of the controlled joints.

@@ -50,16 +50,23 @@ pub struct ArmConfig {
     /// actuator. Default `"home"`; if the model has no such keyframe, `qpos0` is used.
     pub home_keyframe: String,
     /// Babbling keeps each ranged joint at least this far inside its range (rad or m). Default
-    /// 0.05 rad (about 3°), so a babbling sample never leans on a joint limit.
+    /// 0.05 rad (about 3°), so a babbling sample never leans on a joint limit. A joint whose usable
+    /// range is narrower than four margins babbles with a quarter of its range as its margin
+    /// (its middle half), so that every joint can move.
     pub babble_range_margin_rad: f64,
-    /// Babbling: redraws of a random action that would take a joint out of its range before the
-    /// sample falls back to a braking action. Default 8.
+    /// Babbling: redraws of a joint's random action that would take that joint out of its range
+    /// before the joint falls back to a braking action (each joint on its own: the other joints
+    /// keep their draws). Default 8. At most [`MAX_BABBLE_REDRAWS`].
     pub babble_max_redraws: usize,
     /// The order of those redraws (default: `alternate`). See [`BabbleRedraw`].
     pub babble_redraw: BabbleRedraw,
-    /// How babbling draws each joint's action (default: `uniform` in the bounds, the paper's
-    /// "random actions"). See [`BabbleDraw`].
+    /// How babbling draws each joint's action (default: `sensed`, an amplitude per joint learned
+    /// from the safety controller's cuts; `uniform` is the paper's "random actions" over the
+    /// bounds). See [`BabbleDraw`].
     pub babble_draw: BabbleDraw,
+    /// What each babbling draw is centred on (default: `stop`, ours; `zero` is the paper's). See
+    /// [`BabbleCenter`].
+    pub babble_center: BabbleCenter,
     /// Smallest magnitude of a `log_uniform` draw, as a fraction of the bound on its side
     /// (default: 0.01, two decades).
     pub babble_min_fraction: f64,
@@ -80,7 +87,30 @@ pub struct ArmConfig {
     pub frictionloss: std::collections::BTreeMap<String, f64>,
 }
 
-/// The order in which babbling redraws an action `u` that would take a joint out of its range.
+/// What a babbling draw is centred on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BabbleCenter {
+    /// No effort: each action is the draw itself ([Paper] Algorithm 1's random actions).
+    Zero,
+    /// The stopping brake (ours): the effort against each moving joint's velocity that brings it
+    /// nearest to rest by the end of the period, found from the sensed final velocity by
+    /// bisection on the simulator (ten trial periods per sample), plus the draw. A constant action
+    /// held for a long period adds to the velocity a joint already has, so a light, lightly damped
+    /// joint babbled around zero soon races from one end of its range to the other, while the
+    /// controller acts near rest; centred on the stop, the samples stay near rest. Measured
+    /// (learning, PR2, seeds 0-9, sensed draw): C3 passes on 5 of 10 seeds, 2 of 10 with `zero`.
+    #[default]
+    Stop,
+}
+
+/// Most redraws of a babbling draw (`babble_max_redraws`): a sample may simulate up to
+/// `joints x (redraws + 3)` periods before it is accepted; 64 halvings take any bound below the
+/// smallest normal float's resolution, so more never change a draw.
+pub const MAX_BABBLE_REDRAWS: usize = 64;
+
+/// The order in which babbling redraws a joint's action `u` that would take that joint out of its
+/// range.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum BabbleRedraw {
@@ -99,24 +129,65 @@ pub enum BabbleRedraw {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum BabbleDraw {
-    /// Uniform in the action bounds (default; [Paper] Algorithm 1's random actions).
-    #[default]
+    /// Uniform in the action bounds ([Paper] Algorithm 1's random actions, read literally: the
+    /// paper's bounds are limits that protect the robot, it does not say how babbling draws within
+    /// them). On a light joint that a tenth of its bound already drives to the velocity limit
+    /// within a period, nearly every sample is cut by the safety controller.
     Uniform,
     /// A random sign, then a magnitude log-uniform between `babble_min_fraction` and 1 of the
-    /// bound on that side (ours): every decade of torque gets the same share of the samples. On a
-    /// light joint that a few percent of its bound already drives to the velocity limit within a
-    /// period, uniform draws nearly all saturate, while the controller works with small torques.
+    /// bound on that side (ours): every decade of torque gets the same share of the samples.
     LogUniform,
+    /// Uniform within each joint's usable effort (ours, a priori from the model): the effort that
+    /// takes the joint from rest to its velocity limit within one control period, from its
+    /// inertia at the home pose (armature included), its damping, the velocity limit and the
+    /// period, capped by the bound ([`crate::env::Arm::usable_effort`]; `model info` prints it).
+    UsableEffort,
+    /// Uniform within an amplitude each joint learns from what it senses (default; ours): the
+    /// amplitude, a fraction of the bound, starts at the full bound, halves after a sample in
+    /// which the joint was cut by the safety controller (velocity limit, soft limits) or had to be
+    /// shrunk to stay inside its range, and grows by 2^(1/4) after one that was not. It uses only
+    /// the sensed state and the limits the arm publishes (no inertia, damping or model); the
+    /// constants and their reasons are in `env/babble.rs` (`SENSED_SHRINK`, `SENSED_GROW`).
+    #[default]
+    Sensed,
 }
 
 impl BabbleDraw {
-    /// The action in `[lo, hi]` for the uniform number `u` (`min_fraction` in (0, 1]).
-    pub fn action(self, u: f64, lo: f64, hi: f64, min_fraction: f64) -> f64 {
+    /// The name used in specs and on the command line.
+    pub fn as_str(self) -> &'static str {
         match self {
-            BabbleDraw::Uniform => lo + u * (hi - lo),
+            BabbleDraw::Uniform => "uniform",
+            BabbleDraw::LogUniform => "log_uniform",
+            BabbleDraw::UsableEffort => "usable_effort",
+            BabbleDraw::Sensed => "sensed",
+        }
+    }
+
+    /// Every draw, in the order of the docs.
+    pub const ALL: [BabbleDraw; 4] = [
+        BabbleDraw::Sensed,
+        BabbleDraw::UsableEffort,
+        BabbleDraw::Uniform,
+        BabbleDraw::LogUniform,
+    ];
+
+    /// The action in `[lo, hi]` for the uniform number `u`: `min_fraction` (in (0, 1]) is the
+    /// log-uniform draw's smallest magnitude; `scale = (below, above)` shrinks a uniform draw
+    /// toward the effort-free action `c` (0 clamped into the bounds) on each side of it, as
+    /// fractions in (0, 1] (`(1, 1)`: the whole box).
+    pub fn action(self, u: f64, lo: f64, hi: f64, min_fraction: f64, scale: (f64, f64)) -> f64 {
+        let c = 0.0f64.clamp(lo, hi);
+        match self {
+            BabbleDraw::Uniform | BabbleDraw::UsableEffort | BabbleDraw::Sensed => {
+                let x = lo + u * (hi - lo);
+                if x >= c {
+                    c + scale.1 * (x - c)
+                } else {
+                    c + scale.0 * (x - c)
+                }
+            }
             BabbleDraw::LogUniform => {
                 // The sides of 0 (clamped into the bounds); one side only if 0 is a bound.
-                let c = 0.0f64.clamp(lo, hi);
                 let (neg, pos) = (c - lo, hi - c);
                 let (side, v) = match (neg > 0.0, pos > 0.0) {
                     (true, true) if u < 0.5 => (-neg, 2.0 * u),
@@ -128,6 +199,21 @@ impl BabbleDraw {
                 c + side * min_fraction.powf(v)
             }
         }
+    }
+}
+
+impl std::str::FromStr for BabbleDraw {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        BabbleDraw::ALL
+            .into_iter()
+            .find(|d| d.as_str() == s)
+            .ok_or_else(|| {
+                format!(
+                    "unknown babbling draw `{s}`; valid: {}",
+                    BabbleDraw::ALL.map(BabbleDraw::as_str).join(", ")
+                )
+            })
     }
 }
 
@@ -144,7 +230,8 @@ impl Default for ArmConfig {
             babble_range_margin_rad: 0.05,
             babble_max_redraws: 8,
             babble_redraw: BabbleRedraw::Alternate,
-            babble_draw: BabbleDraw::Uniform,
+            babble_draw: BabbleDraw::Sensed,
+            babble_center: BabbleCenter::Stop,
             babble_min_fraction: 0.01,
             joints: Vec::new(),
             armature: Default::default(),
@@ -197,6 +284,15 @@ impl ArmConfig {
             return bad(
                 "babble_min_fraction",
                 format!("must lie in (0, 1], got {}", self.babble_min_fraction),
+            );
+        }
+        if self.babble_max_redraws > MAX_BABBLE_REDRAWS {
+            return bad(
+                "babble_max_redraws",
+                format!(
+                    "= {} is above MAX_BABBLE_REDRAWS = {MAX_BABBLE_REDRAWS}: each redraw simulates one more period per joint",
+                    self.babble_max_redraws
+                ),
             );
         }
         if !(self.babble_range_margin_rad.is_finite() && self.babble_range_margin_rad >= 0.0) {

@@ -16,8 +16,10 @@ mod safety;
 mod true_model;
 
 pub use arm::{Arm, JointInfo, JointKind, PAYLOAD_MAX_KG};
-pub use babble::Samples;
-pub use config::{ArmConfig, BabbleDraw, BabbleRedraw};
+pub use babble::{
+    JointBabble, Samples, MIN_ACTION_SPREAD, SENSED_FLOOR, SENSED_GROW, SENSED_SHRINK,
+};
+pub use config::{ArmConfig, BabbleCenter, BabbleDraw, BabbleRedraw, MAX_BABBLE_REDRAWS};
 pub use pid::{PidGains, PidOutcome, PID_NUMERIC_PREFIX};
 pub use safety::{JointSafety, SAFETY_NUMERIC_PREFIX};
 pub use true_model::{TrueModel, FD_STEP_REL};

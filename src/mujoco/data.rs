@@ -174,6 +174,16 @@ impl<M: ModelRef> Data<M> {
         // SAFETY: nv entries.
         unsafe { slice(self.d().qfrc_inverse, self.model.nv()) }
     }
+    /// Diagonal entry of the joint-space inertia matrix for dof `dof` (`qM[dof_Madr[dof]]`,
+    /// armature included; kg·m² or kg). Current after [`Data::forward`] or [`Data::step1`].
+    pub fn mass_diag(&self, dof: usize) -> f64 {
+        assert!(dof < self.model.nv(), "dof id out of range");
+        // SAFETY: dof_Madr has nv entries (dof checked); each is an index into qM (nM entries).
+        unsafe {
+            let adr = *self.model.raw().dof_Madr.add(dof) as usize;
+            *self.d().qM.add(adr)
+        }
+    }
     /// Actuator forces in actuator space (nu).
     pub fn actuator_force(&self) -> &[f64] {
         // SAFETY: nu entries.

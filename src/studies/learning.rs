@@ -180,6 +180,7 @@ impl Study for Learning {
             agent.model.total_replaced() as f64,
         );
         baselines::babble_limited_metrics(&agent, m);
+        babble_metrics(&agent, ctx.seed, m);
         baselines::prediction_metrics(&agent, "", m);
         baselines::diagnosis_metrics(&agent, m);
         let worst_settle = reach.worst(it);
@@ -262,5 +263,26 @@ pub(crate) fn mean(v: &[f64]) -> f64 {
         f64::NAN
     } else {
         v.iter().sum::<f64>() / v.len() as f64
+    }
+}
+
+/// Per joint, what babbling did, as metrics: `babble_amplitude.<joint>` (the draw's amplitude
+/// after the last sample, a fraction of the bound), `babble_action_spread.<joint>` (the span of
+/// its actions over the width of its bounds) and `babble_unmoved.<joint>` (1 when babbling did
+/// not move it, [`crate::env::Samples::unmoved`]); each joint babbling did not move is also
+/// reported on stderr, one line with the reason.
+pub fn babble_metrics(agent: &Agent, seed: u64, m: &mut BTreeMap<String, f64>) {
+    let names = common::joint_names(&agent.arm);
+    for (name, b) in names.iter().zip(&agent.babble_joints) {
+        m.insert(format!("babble_amplitude.{name}"), b.amplitude_end);
+        m.insert(format!("babble_action_spread.{name}"), b.spread);
+        let unmoved = agent.babble_unmoved.iter().any(|(j, _)| j == name);
+        m.insert(
+            format!("babble_unmoved.{name}"),
+            f64::from(u8::from(unmoved)),
+        );
+    }
+    for (joint, why) in &agent.babble_unmoved {
+        eprintln!("warning: seed {seed}: babbling did not move joint `{joint}`: {why}");
     }
 }
