@@ -1,4 +1,4 @@
-//! Benchmarks of action selection and RRT* planning (issue 4, part 4).
+//! Benchmarks of action selection and RRT* planning.
 //!
 //! The learned model is a `ForwardModel` fitted (in setup, not timed) to 200 random transitions
 //! of a closed-form 5-joint system (coupled damped double integrators, 0.1 s period), so the

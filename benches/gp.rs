@@ -1,4 +1,4 @@
-//! GP benchmarks (issue 3, item 6): N = 20, 100, 400 training samples, 15 inputs, 10 outputs.
+//! GP benchmarks: N = 20, 100, 400 training samples, 15 inputs, 10 outputs.
 //!
 //! - `gp_fit/n{N}_d15_out10`: a full [`ForwardModel::fit`] of 10 outputs (default settings:
 //!   relevance on, 100 Rprop iterations at most, rayon over outputs).

@@ -1,4 +1,4 @@
-//! The closed loop of Algorithm 1 on the simulated PR2 arm (issue 4, item 5).
+//! The closed loop of Algorithm 1 on the simulated PR2 arm.
 
 use sensorimotor::agent::{AfterPlan, Agent, AgentConfig, Phase};
 use sensorimotor::env::{Arm, ArmConfig};
@@ -57,12 +57,11 @@ fn greedy_loop_reaches_half_radian_steps_on_the_shoulder_joints() {
     reach_steps(&["r_shoulder_pan_joint", "r_shoulder_lift_joint"], 1);
 }
 
-// Does not reproduce (see the issue notes and README "What this does not show"): the PR2's
-// forearm-roll and wrist joints (0.01-0.03 kg m^2, damping 0.1) reach the 3 rad/s limit within
-// tens of milliseconds under the paper's +-3 N m, so their response over a period is nearly a
-// step function of the torque, which the GP learned from 20 babbling samples does not capture to
-// 0.05 rad. With armature 0.2 kg m^2 on those joints (`ArmConfig::armature`) every joint comes
-// within 0.1 rad in 2-3 iterations, but the forearm roll keeps a steady offset of up to 0.09 rad.
+// Does not reproduce (see docs/results/2026-12-15-learning-light-joints.md): the PR2's
+// forearm-roll and wrist joints (0.026-0.036 kg m^2 with their rotor inertia, damping 0.1) reach
+// the 3 rad/s limit within tens of milliseconds under the paper's +-3 N m, so their response over
+// a period is nearly a step function of the torque, which the GP learned from 20 babbling samples
+// does not capture to 0.05 rad.
 #[test]
 #[ignore = "does not reproduce on the light wrist joints; see the comment above"]
 fn greedy_loop_reaches_half_radian_steps_on_all_five_pr2_joints() {
@@ -87,10 +86,9 @@ fn planned_control_reaches_the_target_without_overshoot() {
     assert!(m.settled_after.is_some(), "planned move did not settle");
 }
 
-/// Regression (issue 11): the loop skipped the first waypoint of every plan (`Plan::waypoints`
-/// already leaves out the root, and the loop skipped one more), so it steered in one period to a
-/// state the plan reaches in two. Following a plan that the arm does not leave takes one control
-/// period per waypoint, the first one included.
+/// Following a plan that the arm does not leave takes one control period per waypoint, the first
+/// one included (`Plan::waypoints` already leaves out the root: skipping one more would steer in
+/// one period to a state the plan reaches in two).
 #[test]
 fn a_planned_move_steers_to_every_waypoint_of_its_plan() {
     let joints = ["r_shoulder_pan_joint", "r_shoulder_lift_joint"];

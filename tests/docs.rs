@@ -640,6 +640,12 @@ fn no_file_of_the_repository_cites_a_path_outside_it() {
         concat!("/wo", "rk/"),
         concat!("/ho", "me/"),
         concat!("/ro", "ot/"),
+        // Notes of the project's sessions, which live outside the repository.
+        concat!("DESIGN", ".md"),
+        concat!("STYLE", ".md"),
+        concat!("HELPERS", ".md"),
+        concat!("mujoco-2.2", ".md"),
+        concat!("pr2-right-arm", ".md"),
     ];
     fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
         for e in std::fs::read_dir(dir).unwrap() {

@@ -1,4 +1,4 @@
-//! The fit's knobs on `sensorimotor fit` (issue 10): `--restarts`, `--max-iters`,
+//! The fit's knobs on `sensorimotor fit`: `--restarts`, `--max-iters`,
 //! `--relevance-threshold`, `--seed`, and both likelihoods in the model JSON.
 
 use crate::common;

@@ -1,4 +1,4 @@
-//! Gaussian process, optimisers and the forward model (issue 3, item 5).
+//! Gaussian process, optimisers and the forward model.
 
 use proptest::prelude::*;
 use rand::{Rng, SeedableRng};
@@ -498,12 +498,12 @@ fn compare_set(file: &str) -> (Vec<Vec<f64>>, Vec<f64>) {
     (x, y)
 }
 
-/// The two small-N sets of `benches/sklearn_compare.py` (seed 2) on which the fit used to end
-/// more than 1 nat below scikit-learn 1.9.1's best likelihood (ARD RBF + white noise, 5 starts;
-/// its values recorded here): the default fit (with the linear-regime start and the restarts at
-/// small N) is within 1 nat of it, the fit without those starts is not.
+/// The two small-N sets of `benches/sklearn_compare.py` (seed 2) on which a fit without the
+/// linear-regime start and the restarts at small N ends more than 1 nat below scikit-learn
+/// 1.9.1's best likelihood (ARD RBF + white noise, 5 starts; its values recorded here): the
+/// default fit (with those starts) is within 1 nat of it, the fit without them is not.
 #[test]
-fn the_default_fit_is_within_a_nat_of_scikit_learn_on_its_former_gaps() {
+fn the_default_fit_is_within_a_nat_of_scikit_learn_where_fewer_starts_are_not() {
     for (file, sk_lml) in [
         ("fit_dqd3_n20_seed2.csv", 54.179_798_781_601_22),
         ("fit_dq1_n50_seed2.csv", 152.330_557_558_288_46),
@@ -524,7 +524,7 @@ fn the_default_fit_is_within_a_nat_of_scikit_learn_on_its_former_gaps() {
         let lml0 = gp0.log_marginal_likelihood();
         assert!(
             lml0 < sk_lml - 1.0,
-            "{file}: without the extra starts {lml0}: the set no longer shows the gap"
+            "{file}: without the extra starts {lml0}: the set shows no gap"
         );
     }
 }

@@ -58,14 +58,14 @@ pub struct AgentConfig {
     pub after_plan: AfterPlan,
     /// A replan within a move judges "no overshoot" by the move's direction of travel (from where
     /// the move started, [`NoOvershootFrom`]) instead of the replan's own start (default: false).
-    /// Measured (issue 11, `planning_light`, seeds 0-19): it cuts the planned overshoot of seeds 4
+    /// Measured (`planning_light`, seeds 0-19): it cuts the planned overshoot of seeds 4
     /// and 8 (0.104 to 0.021 rad, 0.043 to 0.028) but leaves seeds 4 and 6 unsettled (C7c 11 and
     /// 17 to never), so it is not the default.
     pub replan_keeps_move_direction: bool,
     /// Overshoot tolerance of the planner's no-overshoot constraint (rad or m; default: 0.0).
     pub overshoot_tolerance: f64,
     /// How Algorithm 2's threshold is scaled (default: [`LearnThreshold::Task`], from the task's
-    /// resolution; `rms` is `model.tau_q` times each output's RMS, the default until 2026-12).
+    /// resolution; `rms` is `model.tau_q` times each output's RMS).
     pub learn_threshold: LearnThreshold,
     /// With `learn_threshold = "task"`: the position error (rad or m) the loop must resolve;
     /// default 0.01, a fifth of the 0.05 rad reaching tolerance. See [`LearnThreshold::Task`].
@@ -89,9 +89,9 @@ pub enum AfterPlan {
     /// goal (or out of replans) hold the target greedily.
     #[default]
     Replan,
-    /// Hold the target greedily as soon as a plan has been followed, wherever the arm is (ours,
-    /// the default until issue 11: a plan that ends short of the goal, or an arm that drifts
-    /// from its last waypoint, hands a moving arm to the greedy controller).
+    /// Hold the target greedily as soon as a plan has been followed, wherever the arm is (ours:
+    /// a plan that ends short of the goal, or an arm that drifts from its last waypoint, hands a
+    /// moving arm to the greedy controller).
     Greedy,
 }
 

@@ -8,7 +8,7 @@
 //! dC/da_j = sum_i 2 w_i (S_hat_i - S*_i) dF_i/da_j
 //! ```
 //!
-//! The paper's Eq. (6) writes `S_t`; it means the predicted next state (DESIGN.md §1).
+//! The paper's Eq. (6) writes `S_t`; it means the predicted next state ([Paper] Sec. III-B).
 //! **Deviation from [Paper]:** Eq. (8) drops the factor 2 and writes `(S* - S)`, i.e. the negated
 //! half-gradient; we use the exact gradient of the cost we minimise, checked against central
 //! differences by `cost_grad_matches_central_diff` (here) and

@@ -51,7 +51,7 @@ pub struct SelectConfig {
     /// Rprop finds from letting go or from repeating the last action, so the search cannot kick
     /// a joint that rests on its target when all random starts end in worse local minima (with
     /// the paper's search alone, even the simulator as the model settles no target of the PR2
-    /// learning study, see the README).
+    /// learning study, see `docs/results/2026-12-15-learning-light-joints.md`).
     pub extra_starts: Vec<ExtraStart>,
     /// Iterations per start (overrides `rprop.max_iters` / `gd.max_iters`; default: 20,
     /// [Paper] Sec. IV-C).
@@ -60,14 +60,14 @@ pub struct SelectConfig {
     pub optimizer: OptimizerKind,
     /// Rprop's step parameters (its `max_iters` and `record_path` are set from this struct).
     /// Default: [`RpropConfig::default`] with `step_init` 0.1 (in units of `s`; the squash's
-    /// useful range is about `|s| < 6`), `tol_grad` 1e-6 and `tol_value` 0 (ours). `step_init`
-    /// was 1.0 until 2026-12: from the zero start, a first step of 1.0 moves every action by 46%
-    /// of its range at once, which sends a light joint (the PR2's wrist) a radian off, and the
-    /// step-halving of the remaining 19 iterations rarely recovers; 0.1 is [RB1993]'s own
+    /// useful range is about `|s| < 6`), `tol_grad` 1e-6 and `tol_value` 0 (ours). The paper's
+    /// `step_init` 1.0 is too large: from the zero start, a first step of 1.0 moves every action
+    /// by 46% of its range at once, which sends a light joint (the PR2's wrist) a radian off, and
+    /// the step-halving of the remaining 19 iterations rarely recovers; 0.1 is [RB1993]'s own
     /// recommendation and still crosses the box within about ten growing steps. A start stops
     /// at `max_iters` or when the gradient vanishes, not on a value tolerance: the cost tends to
-    /// 0 while the arm holds a target, and an absolute value tolerance (1e-6 until 2026-12) then
-    /// stopped starts at several times the minimum (the plain ratio of the optimisation study,
+    /// 0 while the arm holds a target, and an absolute value tolerance (1e-6, measured) stops
+    /// starts at several times the minimum (the plain ratio of the optimisation study,
     /// `rprop_over_grid_worst`, measured 4.9x the grid minimum at a minimum of 2.6e-7 rad^2;
     /// 1.65x without it). It costs about 7% more evaluations.
     pub rprop: RpropConfig,

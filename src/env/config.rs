@@ -84,7 +84,7 @@ pub struct ArmConfig {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum BabbleRedraw {
-    /// `u, -u, u/2, -u/2, u/4, ...` (default until 2026-12). On a joint whose range is shorter
+    /// `u, -u, u/2, -u/2, u/4, ...` (default). On a joint whose range is shorter
     /// than one period of travel at the velocity limit (the PR2's wrist flex: 1.9 rad against
     /// 1.5 rad per period), `-u` often pushes the joint into the limit it rests on, where the
     /// safety controller holds it: a sample saying a large torque does nothing.

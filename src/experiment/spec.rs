@@ -12,7 +12,7 @@ use super::claims::ClaimSpec;
 use super::{ExperimentError, Result};
 
 /// Minimum number of seeds a spec file must list: claims must hold across seeds, not on one lucky
-/// seed (issue 5). `--seed N` still runs a single seed.
+/// seed. `--seed N` still runs a single seed.
 pub const MIN_SEEDS: usize = 5;
 
 /// The seeds a spec gets when it lists none.

@@ -123,20 +123,20 @@ pub struct GpFitConfig {
     /// the squared-exponential kernel's nearly linear regime, where a forward model of
     /// velocities and torques often has its optimum and which Rprop does not reach from the
     /// data-scaled start (it would have to move `sf` and every `lambda_j` far along the ridge of
-    /// equal `sf lambda_j`). 0 disables it (the former behaviour); else finite and > 1 (default:
+    /// equal `sf lambda_j`). 0 disables it; else finite and > 1 (default:
     /// 1000). Measured on the arm data of `benches/sklearn_compare.py` (3 seeds): it wins on 42
     /// of 150 fits and closes the LML gaps of 1.0 nat at N = 50 and 1.85 at N = 400 (where the
     /// held-out RMSE ratio of that output drops from 1.34 to 0.76), for about 20% more evaluations.
     pub linear_start: f64,
     /// The optimiser of the objective in log-hyperparameters, per start (default: iRprop+ with 200
-    /// iterations (formerly 100), `step_init` 0.5 log-units, `tol_grad` 1e-4 nats per log-unit, `tol_value`
+    /// iterations, `step_init` 0.5 log-units, `tol_grad` 1e-4 nats per log-unit, `tol_value`
     /// 0.01 nats over 5 iterations; the other step parameters as [`RpropConfig::default`]).
     pub rprop: RpropConfig,
     /// Up to this many samples, a cold fit also runs the polish starts (default: 100 000, i.e.
-    /// at every N; the former default 50 polished only small sets; 0 disables them).
+    /// at every N; 0 disables them).
     pub polish_max_samples: usize,
     /// The polish starts' thresholds on the sensitivity weight, each in (0, 1) (default:
-    /// `[0.01, 0.05]`; the former single threshold was 0.01).
+    /// `[0.01, 0.05]`).
     pub polish_thresholds: Vec<f64>,
     /// Polish starts from the best optimum with its noise std `sn` multiplied by each factor,
     /// each > 0 and != 1 (default: `[0.1, 10]`; empty: none). Measured on the arm data of

@@ -101,8 +101,9 @@ impl DataScales {
 ///   end is the noise floor that keeps `K` well conditioned;
 /// - `l_j / spread_j` in `[lengthscale_rel_min, lengthscale_rel_max]` (default `[1e-2, 1e6]`),
 ///   i.e. `lambda_j spread_j^2` in `[1e-12, 1e4]`. A long upper end lets an irrelevant input's
-///   length scale run away (that is how relevance determination sees it); the former 1e4 capped
-///   real optima at N = 400 by up to 1.1 nats (scikit-learn's put irrelevant inputs near 1e-11).
+///   length scale run away (that is how relevance determination sees it); an upper end of 1e4
+///   caps real optima at N = 400 by up to 1.1 nats (scikit-learn's put irrelevant inputs near
+///   1e-11).
 ///
 /// The optimiser works on the log-parameters clamped into these bounds; a component at a bound
 /// whose gradient points outwards gets gradient 0, so Rprop leaves it there.
@@ -119,7 +120,7 @@ pub struct HyperBounds {
     pub noise_var_rel_max: f64,
     /// Lower bound of `l_j / spread_j` (default: 1e-2).
     pub lengthscale_rel_min: f64,
-    /// Upper bound of `l_j / spread_j` (default: 1e6; formerly 1e4).
+    /// Upper bound of `l_j / spread_j` (default: 1e6).
     pub lengthscale_rel_max: f64,
     /// An absolute upper bound on the noise standard deviation `sn`, in the targets' units
     /// (default: none). The forward model sets it per output from the loop's resolution

@@ -17,8 +17,8 @@ pub enum ReplaceRule {
     /// "The interfering data point" ([Paper] Sec. III-A.3, the default): of the samples closer
     /// than `tau_k`, the one whose target conflicts most with the new observation. While the arm
     /// holds still after a change, the nearest sample is the previous iteration's, already
-    /// recorded under the change; this rule removes a stale one instead. (Named
-    /// `most_conflicting` until 2026-12; that name is still accepted.)
+    /// recorded under the change; this rule removes a stale one instead. (`most_conflicting`
+    /// is accepted as another name.)
     #[default]
     #[serde(alias = "most_conflicting")]
     Interfering,
@@ -109,7 +109,7 @@ pub struct ForwardModelConfig {
     pub noise_below_threshold: bool,
     /// Algorithm 2's closeness threshold `tau_k`, **relative to the signal variance** (a
     /// correlation in (0, 1)): a training sample is close to the new one when `k(x, X_i) / sf >
-    /// tau_k` (default: 0.99, ours; 0.9 until 2026-12). With the squared-exponential kernel,
+    /// tau_k` (default: 0.99, ours). With the squared-exponential kernel,
     /// `k / sf = exp(-d^2 / 2)` for a distance of `d` length scales: 0.99 means within 0.14 length
     /// scales, where the fitted function itself can hardly differ, so a conflicting observation
     /// there is a change of the world; at 0.9 (0.46 length scales) ordinary model error counted

@@ -1,5 +1,5 @@
 //! Constraints on planned states, as pluggable predicates ([Paper] Sec. III-C: "no overshoot",
-//! velocity limits; DESIGN.md §1).
+//! velocity limits).
 //!
 //! States are `S = [q, qdot]` with `n = S.len() / 2` joints. A constraint sees the plan's start
 //! (the tree's root), its goal and the state to judge.
@@ -48,7 +48,7 @@ impl Constraint for NoOvershoot {
 /// travel of each joint is taken from `origin` (the positions where the move started), not from
 /// the plan's start. A replan from a state already past the goal then keeps the move's side of
 /// the goal: with [`NoOvershoot`] the replan's own start would reverse the direction, so the
-/// plan could carry the arm further past (issue 11, `planning_light` seed 4: a replan from
+/// plan could carry the arm further past (`planning_light` seed 4: a replan from
 /// 0.007 rad past the wrist flex's goal planned a step to 0.08 rad past it).
 #[derive(Debug, Clone, PartialEq)]
 pub struct NoOvershootFrom {

@@ -7,7 +7,7 @@
 //! C4a is judged on the cost excess over the grid minimum, relative to the grid minimum but not
 //! below a floor `cost_floor` (default 1e-4, the cost of a 0.01 rad position error under the
 //! weights `W`, a fifth of the 0.05 rad tolerance): `(C_rprop - C_grid) / max(C_grid, floor)`.
-//! The plain ratio `C_rprop / C_grid` (C4a's definition until 2026-12) compares noise when both
+//! The plain ratio `C_rprop / C_grid` compares noise when both
 //! costs are near zero (2.4e-7 against 4.0e-7 rad² while holding a target); it stays a metric,
 //! `rprop_over_grid_worst`. Setting `cost_floor = 0` gives the plain relative excess.
 
@@ -335,7 +335,7 @@ impl Queries {
         let gd_over_rprop = self.sum_gd / self.sum_rprop.max(1e-300);
         let m = &mut out.metrics;
         m.insert("queries".into(), n);
-        // C4a's definition until 2026-12, kept under its name: the plain ratio.
+        // The plain ratio C_rprop / C_grid, worst over all queries and over each target's first.
         m.insert("rprop_over_grid_worst".into(), self.ratio_worst);
         m.insert("rprop_over_grid_worst_onset".into(), self.ratio_worst_onset);
         m.insert("rprop_excess_worst".into(), self.excess_worst);

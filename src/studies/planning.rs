@@ -3,7 +3,7 @@
 //! no-overshoot constraint. Following the plan must reach the targets with (near) zero overshoot
 //! where the greedy controller overshoots.
 //!
-//! Two named experiments run it (issue 11): `planning` on the damped shoulder pair (pan, lift)
+//! Two named experiments run it: `planning` on the damped shoulder pair (pan, lift)
 //! and `planning_light` on a light pair (forearm roll, wrist flex), where the greedy controller
 //! does overshoot. Beside the learned loop's values the study reports the same comparison with
 //! the simulator as the model (`true model`: C7a, C7b, C7c; with `--true-model true`) and the
