@@ -174,55 +174,148 @@ fn benches(c: &mut Criterion) {
     g.finish();
 }
 
-/// A whole decision of the loop on the 5-joint PR2 (Algorithm 2 update + warm refit + action
-/// selection), measured on the real loop: each criterion iteration is one control iteration of
-/// `Agent::go_to`, and only its decision time (`Record::decide_s`, wall clock) is reported, not the
-/// physics. Prints the p50/p99 of the decision over every iteration and p99 / control period
-/// (target: p99 under 10% of the period).
+/// A whole decision of the loop (Algorithm 2 update + warm refit + action selection), measured on
+/// the real loop: each criterion iteration is one control iteration of `Agent::go_to`, and only
+/// its decision time (`Record::decide_s`, wall clock) is reported, not the physics. Prints the
+/// p50/p99 of the decision over every iteration and p99 / control period.
+///
+/// - `decision/pr2_j5`: the 5-joint PR2 after the default babbling (20 samples), so the model
+///   holds 20 samples plus the learned ones (target: p99 under 10% of the period);
+/// - `decision/pr2_j5_n300`: the same arm babbled to 300 samples, each output's budget
+///   (`max_samples`), so every learned sample evicts the oldest: the model's largest size;
+/// - `decision/seven_joint_n300`: the public 7-joint test arm (`tests/data/seven_joint.xml`,
+///   21 inputs, 14 outputs) babbled to 300 samples (target: p99 under 2% of a 0.5 s period);
+/// - `..._refit_staggered`: the same with `agent.model.refit_every` = the number of outputs, so
+///   each update refits about one output (an option; the default refits every changed output).
 fn decision(c: &mut Criterion) {
-    use sensorimotor::agent::Agent;
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let pr2 = root.join("models/pr2_right_arm.xml");
+    let seven = root.join("tests/data/seven_joint.xml");
+    decision_on(c, "decision/pr2_j5", &pr2, 20, 1);
+    decision_on(c, "decision/pr2_j5_n300", &pr2, 300, 1);
+    decision_on(c, "decision/seven_joint_n300", &seven, 300, 1);
+    decision_on(c, "decision/pr2_j5_n300_refit_staggered", &pr2, 300, 10);
+    decision_on(
+        c,
+        "decision/seven_joint_n300_refit_staggered",
+        &seven,
+        300,
+        14,
+    );
+}
+
+/// The decision bench `name` on the arm at `path` after `babble` babbling samples, each output
+/// refitting every `refit_every`-th update (default loop settings otherwise).
+fn decision_on(
+    c: &mut Criterion,
+    name: &str,
+    path: &std::path::Path,
+    babble: usize,
+    refit_every: usize,
+) {
+    use sensorimotor::agent::{Agent, AgentConfig};
     use sensorimotor::env::{Arm, ArmConfig};
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models/pr2_right_arm.xml");
-    let mut arm = Arm::from_file(&path, ArmConfig::default()).expect("PR2 model");
+    use sensorimotor::util::Checked;
+    // the bench-name filter: skip the (costly) babbling and first fit of a filtered-out bench
+    let filter: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| !a.starts_with('-'))
+        .collect();
+    if !filter.is_empty()
+        && !filter
+            .iter()
+            .any(|f| name == f || name.contains(f.as_str()))
+    {
+        return;
+    }
+    let mut arm = Arm::from_file(path, ArmConfig::default()).expect("arm model");
     let q0 = sensorimotor::studies::common::initial_pose(&arm);
     arm.reset(&q0).expect("reset");
     let period = arm.control_period();
-    let mut agent = Agent::start(arm, Default::default(), 0).expect("babble + fit");
+    let mut cfg = AgentConfig {
+        babble_samples: babble,
+        ..Default::default()
+    };
+    cfg.model.refit_every = refit_every;
+    let cfg = Checked::new(cfg).expect("agent settings");
+    let t0 = std::time::Instant::now();
+    let mut agent = Agent::start(arm, cfg, 0).expect("babble + fit");
+    eprintln!(
+        "{name}: babbled {babble} samples and fitted in {:.1} s",
+        t0.elapsed().as_secs_f64()
+    );
     let targets = sensorimotor::studies::common::make_targets(
         &agent.arm,
         &sensorimotor::studies::common::TargetsConfig::default(),
         0,
     );
     let mut all = Vec::new();
+    let mut parts: Vec<[f64; 3]> = Vec::new();
     let mut k = 0usize;
-    c.bench_function("decision/pr2_j5", |b| {
+    let (group, id) = name.split_once('/').expect("group/name");
+    let mut g = c.benchmark_group(group);
+    if babble > 20 {
+        // a decision of the full model takes up to a second before the levers: ten samples of
+        // equal iteration counts keep the run within minutes
+        g.sample_size(10);
+        g.sampling_mode(criterion::SamplingMode::Flat);
+    }
+    g.bench_function(id, |b| {
         b.iter_custom(|iters| {
             let mut total = std::time::Duration::ZERO;
             for _ in 0..iters {
                 let t = &targets[(k / 15) % targets.len()];
                 k += 1;
                 agent.go_to(t, 1, 0.05).expect("loop iteration");
-                let d = agent.records.last().expect("a record").decide_s();
+                let r = agent.records.last().expect("a record");
+                let d = r.decide_s();
+                parts.push([r.update_s, r.refit_s, r.select_s]);
                 all.push(d);
                 total += std::time::Duration::from_secs_f64(d);
             }
             total
         })
     });
+    g.finish();
     if all.is_empty() {
-        return; // filtered out by the bench-name filter
+        return;
     }
+    let sizes: Vec<usize> = (0..agent.model.n_outputs())
+        .map(|i| agent.model.n_samples(i))
+        .collect();
+    let pct_of = |v: &mut Vec<f64>, p: f64| {
+        v.sort_by(f64::total_cmp);
+        v[((p / 100.0 * v.len() as f64).ceil() as usize).clamp(1, v.len()) - 1]
+    };
+    let part_txt: Vec<String> = ["update", "refit", "selection"]
+        .iter()
+        .enumerate()
+        .map(|(j, what)| {
+            let mut v: Vec<f64> = parts.iter().map(|p| p[j]).collect();
+            let mean = v.iter().sum::<f64>() / v.len() as f64;
+            format!(
+                "{what} mean {:.2} ms p99 {:.2} ms",
+                mean * 1e3,
+                pct_of(&mut v, 99.0) * 1e3
+            )
+        })
+        .collect();
+    println!("{name}: {}", part_txt.join(", "));
     all.sort_by(f64::total_cmp);
     let pct =
         |p: f64| all[((p / 100.0 * all.len() as f64).ceil() as usize).clamp(1, all.len()) - 1];
+    let mean = all.iter().sum::<f64>() / all.len() as f64;
     println!(
-        "decision/pr2_j5: {} decisions, p50 {:.2} ms, p99 {:.2} ms, max {:.2} ms; p99 / control period ({} s) = {:.4}",
+        "{name}: {} decisions, mean {:.2} ms, p50 {:.2} ms, p99 {:.2} ms, max {:.2} ms; p99 / control period ({} s) = {:.4}; samples per output at the end {}..{}",
         all.len(),
+        mean * 1e3,
         pct(50.0) * 1e3,
         pct(99.0) * 1e3,
         all.last().copied().unwrap_or(0.0) * 1e3,
         period,
-        pct(99.0) / period
+        pct(99.0) / period,
+        sizes.iter().min().unwrap_or(&0),
+        sizes.iter().max().unwrap_or(&0),
     );
 }
 

@@ -167,7 +167,7 @@ def sklearn_results(seed, n, out, args, x, y, xt, ft):
     import sklearn
 
     res = {}
-    for variant in VARIANTS:
+    for variant in args.variants.split(","):
         key = f"sk{sklearn.__version__}_{variant}_s{seed}_n{n}_{out}_r{args.sk_restarts}_noise{args.noise}_t{args.test}.json"
         path = os.path.join(args.cache, key)
         if os.path.exists(path):
@@ -185,7 +185,7 @@ def sklearn_results(seed, n, out, args, x, y, xt, ft):
     return res
 
 
-def fit_ours(args, tmp, j, x, y, xt):
+def fit_ours(args, tmp, j, x, y, xt, binary=None):
     train = os.path.join(tmp, "train.csv")
     test = os.path.join(tmp, "test.csv")
     model = os.path.join(tmp, f"model_{OUTPUTS[j]}.json")
@@ -193,13 +193,14 @@ def fit_ours(args, tmp, j, x, y, xt):
     write_csv(train, INPUTS + [OUTPUTS[j]], np.hstack([x, y[:, j : j + 1]]))
     write_csv(test, INPUTS, xt)
     env = dict(os.environ, RAYON_NUM_THREADS="1")
-    cmd = [args.bin, "fit", train, "--inputs", ",".join(INPUTS), "--outputs", OUTPUTS[j], "--out", model]
+    binary = binary or args.bin
+    cmd = [binary, "fit", train, "--inputs", ",".join(INPUTS), "--outputs", OUTPUTS[j], "--out", model]
     cmd += args.fit_args.split()
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     subprocess.run(cmd, check=True, env=env, stdout=subprocess.DEVNULL)
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
-    subprocess.run([args.bin, "predict", model, test, "--out", pred], check=True, env=env, stdout=subprocess.DEVNULL)
+    subprocess.run([binary, "predict", model, test, "--out", pred], check=True, env=env, stdout=subprocess.DEVNULL)
     with open(model) as fh:
         m = json.load(fh)
     o = m["outputs"][0]
@@ -216,29 +217,101 @@ def fit_ours(args, tmp, j, x, y, xt):
     }
 
 
+# scikit-learn's reference configurations (variant _ starts: `1` one start, `R` with
+# `--sk-restarts` random restarts): the candidates for "the cheapest of equal likelihood"
+CONFIGS = ("default_1", "scaled_1", "default_R", "scaled_R")
+# "equal likelihood": scikit-learn's LML at least ours minus this (nats)
+EQUAL_NATS = 0.1
+
+
+def time_sklearn(x, y, key, args, seed):
+    """Best-of-`--repeats` process time (s) of scikit-learn's fit in configuration `key`."""
+    import warnings
+
+    from sklearn.exceptions import ConvergenceWarning
+    from sklearn.gaussian_process import GaussianProcessRegressor
+
+    variant, starts = key.split("_")
+    restarts = 0 if starts == "1" else args.sk_restarts
+    best = math.inf
+    for _ in range(args.repeats):
+        gp = GaussianProcessRegressor(sklearn_kernel(variant, x, y), alpha=1e-10, normalize_y=False,
+                                      n_restarts_optimizer=restarts, random_state=seed)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ConvergenceWarning)
+            t = time.process_time()
+            gp.fit(x, y)
+            best = min(best, time.process_time() - t)
+    return best
+
+
+def ours_best_of(args, tmp, j, x, y, xt, binary):
+    """Our fit `--repeats` times: the first run's results, the best process time (`seconds`, the
+    child's user + system CPU, process start and file I/O included) and best `fit_seconds`."""
+    runs = [fit_ours(args, tmp, j, x, y, xt, binary) for _ in range(max(1, args.repeats))]
+    r = dict(runs[0])
+    r["seconds"] = min(v["seconds"] for v in runs)
+    r["wall_fit_seconds"] = min(v["wall_fit_seconds"] for v in runs)
+    return r
+
+
+def target_lml(sk, lml):
+    """The LML a configuration must reach to count as equal to ours: ours minus EQUAL_NATS, or,
+    where no configuration gets that far (ours is higher), scikit-learn's best minus EQUAL_NATS
+    (the set is then marked: scikit-learn reaches no equal likelihood at any cost)."""
+    return min(lml, max(sk[c]["lml"] for c in CONFIGS)) - EQUAL_NATS
+
+
+def equal_likelihood(sk, lml, timed):
+    """The cheapest configuration (by the best-of times in `timed`) whose LML reaches
+    `target_lml`, and whether it is really equal (False: ours is higher than any)."""
+    t = target_lml(sk, lml)
+    ok = [c for c in CONFIGS if sk[c]["lml"] >= t and c in timed]
+    return min(ok, key=lambda c: timed[c]), t == lml - EQUAL_NATS
+
+
+def candidates(sk, lml):
+    """The configurations to time for `lml`: every one reaching `target_lml`, except a restarted
+    one whose one-start run reaches it too (the restarted run starts with that run, so it costs
+    more)."""
+    ok = [c for c in CONFIGS if sk[c]["lml"] >= target_lml(sk, lml)]
+    return [c for c in ok if not (c.endswith("_R") and c.replace("_R", "_1") in ok)]
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--bin", default="target/release/sensorimotor", help="the sensorimotor binary")
+    ap.add_argument("--bin-before", help="a second binary (e.g. before a change), timed in the same run")
     ap.add_argument("--seeds", default="1,2,3,4,5", help="data seeds (each is another arm)")
     ap.add_argument("--n", default="20,50,100,200,400", help="training-set sizes")
+    ap.add_argument("--outputs", default=",".join(OUTPUTS), help="outputs to fit (default: all 10)")
     ap.add_argument("--test", type=int, default=500, help="held-out samples (noise-free targets)")
     ap.add_argument("--noise", type=float, default=0.01, help="std of the training targets' noise")
     ap.add_argument("--sk-restarts", type=int, default=4, help="scikit-learn's n_restarts_optimizer")
+    ap.add_argument("--variants", default=",".join(VARIANTS),
+                    help="scikit-learn variants to fit (the references default,scaled are needed; interp is for information)")
+    ap.add_argument("--repeats", type=int, default=3,
+                    help="best-of count of every timing (ours and scikit-learn's, in this run); 0: "
+                         "the quality table only, with the cached one-shot scikit-learn times")
     ap.add_argument("--fit-args", default="", help="extra arguments to `sensorimotor fit`")
     ap.add_argument("--cache", default=os.path.join(tempfile.gettempdir(), "sklearn_compare_cache"))
     ap.add_argument("--json", help="write every per-output result here")
     ap.add_argument("--sklearn-only", action="store_true", help="only fill the scikit-learn cache")
     args = ap.parse_args()
-    if not os.path.exists(args.bin):
-        sys.exit(f"error: {args.bin} not found: build it with `cargo build --release` or pass --bin")
+    bins = [("ours", args.bin)] + ([("before", args.bin_before)] if args.bin_before else [])
+    for _, b in bins:
+        if not os.path.exists(b):
+            sys.exit(f"error: {b} not found: build it with `cargo build --release` or pass --bin")
     seeds = [int(s) for s in args.seeds.split(",")]
     sizes = [int(s) for s in args.n.split(",")]
+    outs = [OUTPUTS.index(o) for o in args.outputs.split(",")]
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for n in sizes:
             for seed in seeds:
                 x, y, xt, ft = data(seed, n, args.test, args.noise)
-                for j, name in enumerate(OUTPUTS):
+                for j in outs:
+                    name = OUTPUTS[j]
                     sk = sklearn_results(seed, n, name, args, x, y[:, j], xt, ft[:, j])
                     # scikit-learn's best: the restarted run (its first start is the one-start
                     # run's, so its LML is at least as high) of the reference variant with the
@@ -246,28 +319,46 @@ def main():
                     best_key = max((f"{v}_R" for v in REFERENCE), key=lambda k: sk[k]["lml"])
                     best = sk[best_key]
                     one = sk[best_key.split("_")[0] + "_1"]
-                    interp = sk["interp_R"]
+                    interp = sk.get("interp_R", {"lml": math.nan, "rmse": math.nan})
                     if args.sklearn_only:
                         continue
-                    ours = fit_ours(args, tmp, j, x, y, xt)
-                    rows.append({
-                        "n": n, "seed": seed, "output": name,
-                        "ours_lml_full": ours["lml_full"], "ours_lml": ours["lml"],
-                        "ours_rmse": rmse(ours["mean"], ft[:, j]), "ours_seconds": ours["seconds"],
-                        "ours_wall_fit_seconds": ours["wall_fit_seconds"],
-                        "ours_noise_std": ours["noise_std"], "ours_kept": ours["kept"],
-                        "sk_lml": best["lml"], "sk_rmse": best["rmse"], "sk_seconds": best["seconds"],
+                    row = {"n": n, "seed": seed, "output": name}
+                    timed = {}
+                    for tag, binary in bins:
+                        ours = ours_best_of(args, tmp, j, x, y, xt, binary)
+                        row.update({
+                            f"{tag}_lml_full": ours["lml_full"], f"{tag}_lml": ours["lml"],
+                            f"{tag}_rmse": rmse(ours["mean"], ft[:, j]), f"{tag}_seconds": ours["seconds"],
+                            f"{tag}_wall_fit_seconds": ours["wall_fit_seconds"],
+                            f"{tag}_noise_std": ours["noise_std"], f"{tag}_kept": ours["kept"],
+                        })
+                        if args.repeats > 0:
+                            for c in candidates(sk, ours["lml_full"]) + [best_key]:
+                                if c not in timed:
+                                    timed[c] = time_sklearn(x, y[:, j], c, args, seed)
+                    if args.repeats == 0:
+                        timed = {c: sk[c]["seconds"] for c in CONFIGS}
+                    for tag, _ in bins:
+                        eq, really = equal_likelihood(sk, row[f"{tag}_lml_full"], timed)
+                        row[f"{tag}_sk_equal"] = eq
+                        row[f"{tag}_sk_equal_reached"] = really
+                        row[f"{tag}_sk_equal_seconds"] = timed[eq]
+                        row[f"{tag}_sk_equal_lml"] = sk[eq]["lml"]
+                    row.update({
+                        "sk_lml": best["lml"], "sk_rmse": best["rmse"], "sk_seconds": timed[best_key],
                         "sk_best": best_key, "sk_interp_lml": interp["lml"], "sk_interp_rmse": interp["rmse"], "sk_one_lml": one["lml"], "sk_one_rmse": one["rmse"],
-                        "sk_one_seconds": one["seconds"], "sk_kernel": best["kernel"],
+                        "sk_one_seconds": sk[best_key.split("_")[0] + "_1"]["seconds"], "sk_kernel": best["kernel"],
+                        "sk_timed": timed,
                         "sk_all": {k: {"lml": v["lml"], "rmse": v["rmse"], "seconds": v["seconds"]} for k, v in sk.items()},
                     })
+                    rows.append(row)
                 print(f"# done N={n} seed={seed}", file=sys.stderr, flush=True)
     if args.sklearn_only:
         return
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(rows, fh, indent=1)
-    print(f"{len(seeds)} seeds x 10 outputs per N; noise std {args.noise}; held-out {args.test} noise-free;"
+    print(f"{len(seeds)} seeds x {len(outs)} outputs per N; noise std {args.noise}; held-out {args.test} noise-free;"
           f" scikit-learn {args.sk_restarts} restarts; ours `fit {args.fit_args}`")
     print("| N | LML gap min / median (nats) | gaps < -1 nat | RMSE ratio median / geo-mean / max |"
           " ratio > 1.15 | RMSE ours / sk (median) | speed vs sk best (median) | vs sk one start |")
@@ -283,6 +374,40 @@ def main():
               f" | {statistics.median(ratio):.3f} / {geo:.3f} / {max(ratio):.2f} | {sum(v > 1.15 for v in ratio)}"
               f" | {statistics.median(row['ours_rmse'] for row in r):.4f} / {statistics.median(row['sk_rmse'] for row in r):.4f}"
               f" | {statistics.median(sp):.1f}x | {statistics.median(sp1):.1f}x |")
+    how = (f"best of {args.repeats} in this run, process time" if args.repeats > 0
+           else "one-shot scikit-learn times from the cache")
+    print()
+    print(f"Speed against scikit-learn's cheapest configuration of equal likelihood (its LML >= ours - {EQUAL_NATS} nat,"
+          f" or, marked *, >= its best - {EQUAL_NATS} where no configuration reaches ours; candidates"
+          f" {', '.join(CONFIGS)}), {how}:")
+    print("| N | binary | sets | sets * | ratio vs cheapest equal: median / worst / best | vs best variant: median / worst |")
+    print("|---|---|---|---|---|---|")
+    for n in sizes:
+        r = [row for row in rows if row["n"] == n]
+        for tag, _ in bins:
+            eq = [row[f"{tag}_sk_equal_seconds"] / row[f"{tag}_seconds"] for row in r]
+            bv = [row["sk_seconds"] / row[f"{tag}_seconds"] for row in r]
+            none = sum(1 for row in r if not row[f"{tag}_sk_equal_reached"])
+            print(f"| {n} | {tag} | {len(r)} | {none} | {statistics.median(eq):.1f}x / {min(eq):.1f}x / {max(eq):.1f}x"
+                  f" | {statistics.median(bv):.1f}x / {min(bv):.1f}x |")
+    print()
+    print("Per set (ours' LML before pruning; scikit-learn's cheapest configuration of equal likelihood, its LML and"
+          " time; our time; the ratio; and the ratio against the best variant):")
+    head = "| N | seed | output | " + " | ".join(
+        f"{t} LML | {t} sk equal (LML) | sk s | {t} s | {t} ratio | {t} vs best" for t, _ in bins) + " |"
+    print(head)
+    print("|" + "---|" * (3 + 6 * len(bins)))
+    for row in rows:
+        cells = [str(row["n"]), str(row["seed"]), row["output"]]
+        for tag, _ in bins:
+            eq = row[f"{tag}_sk_equal"] + ("" if row[f"{tag}_sk_equal_reached"] else " *")
+            cells += [f"{row[f'{tag}_lml_full']:.2f}",
+                      f"{eq} ({row[f'{tag}_sk_equal_lml']:.2f})",
+                      f"{row[f'{tag}_sk_equal_seconds']:.3f}",
+                      f"{row[f'{tag}_seconds']:.4f}",
+                      f"{row[f'{tag}_sk_equal_seconds'] / row[f'{tag}_seconds']:.1f}x",
+                      f"{row['sk_seconds'] / row[f'{tag}_seconds']:.1f}x"]
+        print("| " + " | ".join(cells) + " |")
 
 
 if __name__ == "__main__":

@@ -172,6 +172,13 @@ pub struct ForwardModelConfig {
     /// Refit an output even when its training set did not change in an update (default: false:
     /// the objective is then identical and the warm start already sits at its optimum).
     pub refit_unchanged: bool,
+    /// Output `i` refits only in the updates `t` with `(t + i) % refit_every == 0` (`t` counts
+    /// samples, babbling included), then if its training set changed since its last refit; in
+    /// the others Algorithm 2 still adds, removes and replaces samples (rank-one) under the last
+    /// hyperparameters. Default 1: every update that changed the output refits ([Paper]
+    /// Algorithm 2). Larger (ours, an option): each update refits about `outputs / refit_every`
+    /// outputs, staggered, so a decision's refit cost falls by that factor (>= 1).
+    pub refit_every: usize,
 }
 
 impl Default for ForwardModelConfig {
@@ -208,6 +215,7 @@ impl Default for ForwardModelConfig {
             screen_iters: gp.screen_iters,
             noise_prior: gp.noise_prior,
             refit_unchanged: false,
+            refit_every: 1,
         }
     }
 }
@@ -251,6 +259,12 @@ impl ForwardModelConfig {
                     self.max_samples
                 ),
             });
+        }
+        if self.refit_every == 0 {
+            return bad(
+                "refit_every",
+                "must be >= 1 (1 = every update, the paper's)",
+            );
         }
         if self.fit_iters == 0 {
             return bad("fit_iters", "must be >= 1 (Rprop iterations per start)");

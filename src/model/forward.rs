@@ -182,7 +182,8 @@ impl ForwardModel {
     /// on the kept inputs; if `|y_i - y_hat_i| > tau_q * rms_i`, remove the most correlated
     /// training sample when `max k / sf > tau_k` (adaptation), evict the oldest if the budget
     /// is full, and add the sample (rank-one, O(N^2)). Then refit (warm, `refit_iters`) every
-    /// output whose training set changed, in parallel; each refit considers only the inputs
+    /// output whose training set changed since its last refit and whose refit is due in this
+    /// update ([`ForwardModelConfig::refit_every`]; by default every update), in parallel; each refit considers only the inputs
     /// kept last time ([Paper] Sec. IV-D), except within `retest_on_change` updates of a
     /// replacement in that output (a detected change) and, if set, every `retest_every`-th refit,
     /// which reconsider the dropped ones.
@@ -255,11 +256,16 @@ impl ForwardModel {
         let t1 = Instant::now();
         let cfg = &self.cfg;
         let names = &self.output_names;
+        for (om, &c) in self.outputs.iter_mut().zip(&changed) {
+            om.refit_pending |= c || cfg.refit_unchanged;
+        }
+        let every = cfg.refit_every.max(1) as u64;
         self.outputs
             .par_iter_mut()
             .enumerate()
-            .filter(|(i, _)| changed[*i] || cfg.refit_unchanged)
+            .filter(|(i, om)| om.refit_pending && (now + *i as u64) % every == 0)
             .map(|(i, om)| {
+                om.refit_pending = false;
                 om.refit(n_in, now, &cfg.for_output(i))
                     .map_err(|source| ModelError::Gp {
                         output: names[i].clone(),
@@ -572,6 +578,50 @@ mod tests {
             let changed = m.gp(0).train_targets().iter().filter(|&&t| t > 2.0).count();
             assert_eq!(changed, 1, "{rule:?}");
         }
+    }
+
+    #[test]
+    fn refit_every_refits_an_output_only_when_due() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let f = |r: &[f64]| vec![r[0].sin() + 0.5 * r[1], r[1] * r[0]];
+        let x: Vec<Vec<f64>> = (0..20).map(|_| sample(&mut rng, 2)).collect();
+        let y: Vec<Vec<f64>> = x.iter().map(|r| f(r)).collect();
+        let cfg = ForwardModelConfig {
+            refit_every: 3,
+            tau_q: 0.0, // every sample is learned by every output
+            relevance: false,
+            ..Default::default()
+        };
+        let mut m = ForwardModel::fit(&x, &y, names("x", 2), names("y", 2), cfg).unwrap();
+        let mut refits = 0;
+        for _ in 0..6 {
+            let now = m.next_stamp;
+            let before: Vec<_> = (0..2).map(|i| m.gp(i).hyperparams()).collect();
+            let q = sample(&mut rng, 2);
+            m.update(&q, &f(&q)).unwrap();
+            for (i, b) in before.iter().enumerate() {
+                let due = (now + i as u64) % 3 == 0;
+                assert_eq!(m.gp(i).hyperparams() != *b, due, "output {i}, update {now}");
+                assert_eq!(m.outputs[i].refit_pending, !due);
+                refits += due as usize;
+            }
+        }
+        assert_eq!(refits, 4, "two of six updates per output");
+        // the default refits every changed output in every update: nothing is ever pending, so
+        // the model files are those without the option
+        let mut d =
+            ForwardModel::fit(&x, &y, names("x", 2), names("y", 2), Default::default()).unwrap();
+        let q = sample(&mut rng, 2);
+        d.update(&q, &f(&q)).unwrap();
+        assert!(!serde_json::to_string(&d).unwrap().contains("refit_pending"));
+        let e = ForwardModelConfig {
+            refit_every: 0,
+            ..Default::default()
+        }
+        .validate()
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("refit_every"), "{e}");
     }
 
     #[test]

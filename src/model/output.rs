@@ -29,6 +29,10 @@ pub(super) struct OutputModel {
     /// of this output's samples, i.e. detected a change ([`ForwardModelConfig::retest_on_change`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub(super) last_change: Option<u64>,
+    /// The training set changed since the last refit, which is not yet due
+    /// ([`ForwardModelConfig::refit_every`]; always false with a refit every update).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub(super) refit_pending: bool,
     /// Log marginal likelihood of the last fit over the inputs it considered, before pruning (nats;
     /// for the initial fit: over all inputs). `None` in models written before it was recorded.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -131,6 +135,7 @@ impl OutputModel {
             y_rms,
             refits_since_retest: 0,
             last_change: None,
+            refit_pending: false,
             lml_full,
             gp,
         };
