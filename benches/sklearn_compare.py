@@ -256,25 +256,29 @@ def ours_best_of(args, tmp, j, x, y, xt, binary):
 
 
 def target_lml(sk, lml):
-    """The LML a configuration must reach to count as equal to ours: ours minus EQUAL_NATS, or,
-    where no configuration gets that far (ours is higher), scikit-learn's best minus EQUAL_NATS
-    (the set is then marked: scikit-learn reaches no equal likelihood at any cost)."""
-    return min(lml, max(sk[c]["lml"] for c in CONFIGS)) - EQUAL_NATS
+    """The LML a configuration must reach to count as equal to ours, and whether any reaches it:
+    ours minus EQUAL_NATS, or, where no configuration gets that far (ours is higher), scikit-learn's
+    best minus EQUAL_NATS (the set is then marked: scikit-learn reaches no equal likelihood at any
+    cost)."""
+    top = max(sk[c]["lml"] for c in CONFIGS)
+    if top >= lml - EQUAL_NATS:
+        return lml - EQUAL_NATS, True
+    return top - EQUAL_NATS, False
 
 
 def equal_likelihood(sk, lml, timed):
     """The cheapest configuration (by the best-of times in `timed`) whose LML reaches
     `target_lml`, and whether it is really equal (False: ours is higher than any)."""
-    t = target_lml(sk, lml)
+    t, really = target_lml(sk, lml)
     ok = [c for c in CONFIGS if sk[c]["lml"] >= t and c in timed]
-    return min(ok, key=lambda c: timed[c]), t == lml - EQUAL_NATS
+    return min(ok, key=lambda c: timed[c]), really
 
 
 def candidates(sk, lml):
     """The configurations to time for `lml`: every one reaching `target_lml`, except a restarted
     one whose one-start run reaches it too (the restarted run starts with that run, so it costs
     more)."""
-    ok = [c for c in CONFIGS if sk[c]["lml"] >= target_lml(sk, lml)]
+    ok = [c for c in CONFIGS if sk[c]["lml"] >= target_lml(sk, lml)[0]]
     return [c for c in ok if not (c.endswith("_R") and c.replace("_R", "_1") in ok)]
 
 
