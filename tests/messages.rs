@@ -102,7 +102,7 @@ fn spec_values_are_described_in_words_not_rust_types() {
     let d = scratch();
     let p = d.path();
     for (set, needle) in [
-        ("agent.model.fit_iters=-5", "whole number >= 0"),
+        ("agent.model.fit.rprop.max_iters=-5", "whole number >= 0"),
         ("targets.count=-1", "whole number >= 0"),
         ("agent.select.extra_starts=5", "array"),
     ] {

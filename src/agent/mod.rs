@@ -214,14 +214,10 @@ impl AgentConfig {
     /// study that uses the loop as `uses` says; the harness rejects a value given there
     /// ([`Inert`]).
     pub fn inert(&self, uses: LoopUse) -> Vec<Inert> {
-        let mut out = vec![
-            Inert::by(
-                "model.rprop.max_iters",
-                "model.fit_iters",
-                "the first fit runs `model.fit_iters` Rprop iterations per start, each refit `model.refit_iters`",
-            ),
-            Inert::unused("model.rprop.record_path", "the fit keeps no optimiser path"),
-        ];
+        let mut out = vec![Inert::unused(
+            "model.fit.rprop.record_path",
+            "the fit keeps no optimiser path",
+        )];
         match self.learn_threshold {
             LearnThreshold::Task => {
                 let why = "= \"task\": each output's threshold is `learn_resolution` scaled by the action cost's weights";
@@ -275,15 +271,15 @@ impl AgentConfig {
                 ));
             }
         }
-        if !self.model.noise_prior.enabled {
+        if !self.model.fit.noise_prior.enabled {
             for key in [
-                "model.noise_prior.log_std",
-                "model.noise_prior.median_rel",
-                "model.noise_prior.in_refits",
+                "model.fit.noise_prior.log_std",
+                "model.fit.noise_prior.median_rel",
+                "model.fit.noise_prior.in_refits",
             ] {
                 out.push(Inert::by(
                     key,
-                    "model.noise_prior.enabled",
+                    "model.fit.noise_prior.enabled",
                     "= false: the fit uses the plain likelihood",
                 ));
             }

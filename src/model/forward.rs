@@ -320,8 +320,8 @@ impl ForwardModel {
         c.retest_every = 0;
         c.retest_on_change = 0;
         if full_budget {
-            c.rprop.tol_grad = 0.0;
-            c.rprop.tol_value = 0.0;
+            c.fit.rprop.tol_grad = 0.0;
+            c.fit.rprop.tol_value = 0.0;
         }
         let (n_in, now) = (self.n_inputs(), self.next_stamp);
         let names = &self.output_names;

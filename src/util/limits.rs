@@ -90,13 +90,13 @@ pub const MAX_CSV_ROWS: usize = 1_000_000;
 /// Largest CSV file read by `fit` or `predict`, bytes (1 GiB): it is read into memory whole.
 pub const MAX_CSV_BYTES: u64 = 1 << 30;
 
-/// Most Rprop iterations per start of the model's fits (`agent.model.fit_iters`,
-/// `agent.model.refit_iters`, `agent.model.screen_iters`): as [`MAX_FIT_ITERS`], one likelihood
+/// Most Rprop iterations per start of the model's fits (`agent.model.fit.rprop.max_iters`,
+/// `agent.model.refit_iters`, `agent.model.fit.screen_iters`): as [`MAX_FIT_ITERS`], one likelihood
 /// evaluation each.
 pub const MAX_MODEL_FIT_ITERS: usize = MAX_FIT_ITERS;
 
-/// Most random starts of the model's initial fit (`agent.model.restarts`,
-/// `agent.model.small_restarts`): as [`MAX_FIT_RESTARTS`].
+/// Most random starts of the model's initial fit (`agent.model.fit.restarts`,
+/// `agent.model.fit.small_restarts`): as [`MAX_FIT_RESTARTS`].
 pub const MAX_MODEL_RESTARTS: usize = MAX_FIT_RESTARTS;
 
 /// Most entries of the polish lists (`agent.model.polish_thresholds`,
