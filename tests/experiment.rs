@@ -656,7 +656,12 @@ fn sweep_runs_the_cartesian_grid_and_writes_summaries() {
         "{mean:?} {std:?}"
     );
     let hi = a.f64s("err_ci95_hi").unwrap();
-    assert!((hi[0] - (0.11 + 4.303 * 0.01 / 3f64.sqrt())).abs() < 1e-9);
+    // t(0.975, 2) in closed form, (2p - 1) / sqrt(2p(1 - p)) = 4.30265... (tables: 4.303).
+    let t = 0.95 / (2.0 * 0.975 * 0.025f64).sqrt();
+    assert!(
+        (hi[0] - (0.11 + t * 0.01 / 3f64.sqrt())).abs() < 1e-9,
+        "{hi:?}"
+    );
     assert!(d.path().join("sweep.toml").is_file() && d.path().join("spec.resolved.toml").is_file());
     assert_eq!(
         std::fs::read_dir(d.path().join("cells")).unwrap().count(),

@@ -336,8 +336,8 @@ mod tests {
         assert!(mean(&[f64::NAN]).is_nan() && std_dev(&[1.0]).is_nan());
         let s = Summary::of(&xs);
         assert_eq!((s.n, s.mean, s.std), (3, 2.0, 1.0));
-        // t(0.975, 2) = 4.302653 (tables give 4.303).
-        let half = 4.302_652_729_911_275 / 3f64.sqrt();
+        // t(0.975, 2) in closed form, (2p - 1) / sqrt(2p(1 - p)) = 4.30265... (tables: 4.303).
+        let half = 0.95 / (2.0 * 0.975 * 0.025f64).sqrt() / 3f64.sqrt();
         assert!((s.ci95_hi - 2.0 - half).abs() < 1e-9 && (2.0 - s.ci95_lo - half).abs() < 1e-9);
         assert!(Summary::of(&[1.0]).ci95_lo.is_nan());
     }
@@ -348,6 +348,9 @@ mod tests {
             assert!((t_quantile(0.975, df) - t).abs() < 5e-4, "df {df}");
         }
         assert!(t_quantile(0.975, 0).is_nan());
+        // df = 2 in closed form: (2p - 1) / sqrt(2p(1 - p)).
+        let closed = 0.95 / (2.0 * 0.975 * 0.025f64).sqrt();
+        assert!((t_quantile(0.975, 2) - closed).abs() < 1e-12);
     }
 
     #[test]
