@@ -402,11 +402,10 @@ fn learning_settles_on_a_light_two_link_arm() {
 }
 
 /// The same on a 7-joint arm (3-joint shoulder, elbow, forearm roll, 2-joint wrist; 0.02-2.2
-/// kg m^2, 0.3-8 N m s/rad). Measured over seeds 0-9 with the defaults: C3 passes on 8 of 10
-/// (seed 2: the shoulder pitch rests 0.55 rad off its first target, predicted exactly there, for
-/// the whole move; seed 4: 12 iterations), so on the five default seeds it fails.
+/// kg m^2, 0.3-8 N m s/rad). Measured over seeds 0-9 with the default babbling (sensed amplitude,
+/// centred on the stopping brake): C3 worst 4-7 iterations, 10 of 10 (8 of 10 with the uniform
+/// draw centred on zero and all-joint redraws).
 #[test]
-#[ignore = "C3 fails on seeds 2 and 4 of the 7-joint arm; see the comment above"]
 fn learning_settles_on_a_seven_joint_arm() {
     let c = learning_claims_on("seven_joint.xml");
     for id in ["C1", "C2", "C3"] {

@@ -1,0 +1,143 @@
+//! Motor babbling on arms nobody tuned it for: every joint moves (or the babble says which did
+//! not and why), redraws and fallbacks act per joint, and the sensed amplitude finds a usable
+//! range far below the bound.
+
+use sensorimotor::env::{Arm, ArmConfig, BabbleDraw, JointBabble, Samples, MIN_ACTION_SPREAD};
+
+use crate::common;
+
+fn babble(model: &str, draw: BabbleDraw, seed: u64) -> (Arm, Samples) {
+    let cfg = ArmConfig {
+        babble_draw: draw,
+        ..ArmConfig::default()
+    };
+    let mut arm = Arm::from_file(common::data(model), cfg).expect("test arm loads");
+    let s = arm.babble(20, seed).unwrap();
+    (arm, s)
+}
+
+/// The light 7-joint arm with little damping: a babble that redraws and falls back on all
+/// joints together ends on the zero action; per joint, every joint's actions spread, for the
+/// default draw and the paper's uniform one, on several seeds.
+#[test]
+fn babbling_moves_every_joint_of_the_light_seven_joint_arm() {
+    for draw in [
+        BabbleDraw::Sensed,
+        BabbleDraw::Uniform,
+        BabbleDraw::UsableEffort,
+    ] {
+        for seed in 0..3 {
+            let (arm, s) = babble("light_seven_joint.xml", draw, seed);
+            assert!(
+                s.unmoved().is_empty(),
+                "{draw:?} seed {seed}: {:?}",
+                s.unmoved()
+            );
+            for (j, b) in arm.joints().iter().zip(&s.per_joint) {
+                assert!(
+                    b.spread >= MIN_ACTION_SPREAD,
+                    "{draw:?} seed {seed}: {} spread {}",
+                    j.name,
+                    b.spread
+                );
+                let k = index(&arm, &j.name);
+                let moved = s.ds.iter().map(|d| d[k].abs()).fold(0.0, f64::max);
+                assert!(
+                    moved > 1e-3,
+                    "{draw:?} seed {seed}: {} moved at most {moved} rad",
+                    j.name
+                );
+            }
+        }
+    }
+}
+
+fn index(arm: &Arm, name: &str) -> usize {
+    arm.joints().iter().position(|j| j.name == name).unwrap()
+}
+
+/// Motors geared 30:1 on light links: a hundredth of the bound already reaches the velocity limit
+/// in a period, so every uniform sample is cut by the safety controller; the sensed amplitude
+/// shrinks below a tenth of the bound and most of its later samples are not cut.
+#[test]
+fn the_sensed_amplitude_finds_the_usable_range_of_over_strong_motors() {
+    let (_, uniform) = babble("strong_motor_two_link.xml", BabbleDraw::Uniform, 0);
+    let cut = |s: &Samples, from: usize| {
+        s.limited[from..].iter().flatten().filter(|&&c| c).count() as f64
+            / s.limited[from..].iter().flatten().count() as f64
+    };
+    assert!(
+        cut(&uniform, 0) > 0.9,
+        "uniform cut fraction {}",
+        cut(&uniform, 0)
+    );
+    for seed in 0..3 {
+        let (_, s) = babble("strong_motor_two_link.xml", BabbleDraw::Sensed, seed);
+        for b in &s.per_joint {
+            assert!(
+                b.amplitude_end < 0.1,
+                "seed {seed}: amplitude {}",
+                b.amplitude_end
+            );
+        }
+        assert!(
+            cut(&s, 10) < 0.5,
+            "seed {seed}: cut fraction of the last 10 samples {}",
+            cut(&s, 10)
+        );
+    }
+}
+
+/// A joint whose range is narrower than twice the babbling margin still moves (its margin is a
+/// quarter of its range) and stays inside its range.
+#[test]
+fn a_joint_narrower_than_the_babbling_margin_still_moves() {
+    let xml = std::fs::read_to_string(common::data("light_two_link.xml"))
+        .unwrap()
+        .replace("range=\"-2 2\"", "range=\"-0.04 0.04\"");
+    let mut arm = Arm::from_xml(&xml, ArmConfig::default()).unwrap();
+    let s = arm.babble(20, 1).unwrap();
+    assert!(s.unmoved().is_empty(), "{:?}", s.unmoved());
+    for (j, b) in s.per_joint.iter().enumerate() {
+        assert!(
+            b.spread >= MIN_ACTION_SPREAD,
+            "joint {j}: spread {}",
+            b.spread
+        );
+        assert!(
+            (b.margin - 0.02).abs() < 1e-12,
+            "joint {j}: margin {}",
+            b.margin
+        );
+        for (s0, d) in s.s.iter().zip(&s.ds) {
+            let q = s0[j] + d[j];
+            assert!(q.abs() <= 0.04 + 1e-9, "joint {j} left its range: {q}");
+        }
+    }
+}
+
+/// A babble in which a joint's actions have almost no spread names the joint and the reason.
+#[test]
+fn a_joint_babbling_did_not_move_is_reported_with_its_reason() {
+    let joint = |spread, fallbacks| JointBabble {
+        amplitude_end: 1.0,
+        envelope: (-1.0, 1.0),
+        spread,
+        fallbacks,
+        cut: 0,
+        margin: 0.05,
+        range: Some((-0.1, 0.1)),
+    };
+    let s = Samples {
+        joint_names: vec!["a".into(), "b".into()],
+        s: vec![vec![0.0; 4]; 4],
+        a: vec![vec![0.0; 2]; 4],
+        ds: vec![vec![0.0; 4]; 4],
+        limited: vec![vec![false; 2]; 4],
+        per_joint: vec![joint(0.5, 0), joint(0.0, 4)],
+    };
+    let u = s.unmoved();
+    assert_eq!(u.len(), 1, "{u:?}");
+    assert_eq!(u[0].0, "b");
+    assert!(u[0].1.contains("out of its usable range"), "{}", u[0].1);
+}
