@@ -12,6 +12,10 @@
 //! - `mean_var/n{N}_d15_out10`: mean + variance of all 10 outputs for one query (RRT*'s check).
 //! - `rank_one_add/n{N}_d15` vs `refactorize/n{N}_d15`: adding one sample with fixed
 //!   hyperparameters (bordered Cholesky, O(N^2)) against a fresh factorisation of the same GP.
+//! - `warm_refit/n300_d{D}`: one warm refit of one output at the forward model's budget of 300
+//!   samples (`ExactGp::refit` with the loop's `refit_iters` = 20), after one sample was added to
+//!   a GP fitted on the other 299, over `D` = 5 inputs (a pruned output) and 15 (all): the unit of
+//!   the loop's refit, one per changed output per decision by default. Prints the evaluations.
 //!
 //! The data are a 5-joint arm's one-step dynamics (`S = [q, qd]`, `A = tau`, like the paper's
 //! PR2 setting): `qdd = (tau - b qd - g sin q) / I`, `dq = qd dt + qdd dt^2 / 2`, `dqd = qdd dt`.
@@ -192,8 +196,49 @@ fn bench_rank_one(c: &mut Criterion) {
     }
 }
 
+fn bench_warm_refit(c: &mut Criterion) {
+    let mut g = c.benchmark_group("warm_refit");
+    g.sample_size(20);
+    for d in [5usize, 15] {
+        let (x, y) = arm_data(301, 13);
+        // output dqd2 over its own joint's inputs (q2, qd2, tau2 and two more) or all 15
+        let cols: Vec<usize> = if d == 5 {
+            vec![1, 6, 11, 0, 2]
+        } else {
+            (0..15).collect()
+        };
+        let xs: Vec<Vec<f64>> = x
+            .iter()
+            .map(|r| cols.iter().map(|&c| r[c]).collect())
+            .collect();
+        let ys: Vec<f64> = y.iter().map(|r| r[JOINTS + 1]).collect();
+        let (mut gp, _) =
+            ExactGp::fit(&xs[..300], &ys[..300], &GpFitConfig::default()).expect("fit");
+        gp.remove_sample(0).expect("remove");
+        gp.add_sample(&xs[300], ys[300]).expect("add");
+        let cfg = GpFitConfig {
+            rprop: sensorimotor::optim::RpropConfig {
+                max_iters: 20,
+                ..GpFitConfig::default().rprop
+            },
+            ..Default::default()
+        };
+        let rep = gp.clone().refit(&cfg).expect("refit");
+        eprintln!("warm_refit/n300_d{d}: {} evaluations", rep.evals);
+        g.bench_function(format!("n300_d{d}"), |b| {
+            b.iter_batched(
+                || gp.clone(),
+                |mut m| m.refit(&cfg).expect("refit"),
+                BatchSize::LargeInput,
+            )
+        });
+    }
+    g.finish();
+}
+
 criterion_group!(
     benches,
+    bench_warm_refit,
     bench_fit,
     bench_fit_one,
     bench_lml,
