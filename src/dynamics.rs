@@ -35,11 +35,20 @@ pub trait ActionResponse: Sync {
     /// Predicted mean of `dS` and its action Jacobian (row-major `state_dim x action_dim`), as
     /// [`Dynamics::predict_mean_action_jacobian`] at the fixed state.
     fn mean_jacobian(&self, a: &[f64], mean: &mut [f64], jac: &mut [f64]);
+    /// The predicted mean of `dS` alone. The default computes the Jacobian too and drops it; a
+    /// response whose Jacobian costs more than its mean overrides it.
+    fn mean(&self, a: &[f64], mean: &mut [f64]) {
+        let mut jac = vec![0.0; mean.len() * a.len()];
+        self.mean_jacobian(a, mean, &mut jac);
+    }
 }
 
 impl<T: ActionResponse + ?Sized> ActionResponse for &T {
     fn mean_jacobian(&self, a: &[f64], mean: &mut [f64], jac: &mut [f64]) {
         (**self).mean_jacobian(a, mean, jac)
+    }
+    fn mean(&self, a: &[f64], mean: &mut [f64]) {
+        (**self).mean(a, mean)
     }
 }
 
@@ -53,5 +62,8 @@ impl<D: Dynamics + ?Sized> ActionResponse for AtState<'_, D> {
     fn mean_jacobian(&self, a: &[f64], mean: &mut [f64], jac: &mut [f64]) {
         self.model
             .predict_mean_action_jacobian(self.s, a, mean, jac)
+    }
+    fn mean(&self, a: &[f64], mean: &mut [f64]) {
+        self.model.predict_mean(self.s, a, mean)
     }
 }

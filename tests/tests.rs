@@ -20,6 +20,9 @@ mod fake_study;
 mod fit_flags;
 /// Gaussian process, optimisers and the forward model.
 mod gp;
+/// The references made cheap without changing them: the true model's memory, the secant
+/// search's exact costs, a typed reason for a reference that cannot run.
+mod references;
 /// Nothing lost, nothing silently wrong (issue 13): result identity, no silent overwrite,
 /// checked and bounded numbers, validated models, `check` failing closed, exit codes.
 mod robustness;

@@ -14,8 +14,8 @@ pub mod squash;
 
 pub use select::{
     action_cost, action_cost_weighted, select_action, select_action_checked, try_select_action,
-    try_select_action_from, ActionObjective, ExtraStart, OptimizerKind, SelectConfig, Selection,
-    StartReport,
+    try_select_action_from, ActionObjective, ExtraStart, Gradient, OptimizerKind, SelectConfig,
+    Selection, StartReport,
 };
 pub use squash::Squash;
 

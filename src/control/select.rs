@@ -35,6 +35,30 @@ pub enum ExtraStart {
     Previous,
 }
 
+/// How the search gets the action Jacobian `dF/dA` of its gradient (Eq. 8).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Gradient {
+    /// The model's own Jacobian at every iterate ([`Dynamics::predict_mean_action_jacobian`];
+    /// default; the paper's: the GP's exact mean gradient, Eq. 5).
+    #[default]
+    Exact,
+    /// The model's Jacobian at each start's first point, then Broyden's rank-one secant update
+    /// from each new iterate's exact mean (ours): `J += (dF - J dA) dA^T / |dA|^2` with `dA` the
+    /// step in actions and `dF` the change of the model's mean. Every cost is still the model's
+    /// exact value; only the direction the search steps in is approximate. For a model whose
+    /// Jacobian costs `n` extra mean evaluations (the simulator's finite differences, one control
+    /// period of physics each), an iteration then costs one evaluation instead of `n + 1`.
+    Secant,
+}
+
+/// [`Gradient::Secant`] goes back to the model's own Jacobian when the secant model's error on
+/// the last step, `|dF - J dA|_W`, exceeds this fraction of the step's change `|dF|_W` (`W` the
+/// cost's weights): when the linear model explains less than half of what happened, the signs
+/// of its gradient, which Rprop follows, are no longer to be trusted. A standard restart rule of
+/// quasi-Newton methods; one half is chosen a priori, not tuned.
+pub const SECANT_MISS_MAX: f64 = 0.5;
+
 /// Parameters of action selection (SteerToState).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -81,6 +105,8 @@ pub struct SelectConfig {
     pub parallel_starts: bool,
     /// Keep each start's path of `(action, cost)` in the [`Selection`] (Fig. 4; default: false).
     pub record_paths: bool,
+    /// How the gradient's action Jacobian is obtained (default: `exact`; see [`Gradient`]).
+    pub gradient: Gradient,
 }
 
 impl Default for SelectConfig {
@@ -101,6 +127,7 @@ impl Default for SelectConfig {
             gd: GradientDescentConfig::default(),
             parallel_starts: false,
             record_paths: false,
+            gradient: Gradient::Exact,
         }
     }
 }
@@ -184,6 +211,10 @@ pub struct ActionObjective<'a> {
     mean: Vec<f64>,
     jac: Vec<f64>,
     grad_a: Vec<f64>,
+    /// [`Gradient::Secant`]: the last finite evaluation's action and mean, which the next secant
+    /// update starts from (`None` before it, or with [`Gradient::Exact`]).
+    secant: Option<(Vec<f64>, Vec<f64>)>,
+    gradient: Gradient,
     /// Evaluations so far.
     pub evals: usize,
 }
@@ -220,8 +251,72 @@ impl<'a> ActionObjective<'a> {
             mean: vec![0.0; ns],
             jac: vec![0.0; ns * na],
             grad_a: vec![0.0; na],
+            secant: None,
+            gradient: Gradient::Exact,
             evals: 0,
         }
+    }
+
+    /// The objective with the search's Jacobian obtained as `gradient` says.
+    pub fn with_gradient(mut self, gradient: Gradient) -> Self {
+        self.gradient = gradient;
+        self
+    }
+
+    /// The model's mean at `self.a` into `self.mean`, and its action Jacobian into `self.jac`:
+    /// the model's own, or ([`Gradient::Secant`], after a first finite evaluation) the last one
+    /// with Broyden's update along the step from the last finite point.
+    fn mean_jacobian(&mut self) {
+        let Some((a0, m0)) = self.secant.as_mut() else {
+            self.response
+                .mean_jacobian(&self.a, &mut self.mean, &mut self.jac);
+            if self.gradient == Gradient::Secant && self.mean.iter().all(|m| m.is_finite()) {
+                self.secant = Some((self.a.clone(), self.mean.clone()));
+            }
+            return;
+        };
+        self.response.mean(&self.a, &mut self.mean);
+        if !self.mean.iter().all(|m| m.is_finite()) {
+            return;
+        }
+        let (ns, na) = (self.mean.len(), self.a.len());
+        let d2: f64 = self
+            .a
+            .iter()
+            .zip(a0.iter())
+            .map(|(a, b)| (a - b).powi(2))
+            .sum();
+        // The secant residual r = dF - J dA per output, and how much of the change the linear
+        // model misses, in the cost's weights.
+        let (mut miss, mut change) = (0.0, 0.0);
+        for i in 0..ns {
+            let df = self.mean[i] - m0[i];
+            let mut r = df;
+            for j in 0..na {
+                r -= self.jac[i * na + j] * (self.a[j] - a0[j]);
+            }
+            miss += self.w[i] * r * r;
+            change += self.w[i] * df * df;
+        }
+        if miss > SECANT_MISS_MAX * SECANT_MISS_MAX * change {
+            // The linear model explains too little of the step: the model's own Jacobian here.
+            self.response
+                .mean_jacobian(&self.a, &mut self.mean, &mut self.jac);
+        } else if d2 > 0.0 {
+            for i in 0..ns {
+                let row = &mut self.jac[i * na..(i + 1) * na];
+                let mut r = self.mean[i] - m0[i];
+                for j in 0..na {
+                    r -= row[j] * (self.a[j] - a0[j]);
+                }
+                let r = r / d2;
+                for j in 0..na {
+                    row[j] += r * (self.a[j] - a0[j]);
+                }
+            }
+        }
+        a0.copy_from_slice(&self.a);
+        m0.copy_from_slice(&self.mean);
     }
 
     /// The squashes of the action dimensions.
@@ -249,9 +344,8 @@ impl Objective for ActionObjective<'_> {
         for (a, (&s, q)) in self.a.iter_mut().zip(x.iter().zip(&self.squash)) {
             *a = q.apply(s);
         }
-        self.response
-            .mean_jacobian(&self.a, &mut self.mean, &mut self.jac);
-        // [Paper] Eq. (6) and the exact dC/da.
+        self.mean_jacobian();
+        // [Paper] Eq. (6) and dC/da (exact with the model's own Jacobian).
         let c = cost_grad_action(
             self.s,
             &self.mean,
@@ -482,7 +576,8 @@ fn run_start(
         }
     };
     let mut obj =
-        ActionObjective::with_response(Box::new(response), s, target, bounds, cfg.weights(s.len()));
+        ActionObjective::with_response(Box::new(response), s, target, bounds, cfg.weights(s.len()))
+            .with_gradient(cfg.gradient);
     let x0: Vec<f64> = a0
         .iter()
         .zip(obj.squashes())
@@ -618,6 +713,51 @@ mod tests {
         let c = select_action_checked(&Linear, &s, &t, &b, &checked, None, &mut r2).unwrap();
         assert_eq!(a.action, c.action);
         assert_eq!(a.cost, c.cost);
+    }
+
+    /// [`Linear`], counting the Jacobians asked for.
+    struct CountingLinear(std::sync::atomic::AtomicUsize);
+    impl Dynamics for CountingLinear {
+        fn state_dim(&self) -> usize {
+            2
+        }
+        fn action_dim(&self) -> usize {
+            1
+        }
+        fn predict_mean(&self, s: &[f64], a: &[f64], m: &mut [f64]) {
+            Linear.predict_mean(s, a, m)
+        }
+        fn predict_mean_action_jacobian(&self, s: &[f64], a: &[f64], m: &mut [f64], j: &mut [f64]) {
+            self.0.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            Linear.predict_mean_action_jacobian(s, a, m, j)
+        }
+        fn predict_mean_var(&self, s: &[f64], a: &[f64], m: &mut [f64], v: &mut [f64]) {
+            Linear.predict_mean_var(s, a, m, v)
+        }
+    }
+
+    #[test]
+    fn the_secant_search_on_a_linear_model_asks_one_jacobian_per_start_and_agrees() {
+        // On a linear model the secant update leaves the exact Jacobian exact (up to rounding),
+        // so both searches end at the same optimum.
+        let (s, t, b) = ([0.0, 0.0], [0.3, 0.0], [(-3.0, 3.0)]);
+        let exact = SelectConfig::default();
+        let secant = SelectConfig {
+            gradient: Gradient::Secant,
+            ..SelectConfig::default()
+        };
+        let m = CountingLinear(Default::default());
+        let mut r1 = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let mut r2 = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let e = try_select_action(&m, &s, &t, &b, &exact, &mut r1).unwrap();
+        let exact_jacobians = m.0.swap(0, std::sync::atomic::Ordering::Relaxed);
+        let c = try_select_action(&m, &s, &t, &b, &secant, &mut r2).unwrap();
+        let secant_jacobians = m.0.load(std::sync::atomic::Ordering::Relaxed);
+        assert_eq!(exact_jacobians, e.iterations);
+        // Three random starts and the zero start, one Jacobian each.
+        assert_eq!(secant_jacobians, 4);
+        assert!((e.action[0] - c.action[0]).abs() <= 1e-9, "{e:?} vs {c:?}");
+        assert!((e.cost - c.cost).abs() <= 1e-12);
     }
 
     #[test]

@@ -20,7 +20,7 @@ pub use babble::Samples;
 pub use config::{ArmConfig, BabbleDraw, BabbleRedraw};
 pub use pid::{PidGains, PidOutcome, PID_NUMERIC_PREFIX};
 pub use safety::{JointSafety, SAFETY_NUMERIC_PREFIX};
-pub use true_model::{TrueModel, FD_STEP_REL};
+pub use true_model::{RolloutCounts, TrueModel, FD_STEP_REL};
 
 use crate::mujoco::MjError;
 

@@ -8,7 +8,15 @@
 //! `mjd_transitionFD` linearises one physics step with the controls fixed, which misses the
 //! safety controller acting on the velocity inside the period). The predictive variance is 0.
 //! Every call is deterministic: the same state and action give the same bits, on any thread.
+//!
+//! So results are remembered: until the next [`TrueModel::sync`], a mean (and Jacobian) asked
+//! for again at the same state and action, bit for bit, is returned without simulating (the
+//! search's chosen action, which it evaluated already; a planner steering again from the same
+//! node with the same start). Only the rollouts at the asked action are kept, not the
+//! finite-difference columns.
 
+use std::collections::HashMap;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
 use rayon::prelude::*;
@@ -41,6 +49,32 @@ pub struct TrueModel {
     factor: usize,
     /// Run the Jacobian's columns on rayon's pool (default true).
     pub parallel: bool,
+    counts: Counters,
+    /// Results at the asked `(state, action)` since the last sync (module docs).
+    memo: Mutex<Memo>,
+}
+
+/// Remembered results: the bits of `state ++ action` to the state change and, when it was
+/// computed, the action Jacobian. Emptied when it reaches [`MEMO_CAP`] entries (a planner's
+/// searches between two syncs ask for a few thousand; a loop's decision for about a hundred).
+type Memo = HashMap<Vec<u64>, (Vec<f64>, Option<Vec<f64>>)>;
+
+#[derive(Default)]
+struct Counters {
+    rollouts: AtomicUsize,
+    hits: AtomicUsize,
+}
+
+/// Most entries of the memo (about 1 MB at 5 joints).
+const MEMO_CAP: usize = 1 << 13;
+
+/// Rollouts done and memo hits of a [`TrueModel`] since it was made ([`TrueModel::counts`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct RolloutCounts {
+    /// Control periods simulated.
+    pub rollouts: usize,
+    /// Means or Jacobians answered from the memo.
+    pub hits: usize,
 }
 
 impl std::fmt::Debug for TrueModel {
@@ -72,7 +106,17 @@ impl TrueModel {
             factor,
             template: Mutex::new(template),
             parallel: true,
+            memo: Mutex::new(Memo::new()),
+            counts: Default::default(),
         })
+    }
+
+    /// Rollouts done and memo hits so far.
+    pub fn counts(&self) -> RolloutCounts {
+        RolloutCounts {
+            rollouts: self.counts.rollouts.load(Ordering::Relaxed),
+            hits: self.counts.hits.load(Ordering::Relaxed),
+        }
     }
 
     /// The physics timestep of the rollouts as a multiple of the arm's (1: exact).
@@ -83,12 +127,15 @@ impl TrueModel {
     /// Follows `arm`: its current state, and its model if it changed (a new payload).
     pub fn sync(&mut self, arm: &Arm) -> Result<(), EnvError> {
         if arm.model_key() != self.source {
+            let counts = std::mem::take(&mut self.counts);
             *self = TrueModel {
                 parallel: self.parallel,
+                counts,
                 ..TrueModel::with_step_factor(arm, self.factor)?
             };
         } else {
             self.base = arm.save();
+            self.memo_mut().clear();
         }
         Ok(())
     }
@@ -97,6 +144,7 @@ impl TrueModel {
     /// simulation fails there (a MuJoCo error or fault), which action selection treats as an
     /// infinite cost.
     pub fn rollout(&self, s: &[f64], a: &[f64], out: &mut [f64]) {
+        self.counts.rollouts.fetch_add(1, Ordering::Relaxed);
         let mut arm = match self.pool.lock().unwrap_or_else(|e| e.into_inner()).pop() {
             Some(arm) => arm,
             None => {
@@ -132,6 +180,53 @@ impl TrueModel {
             *o -= x;
         }
     }
+
+    fn memo_mut(&self) -> std::sync::MutexGuard<'_, Memo> {
+        self.memo.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    fn key(s: &[f64], a: &[f64]) -> Vec<u64> {
+        s.iter().chain(a).map(|x| x.to_bits()).collect()
+    }
+
+    /// The remembered state change at `key` into `mean` (and the Jacobian into `jac`, if asked
+    /// for and known): whether there was one.
+    fn recall(&self, key: &[u64], mean: &mut [f64], jac: Option<&mut [f64]>) -> bool {
+        let memo = self.memo_mut();
+        let hit = match (memo.get(key), jac) {
+            (Some((m, _)), None) => {
+                mean.copy_from_slice(m);
+                true
+            }
+            (Some((m, Some(j))), Some(jac)) => {
+                mean.copy_from_slice(m);
+                jac.copy_from_slice(j);
+                true
+            }
+            _ => false,
+        };
+        if hit {
+            self.counts.hits.fetch_add(1, Ordering::Relaxed);
+        }
+        hit
+    }
+
+    fn remember(&self, key: Vec<u64>, mean: &[f64], jac: Option<&[f64]>) {
+        let mut memo = self.memo_mut();
+        if memo.len() >= MEMO_CAP {
+            memo.clear();
+        }
+        memo.insert(key, (mean.to_vec(), jac.map(<[f64]>::to_vec)));
+    }
+
+    /// [`TrueModel::delta`] through the memo.
+    fn delta_memo(&self, s: &[f64], a: &[f64], out: &mut [f64]) {
+        let key = Self::key(s, a);
+        if !self.recall(&key, out, None) {
+            self.delta(s, a, out);
+            self.remember(key, out, None);
+        }
+    }
 }
 
 impl Dynamics for TrueModel {
@@ -142,7 +237,7 @@ impl Dynamics for TrueModel {
         self.n
     }
     fn predict_mean(&self, s: &[f64], a: &[f64], mean: &mut [f64]) {
-        self.delta(s, a, mean);
+        self.delta_memo(s, a, mean);
     }
     fn predict_mean_action_jacobian(
         &self,
@@ -151,6 +246,10 @@ impl Dynamics for TrueModel {
         mean: &mut [f64],
         jac: &mut [f64],
     ) {
+        let key = Self::key(s, a);
+        if self.recall(&key, mean, Some(jac)) {
+            return;
+        }
         let (ns, na) = (2 * self.n, self.n);
         // Column j: a one-sided difference, away from the bound a_j is closest to, so the
         // perturbed action is never clipped.
@@ -175,7 +274,16 @@ impl Dynamics for TrueModel {
             self.delta(s, a, &mut m);
             m
         };
-        let (base, cols): (Vec<f64>, Vec<Vec<f64>>) = if self.parallel {
+        // The state change at `a` itself may be remembered (a mean asked for before).
+        let mut known = vec![0.0; ns];
+        let (base, cols): (Vec<f64>, Vec<Vec<f64>>) = if self.recall(&key, &mut known, None) {
+            let cols = if self.parallel {
+                (0..na).into_par_iter().map(perturbed).collect()
+            } else {
+                (0..na).map(perturbed).collect()
+            };
+            (known, cols)
+        } else if self.parallel {
             rayon::join(at_a, || (0..na).into_par_iter().map(perturbed).collect())
         } else {
             (at_a(), (0..na).map(perturbed).collect())
@@ -187,9 +295,10 @@ impl Dynamics for TrueModel {
                 jac[i * na + j] = (c[i] - base[i]) / h;
             }
         }
+        self.remember(key, mean, Some(jac));
     }
     fn predict_mean_var(&self, s: &[f64], a: &[f64], mean: &mut [f64], var: &mut [f64]) {
-        self.delta(s, a, mean);
+        self.delta_memo(s, a, mean);
         var.fill(0.0);
     }
 }

@@ -139,7 +139,7 @@ impl Study for Adaptation {
         );
         // The same sequence with the simulator as the model.
         if p.baselines.true_model && ctx.true_model {
-            let cfg = baselines::true_model_agent(&p.run.agent);
+            let cfg = baselines::true_model_agent(&p.run.agent, &p.baselines);
             let (t, truth) = Sequence::run(p, ctx, &cfg)?;
             out.metrics.insert(
                 "true_model.reacquire_iters_worst".into(),

@@ -17,6 +17,7 @@ use serde::{Deserialize, Serialize};
 
 use super::common::{self, Loop};
 use crate::agent::{goal_state, Agent, AgentConfig, Phase, Record};
+use crate::control::Gradient;
 use crate::env::{Arm, PidGains, PidOutcome};
 use crate::error::SettingError;
 use crate::experiment::study::{Cell, RunCtx, Table};
@@ -37,6 +38,14 @@ pub struct Baselines {
     /// PID gains by joint name, replacing the model's `pid:<joint>` numerics (for arms without
     /// them, or to compare gains).
     pub pid_gains: BTreeMap<String, PidGains>,
+    /// How the true model's searches (the loop's and the planner's) get their action Jacobian
+    /// (default: `secant`; `exact` is the learned loop's own rule). It governs the true-model
+    /// run alone, in place of `agent.select.gradient` and `agent.planner.select.gradient`.
+    /// The simulator's Jacobian is `n + 1` control periods of physics (finite differences), so
+    /// `exact` costs `n + 1` rollouts per Rprop iteration and `secant` one after each start's
+    /// first; the costs the search compares are the simulator's exact values either way
+    /// ([`Gradient::Secant`]).
+    pub true_model_gradient: Gradient,
 }
 
 impl Default for Baselines {
@@ -45,6 +54,7 @@ impl Default for Baselines {
             true_model: true,
             pid: true,
             pid_gains: BTreeMap::new(),
+            true_model_gradient: Gradient::Secant,
         }
     }
 }
@@ -60,25 +70,38 @@ impl Validate for Baselines {
     }
 }
 
-/// The loop's settings with the simulator as the model.
-pub fn true_model_agent(cfg: &Checked<AgentConfig>) -> Checked<AgentConfig> {
+/// The loop's settings with the simulator as the model, its searches' Jacobian as
+/// `b.true_model_gradient` says.
+pub fn true_model_agent(cfg: &Checked<AgentConfig>, b: &Baselines) -> Checked<AgentConfig> {
     let mut c = (**cfg).clone();
     c.model.kind = ModelKind::True;
     c.diagnose_true_best = false;
-    // Switching the model kind changes no checked value.
+    c.select.gradient = b.true_model_gradient;
+    c.planner.select.gradient = b.true_model_gradient;
+    // Switching the model kind and the Jacobian rule changes no checked value.
     Checked::part_of_checked(c)
 }
 
 /// Starts the agent of the true-model baseline on the same arm set-up and seed as the learned
 /// loop: the same babbling, so the same state and the same targets.
-pub fn start_true_model(ctx: &RunCtx, p: &Loop) -> crate::Result<Agent> {
+pub fn start_true_model(ctx: &RunCtx, p: &Loop, b: &Baselines) -> crate::Result<Agent> {
     let arm = common::load_arm(ctx, &p.arm)?;
-    Agent::start(arm, true_model_agent(&p.agent), ctx.seed)
+    Agent::start(arm, true_model_agent(&p.agent, b), ctx.seed)
 }
 
-/// Each controlled joint's PID gains (`pid_gains` first, then the model's), or `None` naming the
-/// first joint without any.
-pub fn pid_gains(arm: &Arm, b: &Baselines) -> crate::Result<Result<Vec<PidGains>, String>> {
+/// Why the stock-PID reference does not run: a controlled joint has no gains, neither in
+/// `pid_gains` nor as the model's `pid:<joint>` numeric. Not a failure of the study: it reports
+/// the learned loop without that reference and says why in the claim's note.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("no gains for `{joint}`")]
+pub struct NoPidGains {
+    /// The first controlled joint without gains.
+    pub joint: String,
+}
+
+/// Each controlled joint's PID gains (`pid_gains` first, then the model's), or the first joint
+/// without any.
+pub fn pid_gains(arm: &Arm, b: &Baselines) -> crate::Result<Result<Vec<PidGains>, NoPidGains>> {
     let model = arm.model_pid_gains()?;
     Ok(arm
         .joints()
@@ -89,7 +112,9 @@ pub fn pid_gains(arm: &Arm, b: &Baselines) -> crate::Result<Result<Vec<PidGains>
                 .get(&j.name)
                 .copied()
                 .or(m)
-                .ok_or_else(|| j.name.clone())
+                .ok_or_else(|| NoPidGains {
+                    joint: j.name.clone(),
+                })
         })
         .collect())
 }
@@ -104,17 +129,17 @@ pub struct PidRun {
 }
 
 impl PidRun {
-    /// Runs it; `Ok(None)` with the joint that has no gains.
+    /// Runs it; `Ok(Err(_))` names the joint that has no gains.
     pub fn run(
         ctx: &RunCtx,
         p: &Loop,
         b: &Baselines,
         targets: &[Vec<f64>],
-    ) -> crate::Result<Result<PidRun, String>> {
+    ) -> crate::Result<Result<PidRun, NoPidGains>> {
         let mut arm = common::load_arm(ctx, &p.arm)?;
         let gains = match pid_gains(&arm, b)? {
             Ok(g) => g,
-            Err(j) => return Ok(Err(j)),
+            Err(e) => return Ok(Err(e)),
         };
         arm.babble(p.agent.babble_samples, ctx.seed)?;
         let mut moves = Vec::with_capacity(targets.len());

@@ -208,7 +208,7 @@ impl Study for Learning {
         let refs = out.references.entry("C3".into()).or_default();
         // The same targets with the simulator as the model.
         if b.true_model && ctx.true_model {
-            let mut truth = baselines::start_true_model(ctx, run)?;
+            let mut truth = baselines::start_true_model(ctx, run, b)?;
             let t2 = common::make_targets(&truth.arm, &run.targets, ctx.seed);
             let r2 = Reach::run(&mut truth, &t2, it, tol)?;
             r2.metrics(&truth, it, "true_model.", &mut out.metrics);
@@ -232,13 +232,11 @@ impl Study for Learning {
                         pid.settle_s_worst(it) / pid.period,
                     );
                 }
-                Err(joint) => {
+                Err(e) => {
                     out.claim_notes
                         .entry("C3".into())
                         .or_default()
-                        .push_str(&format!(
-                            "; no stock PID reference (no gains for `{joint}`)"
-                        ));
+                        .push_str(&format!("; no stock PID reference ({e})"));
                 }
             }
         }

@@ -117,7 +117,7 @@ impl Study for Planning {
             .insert("C7c".into(), learned.worst_settle[PLANNED] as f64);
         // The same comparison with the simulator as the model.
         if b.true_model && ctx.true_model {
-            let truth = Comparison::run(pr, ctx, &baselines::true_model_agent(&p.agent))?;
+            let truth = Comparison::run(pr, ctx, &baselines::true_model_agent(&p.agent, b))?;
             truth.metrics("true_model.", &mut out.metrics);
             let mut put = |id: &str, v: f64| {
                 out.references
@@ -149,11 +149,9 @@ impl Study for Planning {
                         .or_default()
                         .insert("stock PID".into(), ov);
                 }
-                Err(joint) => {
-                    out.claim_notes.insert(
-                        "C7b".into(),
-                        format!("no stock PID reference (no gains for `{joint}`)"),
-                    );
+                Err(e) => {
+                    out.claim_notes
+                        .insert("C7b".into(), format!("no stock PID reference ({e})"));
                 }
             }
         }
