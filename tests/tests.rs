@@ -64,6 +64,9 @@ mod silent_keys;
 mod spec_keys;
 /// The `relevance` study's measures (C5a from the written weights, C5d's equal-work fixture).
 mod relevance;
+/// The references made cheap without changing them: the true model's memory, the secant
+/// search's exact costs, a typed reason for a reference that cannot run.
+mod references;
 /// Closed-form dynamics for the control tests (also used by `benches/control.rs`).
 mod systems;
 /// Every number that work scales with has a documented bound (docs/FORMATS.md, Bounds), and a

@@ -22,7 +22,7 @@ pub use babble::{
 pub use config::{ArmConfig, BabbleCenter, BabbleDraw, BabbleRedraw, MAX_BABBLE_REDRAWS};
 pub use pid::{PidGains, PidOutcome, PID_NUMERIC_PREFIX};
 pub use safety::{JointSafety, SAFETY_NUMERIC_PREFIX};
-pub use true_model::{TrueModel, FD_STEP_REL};
+pub use true_model::{RolloutCounts, TrueModel, FD_STEP_REL};
 
 use crate::mujoco::MjError;
 
