@@ -49,6 +49,21 @@ fn negative_numbers_for_numeric_flags_name_the_flag_and_its_range() {
         ),
         (s(&["check", "--jobs", "-3"]), "--jobs", "1..=256"),
         (
+            s(&["compare", "a", "b", "--resamples", "-5"]),
+            "--resamples",
+            "1000..=1000000",
+        ),
+        (
+            s(&["compare", "a", "b", "--bootstrap-seed", "-1"]),
+            "--bootstrap-seed",
+            "0..=",
+        ),
+        (
+            s(&["plot", "x", "--resamples", "-5"]),
+            "--resamples",
+            "1000..=1000000",
+        ),
+        (
             s(&["sweep", "learning", "--seeds", "-1..3"]),
             "--seeds",
             ">= 0",

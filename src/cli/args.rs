@@ -89,3 +89,17 @@ mod tests {
         assert_eq!(payload_kg("0"), Ok(0.0));
     }
 }
+
+/// `--resamples` of `compare` and `plot`: a count in `MIN_RESAMPLES..=MAX_BOOTSTRAP_RESAMPLES`.
+pub fn resamples(s: &str) -> Result<usize, String> {
+    let (lo, hi) = (
+        sensorimotor::util::stats::MIN_RESAMPLES,
+        limits::MAX_BOOTSTRAP_RESAMPLES,
+    );
+    match s.trim().parse::<usize>() {
+        Ok(v) if (lo..=hi).contains(&v) => Ok(v),
+        _ => Err(format!(
+            "a resample count is a whole number in {lo}..={hi} (a percentile interval needs at least {lo}; MAX_BOOTSTRAP_RESAMPLES = {hi}: each resample draws one value per seed, for every arm and quantity compared)"
+        )),
+    }
+}

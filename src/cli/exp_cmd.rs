@@ -148,10 +148,10 @@ pub struct PlotArgs {
 #[derive(Debug, Args)]
 pub struct BootstrapArgs {
     /// Bootstrap resamples per 95% interval (1000 to 1000000).
-    #[arg(long, default_value_t = Bootstrap::default().resamples)]
+    #[arg(long, default_value_t = Bootstrap::default().resamples, value_parser = super::args::resamples, allow_hyphen_values = true)]
     pub resamples: usize,
     /// Seed of the bootstrap resampling.
-    #[arg(long, default_value_t = Bootstrap::default().seed)]
+    #[arg(long, default_value_t = Bootstrap::default().seed, value_parser = super::args::seed, allow_hyphen_values = true)]
     pub bootstrap_seed: u64,
 }
 
