@@ -1,4 +1,4 @@
-"""Coverage and width of 95% intervals of a mean over few seeds (docs/results/compare.md).
+"""Coverage and width of 95% intervals of a mean over few seeds (docs/results/2026-12-17-compare.md).
 
 For n standard normal values, 2000 data sets each: the plain percentile bootstrap, the expanded
 percentile bootstrap that `compare` uses (Hesterberg 2015: the percentile interval at the levels

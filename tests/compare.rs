@@ -399,7 +399,10 @@ fn bad_inputs_exit_2_with_one_line() {
         &["compare", &one, "--metric", "no_such_*"],
         "matches no metric",
     );
-    fails_with_one_line(&["compare", &one, "--resamples", "10"], "--resamples 10");
+    fails_with_one_line(
+        &["compare", &one, "--resamples", "10"],
+        "invalid value '10' for '--resamples",
+    );
     let inside = f.one_axis.join("cmp");
     fails_with_one_line(&["compare", &one, "--out", &s(&inside)], "would replace it");
     assert!(!inside.exists());

@@ -20,7 +20,8 @@
 //! - The results pages (`docs/results/`) record measurements of minutes to hours, so there `run`
 //!   only resolves its spec (`--print-spec`), and `sweep` resolves and checks every cell of its
 //!   grid but runs none (a `--shard` whose share is empty). Keys, values, models and seeds are
-//!   still checked exactly as a full run checks them.
+//!   still checked exactly as a full run checks them. A sweep whose directory a later command of
+//!   the page reads (`compare`, `plot SWEEP_DIR`) runs as in the README, so that command runs too.
 //! - A command passes when it exits 0 (or 1 for `run`, `sweep`, `check` and `merge`, where 1 is a
 //!   negative result such as a claim that does not reproduce), prints no `error:` line, and
 //!   leaves its `--out` path behind.
@@ -332,6 +333,15 @@ fn cut(cmd: &str, resolve_only: bool) -> (String, Option<String>) {
     (e.finish(), out)
 }
 
+/// Whether `cmd` names `dir` (or a cell of it, `dir@label`) as one of its arguments.
+fn reads_dir(cmd: &str, dir: &str) -> bool {
+    let dir = dir.trim_end_matches('/');
+    words(cmd).iter().skip(2).any(|w| {
+        let v = w.value.trim_end_matches('/');
+        v == dir || v.strip_prefix(dir).is_some_and(|rest| rest.starts_with('@'))
+    })
+}
+
 /// Environment variables the documented commands may use (the Slurm example's), with the
 /// values the test gives them.
 const ENV: &[(&str, &str)] = &[("SLURM_ARRAY_TASK_ID", "1"), ("SLURM_CPUS_PER_TASK", "1")];
@@ -398,11 +408,17 @@ fn run_documented_commands(docs_path: &str, resolve_only: bool) -> usize {
         }
         let dir = workdir();
         let started = Instant::now();
-        for c in &cmds {
+        for (i, c) in cmds.iter().enumerate() {
             if exempt.contains(c.text.as_str()) {
                 continue;
             }
-            let (cmd, out_path) = cut(&c.text, resolve_only);
+            // A sweep whose directory a later command of the page reads (`compare`, `plot`)
+            // runs as in the README (one seed), so that the later command is tested on it.
+            let read_later = subcommand(&c.text) == "sweep"
+                && Edit::new(&c.text)
+                    .value("--out")
+                    .is_some_and(|o| cmds[i + 1..].iter().any(|l| reads_dir(&l.text, &o)));
+            let (cmd, out_path) = cut(&c.text, resolve_only && !read_later);
             let out = Command::new("sh")
                 .arg("-c")
                 .arg(&cmd)

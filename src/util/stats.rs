@@ -121,7 +121,7 @@ impl Summary {
 /// `n - 1` and uses normal instead of Student-t tails: for normal data its coverage of a
 /// nominal 95% is 0.85 at 5 seeds, 0.90 at 10 and 0.92 at 20, and with fewer seeds it hardly
 /// widens. Moving its levels to where a t-interval would put them (`Φ(-sqrt(n/(n-1)) t(0.975,
-/// n-1))`) gives 0.92, 0.95 and 0.95 (simulated, `docs/results/compare.md`) and converges to the
+/// n-1))`) gives 0.92, 0.95 and 0.95 (simulated, `docs/results/2026-12-17-compare.md`) and converges to the
 /// plain interval as `n` grows. No bootstrap reaches beyond the data: with 2 or 3 seeds the
 /// interval is the range of the resampled means and covers about 0.5 and 0.75 of the time.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
