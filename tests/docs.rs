@@ -338,7 +338,9 @@ fn reads_dir(cmd: &str, dir: &str) -> bool {
     let dir = dir.trim_end_matches('/');
     words(cmd).iter().skip(2).any(|w| {
         let v = w.value.trim_end_matches('/');
-        v == dir || v.strip_prefix(dir).is_some_and(|rest| rest.starts_with('@'))
+        v == dir
+            || v.strip_prefix(dir)
+                .is_some_and(|rest| rest.starts_with('@'))
     })
 }
 

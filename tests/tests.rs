@@ -39,34 +39,34 @@ mod fit_flags;
 mod gp;
 /// A result's identity: never reused on another model, input, experiment or layout.
 mod identity;
+/// A result that means nothing is refused, not reported.
+mod meaningful;
+/// Messages that name the flag or key, the value and the fix.
+mod messages;
 /// Moved `[params]` keys: the old spelling is an error naming the new key.
 mod moved_keys;
 /// No silent overwrite of inputs, sweeps, merges, the baseline.
 mod overwrite;
 /// `plot`: every figure as SVG and PNG.
 mod plots;
-/// Runs of the fake study: run directories, claims, exit codes, atomicity.
-mod runs;
-/// The harness's specs: defaults < file < `--set`, errors that name the key.
-mod specs;
-/// Sweeps: grid, summaries, failing cells, resume, shards, merge.
-mod sweeps;
-/// A result that means nothing is refused, not reported.
-mod meaningful;
-/// Messages that name the flag or key, the value and the fix.
-mod messages;
 /// Running the binary as a hostile user would (the tests by class).
 mod probe_util;
+/// The references made cheap without changing them: the true model's memory, the secant
+/// search's exact costs, a typed reason for a reference that cannot run.
+mod references;
+/// The `relevance` study's measures (C5a from the written weights, C5d's equal-work fixture).
+mod relevance;
+/// Runs of the fake study: run directories, claims, exit codes, atomicity.
+mod runs;
 /// No silently ignored or overwritten setting: every key of every spec changes the run or is
 /// rejected naming what governs it.
 mod silent_keys;
 /// The keys of every study's resolved spec, walked by the bounds and silent-key tests.
 mod spec_keys;
-/// The `relevance` study's measures (C5a from the written weights, C5d's equal-work fixture).
-mod relevance;
-/// The references made cheap without changing them: the true model's memory, the secant
-/// search's exact costs, a typed reason for a reference that cannot run.
-mod references;
+/// The harness's specs: defaults < file < `--set`, errors that name the key.
+mod specs;
+/// Sweeps: grid, summaries, failing cells, resume, shards, merge.
+mod sweeps;
 /// Closed-form dynamics for the control tests (also used by `benches/control.rs`).
 mod systems;
 /// Every number that work scales with has a documented bound (docs/FORMATS.md, Bounds), and a

@@ -63,6 +63,20 @@ pub fn payload_kg(s: &str) -> Result<f64, String> {
     }
 }
 
+/// `--resamples` of `compare` and `plot`: a count in `MIN_RESAMPLES..=MAX_BOOTSTRAP_RESAMPLES`.
+pub fn resamples(s: &str) -> Result<usize, String> {
+    let (lo, hi) = (
+        sensorimotor::util::stats::MIN_RESAMPLES,
+        limits::MAX_BOOTSTRAP_RESAMPLES,
+    );
+    match s.trim().parse::<usize>() {
+        Ok(v) if (lo..=hi).contains(&v) => Ok(v),
+        _ => Err(format!(
+            "a resample count is a whole number in {lo}..={hi} (a percentile interval needs at least {lo}; MAX_BOOTSTRAP_RESAMPLES = {hi}: each resample draws one value per seed, for every arm and quantity compared)"
+        )),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -87,19 +101,5 @@ mod tests {
         assert_eq!(jobs("2"), Ok(2));
         assert_eq!(control_period_s("0.5"), Ok(0.5));
         assert_eq!(payload_kg("0"), Ok(0.0));
-    }
-}
-
-/// `--resamples` of `compare` and `plot`: a count in `MIN_RESAMPLES..=MAX_BOOTSTRAP_RESAMPLES`.
-pub fn resamples(s: &str) -> Result<usize, String> {
-    let (lo, hi) = (
-        sensorimotor::util::stats::MIN_RESAMPLES,
-        limits::MAX_BOOTSTRAP_RESAMPLES,
-    );
-    match s.trim().parse::<usize>() {
-        Ok(v) if (lo..=hi).contains(&v) => Ok(v),
-        _ => Err(format!(
-            "a resample count is a whole number in {lo}..={hi} (a percentile interval needs at least {lo}; MAX_BOOTSTRAP_RESAMPLES = {hi}: each resample draws one value per seed, for every arm and quantity compared)"
-        )),
     }
 }
