@@ -507,8 +507,9 @@ pub fn check(registry: &Registry, opts: &CheckOptions, out: &mut dyn Write) -> R
         .collect::<Result<Vec<_>>>()?;
     let mut all_rows = Vec::new();
     let mut reports = Vec::new();
-    for (s, p) in specs.iter().zip(&prepared) {
-        let report = runner::run_prepared(p, &opts.run)?;
+    let results = runner::run_all_prepared(&prepared, &opts.run)?;
+    for (s, report) in specs.iter().zip(results) {
+        let report = report?;
         if opts.update {
             reports.push(report);
             continue;

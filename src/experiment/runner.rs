@@ -235,17 +235,23 @@ fn run_seeds(
 ) -> Result<Vec<(u64, RunOutput)>> {
     let name = &prepared.resolved.spec.name;
     let pb = seed_progress(seeds.len(), name);
-    let outputs: Vec<(u64, std::result::Result<RunOutput, SeedFailure>)> = pool(opts.jobs)?
-        .install(|| {
-            seeds
-                .par_iter()
-                .map(|&s| {
-                    let r = study::run_seed(prepared.study.as_ref(), &ctx(name, s, opts));
-                    pb.inc(1);
-                    (s, r)
-                })
-                .collect()
-        });
+    let work = || -> Vec<(u64, std::result::Result<RunOutput, SeedFailure>)> {
+        seeds
+            .par_iter()
+            .map(|&s| {
+                let r = study::run_seed(prepared.study.as_ref(), &ctx(name, s, opts));
+                pb.inc(1);
+                (s, r)
+            })
+            .collect()
+    };
+    // Inside the pool of [`run_all_prepared`] the seeds join its queue (so no thread idles
+    // while another experiment's slowest seed finishes); on their own they get a pool.
+    let outputs = if rayon::current_thread_index().is_some() {
+        work()
+    } else {
+        pool(opts.jobs)?.install(work)
+    };
     pb.finish_and_clear();
     outputs
         .into_iter()
@@ -331,6 +337,19 @@ pub(crate) fn preflight(prepared: &Prepared, seed: u64, opts: &RunOptions) -> Re
             experiment: name.clone(),
             source: Box::new(source),
         })
+}
+
+/// Runs several prepared experiments on one pool of `opts.jobs` threads and returns each one's
+/// report (or error) in the given order. Every seed of every experiment is one task of the
+/// pool, so at most `jobs` seeds run at once, as in one experiment's run, but a thread that
+/// finishes its experiment's seeds takes the next experiment's instead of waiting for the
+/// slowest seed (a 5-seed experiment on 2 threads otherwise leaves one idle for a third of it).
+pub fn run_all_prepared(
+    prepared: &[Prepared],
+    opts: &RunOptions,
+) -> Result<Vec<Result<RunReport>>> {
+    check_jobs(opts.jobs)?;
+    Ok(pool(opts.jobs)?.install(|| prepared.par_iter().map(|p| run_prepared(p, opts)).collect()))
 }
 
 /// Runs one prepared experiment and publishes its run directory. Seeds run in parallel.
@@ -512,8 +531,8 @@ pub fn run_target(
         )
 .map_err(ExperimentError::Output)?;
     }
-    for p in &prepared {
-        let r = run_prepared(p, opts)?;
+    for r in run_all_prepared(&prepared, opts)? {
+        let r = r?;
         print_report(&r, out)?;
         if !r.passed() {
             outcome = Outcome::Fail;
