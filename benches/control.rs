@@ -280,9 +280,10 @@ fn decision_on(
     if all.is_empty() {
         return;
     }
-    let sizes: Vec<usize> = (0..agent.model.n_outputs())
-        .map(|i| agent.model.n_samples(i))
-        .collect();
+    let model = agent
+        .learned()
+        .expect("the benchmark's loop learns (dynamics = \"gp\")");
+    let sizes: Vec<usize> = (0..model.n_outputs()).map(|i| model.n_samples(i)).collect();
     let pct_of = |v: &mut Vec<f64>, p: f64| {
         v.sort_by(f64::total_cmp);
         v[((p / 100.0 * v.len() as f64).ceil() as usize).clamp(1, v.len()) - 1]

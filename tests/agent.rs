@@ -171,12 +171,12 @@ fn payload_added_mid_run_is_detected_and_the_target_reacquired() {
     let mut agent = Agent::start(pr2(&joints), Default::default(), 3).unwrap();
     let t = step_target(&agent.arm, 0.5);
     agent.go_to(&t, FEW_ITERATIONS, TOLERANCE).unwrap();
-    let replaced_before = agent.model.total_replaced();
+    let replaced_before = agent.total_replaced();
     agent.schedule_payload(agent.arm.time(), 0.3);
     let m = agent.go_to(&t, 20, TOLERANCE).unwrap();
     assert!((agent.arm.payload() - 0.3).abs() < 1e-12);
     assert!(
-        agent.model.total_replaced() > replaced_before,
+        agent.total_replaced() > replaced_before,
         "no sample replaced after loading"
     );
     // Re-acquired: within 0.05 rad at the end of the move and staying there. How many iterations

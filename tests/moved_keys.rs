@@ -45,10 +45,12 @@ fn the_studies_know_every_moved_key() {
         "agent.model.restarts",
         "agent.model.seed",
         "agent.model.noise_prior",
+        "agent.model.kind",
+        "agent.model.true_step_factor",
     ] {
         assert!(olds.contains(&k), "{k} missing from {olds:?}");
     }
-    assert!(olds.len() >= 16, "{olds:?}");
+    assert!(olds.len() >= 18, "{olds:?}");
     for m in r.moved_keys() {
         assert_ne!(m.old, m.new);
     }
@@ -108,6 +110,29 @@ fn the_binary_rejects_a_moved_key_in_a_spec_file_with_one_line() {
             "set `params.agent.model.fit.rprop.max_iters` instead",
         ],
     );
+}
+
+#[test]
+fn the_model_kind_is_the_agents_dynamics() {
+    let r = studies();
+    let spec = Spec::load(&common::root().join("experiments/learning.toml")).unwrap();
+    let e = runner::prepare(&spec, &r, &["agent.model.kind=\"true\"".to_string()]).unwrap_err();
+    let msg = e.to_string();
+    assert!(
+        msg.contains("`params.agent.model.kind` has moved")
+            && msg.contains("set `params.agent.dynamics` instead"),
+        "{msg}"
+    );
+    let e =
+        runner::prepare(&spec, &r, &["agent.model.true_step_factor=2".to_string()]).unwrap_err();
+    let (_, _, new) = moved_error(e);
+    assert_eq!(new, "params.agent.true_step_factor");
+    // The new keys are accepted.
+    let sets = [
+        "agent.dynamics=\"true\"".to_string(),
+        "agent.true_step_factor=1".to_string(),
+    ];
+    runner::prepare(&spec, &r, &sets).unwrap();
 }
 
 #[test]

@@ -3,7 +3,7 @@
 //! receives, `PreparedStudy::describe`) or is rejected with an error that names the key and says
 //! it has no effect (and what governs it). Walked from the specs themselves
 //! ([`crate::spec_keys`]), from each spec as it is and from the other states of the keys that
-//! govern others (`learn_threshold`, `optimizer`, `model.kind`, explicit targets, ...).
+//! govern others (`learn_threshold`, `optimizer`, `dynamics`, explicit targets, ...).
 
 use crate::spec_keys::{self, Leaf};
 
@@ -17,7 +17,7 @@ const BASES: &[&[&str]] = &[
     ],
     &["agent.select.optimizer=\"gradient_descent\""],
     &["agent.planner.select.optimizer=\"gradient_descent\""],
-    &["agent.model.kind=\"true\""],
+    &["agent.dynamics=\"true\""],
     &["agent.model.relevance=false"],
     &["agent.model.noise_prior.enabled=false"],
     &["targets.explicit=[[0.1, 0.1], [0.2, 0.2]]"],
@@ -278,15 +278,11 @@ fn the_known_silent_keys_are_rejected_naming_the_governing_key() {
             &["agent.planner.select.rprop.max_iters=5"],
             "agent.planner.select.max_iters",
         ),
-        (
-            "relevance",
-            &["agent.model.true_step_factor=2"],
-            "agent.model.kind",
-        ),
+        ("relevance", &["agent.true_step_factor=2"], "agent.dynamics"),
         (
             "learning",
-            &["agent.model.kind=\"true\"", "agent.diagnose_true_best=true"],
-            "agent.model.kind",
+            &["agent.dynamics=\"true\"", "agent.diagnose_true_best=true"],
+            "agent.dynamics",
         ),
         (
             "learning",

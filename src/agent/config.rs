@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::control::SelectConfig;
 use crate::error::{Inert, SettingError};
-use crate::model::{ForwardModelConfig, ModelKind};
+use crate::model::ForwardModelConfig;
 use crate::plan::RrtStarConfig;
 use crate::util::Validate;
 
@@ -15,7 +15,14 @@ use crate::util::Validate;
 pub struct AgentConfig {
     /// Motor-babbling samples before the first fit (default: 20, [Paper] Sec. IV-B).
     pub babble_samples: usize,
-    /// The forward model (GPs, relevance determination, Algorithm 2).
+    /// The model the loop acts on (default: [`DynamicsKind::Gp`], the learned forward model;
+    /// [`DynamicsKind::True`]: the simulator).
+    pub dynamics: DynamicsKind,
+    /// With `dynamics = "true"`: the rollouts' physics timestep as a multiple of the model's
+    /// (default 1: the simulator itself; larger is cheaper and approximate, see
+    /// [`TrueModel::with_step_factor`](crate::env::TrueModel::with_step_factor)).
+    pub true_step_factor: usize,
+    /// The forward model (GPs, relevance determination, Algorithm 2), with `dynamics = "gp"`.
     pub model: ForwardModelConfig,
     /// Action selection (SteerToState).
     pub select: SelectConfig,
@@ -51,6 +58,21 @@ pub struct AgentConfig {
     /// miss of the model (it rates it worse). Costly: about a second per 5-joint decision.
     /// Default false.
     pub diagnose_true_best: bool,
+}
+
+/// Which one-step model the loop acts on (`agent.dynamics`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DynamicsKind {
+    /// The learned forward model: one GP per output, fitted to the babbling and updated by
+    /// Algorithm 2 (default; the paper's).
+    #[default]
+    Gp,
+    /// The simulator itself ([`TrueModel`](crate::env::TrueModel)): the baseline that separates
+    /// what learning loses from what the controller's structure loses. Babbling still runs (so
+    /// the arm and the targets are those of the learned run), but no GP is fitted and nothing
+    /// is learned.
+    True,
 }
 
 /// What a planned move does once the arm has followed every waypoint of a plan.
@@ -113,6 +135,12 @@ impl Validate for AgentConfig {
                 ),
             ));
         }
+        if self.true_step_factor == 0 {
+            return Err(SettingError::rule(
+                "true_step_factor",
+                "= 0: must be at least 1 (1 = the simulator itself)",
+            ));
+        }
         if self.select.starts == 0 {
             return Err(SettingError::rule(
                 "select.starts",
@@ -153,6 +181,8 @@ impl Default for AgentConfig {
     fn default() -> Self {
         Self {
             babble_samples: 20,
+            dynamics: DynamicsKind::Gp,
+            true_step_factor: 1,
             model: ForwardModelConfig::default(),
             select: SelectConfig::default(),
             planner: RrtStarConfig::default(),
@@ -179,7 +209,7 @@ pub struct LoopUse {
     /// neither optimiser's section is unused.
     pub both_optimisers: bool,
     /// The study also runs the loop with the simulator as the model (its true-model baseline),
-    /// which reads `model.true_step_factor` whatever `model.kind` is.
+    /// which reads `true_step_factor` whatever `dynamics` is.
     pub true_model_baseline: bool,
 }
 
@@ -188,6 +218,52 @@ impl AgentConfig {
     /// study that uses the loop as `uses` says; the harness rejects a value given there
     /// ([`Inert`]).
     pub fn inert(&self, uses: LoopUse) -> Vec<Inert> {
+        let mut out = match self.dynamics {
+            DynamicsKind::Gp => self.learning_inert(uses),
+            DynamicsKind::True => {
+                let why = "= \"true\": the loop acts on the simulator; no GP is fitted and nothing is learned";
+                let mut v: Vec<Inert> = ["model", "learn_threshold", "learn_resolution"]
+                    .into_iter()
+                    .map(|k| Inert::by(k, "dynamics", why))
+                    .collect();
+                v.push(Inert::by(
+                    "diagnose_true_best",
+                    "dynamics",
+                    "= \"true\": the loop's model is already the simulator",
+                ));
+                v
+            }
+        };
+        out.push(Inert::unused(
+            "select.record_paths",
+            "the loop keeps no search paths (the optimisation study records Fig. 4's itself)",
+        ));
+        out.extend(Inert::all_under(
+            self.select.inert(uses.both_optimisers),
+            "select",
+        ));
+        if uses.plans {
+            out.extend(Inert::all_under(self.planner.inert(), "planner"));
+        } else {
+            let why = "this study makes no planned moves (the planning studies do)";
+            for key in [
+                "planner",
+                "replan_tolerance",
+                "max_replans",
+                "after_plan",
+                "replan_keeps_move_direction",
+                "overshoot_tolerance",
+            ] {
+                out.push(Inert::unused(key, why));
+            }
+        }
+        out
+    }
+
+    /// The inert keys of the learned loop (`dynamics = "gp"`): the forward model's settings
+    /// that its thresholds, relevance determination and noise prior govern, and the simulator's
+    /// step factor when no true-model baseline reads it.
+    fn learning_inert(&self, uses: LoopUse) -> Vec<Inert> {
         let mut out = vec![Inert::unused(
             "model.fit.rprop.record_path",
             "the fit keeps no optimiser path",
@@ -219,18 +295,12 @@ impl AgentConfig {
                 }
             }
         }
-        match self.model.kind {
-            ModelKind::Gp if !uses.true_model_baseline => out.push(Inert::by(
-                "model.true_step_factor",
-                "model.kind",
+        if !uses.true_model_baseline {
+            out.push(Inert::by(
+                "true_step_factor",
+                "dynamics",
                 "= \"gp\" and no true-model baseline runs: the loop's model is the learned GP, not the simulator",
-            )),
-            ModelKind::Gp => {}
-            ModelKind::True => out.push(Inert::by(
-                "diagnose_true_best",
-                "model.kind",
-                "= \"true\": the loop's model is already the simulator",
-            )),
+            ));
         }
         if !self.model.relevance {
             for key in [
@@ -256,29 +326,6 @@ impl AgentConfig {
                     "model.fit.noise_prior.enabled",
                     "= false: the fit uses the plain likelihood",
                 ));
-            }
-        }
-        out.push(Inert::unused(
-            "select.record_paths",
-            "the loop keeps no search paths (the optimisation study records Fig. 4's itself)",
-        ));
-        out.extend(Inert::all_under(
-            self.select.inert(uses.both_optimisers),
-            "select",
-        ));
-        if uses.plans {
-            out.extend(Inert::all_under(self.planner.inert(), "planner"));
-        } else {
-            let why = "this study makes no planned moves (the planning studies do)";
-            for key in [
-                "planner",
-                "replan_tolerance",
-                "max_replans",
-                "after_plan",
-                "replan_keeps_move_direction",
-                "overshoot_tolerance",
-            ] {
-                out.push(Inert::unused(key, why));
             }
         }
         out

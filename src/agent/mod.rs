@@ -27,7 +27,7 @@ mod outcome;
 mod planned;
 mod record;
 
-pub use config::{AfterPlan, AgentConfig, LearnThreshold, LoopUse};
+pub use config::{AfterPlan, AgentConfig, DynamicsKind, LearnThreshold, LoopUse};
 pub use outcome::{settle_and_overshoot, MoveOutcome};
 pub use record::{Phase, Record, TrueBest};
 
@@ -39,7 +39,7 @@ use rand_chacha::ChaCha8Rng;
 use crate::control::{select_action_checked, SelectConfig};
 use crate::dynamics::Dynamics;
 use crate::env::{Arm, TrueModel};
-use crate::model::{ForwardModel, ModelKind, UpdateReport};
+use crate::model::{ForwardModel, UpdateReport};
 use crate::plan::RrtStarConfig;
 use crate::util::Checked;
 
@@ -47,17 +47,15 @@ use crate::util::Checked;
 pub struct Agent {
     /// The simulated arm.
     pub arm: Arm,
-    /// The learned forward model (fitted to the babbling even with `model.kind = "true"`).
-    pub model: ForwardModel,
-    /// The simulator as the model, with `model.kind = "true"` (then nothing is learned).
-    pub truth: Option<TrueModel>,
+    /// The model the loop acts on (`cfg.dynamics`).
+    acting: Acting,
     /// Settings.
     pub cfg: Checked<AgentConfig>,
     /// Every iteration so far, babbling included.
     pub records: Vec<Record>,
     /// Robot time of the babbling, s.
     pub babble_robot_s: f64,
-    /// Wall time of the first fit, s.
+    /// Wall time of the first fit, s (0 with `dynamics = "true"`: no fit).
     pub first_fit_s: f64,
     /// Per babbling sample and joint: the safety controller (velocity limit, soft limits) cut the
     /// effort during the sample ([`crate::env::Samples::limited`]).
@@ -78,6 +76,15 @@ pub struct Agent {
     iterations: usize,
 }
 
+/// The model the loop acts on. One per agent, built once: the variants' sizes do not matter.
+#[allow(clippy::large_enum_variant)]
+enum Acting {
+    /// The learned forward model, fitted to the babbling and updated by Algorithm 2.
+    Learned(ForwardModel),
+    /// The simulator ([`DynamicsKind::True`]): nothing is learned.
+    Simulator(TrueModel),
+}
+
 /// Input names of the forward model: `q.<j>`, `qd.<j>`, `tau.<j>`.
 pub fn input_names(joints: &[String]) -> Vec<String> {
     let mut v: Vec<String> = joints.iter().map(|j| format!("q.{j}")).collect();
@@ -95,7 +102,8 @@ pub fn output_names(joints: &[String]) -> Vec<String> {
 
 impl Agent {
     /// Babbles `cfg.babble_samples` samples from the arm's current state (seeded) and fits the
-    /// forward model ([Paper] Algorithm 1, lines 1–2).
+    /// forward model ([Paper] Algorithm 1, lines 1–2); with `dynamics = "true"` it babbles (the
+    /// same state and random stream as the learned loop) and acts on the simulator, unfitted.
     pub fn start(mut arm: Arm, cfg: Checked<AgentConfig>, seed: u64) -> crate::Result<Agent> {
         let t0 = arm.time();
         let samples = arm.babble(cfg.babble_samples, seed)?;
@@ -109,14 +117,22 @@ impl Agent {
             .map(|(s, a)| s.iter().chain(a.iter()).copied().collect())
             .collect();
         let start = Instant::now();
-        let model = ForwardModel::fit(
-            &x,
-            &samples.ds,
-            input_names(&joints),
-            output_names(&joints),
-            cfg.model_config(n),
-        )?;
-        let first_fit_s = start.elapsed().as_secs_f64();
+        let acting = match cfg.dynamics {
+            DynamicsKind::Gp => Acting::Learned(ForwardModel::fit(
+                &x,
+                &samples.ds,
+                input_names(&joints),
+                output_names(&joints),
+                cfg.model_config(n),
+            )?),
+            DynamicsKind::True => {
+                Acting::Simulator(TrueModel::with_step_factor(&arm, cfg.true_step_factor)?)
+            }
+        };
+        let first_fit_s = match acting {
+            Acting::Learned(_) => start.elapsed().as_secs_f64(),
+            Acting::Simulator(_) => 0.0,
+        };
         let bounds: Vec<(f64, f64)> = arm.joints().iter().map(|j| j.action_bounds).collect();
         let mut records = Vec::with_capacity(samples.s.len());
         let mut time = t0;
@@ -151,17 +167,9 @@ impl Agent {
                 true_best: None,
             });
         }
-        let truth = match cfg.model.kind {
-            ModelKind::Gp => None,
-            ModelKind::True => Some(TrueModel::with_step_factor(
-                &arm,
-                cfg.model.true_step_factor,
-            )?),
-        };
         Ok(Agent {
             arm,
-            model,
-            truth,
+            acting,
             select: Checked::part_of_checked(cfg.select.clone()),
             planner: Checked::part_of_checked(cfg.planner.clone()),
             cfg,
@@ -184,6 +192,45 @@ impl Agent {
     pub fn schedule_payload(&mut self, at_s: f64, kg: f64) {
         self.schedule.push((at_s, kg));
         self.schedule.sort_by(|a, b| a.0.total_cmp(&b.0));
+    }
+
+    /// The learned forward model; `None` with `dynamics = "true"` (the loop acts on the
+    /// simulator and learns nothing).
+    pub fn learned(&self) -> Option<&ForwardModel> {
+        match &self.acting {
+            Acting::Learned(m) => Some(m),
+            Acting::Simulator(_) => None,
+        }
+    }
+
+    /// The learned forward model, or an error naming `dynamics` for a caller that studies it.
+    pub fn learned_model(&self) -> crate::Result<&ForwardModel> {
+        self.learned().ok_or_else(|| {
+            crate::control::ControlError::InvalidConfig {
+                key: "dynamics".into(),
+                reason: "= \"true\": the loop acts on the simulator and has no learned model"
+                    .into(),
+            }
+            .into()
+        })
+    }
+
+    /// Samples Algorithm 2 has added so far, summed over outputs (0 without a learned model).
+    pub fn total_added(&self) -> usize {
+        self.learned().map_or(0, ForwardModel::total_added)
+    }
+
+    /// Samples Algorithm 2 has replaced so far, summed over outputs (0 without a learned model).
+    pub fn total_replaced(&self) -> usize {
+        self.learned().map_or(0, ForwardModel::total_replaced)
+    }
+
+    /// Puts the simulator the loop acts on (if it does) at the arm's current state.
+    fn sync_truth(&mut self) -> crate::Result<()> {
+        if let Acting::Simulator(t) = &mut self.acting {
+            t.sync(&self.arm)?;
+        }
+        Ok(())
     }
 
     /// Control iterations so far (babbling excluded).
@@ -228,12 +275,10 @@ impl Agent {
             .last()
             .filter(|r| r.phase != Phase::Babble)
             .map(|r| r.tau.clone());
-        if let Some(t) = self.truth.as_mut() {
-            t.sync(&self.arm)?;
-        }
-        let model: &dyn Dynamics = match &self.truth {
-            Some(t) => t,
-            None => &self.model,
+        self.sync_truth()?;
+        let model: &dyn Dynamics = match &self.acting {
+            Acting::Learned(m) => m,
+            Acting::Simulator(t) => t,
         };
         let sel = select_action_checked(
             model,
@@ -245,8 +290,8 @@ impl Agent {
             &mut self.rng,
         )?;
         let select_s = t_sel.elapsed().as_secs_f64();
-        let true_best = if self.cfg.diagnose_true_best && self.truth.is_none() {
-            Some(self.true_best(&s, steer_to, previous.as_deref())?)
+        let true_best = if self.cfg.diagnose_true_best {
+            self.true_best(&s, steer_to, previous.as_deref())?
         } else {
             None
         };
@@ -262,15 +307,24 @@ impl Agent {
             .fold(0.0, f64::max);
         let x: Vec<f64> = s.iter().chain(sel.action.iter()).copied().collect();
         let ds: Vec<f64> = s1.iter().zip(&s).map(|(a, b)| a - b).collect();
-        let rep = if self.truth.is_some() {
-            UpdateReport::default()
-        } else {
-            self.model.update(&x, &ds)?
+        let rep = match &mut self.acting {
+            Acting::Learned(m) => m.update(&x, &ds)?,
+            Acting::Simulator(_) => UpdateReport::default(),
         };
         self.iterations += 1;
-        let n_out = self.model.n_outputs();
-        let model_size =
-            (0..n_out).map(|i| self.model.n_samples(i)).sum::<usize>() as f64 / n_out as f64;
+        // What the model holds: nothing with the simulator (as while babbling).
+        let (model_size, added, replaced, kept) = match &self.acting {
+            Acting::Learned(m) => {
+                let n_out = m.n_outputs();
+                (
+                    (0..n_out).map(|i| m.n_samples(i)).sum::<usize>() as f64 / n_out as f64,
+                    m.total_added(),
+                    m.total_replaced(),
+                    (0..n_out).map(|i| m.kept_inputs(i).len()).collect(),
+                )
+            }
+            Acting::Simulator(_) => (0.0, 0, 0, vec![0; 2 * n]),
+        };
         self.records.push(Record {
             time: self.arm.time(),
             phase,
@@ -282,11 +336,9 @@ impl Agent {
             pred_qd: sel.predicted_state[n..].to_vec(),
             pred_err,
             model_size,
-            added: self.model.total_added(),
-            replaced: self.model.total_replaced(),
-            kept: (0..n_out)
-                .map(|i| self.model.kept_inputs(i).len())
-                .collect(),
+            added,
+            replaced,
+            kept,
             payload_kg,
             update_s: rep.update_s,
             refit_s: rep.refit_s,
@@ -299,13 +351,17 @@ impl Agent {
     }
 
     /// [`AgentConfig::diagnose_true_best`]: the same search on the simulator from state `s`,
-    /// with a random stream of its own (the learned loop's choices do not change).
+    /// with a random stream of its own (the learned loop's choices do not change); `None` when
+    /// the loop already acts on the simulator.
     fn true_best(
         &mut self,
         s: &[f64],
         steer_to: &[f64],
         previous: Option<&[f64]>,
-    ) -> crate::Result<TrueBest> {
+    ) -> crate::Result<Option<TrueBest>> {
+        let Acting::Learned(model) = &self.acting else {
+            return Ok(None);
+        };
         let truth = TrueModel::of(&self.arm)?;
         let sel = select_action_checked(
             &truth,
@@ -317,13 +373,12 @@ impl Agent {
             &mut self.diag_rng,
         )?;
         let w = self.select.weights(s.len());
-        let cost_pred =
-            crate::control::action_cost_weighted(&self.model, s, steer_to, &sel.action, &w);
-        Ok(TrueBest {
+        let cost_pred = crate::control::action_cost_weighted(model, s, steer_to, &sel.action, &w);
+        Ok(Some(TrueBest {
             action: sel.action,
             cost_true: sel.cost,
             cost_pred,
-        })
+        }))
     }
 
     /// A target must give one finite position per controlled joint (a user's `targets.explicit`
@@ -378,13 +433,15 @@ impl Agent {
         m
     }
 
-    /// The model's prediction at the current state for an action (for diagnostics).
-    pub fn predict(&self, a: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    /// The learned model's prediction (mean, variance) at the current state for an action (for
+    /// diagnostics); `None` without a learned model.
+    pub fn predict(&self, a: &[f64]) -> Option<(Vec<f64>, Vec<f64>)> {
+        let model = self.learned()?;
         let s = self.arm.state();
         let mut mean = vec![0.0; s.len()];
         let mut var = vec![0.0; s.len()];
-        self.model.predict_mean_var(&s, a, &mut mean, &mut var);
-        (mean, var)
+        model.predict_mean_var(&s, a, &mut mean, &mut var);
+        Some((mean, var))
     }
 }
 

@@ -8,7 +8,7 @@ use crate::plan::{
     in_goal, plan_checked, Constraint, JointRanges, NoOvershootFrom, Plan, VelocityLimit,
 };
 
-use super::{goal_state, AfterPlan, Agent, MoveOutcome, Phase};
+use super::{goal_state, Acting, AfterPlan, Agent, MoveOutcome, Phase};
 
 impl Agent {
     /// Plans with RRT* from the current state to the target at rest.
@@ -26,12 +26,10 @@ impl Agent {
         let s = self.arm.state();
         let goal = goal_state(target_q);
         let constraints = self.constraints(origin);
-        if let Some(t) = self.truth.as_mut() {
-            t.sync(&self.arm)?;
-        }
-        let model: &dyn Dynamics = match &self.truth {
-            Some(t) => t,
-            None => &self.model,
+        self.sync_truth()?;
+        let model: &dyn Dynamics = match &self.acting {
+            Acting::Learned(m) => m,
+            Acting::Simulator(t) => t,
         };
         Ok(plan_checked(
             model,

@@ -42,18 +42,6 @@ impl ReplaceRule {
     }
 }
 
-/// Which one-step model the loop acts on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ModelKind {
-    /// The learned forward model: one GP per output (default; the paper's).
-    #[default]
-    Gp,
-    /// The simulator itself ([`crate::env::TrueModel`]): the baseline that separates what
-    /// learning loses from what the controller's structure loses. Nothing is learned.
-    True,
-}
-
 /// The GP fit's settings, by their field name in the flat layout of [`ForwardModelConfig`] (a
 /// model file of `sensorimotor fit --out` in that layout still reads) and their path in its `fit`
 /// section. In order: `rprop` before `fit_iters`, which is its `max_iters`.
@@ -76,17 +64,18 @@ pub const MOVED_INTO_FIT: &[(&str, &str)] = &[
     ("noise_prior", "fit.noise_prior"),
 ];
 
+/// The loop's choice of the model it acts on, by its field name in files of `sensorimotor fit
+/// --out` that carry it beside the forward model's settings, and its key in the agent's
+/// settings (`agent.<key>`): it is the agent's setting, not the forward model's.
+pub const MOVED_TO_AGENT: &[(&str, &str)] = &[
+    ("kind", "dynamics"),
+    ("true_step_factor", "true_step_factor"),
+];
+
 /// Settings of the forward model. Defaults: the paper's where it gives one, else ours (said so).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ForwardModelConfig {
-    /// The model the loop acts on: `gp` (default) or `true` (the simulator; babbling and the
-    /// first fit still run, so the arm and the targets are those of the learned run).
-    pub kind: ModelKind,
-    /// With `kind = "true"`: the rollouts' physics timestep as a multiple of the model's
-    /// (default 1: the simulator itself; larger is cheaper and approximate, see
-    /// [`crate::env::TrueModel::with_step_factor`]).
-    pub true_step_factor: usize,
     /// Relevance determination on (default: true, [Paper] Sec. III-A.2). Off: every GP keeps
     /// every input.
     pub relevance: bool,
@@ -170,8 +159,6 @@ pub struct ForwardModelConfig {
 impl Default for ForwardModelConfig {
     fn default() -> Self {
         ForwardModelConfig {
-            kind: ModelKind::Gp,
-            true_step_factor: 1,
             relevance: true,
             relevance_threshold: 0.01,
             retest_every: 0,
@@ -193,12 +180,16 @@ impl Default for ForwardModelConfig {
 impl ForwardModelConfig {
     /// Brings serialised settings in the flat layout (the fit's settings beside the model's, see
     /// [`MOVED_INTO_FIT`]) into the current one, in place; settings already in the current
-    /// layout are left as they are. For reading model files: a spec in the flat layout is an
-    /// error naming the new keys instead.
+    /// layout are left as they are; the loop's settings such a file carries ([`MOVED_TO_AGENT`])
+    /// are dropped (a model file's model is the GP). For reading model files: a spec in the flat
+    /// layout is an error naming the new keys instead.
     pub fn upgrade_flat_json(cfg: &mut serde_json::Value) {
         let Some(obj) = cfg.as_object_mut() else {
             return;
         };
+        for (old, _) in MOVED_TO_AGENT {
+            obj.remove(*old);
+        }
         for (old, new) in MOVED_INTO_FIT {
             let Some(v) = obj.remove(*old) else {
                 continue;
@@ -227,12 +218,6 @@ impl ForwardModelConfig {
                 reason: reason.to_string(),
             })
         };
-        if self.true_step_factor == 0 {
-            return bad(
-                "true_step_factor",
-                "must be >= 1 (1 = the simulator itself)",
-            );
-        }
         if !(0.0..1.0).contains(&self.relevance_threshold) {
             return bad("relevance_threshold", "must lie in [0, 1)");
         }
@@ -394,6 +379,8 @@ mod tests {
             o.insert(k.clone(), v.clone());
         }
         o.insert("fit_iters".into(), serde_json::json!(7));
+        o.insert("kind".into(), serde_json::json!("gp"));
+        o.insert("true_step_factor".into(), serde_json::json!(1));
         ForwardModelConfig::upgrade_flat_json(&mut flat);
         let back: ForwardModelConfig = serde_json::from_value(flat).unwrap();
         assert_eq!(back.fit.rprop.max_iters, 7);

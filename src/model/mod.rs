@@ -20,7 +20,7 @@ mod forward;
 mod output;
 pub mod relevance;
 
-pub use config::{ForwardModelConfig, ModelKind, ReplaceRule, MOVED_INTO_FIT};
+pub use config::{ForwardModelConfig, ReplaceRule, MOVED_INTO_FIT, MOVED_TO_AGENT};
 pub use forward::{ForwardModel, UpdateReport};
 
 /// Test helpers shared by this module's unit tests.

@@ -227,8 +227,8 @@ impl Sequence {
         agent.go_to(b, it, tol)?;
         agent.go_to(b, p.hold_iterations, tol)?;
         let torque_before = agent.mean_recent_torque(p.torque_window);
-        let replaced_before = agent.model.total_replaced();
-        let added_before = agent.model.total_added();
+        let replaced_before = agent.total_replaced();
+        let added_before = agent.total_added();
         // Loading: the payload arrives while the arm holds B.
         agent.schedule_payload(agent.arm.time(), p.payload_kg);
         let load_time = agent.arm.time();
@@ -250,8 +250,8 @@ impl Sequence {
         let seq = Sequence {
             load_time,
             replaced_before,
-            replaced_after: agent.model.total_replaced() - replaced_before,
-            added_after: agent.model.total_added() - added_before,
+            replaced_after: agent.total_replaced() - replaced_before,
+            added_after: agent.total_added() - added_before,
             reacquire_worst,
             hold_settle: settle(&hold, p.hold_iterations),
             torque_before,

@@ -1,7 +1,7 @@
 //! What the control studies report beside the learned loop ([`Baselines`]):
 //!
 //! - the **true model**: the same loop, the same search, on the same targets, with the simulator
-//!   itself as the model (`agent.model.kind = "true"`). What it misses, the controller's structure
+//!   itself as the model (`agent.dynamics = "true"`). What it misses, the controller's structure
 //!   misses; what it reaches and the learned loop does not, learning loses;
 //! - the **stock PID**: the arm's own joint controller (the PR2's `r_arm_controller` gains from
 //!   the model's `pid:<joint>` numerics, or `pid_gains` here), at every physics step, with the
@@ -21,7 +21,6 @@ use crate::control::Gradient;
 use crate::env::{Arm, PidGains, PidOutcome};
 use crate::error::SettingError;
 use crate::experiment::study::{Cell, RunCtx, Table};
-use crate::model::ModelKind;
 use crate::util::{Checked, Validate};
 
 /// `[params.baselines]` of a control study.
@@ -30,7 +29,7 @@ use crate::util::{Checked, Validate};
 pub struct Baselines {
     /// Repeat the study with the simulator as the model and report its claim values beside the
     /// learned loop's (default: true). About a second per 5-joint decision: `run all` skips it
-    /// unless `--true-model true`; sweeps never run it (sweep `agent.model.kind` instead).
+    /// unless `--true-model true`; sweeps never run it (sweep `agent.dynamics` instead).
     pub true_model: bool,
     /// Drive the same targets with the arm's stock joint PID (default: true). Skipped, with a
     /// note, on an arm without gains for every controlled joint.
@@ -112,11 +111,11 @@ impl Validate for Baselines {
 /// `b.true_model_gradient` says.
 pub fn true_model_agent(cfg: &Checked<AgentConfig>, b: &Baselines) -> Checked<AgentConfig> {
     let mut c = (**cfg).clone();
-    c.model.kind = ModelKind::True;
+    c.dynamics = crate::agent::DynamicsKind::True;
     c.diagnose_true_best = false;
     c.select.gradient = b.true_model_gradient;
     c.planner.select.gradient = b.true_model_gradient;
-    // Switching the model kind and the Jacobian rule changes no checked value.
+    // Switching the model the loop acts on and the Jacobian rule changes no checked value.
     Checked::part_of_checked(c)
 }
 

@@ -216,15 +216,22 @@ impl TargetsConfig {
 /// The `[params]` keys of the studies' loop settings that have moved, and where each setting is
 /// now: the GP fit's settings are one section of the forward model's, `agent.model.fit` (the
 /// GP's own [`crate::gp::GpFitConfig`]), whose Rprop budget is the initial fit's
-/// ([`crate::model::MOVED_INTO_FIT`]).
+/// ([`crate::model::MOVED_INTO_FIT`]); the choice of the model the loop acts on is the
+/// agent's (`agent.dynamics`, `agent.true_step_factor`; [`crate::model::MOVED_TO_AGENT`]).
 pub fn moved_keys() -> Vec<MovedKey> {
-    crate::model::MOVED_INTO_FIT
+    let into_fit = crate::model::MOVED_INTO_FIT
         .iter()
         .map(|(old, new)| MovedKey {
             old: format!("agent.model.{old}"),
             new: format!("agent.model.{new}"),
-        })
-        .collect()
+        });
+    let to_agent = crate::model::MOVED_TO_AGENT
+        .iter()
+        .map(|(old, new)| MovedKey {
+            old: format!("agent.model.{old}"),
+            new: format!("agent.{new}"),
+        });
+    into_fit.chain(to_agent).collect()
 }
 
 /// The settings every study's loop runs with, each checked by its component: the arm's
@@ -517,8 +524,12 @@ pub fn ard_rows(agent: &Agent, iteration: usize, table: &mut Table) {
     let joints = joint_names(&agent.arm);
     let ins = crate::agent::input_names(&joints);
     let outs = crate::agent::output_names(&joints);
+    // Without a learned model (`dynamics = "true"`) there are no weights.
+    let Some(model) = agent.learned() else {
+        return;
+    };
     for (i, o) in outs.iter().enumerate() {
-        let w = agent.model.relevance_weights(i);
+        let w = model.relevance_weights(i);
         for (j, name) in ins.iter().enumerate() {
             table.rows.push(vec![
                 Cell::I(iteration as i64),

@@ -196,11 +196,8 @@ impl Study for Learning {
             "model_size_final".into(),
             control.last().map(|r| r.model_size).unwrap_or(0.0),
         );
-        m.insert("samples_added".into(), agent.model.total_added() as f64);
-        m.insert(
-            "samples_replaced".into(),
-            agent.model.total_replaced() as f64,
-        );
+        m.insert("samples_added".into(), agent.total_added() as f64);
+        m.insert("samples_replaced".into(), agent.total_replaced() as f64);
         baselines::babble_limited_metrics(&agent, m);
         babble_metrics(&agent, ctx.seed, m);
         baselines::prediction_metrics(&agent, "", m);

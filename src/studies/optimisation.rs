@@ -96,6 +96,12 @@ impl Study for Optimisation {
     }
 
     fn check(&self, p: OptimisationParams) -> Result<OptimisationRun, SettingError> {
+        if p.agent.dynamics != crate::agent::DynamicsKind::Gp {
+            return Err(SettingError::rule(
+                "agent.dynamics",
+                "= \"true\": this study compares the optimisers on the learned model; keep \"gp\"",
+            ));
+        }
         if p.grid_points < 5 {
             return Err(SettingError::rule(
                 "grid_points",
@@ -165,7 +171,8 @@ impl Study for Optimisation {
                 let first_query = k == 0 && it == 0;
                 // Dense grid over the action box (kept as a table for the first query, Fig. 4).
                 let grid = first_query.then_some(&mut q.grid);
-                let grid_min = cost_grid(&agent.model, &s, &goal, &bounds, p, grid);
+                let learned = agent.learned_model()?;
+                let grid_min = cost_grid(learned, &s, &goal, &bounds, p, grid);
                 // Same starts for both optimisers: the same seeded stream.
                 let qseed = ctx
                     .seed
@@ -178,7 +185,7 @@ impl Study for Optimisation {
                 };
                 let select = |cfg| {
                     let mut rng = ChaCha8Rng::seed_from_u64(qseed);
-                    select_action_checked(&agent.model, &s, &goal, &bounds, cfg, None, &mut rng)
+                    select_action_checked(learned, &s, &goal, &bounds, cfg, None, &mut rng)
                 };
                 let r = select(rprop)?;
                 let d = select(&p.gd)?;

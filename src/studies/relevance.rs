@@ -136,6 +136,12 @@ impl Study for Relevance {
     }
 
     fn check(&self, p: RelevanceParams) -> Result<RelevanceRun, SettingError> {
+        if p.agent.dynamics != crate::agent::DynamicsKind::Gp {
+            return Err(SettingError::rule(
+                "agent.dynamics",
+                "= \"true\": this study measures the learned model's relevance determination; keep \"gp\"",
+            ));
+        }
         if !p.agent.model.relevance {
             return Err(SettingError::rule(
                 "agent.model.relevance",
@@ -207,7 +213,7 @@ impl Study for Relevance {
         let fractions = |m: &ForwardModel| (own_joint_fraction(m), own_joint_fraction_strict(m));
         if snaps.contains(&0) {
             common::ard_rows(&agent, 0, &mut ard);
-            snapshot_fractions.push((0, fractions(&agent.model)));
+            snapshot_fractions.push((0, fractions(agent.learned_model()?)));
         }
         let last_snap = snaps.iter().copied().max().unwrap_or(0);
         let mut ti = 0usize;
@@ -217,7 +223,7 @@ impl Study for Relevance {
             ti += 1;
             if snaps.contains(&agent.iterations()) {
                 common::ard_rows(&agent, agent.iterations(), &mut ard);
-                snapshot_fractions.push((agent.iterations(), fractions(&agent.model)));
+                snapshot_fractions.push((agent.iterations(), fractions(agent.learned_model()?)));
             }
         }
         // The final weights, which C5a judges (Fig. 5 shows them beside the snapshots).
@@ -225,8 +231,9 @@ impl Study for Relevance {
             common::ard_rows(&agent, agent.iterations(), &mut ard);
         }
         let n = agent.n_joints();
-        let total_kept: usize = (0..2 * n).map(|i| agent.model.kept_inputs(i).len()).sum();
-        let (own_fraction, own_strict) = fractions(&agent.model);
+        let learned = agent.learned_model()?;
+        let total_kept: usize = (0..2 * n).map(|i| learned.kept_inputs(i).len()).sum();
+        let (own_fraction, own_strict) = fractions(learned);
         out.tables.insert("ard".into(), ard);
         let joints = common::joint_names(&agent.arm);
         out.trajectory = common::trajectory_table(
@@ -512,7 +519,8 @@ fn compare(
             common::trajectory_table(&joints, &crate::agent::output_names(&joints), &a.records);
         if relevance {
             let n = a.n_joints();
-            let kept: usize = (0..2 * n).map(|i| a.model.kept_inputs(i).len()).sum();
+            let learned = a.learned_model()?;
+            let kept: usize = (0..2 * n).map(|i| learned.kept_inputs(i).len()).sum();
             c.kept_inputs_mean = kept as f64 / (2 * n) as f64;
             c.final_with = tr.targets.last().cloned().map(|t| (a, t));
         }
@@ -662,7 +670,7 @@ impl EqualWork {
     /// The fixture from a loop with relevance determination at its end and the target it last
     /// steered to; `seed` seeds the action search's random starts (the same for both models).
     pub fn of(agent: &Agent, target_q: &[f64], seed: u64) -> Result<EqualWork, StudyError> {
-        let kept = agent.model.clone();
+        let kept = agent.learned_model()?.clone();
         let all = kept.with_all_inputs()?;
         let mut select = agent.cfg.select.clone();
         // The full iteration budget in both, as for the refit (the search has no value

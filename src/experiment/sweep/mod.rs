@@ -436,7 +436,7 @@ pub fn sweep(spec: &Spec, registry: &Registry, opts: &SweepOptions) -> Result<Sw
     let pb = progress_bar(opts.progress, todo.len(), &spec.name);
     let failed_now = AtomicUsize::new(0);
     // A sweep measures the loop as configured; the studies' true-model baselines (minutes per
-    // cell) are not run. `--set 'agent.model.kind="gp","true"'` sweeps the true model itself.
+    // cell) are not run. `--set 'agent.dynamics="gp","true"'` sweeps the true model itself.
     let run_opts = RunOptions {
         model: opts.model.clone(),
         base_dir: opts.base_dir.clone(),
