@@ -47,10 +47,11 @@ fn the_studies_know_every_moved_key() {
         "agent.model.noise_prior",
         "agent.model.kind",
         "agent.model.true_step_factor",
+        "arm.joints",
     ] {
         assert!(olds.contains(&k), "{k} missing from {olds:?}");
     }
-    assert!(olds.len() >= 18, "{olds:?}");
+    assert!(olds.len() >= 19, "{olds:?}");
     for m in r.moved_keys() {
         assert_ne!(m.old, m.new);
     }

@@ -204,7 +204,7 @@ impl Arm {
             return Err(EnvError::Config {
                 key: "joints",
                 reason: format!(
-                    "the model has {} controlled joints, above MAX_JOINTS = {max_joints}: the forward model is one GP per state component; choose a subset with `arm.joints`",
+                    "the model has {} controlled joints, above MAX_JOINTS = {max_joints}: the forward model is one GP per state component; choose a subset with `joints` (a spec's `arm.env.joints`)",
                     joints.len()
                 ),
             });

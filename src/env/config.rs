@@ -70,8 +70,8 @@ pub struct ArmConfig {
     /// Smallest magnitude of a `log_uniform` draw, as a fraction of the bound on its side
     /// (default: 0.01, two decades).
     pub babble_min_fraction: f64,
-    /// Controlled joints: a subset of the motor-driven joints, by name. Default empty: all of
-    /// them. The motor-driven joints left out are locked at their home pose by joint equality
+    /// Controlled joints: a subset of the motor-driven joints, by name (a study's
+    /// `arm.env.joints`). Default empty: all of them. The motor-driven joints left out are locked at their home pose by joint equality
     /// constraints added to the model (see `env::lock`), and their actuators stay at zero.
     pub joints: Vec<String>,
     /// Armature (reflected rotor inertia, kg·m² for hinges, kg for slides) to set on named

@@ -21,14 +21,11 @@ use crate::util::{limits, Checked, Validate};
 pub struct ArmSetup {
     /// MJCF file, relative to the crate root (default: `models/pr2_right_arm.xml`).
     pub model: String,
-    /// Controlled joints: a subset of the joints that motor actuators drive (default: empty =
-    /// all of them). The others are held at their initial pose.
-    pub joints: Vec<String>,
     /// Initial pose of the controlled joints (empty: the model's reference pose clamped into
     /// range, see [`initial_pose`]).
     pub initial_q: Vec<f64>,
-    /// The simulated arm: control period, velocity limit, counterbalance. Its `joints` must stay
-    /// empty: the controlled joints are `joints` above (one owner).
+    /// The simulated arm: its controlled joints (`env.joints`, [`ArmConfig::joints`]), control
+    /// period, velocity limit, counterbalance.
     pub env: ArmConfig,
 }
 
@@ -36,7 +33,6 @@ impl Default for ArmSetup {
     fn default() -> Self {
         Self {
             model: "models/pr2_right_arm.xml".into(),
-            joints: Vec::new(),
             initial_q: Vec::new(),
             env: ArmConfig::default(),
         }
@@ -48,10 +44,13 @@ impl ArmSetup {
     /// the other motor-driven joints locked at the home pose.
     pub fn two_joint() -> Self {
         Self {
-            joints: vec![
-                "r_shoulder_pan_joint".into(),
-                "r_shoulder_lift_joint".into(),
-            ],
+            env: ArmConfig {
+                joints: vec![
+                    "r_shoulder_pan_joint".into(),
+                    "r_shoulder_lift_joint".into(),
+                ],
+                ..ArmConfig::default()
+            },
             ..Self::default()
         }
     }
@@ -231,7 +230,15 @@ pub fn moved_keys() -> Vec<MovedKey> {
             old: format!("agent.model.{old}"),
             new: format!("agent.{new}"),
         });
-    into_fit.chain(to_agent).collect()
+    // The controlled joints are the environment's (`ArmConfig::joints`).
+    let joints = MovedKey {
+        old: "arm.joints".into(),
+        new: "arm.env.joints".into(),
+    };
+    into_fit
+        .chain(to_agent)
+        .chain(std::iter::once(joints))
+        .collect()
 }
 
 /// The settings every study's loop runs with, each checked by its component: the arm's
@@ -264,14 +271,6 @@ pub fn check_run_settings(
     arm.env
         .validate()
         .map_err(|e| SettingError::of(e).under("env").under("arm"))?;
-    // One owner for the controlled joints: `arm.joints` (the environment's own list is what the
-    // study passes to the arm).
-    if !arm.env.joints.is_empty() {
-        return Err(SettingError::rule(
-            "arm.env.joints",
-            "set the controlled joints with `params.arm.joints` and leave this empty",
-        ));
-    }
     Ok(RunSettings {
         arm,
         agent: agent.checked().map_err(|e| e.under("agent"))?,
@@ -286,13 +285,7 @@ pub fn loop_inert(
     uses: crate::agent::LoopUse,
     targets: &TargetsConfig,
 ) -> Vec<crate::error::Inert> {
-    // One owner for the controlled joints: the study passes `arm.joints` to the environment.
-    let mut out = vec![crate::error::Inert::by(
-        "arm.env.joints",
-        "arm.joints",
-        "the controlled joints of a study are set there",
-    )];
-    out.extend(crate::error::Inert::all_under(agent.inert(uses), "agent"));
+    let mut out = crate::error::Inert::all_under(agent.inert(uses), "agent");
     out.extend(crate::error::Inert::all_under(targets.inert(), "targets"));
     out
 }
@@ -325,8 +318,8 @@ pub fn load_arm(ctx: &RunCtx, setup: &ArmSetup) -> crate::Result<Arm> {
     let path = model_path(ctx, setup);
     let mut cfg = setup.env.clone();
     // With --model on another arm, the spec's joint subset (PR2 names) does not apply.
-    if ctx.model_override.is_none() && !setup.joints.is_empty() {
-        cfg.joints = setup.joints.clone();
+    if ctx.model_override.is_some() {
+        cfg.joints.clear();
     }
     let mut arm = Arm::from_file(&path, cfg)?;
     let q0 = if setup.initial_q.is_empty() || ctx.model_override.is_some() {
@@ -587,11 +580,6 @@ mod tests {
             }),
             ("targets.tolerance", |_, _, t| t.tolerance = 0.0),
         ];
-        for (key, f) in cases {
-            assert_eq!(rejected(f), key);
-        }
-        let cases: [(&str, Change); 1] =
-            [("arm.env.joints", |a, _, _| a.env.joints = vec!["j".into()])];
         for (key, f) in cases {
             assert_eq!(rejected(f), key);
         }

@@ -149,7 +149,7 @@ impl Study for Optimisation {
         let arm = common::load_arm(ctx, &p.run.arm)?;
         if arm.n_joints() != 2 {
             return Err(StudyError::Unfit {
-                key: "arm.joints".into(),
+                key: "arm.env.joints".into(),
                 reason: format!(
                     "optimisation needs a 2-joint setting, the arm has {} controlled joints",
                     arm.n_joints()

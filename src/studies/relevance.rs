@@ -60,7 +60,7 @@ impl Default for RelevanceParams {
     fn default() -> Self {
         Self {
             arm: ArmSetup::default(),
-            compare_joints: ArmSetup::two_joint().joints,
+            compare_joints: ArmSetup::two_joint().env.joints,
             agent: AgentConfig::default(),
             targets: TargetsConfig {
                 count: 4,
@@ -130,7 +130,7 @@ impl Study for Relevance {
         }
         // Part (b) on the compared joints.
         let mut setup = p.run.arm.clone();
-        setup.joints = p.compare_joints.clone();
+        setup.env.joints = p.compare_joints.clone();
         let arm = common::load_arm(ctx, &setup)?;
         common::check_targets(&arm, &p.run.targets, "targets")
     }
@@ -244,7 +244,7 @@ impl Study for Relevance {
 
         // (b) With against without relevance determination, same seed and targets.
         let mut setup = p.arm.clone();
-        setup.joints = pr.compare_joints.clone();
+        setup.env.joints = pr.compare_joints.clone();
         let b = compare(ctx, &setup, pr, &p.targets)?;
         out.tables
             .insert("trajectory_relevance".into(), b.tables[0].clone());
