@@ -123,7 +123,15 @@ pub enum DataError {
     },
 }
 
-/// A CSV table: a header of column names and rows of cells (kept as text until a column is used).
+/// A CSV table read from outside the crate (a robot log, a `babble` file): a header of column
+/// names and rows of cells (kept as text until a column is used).
+///
+/// One of three table types, each for its own job: this one reads data strictly (every row as
+/// wide as the header, every used cell a finite number, errors naming the file, row, line and
+/// column) into the numeric matrices `fit` and `predict` work on. A study's output table is
+/// [`crate::experiment::study::Table`] (typed cells, written by the harness), and the
+/// harness reads its own CSVs back leniently (text cells, NaN for what does not parse) as
+/// [`crate::experiment::table::Csv`]. All three write through [`csv_bytes`].
 #[derive(Debug, Clone)]
 pub struct Table {
     path: PathBuf,
@@ -341,6 +349,20 @@ fn line_starts(bytes: &[u8]) -> Vec<u64> {
     starts
 }
 
+/// A header and rows of text cells as CSV bytes (quoted where a cell needs it), the one CSV
+/// writer of the crate.
+pub fn csv_bytes(
+    header: &[String],
+    rows: impl Iterator<Item = Vec<String>>,
+) -> Result<Vec<u8>, csv::Error> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(header)?;
+    for r in rows {
+        w.write_record(&r)?;
+    }
+    w.into_inner().map_err(|e| e.into_error().into())
+}
+
 /// Writes a numeric CSV (header, then one line per row; numbers in shortest round-trip form)
 /// atomically through [`crate::util::write_atomic`]. A row whose width differs from the header's
 /// is refused before anything is written (the caller's bug, not the file's).
@@ -357,17 +379,12 @@ pub fn write_csv(path: &Path, header: &[String], rows: &[Vec<f64>]) -> Result<()
             expected: header.len(),
         });
     }
-    let mut w = csv::Writer::from_writer(Vec::new());
-    let io = |e: csv::Error| DataError::Csv {
-        path: path.into(),
-        message: e.to_string(),
-    };
-    w.write_record(header).map_err(io)?;
-    for r in rows {
-        w.write_record(r.iter().map(|v| format!("{v:?}")))
-            .map_err(io)?;
-    }
-    let bytes = w.into_inner().map_err(|e| DataError::Csv {
+    let bytes = csv_bytes(
+        header,
+        rows.iter()
+            .map(|r| r.iter().map(|v| format!("{v:?}")).collect()),
+    )
+    .map_err(|e| DataError::Csv {
         path: path.into(),
         message: e.to_string(),
     })?;

@@ -62,7 +62,10 @@ pub enum Cell {
     S(String),
 }
 
-/// A table of named columns, written as CSV (`trajectory.csv`, `ard.csv`, ...).
+/// A table of named columns that a study outputs, written as CSV (`trajectory.csv`, `ard.csv`,
+/// ...) by [`super::table::table_to_csv`]: typed cells, so numbers keep full precision and NaN
+/// is written as `NaN`. The harness reads such files back as [`super::table::Csv`] (text
+/// cells, types unknown); outside numeric data is read by [`crate::data::Table`].
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Table {
     /// Column names, in order.

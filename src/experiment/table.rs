@@ -25,18 +25,9 @@ fn cell_string(c: &Cell) -> String {
 }
 
 fn csv_bytes(header: &[String], rows: impl Iterator<Item = Vec<String>>) -> Result<Vec<u8>> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    let err = |e: csv::Error| ExperimentError::Serialise {
+    crate::data::csv_bytes(header, rows).map_err(|e| ExperimentError::Serialise {
         what: "a CSV table",
         source: e.into(),
-    };
-    w.write_record(header).map_err(err)?;
-    for r in rows {
-        w.write_record(&r).map_err(err)?;
-    }
-    w.into_inner().map_err(|e| ExperimentError::Serialise {
-        what: "a CSV table",
-        source: e.into_error().into(),
     })
 }
 
@@ -87,7 +78,13 @@ pub fn strings_to_csv(header: &[String], rows: &[Vec<String>]) -> Result<Vec<u8>
     csv_bytes(header, rows.iter().cloned())
 }
 
-/// A CSV file read back: header and string cells.
+/// A CSV file of the harness read back (`plot`, `check`, `merge`): header and text cells.
+///
+/// Separate from the study's [`Table`] it was usually written from: the reader does not know
+/// a column's type (a cell is text until a caller asks for a number; an unparsable or empty one
+/// is then NaN), and it reads files of earlier runs whose columns may differ. Separate from
+/// [`crate::data::Table`], the strict reader of outside data whose every used cell must be a
+/// finite number.
 #[derive(Debug, Clone, Default)]
 pub struct Csv {
     /// Column names.
