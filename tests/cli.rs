@@ -26,6 +26,27 @@ mod babble {
         ] {
             assert!(s.contains(needle), "missing {needle:?} in\n{s}");
         }
+        // The joints' table: one header, its columns aligned with every row's.
+        let header = s
+            .lines()
+            .find(|l| l.trim_start().starts_with("name"))
+            .unwrap();
+        let pan = s
+            .lines()
+            .find(|l| l.trim_start().starts_with("r_shoulder_pan_joint"))
+            .unwrap();
+        for (col, cell) in [
+            ("kind", "hinge"),
+            ("range", "[-2.2854, 0.7146]"),
+            ("action bounds", "[-7, 7]"),
+            ("usable effort", "7.0000"),
+        ] {
+            assert_eq!(header.find(col), pan.find(cell), "{col}:\n{header}\n{pan}");
+        }
+        assert!(
+            header.ends_with("actuator") && header.contains("usable effort"),
+            "{header}"
+        );
         // Upper-arm roll and elbow flex are welded in the PR2 model: not joints at all.
         assert!(
             !s.contains("r_elbow_flex_joint") && !s.contains("uncontrolled"),

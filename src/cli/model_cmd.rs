@@ -82,33 +82,38 @@ pub fn run_model(c: ModelCommand) -> anyhow::Result<ExitCode> {
             ));
             out.push_str(&format!("payload: {} kg\n", arm.payload()));
             out.push_str(&format!("controlled joints: {}\n", arm.n_joints()));
-            let w = arm
+            let usable = arm.usable_effort()?;
+            let rows: Vec<Vec<String>> = arm
                 .joints()
                 .iter()
-                .map(|j| j.name.len())
-                .max()
-                .unwrap_or(4)
-                .max(4);
-            let usable = arm.usable_effort()?;
-            out.push_str(&format!(
-                "  {:<w$}  {:<5}  {:<20}  {:<18}  {:<13}  actuator\n",
-                "name", "kind", "range", "action bounds", "usable effort"
-            ));
-            for (j, u) in arm.joints().iter().zip(&usable) {
-                let kind = match j.kind {
-                    JointKind::Hinge => "hinge",
-                    JointKind::Slide => "slide",
-                };
-                let (lo, hi) = j.action_bounds;
-                out.push_str(&format!(
-                    "  {:<w$}  {:<5}  {:<20}  {:<18}  {:<13}  {}\n",
-                    j.name,
-                    kind,
-                    fmt_range(j.range),
-                    format!("[{lo}, {hi}]"),
-                    format!("{u:.4}"),
-                    j.actuator_name
-                ));
+                .zip(&usable)
+                .map(|(j, u)| {
+                    let kind = match j.kind {
+                        JointKind::Hinge => "hinge",
+                        JointKind::Slide => "slide",
+                    };
+                    let (lo, hi) = j.action_bounds;
+                    vec![
+                        j.name.clone(),
+                        kind.to_string(),
+                        fmt_range(j.range),
+                        format!("[{lo}, {hi}]"),
+                        format!("{u:.4}"),
+                        j.actuator_name.clone(),
+                    ]
+                })
+                .collect();
+            let header = [
+                "name",
+                "kind",
+                "range",
+                "action bounds",
+                "usable effort",
+                "actuator",
+            ];
+            // The joints' table, indented under "controlled joints".
+            for line in sensorimotor::util::text_table(&header, &rows).lines() {
+                out.push_str(&format!("  {line}\n"));
             }
             out.push_str(
                 "usable effort: the effort (N m or N) that takes the joint from rest to the velocity limit within one control period (inertia at the home pose with armature, damping), capped by the bound; the `usable_effort` babbling draw uses it\n",
