@@ -588,10 +588,11 @@ pub fn check(registry: &Registry, opts: &CheckOptions, out: &mut dyn Write) -> R
         .filter(|r| opts.verbose || !matches!(r.status, Status::Ok | Status::Skipped))
         .collect();
     if all_rows.iter().any(|r| r.status == Status::New) {
-        let _ = writeln!(
+        writeln!(
             out,
             "note: values the baseline lacks count as regressions (a damaged baseline fails closed); if they are new metrics, refresh the baseline with `sensorimotor check --update`"
-        );
+        )
+        .map_err(ExperimentError::Output)?;
     }
     if shown.is_empty() {
         writeln!(out, "nothing moved").map_err(ExperimentError::Output)?;
