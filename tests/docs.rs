@@ -37,10 +37,7 @@ use crate::common;
 
 /// Documented commands the test does not run, with the reason (exact text after joining the
 /// continuation lines).
-const NOT_RUN: &[(&str, &str)] = &[(
-    "sensorimotor run relevance --seed 0 --jobs 1 --set 'agent.model.kind=\"true\"' --set all_joints_targets.count=0 --out runs/relevance-true-model",
-    "a measurement of 2026-12-17 (C5b's floor) with the simulator as the relevance study's model, which the study now refuses: relevance determination needs a learned model",
-)];
+const NOT_RUN: &[(&str, &str)] = &[];
 
 /// At most this many commands may be exempt: the docs are tested, not the exceptions.
 const MAX_NOT_RUN: usize = 3;
