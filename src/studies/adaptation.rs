@@ -79,16 +79,13 @@ impl Study for Adaptation {
     type Ready = AdaptationRun;
 
     fn inert(&self, p: &AdaptationParams) -> Vec<crate::error::Inert> {
-        let uses = crate::agent::LoopUse {
-            true_model_baseline: p.baselines.true_model,
-            ..Default::default()
-        };
-        let mut out = common::loop_inert(&p.agent, uses, &p.targets);
-        out.extend(crate::error::Inert::all_under(
-            p.baselines.inert(false),
-            "baselines",
-        ));
-        out
+        common::control_inert(
+            &p.agent,
+            Default::default(),
+            &p.targets,
+            &p.baselines,
+            false,
+        )
     }
 
     fn preflight(&self, p: &AdaptationRun, ctx: &RunCtx) -> Result<(), StudyError> {

@@ -290,6 +290,28 @@ pub fn loop_inert(
     out
 }
 
+/// The inert keys of a control study: its loop sections ([`loop_inert`]) and its `baselines`
+/// section (`runs_pid`: whether the study runs the stock-PID baseline at all). The loop's
+/// `true_model_baseline` use is the baselines' own switch.
+pub fn control_inert(
+    agent: &AgentConfig,
+    uses: crate::agent::LoopUse,
+    targets: &TargetsConfig,
+    baselines: &super::baselines::Baselines,
+    runs_pid: bool,
+) -> Vec<crate::error::Inert> {
+    let uses = crate::agent::LoopUse {
+        true_model_baseline: baselines.true_model,
+        ..uses
+    };
+    let mut out = loop_inert(agent, uses, targets);
+    out.extend(crate::error::Inert::all_under(
+        baselines.inert(runs_pid),
+        "baselines",
+    ));
+    out
+}
+
 /// The preflight of a study's loop ([`crate::experiment::study::Study::preflight`]): the arm
 /// loads, and it can reach the targets. Returns the loaded arm for the study's own checks.
 pub fn preflight_loop(ctx: &RunCtx, run: &RunSettings) -> Result<Arm, StudyError> {

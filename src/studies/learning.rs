@@ -134,16 +134,7 @@ impl Study for Learning {
     type Ready = LearningReady;
 
     fn inert(&self, p: &LearningParams) -> Vec<crate::error::Inert> {
-        let uses = crate::agent::LoopUse {
-            true_model_baseline: p.baselines.true_model,
-            ..Default::default()
-        };
-        let mut out = common::loop_inert(&p.agent, uses, &p.targets);
-        out.extend(crate::error::Inert::all_under(
-            p.baselines.inert(true),
-            "baselines",
-        ));
-        out
+        common::control_inert(&p.agent, Default::default(), &p.targets, &p.baselines, true)
     }
 
     fn preflight(&self, p: &LearningReady, ctx: &RunCtx) -> Result<(), StudyError> {

@@ -75,15 +75,9 @@ impl Study for Planning {
     fn inert(&self, p: &PlanningParams) -> Vec<crate::error::Inert> {
         let uses = crate::agent::LoopUse {
             plans: true,
-            true_model_baseline: p.baselines.true_model,
             ..Default::default()
         };
-        let mut out = common::loop_inert(&p.agent, uses, &p.targets);
-        out.extend(crate::error::Inert::all_under(
-            p.baselines.inert(true),
-            "baselines",
-        ));
-        out
+        common::control_inert(&p.agent, uses, &p.targets, &p.baselines, true)
     }
 
     fn preflight(&self, p: &PlanningRun, ctx: &RunCtx) -> Result<(), StudyError> {
