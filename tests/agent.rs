@@ -384,16 +384,68 @@ fn claim<'a>(claims: &'a serde_json::Value, id: &str) -> &'a serde_json::Value {
         .unwrap()
 }
 
+/// Runs `learning` (learned loop) on `model` over seeds 0-9 with `sets` through `sweep`, and
+/// returns per seed whether C2 and C3 passed and C3's value.
+fn learning_over_ten_seeds(model: &str, sets: &[&str]) -> Vec<(u64, bool, bool, String)> {
+    let out = tempfile::tempdir().unwrap();
+    let mut c = common::bin();
+    c.current_dir(common::root())
+        .args(["sweep", "learning", "--seeds", "0..10", "--model"])
+        .arg(common::data(model))
+        .arg("--out")
+        .arg(out.path().join("sweep"));
+    for s in sets {
+        c.args(["--set", s]);
+    }
+    let o = c.output().unwrap();
+    assert!(o.status.success(), "{o:?}");
+    let mut r = csv::Reader::from_path(out.path().join("sweep").join("summary.csv")).unwrap();
+    let head = r.headers().unwrap().clone();
+    let col = |name: &str| head.iter().position(|h| h == name).unwrap();
+    let (seed, c2, c3, c3v) = (
+        col("seed"),
+        col("claim_C2_passed"),
+        col("claim_C3_passed"),
+        col("claim_C3"),
+    );
+    let rows: Vec<_> = r
+        .records()
+        .map(|row| {
+            let row = row.unwrap();
+            (
+                row[seed].parse().unwrap(),
+                &row[c2] == "1",
+                &row[c3] == "1",
+                row[c3v].to_string(),
+            )
+        })
+        .collect();
+    assert_eq!(rows.len(), 10, "one row per seed");
+    rows
+}
+
+/// Asserts that C2 and C3 passed on every seed of `rows`, naming the seeds that did not.
+fn assert_c2_c3_on_every_seed(arm: &str, rows: &[(u64, bool, bool, String)]) {
+    let failed: Vec<String> = rows
+        .iter()
+        .filter(|(_, c2, c3, _)| !(c2 & c3))
+        .map(|(s, c2, c3, v)| format!("seed {s}: C2 {c2}, C3 {c3} ({v})"))
+        .collect();
+    assert!(failed.is_empty(), "{arm}: {failed:?}");
+}
+
 /// The learning study settles every new target within its budget (C3, 10 iterations) on a light
 /// planar two-link arm of about 0.005 kg m^2 per link and 0.05 N m s/rad (motors of +-0.5 N m,
 /// so 0.15 N m already drives a joint to the 3 rad/s limit), on every default seed, with C1 and
-/// C2 passing too.
+/// C2 passing too; C2 and C3 on seeds 0-9 (measured: worst 3-7 iterations).
 #[test]
 fn learning_settles_on_a_light_two_link_arm() {
     let c = learning_claims_on("light_two_link.xml");
     for id in ["C1", "C2", "C3"] {
         assert_eq!(claim(&c, id)["passed"], true, "{id}: {}", claim(&c, id));
     }
+    let rows = learning_over_ten_seeds("light_two_link.xml", &[]);
+    assert_c2_c3_on_every_seed("light_two_link.xml", &rows);
 }
 
 /// The same on a 7-joint arm (3-joint shoulder, elbow, forearm roll, 2-joint wrist; 0.02-2.2
@@ -406,6 +458,23 @@ fn learning_settles_on_a_seven_joint_arm() {
     for id in ["C1", "C2", "C3"] {
         assert_eq!(claim(&c, id)["passed"], true, "{id}: {}", claim(&c, id));
     }
+    let rows = learning_over_ten_seeds("seven_joint.xml", &[]);
+    assert_c2_c3_on_every_seed("seven_joint.xml", &rows);
+}
+
+/// On the two-link arm whose motors are geared far beyond its links' need
+/// (`strong_motor_two_link.xml`: about a hundredth of the bound drives a joint to its velocity
+/// limit in one period), the default babbling finds the usable range, and with the action box
+/// narrowed to what babbling used (`agent.select.bounds = "babbled"`) the loop settles every
+/// target on seeds 0-9 (measured: worst 5-9 iterations; with the paper's box, 16 on every seed:
+/// the search then explores a box a hundred times the range the model has seen).
+#[test]
+fn learning_settles_on_the_strong_motor_arm_in_the_babbled_box() {
+    let rows = learning_over_ten_seeds(
+        "strong_motor_two_link.xml",
+        &["agent.select.bounds=\"babbled\""],
+    );
+    assert_c2_c3_on_every_seed("strong_motor_two_link.xml", &rows);
 }
 
 /// Reads `metrics.csv` (one seed) of the only run directory under `out/exp` as a map, and the

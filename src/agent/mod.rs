@@ -36,9 +36,9 @@ use std::time::Instant;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use crate::control::{select_action_checked, SelectConfig};
+use crate::control::{select_action_checked, ActionBounds, SelectConfig};
 use crate::dynamics::Dynamics;
-use crate::env::{Arm, TrueModel};
+use crate::env::{Arm, JointBabble, TrueModel, MIN_ACTION_SPREAD};
 use crate::model::{ForwardModel, UpdateReport};
 use crate::plan::RrtStarConfig;
 use crate::util::Checked;
@@ -133,7 +133,8 @@ impl Agent {
             Acting::Learned(_) => start.elapsed().as_secs_f64(),
             Acting::Simulator(_) => 0.0,
         };
-        let bounds: Vec<(f64, f64)> = arm.joints().iter().map(|j| j.action_bounds).collect();
+        let full: Vec<(f64, f64)> = arm.joints().iter().map(|j| j.action_bounds).collect();
+        let bounds = loop_bounds(&full, &samples.per_joint, cfg.select.bounds);
         let mut records = Vec::with_capacity(samples.s.len());
         let mut time = t0;
         let dt = arm.control_period();
@@ -231,6 +232,11 @@ impl Agent {
             t.sync(&self.arm)?;
         }
         Ok(())
+    }
+
+    /// The action box the loop searches, per joint (`agent.select.bounds`).
+    pub fn action_bounds(&self) -> &[(f64, f64)] {
+        &self.bounds
     }
 
     /// Control iterations so far (babbling excluded).
@@ -445,9 +451,70 @@ impl Agent {
     }
 }
 
+/// The action box the loop searches ([`ActionBounds`]): the actuators' control ranges, or per
+/// joint the envelope babbling used, inside the control range (a joint whose envelope spans
+/// less than [`MIN_ACTION_SPREAD`] of its range keeps the range).
+fn loop_bounds(
+    full: &[(f64, f64)],
+    babble: &[JointBabble],
+    which: ActionBounds,
+) -> Vec<(f64, f64)> {
+    full.iter()
+        .enumerate()
+        .map(|(j, &(lo, hi))| match (which, babble.get(j)) {
+            (ActionBounds::Babbled, Some(b)) => {
+                let (elo, ehi) = (b.envelope.0.clamp(lo, hi), b.envelope.1.clamp(lo, hi));
+                if ehi - elo >= MIN_ACTION_SPREAD * (hi - lo) {
+                    (elo, ehi)
+                } else {
+                    (lo, hi)
+                }
+            }
+            _ => (lo, hi),
+        })
+        .collect()
+}
+
 /// The goal state of a move: the target positions at rest.
 pub fn goal_state(target_q: &[f64]) -> Vec<f64> {
     let mut g = target_q.to_vec();
     g.extend(std::iter::repeat_n(0.0, target_q.len()));
     g
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn babbled(envelope: (f64, f64)) -> JointBabble {
+        JointBabble {
+            envelope,
+            ..JointBabble::default()
+        }
+    }
+
+    #[test]
+    fn the_paper_box_is_the_control_range_and_the_babbled_box_its_envelope_inside_it() {
+        let full = [(-7.0, 7.0), (-3.0, 3.0), (-0.5, 0.5)];
+        let babble = [
+            babbled((-0.07, 0.1)),
+            // An envelope past the range is clamped to it.
+            babbled((-4.0, 0.2)),
+            // An envelope narrower than MIN_ACTION_SPREAD of the range keeps the range.
+            babbled((-1e-4, 1e-4)),
+        ];
+        assert_eq!(
+            loop_bounds(&full, &babble, ActionBounds::Paper),
+            full.to_vec()
+        );
+        assert_eq!(
+            loop_bounds(&full, &babble, ActionBounds::Babbled),
+            vec![(-0.07, 0.1), (-3.0, 0.2), (-0.5, 0.5)]
+        );
+        // A joint babbling did not report on keeps its range.
+        assert_eq!(
+            loop_bounds(&full, &babble[..1], ActionBounds::Babbled),
+            vec![(-0.07, 0.1), (-3.0, 3.0), (-0.5, 0.5)]
+        );
+    }
 }

@@ -59,10 +59,30 @@ pub enum Gradient {
 /// quasi-Newton methods; one half is chosen a priori, not tuned.
 pub const SECANT_MISS_MAX: f64 = 0.5;
 
+/// Which action box the closed loop searches.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ActionBounds {
+    /// The actuators' control ranges ([Paper] Sec. IV-A: the allowed effort limits).
+    #[default]
+    Paper,
+    /// Ours: per joint the envelope its motor babbling used ([`crate::env::JointBabble::envelope`]:
+    /// on each side of the effort-free action, the largest amplitude the draw used over the second
+    /// half of the samples), inside the control range. A joint whose envelope spans less than
+    /// [`crate::env::MIN_ACTION_SPREAD`] of its range (the fraction below which babbling reports
+    /// a joint as unmoved) keeps its control range, so no joint is locked by an empty envelope.
+    /// The box is fixed when babbling ends: the model is only trusted where it has seen data.
+    Babbled,
+}
+
 /// Parameters of action selection (SteerToState).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SelectConfig {
+    /// The action box the closed loop searches (default: [`ActionBounds::Paper`]). Read by the
+    /// loop (`agent.select`); a planner's own steering settings must keep the default, since it
+    /// steers inside the box the loop gives it.
+    pub bounds: ActionBounds,
     /// Weight of each joint position in `W` (default: 1.0, [Paper] Sec. IV-A).
     pub position_weight: f64,
     /// Weight of each joint velocity in `W` (default: 0.1, [Paper] Sec. IV-A).
@@ -112,6 +132,7 @@ pub struct SelectConfig {
 impl Default for SelectConfig {
     fn default() -> Self {
         Self {
+            bounds: ActionBounds::Paper,
             position_weight: 1.0,
             velocity_weight: 0.1,
             starts: 3,

@@ -225,6 +225,12 @@ impl RrtStarConfig {
                 "planning needs both weights > 0 (they define its metric)".into(),
             );
         }
+        if self.select.bounds != crate::control::ActionBounds::Paper {
+            return bad(
+                "select.bounds",
+                "the planner steers inside the loop's action box: set `agent.select.bounds` instead (the planner follows it)".into(),
+            );
+        }
         self.select.validate().map_err(PlanError::from)
     }
 

@@ -269,10 +269,19 @@ pub(crate) fn max_abs_err(q: &[f64], t: &[f64]) -> f64 {
 /// Per joint, what babbling did, as metrics: `babble_amplitude.<joint>` (the draw's amplitude
 /// after the last sample, a fraction of the bound), `babble_action_spread.<joint>` (the span of
 /// its actions over the width of its bounds) and `babble_unmoved.<joint>` (1 when babbling did
-/// not move it, [`crate::env::Samples::unmoved`]); each joint babbling did not move is also
-/// reported on stderr, one line with the reason.
+/// not move it, [`crate::env::Samples::unmoved`]) and `action_box_fraction.<joint>` (the width
+/// of the action box the loop searches over the width of its bounds: 1 with the paper's
+/// `agent.select.bounds`); each joint babbling did not move is also reported on stderr, one line
+/// with the reason.
 pub fn babble_metrics(agent: &Agent, seed: u64, m: &mut BTreeMap<String, f64>) {
     let names = common::joint_names(&agent.arm);
+    let full = agent.arm.joints().iter().map(|j| j.action_bounds);
+    for ((name, (lo, hi)), full) in names.iter().zip(agent.action_bounds()).zip(full) {
+        m.insert(
+            format!("action_box_fraction.{name}"),
+            (hi - lo) / (full.1 - full.0),
+        );
+    }
     for (name, b) in names.iter().zip(&agent.babble_joints) {
         m.insert(format!("babble_amplitude.{name}"), b.amplitude_end);
         m.insert(format!("babble_action_spread.{name}"), b.spread);

@@ -158,7 +158,7 @@ impl Study for Optimisation {
         }
         let mut agent = Agent::start(arm, p.run.agent.clone(), ctx.seed)?;
         let targets = common::make_targets(&agent.arm, &p.run.targets, ctx.seed);
-        let bounds: Vec<(f64, f64)> = agent.arm.joints().iter().map(|j| j.action_bounds).collect();
+        let bounds: Vec<(f64, f64)> = agent.action_bounds().to_vec();
         let joints = common::joint_names(&agent.arm);
         let mut q = Queries {
             cost_floor: p.cost_floor,

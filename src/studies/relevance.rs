@@ -689,7 +689,7 @@ impl EqualWork {
             models: [kept, all],
             state: agent.arm.state(),
             steer_to: crate::agent::goal_state(target_q),
-            bounds: agent.arm.joints().iter().map(|j| j.action_bounds).collect(),
+            bounds: agent.action_bounds().to_vec(),
             select: select.checked()?,
             previous,
             seed,
