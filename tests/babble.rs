@@ -2,7 +2,9 @@
 //! not and why), redraws and fallbacks act per joint, and the sensed amplitude finds a usable
 //! range far below the bound.
 
-use sensorimotor::env::{Arm, ArmConfig, BabbleDraw, JointBabble, Samples, MIN_ACTION_SPREAD};
+use sensorimotor::env::{
+    Arm, ArmConfig, BabbleDraw, BabbleLookahead, JointBabble, Samples, MIN_ACTION_SPREAD,
+};
 
 use crate::common;
 
@@ -146,4 +148,38 @@ fn a_joint_babbling_did_not_move_is_reported_with_its_reason() {
     assert_eq!(u.len(), 1, "{u:?}");
     assert_eq!(u[0].0, "b");
     assert!(u[0].1.contains("out of its usable range"), "{}", u[0].1);
+}
+
+/// The PR2's wrist flex (0.026 kg m^2 with armature, 0.1 N m s/rad, 3 rad/s velocity limit):
+/// with the default look-ahead a full-amplitude draw leaves it where only the full brake keeps it
+/// inside, and that brake, held for the period, drives it to the velocity limit, so nearly every
+/// later sample is cut and its amplitude ends at the floor. The `rest` look-ahead refuses such
+/// draws: on the seeds measured (0-9) its cut share fell from 0.85-1.00 to 0.05-0.20.
+#[test]
+fn the_rest_lookahead_keeps_the_pr2_wrist_flex_from_swinging_at_its_velocity_limit() {
+    let flex = |lookahead: BabbleLookahead, seed: u64| {
+        let cfg = ArmConfig {
+            babble_lookahead: lookahead,
+            ..ArmConfig::default()
+        };
+        let mut arm = Arm::from_file(common::pr2(), cfg).expect("the PR2 model loads");
+        let s = arm.babble(20, seed).unwrap();
+        let j = s
+            .joint_names
+            .iter()
+            .position(|n| n == "r_wrist_flex_joint")
+            .expect("the wrist flex is controlled");
+        let cut = s.limited.iter().filter(|l| l[j]).count() as f64 / s.limited.len() as f64;
+        (cut, s.per_joint[j].amplitude_end)
+    };
+    for seed in [1, 7] {
+        let (cut_stop, amp_stop) = flex(BabbleLookahead::Stop, seed);
+        let (cut_rest, amp_rest) = flex(BabbleLookahead::Rest, seed);
+        assert!(cut_stop >= 0.85, "seed {seed}: stop cut {cut_stop}");
+        assert!(cut_rest <= 0.25, "seed {seed}: rest cut {cut_rest}");
+        assert!(
+            amp_rest > 8.0 * amp_stop,
+            "seed {seed}: amplitude rest {amp_rest}, stop {amp_stop}"
+        );
+    }
 }

@@ -7,7 +7,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::arm::{Arm, PeriodOutcome};
 use super::EnvError;
-use super::{BabbleCenter, BabbleDraw, BabbleRedraw};
+use super::{BabbleCenter, BabbleDraw, BabbleLookahead, BabbleRedraw};
 
 /// `(S, A, dS)` records: `s[i]` the state `[q, qd]` before sample `i`, `a[i]` the action held
 /// for one control period, `ds[i] = S_{t+1} - S_t`.
@@ -249,6 +249,66 @@ impl Arm {
         Ok(left)
     }
 
+    /// The `rest` look-ahead ([`BabbleLookahead::Rest`]): from the current state, per moving
+    /// watched joint, the weakest rung of its braking ladder (from the stopping brake up) that
+    /// keeps it inside `watch` for one period, all such joints braking together. Returns the
+    /// joints that no rung keeps inside, or whose rung the safety controller cuts (the state is
+    /// restored afterwards).
+    fn cannot_come_to_rest(
+        &mut self,
+        watch: &[Option<(f64, f64)>],
+        bounds: &[(f64, f64)],
+    ) -> Result<Vec<usize>, EnvError> {
+        let nj = self.n_joints();
+        let s = self.state();
+        let brake = brake_action(bounds, &s[nj..]);
+        let moving: Vec<usize> = (0..nj)
+            .filter(|&j| brake[j] != 0.0 && watch[j].is_some())
+            .collect();
+        if moving.is_empty() {
+            return Ok(Vec::new());
+        }
+        let mid = self.save();
+        let zero = self.clip_action(&vec![0.0; nj]);
+        let stops = self.stop_fractions(&mid, &zero, &moving, &brake)?;
+        let ladders: Vec<Vec<f64>> = stops.iter().map(|&f| brake_ladder(f)).collect();
+        let mut rung = vec![0usize; moving.len()];
+        let mut watch = watch.to_vec();
+        let mut failing = Vec::new();
+        loop {
+            let mut a = zero.clone();
+            for (k, &j) in moving.iter().enumerate() {
+                if !failing.contains(&j) {
+                    a[j] = ladders[k][rung[k]] * brake[j];
+                }
+            }
+            let a = self.clip_action(&a);
+            self.restore(&mid)?;
+            match self.run_period(&a, Some(&watch))? {
+                PeriodOutcome::Done => {
+                    let cut = self.last_limited().to_vec();
+                    failing.extend(moving.iter().filter(|&&j| cut[j]));
+                    break;
+                }
+                PeriodOutcome::LeftRange(left) => {
+                    for j in left {
+                        match moving.iter().position(|&m| m == j) {
+                            Some(k) if rung[k] + 1 < ladders[k].len() => rung[k] += 1,
+                            _ => {
+                                failing.push(j);
+                                watch[j] = None;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        self.restore(&mid)?;
+        failing.sort_unstable();
+        failing.dedup();
+        Ok(failing)
+    }
+
     /// For each joint of `joints`, the fraction of its full brake (`brake`) that brings it nearest
     /// to rest at the end of one period from the saved state, the other joints acting as in
     /// `base`: found together by bisection on the sign of each joint's final velocity
@@ -426,7 +486,10 @@ impl Arm {
                     })
                     .collect();
                 let left = match self.run_period(&a, Some(&watch))? {
-                    PeriodOutcome::Done => self.cannot_stop_inside(&watch, &bounds)?,
+                    PeriodOutcome::Done => match cfg.babble_lookahead {
+                        BabbleLookahead::Stop => self.cannot_stop_inside(&watch, &bounds)?,
+                        BabbleLookahead::Rest => self.cannot_come_to_rest(&watch, &bounds)?,
+                    },
                     PeriodOutcome::LeftRange(j) => j,
                 };
                 if left.is_empty() {

@@ -67,6 +67,9 @@ pub struct ArmConfig {
     /// What each babbling draw is centred on (default: `stop`, ours; `zero` is the paper's). See
     /// [`BabbleCenter`].
     pub babble_center: BabbleCenter,
+    /// What a draw must leave possible for the next period (default: `stop`). See
+    /// [`BabbleLookahead`].
+    pub babble_lookahead: BabbleLookahead,
     /// Smallest magnitude of a `log_uniform` draw, as a fraction of the bound on its side
     /// (default: 0.01, two decades).
     pub babble_min_fraction: f64,
@@ -102,6 +105,26 @@ pub enum BabbleCenter {
     /// (learning, PR2, seeds 0-9, sensed draw): C3 passes on 5 of 10 seeds, 2 of 10 with `zero`.
     #[default]
     Stop,
+}
+
+/// The look-ahead of babbling: what a draw's end state must leave possible in the next period.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BabbleLookahead {
+    /// One period of full effort against each joint's motion keeps every joint inside its
+    /// watched range (ours, the default).
+    #[default]
+    Stop,
+    /// Ours, an option: the weakest brake of the braking ladder that keeps a moving joint inside
+    /// (the ladder the next sample's fallback would climb, from the stopping brake up), held for
+    /// a period, is also not cut by the safety controller. On a light joint whose velocity limit
+    /// any effort above a small one reaches within a period, `stop` accepts a draw after which
+    /// only the full brake stays inside, and that brake, held for the period, stops the joint
+    /// and drives it back across its range to the velocity limit; from there every later sample
+    /// is cut (the PR2's wrist flex: `docs/results/2026-12-17-controller-box.md`). `rest` refuses
+    /// such draws (redrawn, halved, like a draw that leaves the range). Costs up to the ladder's
+    /// length plus ten trial periods per accepted draw.
+    Rest,
 }
 
 /// Most redraws of a babbling draw (`babble_max_redraws`): a sample may simulate up to
@@ -232,6 +255,7 @@ impl Default for ArmConfig {
             babble_redraw: BabbleRedraw::Alternate,
             babble_draw: BabbleDraw::Sensed,
             babble_center: BabbleCenter::Stop,
+            babble_lookahead: BabbleLookahead::Stop,
             babble_min_fraction: 0.01,
             joints: Vec::new(),
             armature: Default::default(),

@@ -19,7 +19,9 @@ pub use arm::{Arm, JointInfo, JointKind, PAYLOAD_MAX_KG};
 pub use babble::{
     JointBabble, Samples, MIN_ACTION_SPREAD, SENSED_FLOOR, SENSED_GROW, SENSED_SHRINK,
 };
-pub use config::{ArmConfig, BabbleCenter, BabbleDraw, BabbleRedraw, MAX_BABBLE_REDRAWS};
+pub use config::{
+    ArmConfig, BabbleCenter, BabbleDraw, BabbleLookahead, BabbleRedraw, MAX_BABBLE_REDRAWS,
+};
 pub use pid::{PidGains, PidOutcome, PID_NUMERIC_PREFIX};
 pub use safety::{JointSafety, SAFETY_NUMERIC_PREFIX};
 pub use true_model::{RolloutCounts, TrueModel, FD_STEP_REL};
