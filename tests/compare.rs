@@ -190,19 +190,31 @@ fn paired_difference_is_the_mean_of_the_per_seed_differences() {
 #[test]
 fn the_interval_widens_when_seeds_are_dropped() {
     let f = fixture();
-    // The same sweep with seeds 5 to 9 of every cell removed.
+    // Seeds 0 to 4 of every cell, and the same five seeds each counted twice (copied as seeds 5
+    // to 9): the same spread, half the seeds, so the intervals must be wider. (Dropping five
+    // real seeds need not widen them: the dropped seeds may be the ones that spread.)
     let d = tempfile::tempdir().unwrap();
     let fewer = d.path().join("fewer");
-    std::fs::create_dir_all(fewer.join("cells")).unwrap();
-    for name in ["sweep.toml", "spec.resolved.toml"] {
-        std::fs::copy(f.one_axis.join(name), fewer.join(name)).unwrap();
+    let doubled = d.path().join("doubled");
+    for dir in [&fewer, &doubled] {
+        std::fs::create_dir_all(dir.join("cells")).unwrap();
+        for name in ["sweep.toml", "spec.resolved.toml"] {
+            std::fs::copy(f.one_axis.join(name), dir.join(name)).unwrap();
+        }
     }
     for e in std::fs::read_dir(f.one_axis.join("cells")).unwrap() {
         let p = e.unwrap().path();
         let name = p.file_name().unwrap().to_str().unwrap().to_string();
-        if !(5..10).any(|k| name.ends_with(&format!("-seed{k}.json"))) {
-            std::fs::copy(&p, fewer.join("cells").join(name)).unwrap();
-        }
+        let Some(k) = (0..5).find(|k| name.ends_with(&format!("-seed{k}.json"))) else {
+            continue;
+        };
+        std::fs::copy(&p, fewer.join("cells").join(&name)).unwrap();
+        std::fs::copy(&p, doubled.join("cells").join(&name)).unwrap();
+        let mut cell: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&p).unwrap()).unwrap();
+        cell["seed"] = serde_json::json!(k + 5);
+        let copy = name.replace(&format!("-seed{k}.json"), &format!("-seed{}.json", k + 5));
+        std::fs::write(doubled.join("cells").join(copy), cell.to_string()).unwrap();
     }
     let width = |dir: &Path| {
         let out = tempfile::tempdir().unwrap();
@@ -223,7 +235,7 @@ fn the_interval_widens_when_seeds_are_dropped() {
             n,
         )
     };
-    let (all, all_diff, n_all) = width(&f.one_axis);
+    let (all, all_diff, n_all) = width(&doubled);
     let (few, few_diff, n_few) = width(&fewer);
     assert_eq!((n_all.as_str(), n_few.as_str()), ("10", "5"));
     assert!(

@@ -67,7 +67,7 @@ pub struct ArmConfig {
     /// What each babbling draw is centred on (default: `stop`, ours; `zero` is the paper's). See
     /// [`BabbleCenter`].
     pub babble_center: BabbleCenter,
-    /// What a draw must leave possible for the next period (default: `stop`). See
+    /// What a draw must leave possible for the next period (default: `rest`). See
     /// [`BabbleLookahead`].
     pub babble_lookahead: BabbleLookahead,
     /// Smallest magnitude of a `log_uniform` draw, as a fraction of the bound on its side
@@ -102,7 +102,8 @@ pub enum BabbleCenter {
     /// held for a long period adds to the velocity a joint already has, so a light, lightly damped
     /// joint babbled around zero soon races from one end of its range to the other, while the
     /// controller acts near rest; centred on the stop, the samples stay near rest. Measured
-    /// (learning, PR2, seeds 0-9, sensed draw): C3 passes on 5 of 10 seeds, 2 of 10 with `zero`.
+    /// (learning, PR2, seeds 0-9, sensed draw, the `stop` look-ahead): C3 passes on 5 of 10 seeds,
+    /// 2 of 10 with `zero`.
     #[default]
     Stop,
 }
@@ -112,10 +113,9 @@ pub enum BabbleCenter {
 #[serde(rename_all = "snake_case")]
 pub enum BabbleLookahead {
     /// One period of full effort against each joint's motion keeps every joint inside its
-    /// watched range (ours, the default).
-    #[default]
+    /// watched range (ours, the default until 2026-12-17).
     Stop,
-    /// Ours, an option: the weakest brake of the braking ladder that keeps a moving joint inside
+    /// Ours, the default: the weakest brake of the braking ladder that keeps a moving joint inside
     /// (the ladder the next sample's fallback would climb, from the stopping brake up), held for
     /// a period, is also not cut by the safety controller. On a light joint whose velocity limit
     /// any effort above a small one reaches within a period, `stop` accepts a draw after which
@@ -123,7 +123,11 @@ pub enum BabbleLookahead {
     /// and drives it back across its range to the velocity limit; from there every later sample
     /// is cut (the PR2's wrist flex: `docs/results/2026-12-17-controller-box.md`). `rest` refuses
     /// such draws (redrawn, halved, like a draw that leaves the range). Costs up to the ladder's
-    /// length plus ten trial periods per accepted draw.
+    /// length plus ten trial periods per accepted draw. Chosen from that mechanism (it has no
+    /// constant of its own); measured beside `stop` over seeds 0-9 on every control study
+    /// (same page): the wrist flex's cut share 0.85-1.00 to 0.05-0.20, C3 5/10 both (mean 12.4 to
+    /// 10.8), C6b 9/10 to 10/10, planning C7a 7/10 to 9/10, planning_light C7a 1/10 to 3/10.
+    #[default]
     Rest,
 }
 
@@ -255,7 +259,7 @@ impl Default for ArmConfig {
             babble_redraw: BabbleRedraw::Alternate,
             babble_draw: BabbleDraw::Sensed,
             babble_center: BabbleCenter::Stop,
-            babble_lookahead: BabbleLookahead::Stop,
+            babble_lookahead: BabbleLookahead::Rest,
             babble_min_fraction: 0.01,
             joints: Vec::new(),
             armature: Default::default(),
