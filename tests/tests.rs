@@ -47,6 +47,8 @@ mod messages;
 mod moved_keys;
 /// No silent overwrite of inputs, sweeps, merges, the baseline.
 mod overwrite;
+/// Plan following keeps the plan's no-overshoot constraint.
+mod plan_following;
 /// `plot`: every figure as SVG and PNG.
 mod plots;
 /// Running the binary as a hostile user would (the tests by class).

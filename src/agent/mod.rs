@@ -26,12 +26,14 @@ mod config;
 mod outcome;
 mod planned;
 mod record;
+mod steer;
 
 pub use config::{AfterPlan, AgentConfig, DynamicsKind, LearnThreshold, LoopUse};
 pub use outcome::{settle_and_overshoot, MoveOutcome};
 pub use record::{Phase, Record, TrueBest};
 
 use std::time::Instant;
+pub use steer::{step_not_past, NotPast, StepChoice};
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -258,13 +260,16 @@ impl Agent {
 
     /// One iteration: steer from the current state toward `steer_to` (a full state), execute,
     /// evaluate the prediction and update the model. `target` is the move's final target
-    /// position (recorded).
+    /// position (recorded). With `plan_origin` (following a plan whose no-overshoot constraint
+    /// takes its direction of travel from these positions) the step is chosen under that
+    /// constraint ([`step_not_past`]).
     fn iterate(
         &mut self,
         steer_to: &[f64],
         target: &[f64],
         phase: Phase,
         plan_s: f64,
+        plan_origin: Option<&[f64]>,
     ) -> crate::Result<()> {
         self.apply_schedule()?;
         let n = self.arm.n_joints();
@@ -289,6 +294,18 @@ impl Agent {
             previous.as_deref(),
             &mut self.rng,
         )?;
+        let sel = match plan_origin {
+            Some(origin) => {
+                let c = NotPast {
+                    origin,
+                    goal: target,
+                    tolerance: self.cfg.overshoot_tolerance,
+                };
+                let w = self.select.weights(s.len());
+                step_not_past(model, &s, steer_to, &self.bounds, &w, &c, sel).0
+            }
+            None => sel,
+        };
         let select_s = t_sel.elapsed().as_secs_f64();
         let true_best = if self.cfg.diagnose_true_best {
             self.true_best(&s, steer_to, previous.as_deref())?
@@ -415,7 +432,7 @@ impl Agent {
         let start_q = self.arm.state()[..self.n_joints()].to_vec();
         let goal = goal_state(target_q);
         for _ in 0..iterations {
-            self.iterate(&goal, target_q, Phase::Control, 0.0)?;
+            self.iterate(&goal, target_q, Phase::Control, 0.0, None)?;
         }
         Ok(self.outcome(first, &start_q, target_q, tolerance, 0, None))
     }

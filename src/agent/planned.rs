@@ -80,6 +80,13 @@ impl Agent {
         while done < iterations {
             if following && plans <= self.cfg.max_replans {
                 let t = Instant::now();
+                // The origin of the plan's no-overshoot constraint (see `plan_within_move`),
+                // which the steps along the plan keep too.
+                let plan_origin = if self.cfg.replan_keeps_move_direction {
+                    start_q.clone()
+                } else {
+                    self.arm.state()[..n].to_vec()
+                };
                 let p = if self.cfg.replan_keeps_move_direction {
                     self.plan_within_move(target_q, &start_q)?
                 } else {
@@ -99,7 +106,7 @@ impl Agent {
                     if done >= iterations {
                         break;
                     }
-                    self.iterate(w, target_q, Phase::Plan, plan_cost)?;
+                    self.iterate(w, target_q, Phase::Plan, plan_cost, Some(&plan_origin))?;
                     plan_cost = 0.0;
                     done += 1;
                     let q = &self.arm.state()[..n];
@@ -125,7 +132,7 @@ impl Agent {
                     }
                 }
             } else {
-                self.iterate(&goal, target_q, Phase::Control, 0.0)?;
+                self.iterate(&goal, target_q, Phase::Control, 0.0, None)?;
                 done += 1;
             }
         }
