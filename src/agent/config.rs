@@ -43,6 +43,14 @@ pub struct AgentConfig {
     /// and 8 (0.104 to 0.021 rad, 0.043 to 0.028) but leaves seeds 4 and 6 unsettled (C7c 11 and
     /// 17 to never), so it is not the default.
     pub replan_keeps_move_direction: bool,
+    /// Each step along a plan is chosen under the plan's own no-overshoot constraint
+    /// ([`super::step_not_past`]: the search's action unless the model predicts it past the
+    /// target, else the cheapest admissible one) instead of freely toward the waypoint (ours;
+    /// default false: the paper follows the plan's waypoints). Measured (planning, planning_light,
+    /// seeds 0-9, the `stop` look-ahead): C7a 7/10 and 1/10 either way; it removes the recorded
+    /// overshoot of planning's seed 0 (0.0154 to 0.0039 rad) but that move then stalls (C7c 7 to
+    /// 21), so it is not the default.
+    pub plan_steps_not_past: bool,
     /// Overshoot tolerance of the planner's no-overshoot constraint (rad or m; default: 0.0).
     pub overshoot_tolerance: f64,
     /// How Algorithm 2's threshold is scaled (default: [`LearnThreshold::Task`], from the task's
@@ -190,6 +198,7 @@ impl Default for AgentConfig {
             max_replans: 5,
             after_plan: AfterPlan::Replan,
             replan_keeps_move_direction: false,
+            plan_steps_not_past: false,
             overshoot_tolerance: 0.0,
             learn_threshold: LearnThreshold::Task,
             learn_resolution: 0.01,
@@ -252,6 +261,7 @@ impl AgentConfig {
                 "max_replans",
                 "after_plan",
                 "replan_keeps_move_direction",
+                "plan_steps_not_past",
                 "overshoot_tolerance",
             ] {
                 out.push(Inert::unused(key, why));
