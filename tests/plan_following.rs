@@ -4,7 +4,7 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use sensorimotor::agent::{step_not_past, NotPast, StepChoice};
-use sensorimotor::control::{try_select_action, SelectConfig};
+use sensorimotor::control::{select_action, SelectConfig};
 use sensorimotor::dynamics::Dynamics;
 
 use crate::systems::Coupled;
@@ -22,7 +22,7 @@ fn the_step_toward_a_waypoint_is_not_predicted_past_the_target() {
     let waypoint = [0.0099, 0.5];
     let bounds = [(-3.0, 3.0)];
     let cfg = SelectConfig::default();
-    let sel = try_select_action(
+    let sel = select_action(
         &model,
         &s,
         &waypoint,
@@ -72,7 +72,7 @@ fn a_step_short_of_the_target_is_unchanged() {
     let s = [0.0, 0.0];
     let waypoint = [0.05, 0.0];
     let cfg = SelectConfig::default();
-    let sel = try_select_action(
+    let sel = select_action(
         &model,
         &s,
         &waypoint,

@@ -106,7 +106,10 @@ impl Agent {
                     if done >= iterations {
                         break;
                     }
-                    let origin = self.cfg.plan_steps_not_past.then_some(plan_origin.as_slice());
+                    let origin = self
+                        .cfg
+                        .plan_steps_not_past
+                        .then_some(plan_origin.as_slice());
                     self.iterate(w, target_q, Phase::Plan, plan_cost, origin)?;
                     plan_cost = 0.0;
                     done += 1;
