@@ -3,7 +3,8 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use sensorimotor::control::{
-    action_cost, select_action, select_action_from, ActionObjective, OptimizerKind, SelectConfig,
+    action_cost, select_action, select_action_from, ActionObjective, CostKind, OptimizerKind,
+    SelectConfig,
 };
 use sensorimotor::dynamics::Dynamics;
 use sensorimotor::plan::{
@@ -21,7 +22,12 @@ fn random_vec(rng: &mut impl Rng, n: usize, r: f64) -> Vec<f64> {
 fn select_gradient_matches_central_diff() {
     use sensorimotor::optim::Objective;
     let mut rng = ChaCha8Rng::seed_from_u64(11);
-    let cfg = SelectConfig::default();
+    // The paper's cost, which `ActionObjective::new` minimises (the expected cost's own test
+    // follows).
+    let cfg = SelectConfig {
+        cost: CostKind::Mean,
+        ..SelectConfig::default()
+    };
     for n in [1usize, 2, 3, 5] {
         let nl = Nonlinear { n, dt: 0.1 };
         let cp = Coupled::new(n);
@@ -38,7 +44,11 @@ fn select_gradient_matches_central_diff() {
                 let mut g = vec![0.0; n];
                 let v = obj.value_grad(&x, &mut g);
                 let a = obj.action_of(&x);
-                assert!((v - action_cost(model, &s, &target, &a, &cfg)).abs() < 1e-12);
+                let expected = action_cost(model, &s, &target, &a, &cfg);
+                assert!(
+                    (v - expected).abs() <= 1e-10 * (1.0 + v.abs()),
+                    "objective {v} vs action_cost {expected}"
+                );
                 let mut scratch = vec![0.0; n];
                 for j in 0..n {
                     let h = 1e-5;
@@ -571,6 +581,146 @@ fn best_of_starts_within_5pct_of_grid_minimum_on_forward_model() {
         "C4 grid check on a ForwardModel: worst excess over the grid minimum = {:.3}%",
         100.0 * worst
     );
+}
+
+/// The expected cost's gradient (mean and variance terms, through the squash) against central
+/// differences, on a ForwardModel (exact variance gradient) and on closed-form systems (the trait's
+/// default: the variance's Jacobian by differences); its value is the mean cost plus the weighted
+/// variance.
+#[test]
+fn expected_cost_gradient_matches_central_diff() {
+    use sensorimotor::optim::Objective;
+    let mut rng = ChaCha8Rng::seed_from_u64(12);
+    let cfg = SelectConfig {
+        cost: CostKind::Expected,
+        ..SelectConfig::default()
+    };
+    let bounds = [(-7.0, 7.0), (-3.0, 3.0)];
+    let fitted = fitted_model(&Nonlinear { n: 2, dt: 0.1 }, &bounds, 40, 31);
+    let nl = Nonlinear { n: 2, dt: 0.1 };
+    let models: [&dyn Dynamics; 2] = [&fitted, &nl];
+    for model in models {
+        for _ in 0..20 {
+            let s = random_vec(&mut rng, 4, 1.0);
+            let target = random_vec(&mut rng, 4, 1.0);
+            let x = random_vec(&mut rng, 2, 4.0);
+            let w = cfg.weights(4);
+            let mut obj = ActionObjective::new(model, &s, &target, &bounds, w.clone())
+                .with_cost(CostKind::Expected);
+            let mut g = vec![0.0; 2];
+            let v = obj.value_grad(&x, &mut g);
+            let a = obj.action_of(&x);
+            let (mut m, mut var) = (vec![0.0; 4], vec![0.0; 4]);
+            model.predict_mean_var(&s, &a, &mut m, &mut var);
+            let spread: f64 = w.iter().zip(&var).map(|(w, v)| w * v).sum();
+            let mean_cfg = SelectConfig {
+                cost: CostKind::Mean,
+                ..SelectConfig::default()
+            };
+            let mean_cost = action_cost(model, &s, &target, &a, &mean_cfg);
+            assert!(
+                (v - mean_cost - spread).abs() < 1e-10,
+                "{v} vs {mean_cost} + {spread}"
+            );
+            let expected = action_cost(model, &s, &target, &a, &cfg);
+            assert!(
+                (v - expected).abs() <= 1e-10 * (1.0 + v.abs()),
+                "objective {v} vs action_cost {expected}"
+            );
+            let mut scratch = vec![0.0; 2];
+            for j in 0..2 {
+                let h = 1e-5;
+                let (mut xp, mut xm) = (x.clone(), x.clone());
+                xp[j] += h;
+                xm[j] -= h;
+                let fd = (obj.value_grad(&xp, &mut scratch) - obj.value_grad(&xm, &mut scratch))
+                    / (2.0 * h);
+                assert!(
+                    (fd - g[j]).abs() <= 1e-5 * (1.0 + fd.abs()),
+                    "j={j}: central diff {fd} vs analytic {}",
+                    g[j]
+                );
+            }
+        }
+    }
+}
+
+/// Where the model has no data its mean falls back to "no change of state", so to hold a joint
+/// at rest the mean cost rates an action far outside the data as well as the one that holds it;
+/// the expected cost charges the far action its variance and picks an action inside the data.
+/// One joint, `dqd = dt (u + sin(8 u) / 10)` with `u = a - 1` (increasing, with a short length
+/// scale), `dq = dt (qd + dqd / 2)`: `a = 1` alone holds it at rest, the data saw `a` in
+/// `[0.5, 1.5]` only, the box is `[-10, 10]`.
+#[test]
+fn the_expected_cost_keeps_the_action_where_the_model_has_data() {
+    use sensorimotor::model::{ForwardModel, ForwardModelConfig};
+    let dt = 0.5;
+    let step = |s: &[f64], a: f64| {
+        let u = a - 1.0;
+        let dqd = dt * (u + 0.1 * (8.0 * u).sin());
+        [dt * (s[1] + 0.5 * dqd), dqd]
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let (mut x, mut y) = (Vec::new(), Vec::new());
+    for _ in 0..20 {
+        let s = [rng.gen_range(-0.3..0.3), rng.gen_range(-0.2..0.2)];
+        let a = rng.gen_range(0.5..1.5);
+        x.push(vec![s[0], s[1], a]);
+        y.push(step(&s, a).to_vec());
+    }
+    let names = |p: &str, n: usize| (0..n).map(|i| format!("{p}{i}")).collect::<Vec<_>>();
+    let model = ForwardModel::fit(
+        &x,
+        &y,
+        names("x", 3),
+        names("d", 2),
+        ForwardModelConfig::default(),
+    )
+    .expect("fit");
+    let (s, target, bounds) = ([0.1, 0.0], [0.1, 0.0], [(-10.0, 10.0)]);
+    let mean_cfg = SelectConfig {
+        cost: CostKind::Mean,
+        ..SelectConfig::default()
+    };
+    // The flaw the expected cost removes: far outside the data the mean cost is about as low as
+    // at the holding action.
+    let far = action_cost(&model, &s, &target, &[-10.0], &mean_cfg);
+    let hold = action_cost(&model, &s, &target, &[1.0], &mean_cfg);
+    assert!(
+        far < 1e-3 && hold < 1e-3,
+        "mean cost far {far}, at the holding action {hold}"
+    );
+    let cfg = SelectConfig {
+        cost: CostKind::Expected,
+        ..SelectConfig::default()
+    };
+    for seed in 0..10 {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let sel = select_action(&model, &s, &target, &bounds, &cfg, &mut rng).unwrap();
+        assert!(
+            (0.5..=1.5).contains(&sel.action[0]),
+            "seed {seed}: the expected cost chose {} outside the data [0.5, 1.5]",
+            sel.action[0]
+        );
+        assert!(
+            (sel.action[0] - 1.0).abs() < 0.1,
+            "seed {seed}: {} is not the holding action 1",
+            sel.action[0]
+        );
+    }
+}
+
+/// `gradient = "secant"` approximates the mean's Jacobian only: with the expected cost it is
+/// refused, naming the key.
+#[test]
+fn the_secant_gradient_is_refused_with_the_expected_cost() {
+    let cfg = SelectConfig {
+        cost: CostKind::Expected,
+        gradient: sensorimotor::control::Gradient::Secant,
+        ..SelectConfig::default()
+    };
+    let e = cfg.validate().unwrap_err().to_string();
+    assert!(e.contains("gradient") && e.contains("expected"), "{e}");
 }
 
 /// RRT* on a ForwardModel fitted to the 1-joint system: the plan, executed open loop on the true

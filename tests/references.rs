@@ -67,6 +67,7 @@ fn a_secant_search_reports_the_simulators_exact_cost_of_its_action() {
     let tm = TrueModel::of(&arm).unwrap();
     let cfg = SelectConfig {
         gradient: Gradient::Secant,
+        cost: sensorimotor::control::CostKind::Mean,
         ..SelectConfig::default()
     };
     let checked = cfg.clone().checked().unwrap();

@@ -14,8 +14,8 @@ pub mod squash;
 
 pub use select::{
     action_cost, action_cost_weighted, select_action, select_action_checked, select_action_from,
-    ActionBounds, ActionObjective, ExtraStart, Gradient, OptimizerKind, SelectConfig, Selection,
-    StartReport,
+    ActionBounds, ActionObjective, CostKind, ExtraStart, Gradient, OptimizerKind, SelectConfig,
+    Selection, StartReport,
 };
 pub use squash::Squash;
 

@@ -59,6 +59,24 @@ pub enum Gradient {
 /// quasi-Newton methods; one half is chosen a priori, not tuned.
 pub const SECANT_MISS_MAX: f64 = 0.5;
 
+/// What the search minimises over the actions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CostKind {
+    /// The cost of Eq. (6) at the model's predicted mean ([Paper] Sec. III-B).
+    Mean,
+    /// Ours (default): the expected value of the same cost under the model's predictive distribution,
+    /// `E[C] = sum_i w_i ((S_i + mu_i - S*_i)^2 + sigma_i^2)` with `sigma_i^2` the latent
+    /// variance of output `i` (the observation noise adds a constant, which moves no minimum).
+    /// Where the model has seen no data its mean falls back to the prior's (no change of state)
+    /// while its variance rises to the prior's, so the mean cost rewards an action the model
+    /// knows nothing about as if it held the arm still; the expected cost charges it what the
+    /// model does not know. No constant of its own: both terms are in the cost's units and
+    /// weights. For a model without variance (the simulator) it is the mean cost.
+    #[default]
+    Expected,
+}
+
 /// Which action box the closed loop searches.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -83,6 +101,10 @@ pub struct SelectConfig {
     /// loop (`agent.select`); a planner's own steering settings must keep the default, since it
     /// steers inside the box the loop gives it.
     pub bounds: ActionBounds,
+    /// What the search minimises (default: [`CostKind::Expected`], ours; the paper's is
+    /// [`CostKind::Mean`]), and so what [`Selection::cost`] and [`action_cost`] report. Measured
+    /// side by side over seeds 0-9 in `docs/results/2026-12-17-expected-cost.md`.
+    pub cost: CostKind,
     /// Weight of each joint position in `W` (default: 1.0, [Paper] Sec. IV-A).
     pub position_weight: f64,
     /// Weight of each joint velocity in `W` (default: 0.1, [Paper] Sec. IV-A).
@@ -133,6 +155,7 @@ impl Default for SelectConfig {
     fn default() -> Self {
         Self {
             bounds: ActionBounds::Paper,
+            cost: CostKind::Expected,
             position_weight: 1.0,
             velocity_weight: 0.1,
             starts: 3,
@@ -195,6 +218,14 @@ impl SelectConfig {
             return Err(ControlError::InvalidConfig {
                 key: "max_iters".into(),
                 reason: "= 0: every start needs at least one iteration".into(),
+            });
+        }
+        if self.cost == CostKind::Expected && self.gradient == Gradient::Secant {
+            return Err(ControlError::InvalidConfig {
+                key: "gradient".into(),
+                reason: "= \"secant\" approximates the mean's Jacobian only; with cost = \"expected\" \
+                         use gradient = \"exact\" (the variance's Jacobian is computed with the mean's)"
+                    .into(),
             });
         }
         for (i, e) in self.extra_starts.iter().enumerate() {
@@ -293,7 +324,8 @@ pub struct Selection {
     pub predicted_state: Vec<f64>,
     /// Predictive variance of each component of `dS`.
     pub predicted_var: Vec<f64>,
-    /// The cost of Eq. (6) at `action`.
+    /// The cost the search minimised at `action` ([`SelectConfig::cost`]: Eq. (6) at the mean,
+    /// or its expectation under the predictive variance).
     pub cost: f64,
     /// Iterations, summed over the starts.
     pub iterations: usize,
@@ -314,6 +346,10 @@ pub struct ActionObjective<'a> {
     mean: Vec<f64>,
     jac: Vec<f64>,
     grad_a: Vec<f64>,
+    /// [`CostKind::Expected`]: the predictive variance and its action Jacobian (empty otherwise).
+    var: Vec<f64>,
+    var_jac: Vec<f64>,
+    expected: bool,
     /// [`Gradient::Secant`]: the last finite evaluation's action and mean, which the next secant
     /// update starts from (`None` before it, or with [`Gradient::Exact`]).
     secant: Option<(Vec<f64>, Vec<f64>)>,
@@ -354,10 +390,23 @@ impl<'a> ActionObjective<'a> {
             mean: vec![0.0; ns],
             jac: vec![0.0; ns * na],
             grad_a: vec![0.0; na],
+            var: Vec::new(),
+            var_jac: Vec::new(),
+            expected: false,
             secant: None,
             gradient: Gradient::Exact,
             evals: 0,
         }
+    }
+
+    /// The objective minimising the cost `cost` says ([`CostKind`]).
+    pub fn with_cost(mut self, cost: CostKind) -> Self {
+        self.expected = cost == CostKind::Expected;
+        if self.expected {
+            self.var = vec![0.0; self.mean.len()];
+            self.var_jac = vec![0.0; self.jac.len()];
+        }
+        self
     }
 
     /// The objective with the search's Jacobian obtained as `gradient` says.
@@ -447,16 +496,45 @@ impl Objective for ActionObjective<'_> {
         for (a, (&s, q)) in self.a.iter_mut().zip(x.iter().zip(&self.squash)) {
             *a = q.apply(s);
         }
-        self.mean_jacobian();
-        // [Paper] Eq. (6) and dC/da (exact with the model's own Jacobian).
-        let c = cost_grad_action(
-            self.s,
-            &self.mean,
-            &self.jac,
-            self.target,
-            &self.w,
-            &mut self.grad_a,
-        );
+        let c = if self.expected {
+            self.response.mean_var_jacobian(
+                &self.a,
+                &mut self.mean,
+                &mut self.var,
+                &mut self.jac,
+                &mut self.var_jac,
+            );
+            let c = cost_grad_action(
+                self.s,
+                &self.mean,
+                &self.jac,
+                self.target,
+                &self.w,
+                &mut self.grad_a,
+            );
+            // E[C] = C(mean) + sum_i w_i var_i, and its gradient.
+            let na = self.grad_a.len();
+            let mut spread = 0.0;
+            for (i, (&w, &v)) in self.w.iter().zip(&self.var).enumerate() {
+                spread += w * v;
+                let row = &self.var_jac[i * na..(i + 1) * na];
+                for (g, &dv) in self.grad_a.iter_mut().zip(row) {
+                    *g += w * dv;
+                }
+            }
+            c + spread
+        } else {
+            self.mean_jacobian();
+            // [Paper] Eq. (6) and dC/da (exact with the model's own Jacobian).
+            cost_grad_action(
+                self.s,
+                &self.mean,
+                &self.jac,
+                self.target,
+                &self.w,
+                &mut self.grad_a,
+            )
+        };
         // Chain rule through the squash (last factor of Eq. 8).
         for j in 0..grad.len() {
             grad[j] = self.grad_a[j] * self.squash[j].derivative(x[j]);
@@ -497,7 +575,8 @@ fn check_dims<D: Dynamics + ?Sized>(
     Ok(())
 }
 
-/// The cost of Eq. (6) of action `a` when steering from `s` to `target` (for Fig. 4's cost grid).
+/// The cost the search minimises (`cfg.cost`: Eq. (6) at the mean, or its expectation) of
+/// action `a` when steering from `s` to `target` (for Fig. 4's cost grid).
 ///
 /// # Panics
 /// If the lengths disagree with the model's dimensions (a caller bug).
@@ -515,9 +594,21 @@ pub fn action_cost<D: Dynamics + ?Sized>(
         model.state_dim(),
         "action_cost: target length"
     );
-    let mut mean = vec![0.0; model.state_dim()];
-    model.predict_mean(s, a, &mut mean);
-    cost(s, &mean, target, &cfg.weights(s.len()))
+    let (mut mean, mut var) = (vec![0.0; model.state_dim()], vec![0.0; model.state_dim()]);
+    match cfg.cost {
+        CostKind::Mean => model.predict_mean(s, a, &mut mean),
+        CostKind::Expected => model.predict_mean_var(s, a, &mut mean, &mut var),
+    }
+    cost_of(cfg.cost, s, &mean, &var, target, &cfg.weights(s.len()))
+}
+
+/// The cost `kind` names from a predicted mean and variance of `dS` ([`CostKind`]).
+fn cost_of(kind: CostKind, s: &[f64], mean: &[f64], var: &[f64], target: &[f64], w: &[f64]) -> f64 {
+    let c = cost(s, mean, target, w);
+    match kind {
+        CostKind::Mean => c,
+        CostKind::Expected => c + w.iter().zip(var).map(|(w, v)| w * v).sum::<f64>(),
+    }
 }
 
 /// The cost of Eq. (6) of action `a` with the state weights `w` (the diagonal of `W`), from the
@@ -666,7 +757,8 @@ fn run_start(
     };
     let mut obj =
         ActionObjective::with_response(Box::new(response), s, target, bounds, cfg.weights(s.len()))
-            .with_gradient(cfg.gradient);
+            .with_gradient(cfg.gradient)
+            .with_cost(cfg.cost);
     let x0: Vec<f64> = a0
         .iter()
         .zip(obj.squashes())
@@ -753,7 +845,7 @@ fn search<D: Dynamics + ?Sized>(
     let ns = model.state_dim();
     let (mut mean, mut var) = (vec![0.0; ns], vec![0.0; ns]);
     model.predict_mean_var(s, &action, &mut mean, &mut var);
-    let c = cost(s, &mean, target, &cfg.weights(s.len()));
+    let c = cost_of(cfg.cost, s, &mean, &var, target, &cfg.weights(s.len()));
     let predicted_state = s.iter().zip(&mean).map(|(a, b)| a + b).collect();
     Ok(Selection {
         action,
@@ -831,9 +923,13 @@ mod tests {
         // On a linear model the secant update leaves the exact Jacobian exact (up to rounding),
         // so both searches end at the same optimum.
         let (s, t, b) = ([0.0, 0.0], [0.3, 0.0], [(-3.0, 3.0)]);
-        let exact = SelectConfig::default();
+        let exact = SelectConfig {
+            cost: CostKind::Mean,
+            ..SelectConfig::default()
+        };
         let secant = SelectConfig {
             gradient: Gradient::Secant,
+            cost: CostKind::Mean,
             ..SelectConfig::default()
         };
         let m = CountingLinear(Default::default());

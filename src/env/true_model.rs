@@ -301,4 +301,18 @@ impl Dynamics for TrueModel {
         self.delta_memo(s, a, mean);
         var.fill(0.0);
     }
+    /// The simulator is deterministic: no variance, so the expected cost is the mean's.
+    fn predict_mean_var_action_jacobian(
+        &self,
+        s: &[f64],
+        a: &[f64],
+        mean: &mut [f64],
+        var: &mut [f64],
+        jac: &mut [f64],
+        var_jac: &mut [f64],
+    ) {
+        self.predict_mean_action_jacobian(s, a, mean, jac);
+        var.fill(0.0);
+        var_jac[..self.state_dim() * a.len()].fill(0.0);
+    }
 }

@@ -345,6 +345,54 @@ impl ExactGp {
         (m, var.max(0.0))
     }
 
+    /// Posterior mean and latent variance at `x` with their gradients with respect to the query
+    /// (each of length D): `dmu/dx_j` as [`ExactGp::mean_grad`], and with `u = K^-1 k(X, x)`,
+    /// `dvar/dx_j = -2 sum_i u_i dk_i/dx_j = -2 lambda_j sum_i u_i k_i (X_ij - x_j)`. Where the
+    /// variance is clamped at 0 its gradient is 0. `scratch` is resized to 2N; O(N^2 + N D).
+    pub fn mean_var_grad_with(
+        &self,
+        x: &[f64],
+        mean_grad: &mut [f64],
+        var_grad: &mut [f64],
+        scratch: &mut Vec<f64>,
+    ) -> (f64, f64) {
+        let (n, d) = (self.y.len(), self.d);
+        let mut buf = std::mem::take(scratch);
+        self.prior_cov(x, &mut buf);
+        buf.resize(2 * n, 0.0);
+        let (k, u) = buf.split_at_mut(n);
+        u.copy_from_slice(k);
+        solve_lower_in_place(&self.l, n, u);
+        let var = self.kernel.signal_var - dot(u, u);
+        solve_upper_t_in_place(&self.l, n, u);
+        mean_grad[..d].fill(0.0);
+        var_grad[..d].fill(0.0);
+        let mut m = 0.0;
+        for i in 0..n {
+            let xi = &self.x[i * d..(i + 1) * d];
+            let (wm, wv) = (k[i] * self.alpha[i], k[i] * u[i]);
+            m += wm;
+            for j in 0..d {
+                let e = xi[j] - x[j];
+                mean_grad[j] += e * wm;
+                var_grad[j] += e * wv;
+            }
+        }
+        let lam = &self.kernel.inv_sq_lengthscales;
+        for j in 0..d {
+            mean_grad[j] *= lam[j];
+            var_grad[j] *= -2.0 * lam[j];
+        }
+        let var = if var > 0.0 {
+            var
+        } else {
+            var_grad[..d].fill(0.0);
+            0.0
+        };
+        *scratch = buf;
+        (m, var)
+    }
+
     /// Posterior mean and latent variance at `x` (allocates an N-vector; see [`ExactGp::predict_with`]).
     pub fn predict(&self, x: &[f64]) -> (f64, f64) {
         let mut s = Vec::new();
@@ -505,6 +553,38 @@ mod tests {
                 qm[j] -= h;
                 let fd = (gp.predict_mean(&qp) - gp.predict_mean(&qm)) / (2.0 * h);
                 approx::assert_relative_eq!(g[j], fd, epsilon = 1e-7, max_relative = 1e-6);
+            }
+        }
+    }
+
+    #[test]
+    fn mean_var_grad_matches_predict_and_central_diff() {
+        let (x, y) = data(15, 3, 2);
+        let gp = ExactGp::new(&x, &y, hyp(3)).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(6);
+        let mut scratch = Vec::new();
+        // Queries inside the data, and far outside it (variance near the prior's).
+        for r in [2.0, 6.0] {
+            for _ in 0..10 {
+                let q: Vec<f64> = (0..3).map(|_| rng.gen_range(-r..r)).collect();
+                let (mut gm, mut gv) = ([0.0; 3], [0.0; 3]);
+                let (m, v) = gp.mean_var_grad_with(&q, &mut gm, &mut gv, &mut scratch);
+                let (pm, pv) = gp.predict(&q);
+                assert!(
+                    (m - pm).abs() < 1e-12 && (v - pv).abs() < 1e-12,
+                    "{m} {v} vs {pm} {pv}"
+                );
+                let mut g = [0.0; 3];
+                gp.mean_grad(&q, &mut g);
+                for j in 0..3 {
+                    approx::assert_relative_eq!(gm[j], g[j], epsilon = 1e-12, max_relative = 1e-10);
+                    let h = 1e-6;
+                    let (mut qp, mut qm) = (q.clone(), q.clone());
+                    qp[j] += h;
+                    qm[j] -= h;
+                    let fd = (gp.predict(&qp).1 - gp.predict(&qm).1) / (2.0 * h);
+                    approx::assert_relative_eq!(gv[j], fd, epsilon = 1e-7, max_relative = 1e-5);
+                }
             }
         }
     }

@@ -104,11 +104,50 @@ impl Dynamics for ForwardModel {
             .collect::<Option<Vec<_>>>();
         match outputs {
             Some(outputs) => Box::new(ForwardAtState {
+                model: self,
+                s,
                 action_dim: self.action_dim(),
                 outputs,
             }),
             None => Box::new(AtState { model: self, s }),
         }
+    }
+    fn predict_mean_var_action_jacobian(
+        &self,
+        s: &[f64],
+        a: &[f64],
+        mean: &mut [f64],
+        var: &mut [f64],
+        jac: &mut [f64],
+        var_jac: &mut [f64],
+    ) {
+        let (sd, ad) = (s.len(), self.action_dim());
+        jac[..self.n_outputs() * ad].fill(0.0);
+        var_jac[..self.n_outputs() * ad].fill(0.0);
+        crate::gp::with_scratch(|scratch| {
+            let (mut gm_stack, mut gv_stack) = ([0.0f64; STACK_INPUTS], [0.0f64; STACK_INPUTS]);
+            let (mut gm_heap, mut gv_heap) = (Vec::new(), Vec::new());
+            for (i, om) in self.outputs.iter().enumerate() {
+                let k = om.kept.len();
+                let (gm, gv) = if k <= STACK_INPUTS {
+                    (&mut gm_stack[..k], &mut gv_stack[..k])
+                } else {
+                    gm_heap.resize(k, 0.0);
+                    gv_heap.resize(k, 0.0);
+                    (&mut gm_heap[..], &mut gv_heap[..])
+                };
+                let (m, v) =
+                    Self::with_kept(om, s, a, |x| om.gp.mean_var_grad_with(x, gm, gv, scratch));
+                mean[i] = m;
+                var[i] = v;
+                for (kk, &c) in om.kept.iter().enumerate() {
+                    if c >= sd {
+                        jac[i * ad + (c - sd)] = gm[kk];
+                        var_jac[i * ad + (c - sd)] = gv[kk];
+                    }
+                }
+            }
+        });
     }
     fn predict_mean_var(&self, s: &[f64], a: &[f64], mean: &mut [f64], var: &mut [f64]) {
         crate::gp::with_scratch(|scratch| {
@@ -135,12 +174,26 @@ enum OutputAtState {
 /// [`ForwardModel`] at a fixed state ([`Dynamics::at_state`]): the kernels' state factors are
 /// computed once, so each evaluation costs a distance over the kept action inputs and one `exp`
 /// per sample and output.
-struct ForwardAtState {
+struct ForwardAtState<'a> {
+    /// The model and the state, for the variance (which does not factor like the mean).
+    model: &'a ForwardModel,
+    s: &'a [f64],
     action_dim: usize,
     outputs: Vec<OutputAtState>,
 }
 
-impl ActionResponse for ForwardAtState {
+impl ActionResponse for ForwardAtState<'_> {
+    fn mean_var_jacobian(
+        &self,
+        a: &[f64],
+        mean: &mut [f64],
+        var: &mut [f64],
+        jac: &mut [f64],
+        var_jac: &mut [f64],
+    ) {
+        self.model
+            .predict_mean_var_action_jacobian(self.s, a, mean, var, jac, var_jac)
+    }
     fn mean_jacobian(&self, a: &[f64], mean: &mut [f64], jac: &mut [f64]) {
         let ad = self.action_dim;
         jac[..self.outputs.len() * ad].fill(0.0);

@@ -115,7 +115,12 @@ pub fn true_model_agent(cfg: &Checked<AgentConfig>, b: &Baselines) -> Checked<Ag
     c.diagnose_true_best = false;
     c.select.gradient = b.true_model_gradient;
     c.planner.select.gradient = b.true_model_gradient;
-    // Switching the model the loop acts on and the Jacobian rule changes no checked value.
+    // The simulator has no predictive variance: its expected cost is its mean cost, and the mean
+    // cost is the one the secant rule approximates.
+    c.select.cost = crate::control::CostKind::Mean;
+    c.planner.select.cost = crate::control::CostKind::Mean;
+    // Switching the model the loop acts on, the Jacobian rule and a cost that is the same for
+    // this model changes no checked value.
     Checked::part_of_checked(c)
 }
 
