@@ -12,7 +12,7 @@
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use sensorimotor::control::{select_action, SelectConfig};
+use sensorimotor::control::{select_action, CostKind, SelectConfig};
 use sensorimotor::dynamics::Dynamics;
 use sensorimotor::model::{ForwardModel, ForwardModelConfig};
 use sensorimotor::plan::{plan, Constraint, NoOvershoot, RrtStarConfig, VelocityLimit};
@@ -96,6 +96,15 @@ fn benches(c: &mut Criterion) {
     let t = vec![0.5, -0.5, 0.4, -0.3, 0.2, 0.0, 0.0, 0.0, 0.0, 0.0];
     g.bench_function("j5_n200", |b| {
         b.iter(|| black_box(select_action(&model, &s, &t, &bounds, &cfg, &mut rng).unwrap()))
+    });
+    // The paper's cost (Eq. 6 at the mean): no variance, O(N) per evaluation against the
+    // default expected cost's O(N^2).
+    let mean_cost = SelectConfig {
+        cost: CostKind::Mean,
+        ..SelectConfig::default()
+    };
+    g.bench_function("j5_n200_mean", |b| {
+        b.iter(|| black_box(select_action(&model, &s, &t, &bounds, &mean_cost, &mut rng).unwrap()))
     });
     let par = SelectConfig {
         parallel_starts: true,
