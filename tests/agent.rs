@@ -57,13 +57,12 @@ fn greedy_loop_reaches_half_radian_steps_on_the_shoulder_joints() {
     reach_steps(&["r_shoulder_pan_joint", "r_shoulder_lift_joint"], 1);
 }
 
-// Does not reproduce (see docs/results/2026-12-15-learning-light-joints.md): the PR2's
-// forearm-roll and wrist joints (0.026-0.036 kg m^2 with their rotor inertia, damping 0.1) reach
-// the 3 rad/s limit within tens of milliseconds under the paper's +-3 N m, so their response over
-// a period is nearly a step function of the torque, which the GP learned from 20 babbling samples
-// does not capture to 0.05 rad.
+/// All five PR2 joints, with the default (expected) cost. The PR2's forearm-roll and wrist joints
+/// (0.026-0.036 kg m^2 with their rotor inertia, damping 0.1) reach the 3 rad/s limit within tens
+/// of milliseconds under the paper's +-3 N m; with the paper's mean cost the search picked torques
+/// far outside what babbling used, where the GP's mean falls back to "no change"; this test was
+/// ignored until the expected cost became the default (docs/results/2026-12-17-expected-cost.md).
 #[test]
-#[ignore = "does not reproduce on the light wrist joints; see the comment above"]
 fn greedy_loop_reaches_half_radian_steps_on_all_five_pr2_joints() {
     reach_steps(&[], 1);
 }
