@@ -43,8 +43,7 @@ fn the_step_toward_a_waypoint_is_not_predicted_past_the_target() {
         sel.predicted_state[0],
         target[0]
     );
-    let w = cfg.weights(2);
-    let (chosen, how) = step_not_past(&model, &s, &waypoint, &bounds, &w, &c, sel);
+    let (chosen, how) = step_not_past(&model, &s, &waypoint, &bounds, &cfg, &c, sel);
     assert_eq!(how, StepChoice::Constrained);
     assert!(
         chosen.predicted_state[0] <= target[0],
@@ -87,15 +86,7 @@ fn a_step_short_of_the_target_is_unchanged() {
         goal: &[0.5],
         tolerance: 0.0,
     };
-    let (chosen, how) = step_not_past(
-        &model,
-        &s,
-        &waypoint,
-        &[(-3.0, 3.0)],
-        &cfg.weights(2),
-        &c,
-        sel,
-    );
+    let (chosen, how) = step_not_past(&model, &s, &waypoint, &[(-3.0, 3.0)], &cfg, &c, sel);
     assert_eq!(how, StepChoice::Unchanged);
     assert_eq!(chosen.action, before);
 }

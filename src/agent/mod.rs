@@ -307,8 +307,7 @@ impl Agent {
                     goal: target,
                     tolerance: self.cfg.overshoot_tolerance,
                 };
-                let w = self.select.weights(s.len());
-                step_not_past(model, &s, steer_to, &self.bounds, &w, &c, sel).0
+                step_not_past(model, &s, steer_to, &self.bounds, &self.select, &c, sel).0
             }
             None => sel,
         };
@@ -395,8 +394,9 @@ impl Agent {
             previous,
             &mut self.diag_rng,
         )?;
-        let w = self.select.weights(s.len());
-        let cost_pred = crate::control::action_cost_weighted(model, s, steer_to, &sel.action, &w);
+        // The model's cost of the simulator's choice, of the kind the loop's search minimises,
+        // so that it compares with the loop's own `cost_pred`.
+        let cost_pred = crate::control::action_cost(model, s, steer_to, &sel.action, &self.select);
         Ok(Some(TrueBest {
             action: sel.action,
             cost_true: sel.cost,

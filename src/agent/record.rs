@@ -65,8 +65,8 @@ pub struct Record {
     pub select_s: f64,
     /// Wall time of planning in this iteration, s (0 when it did not plan).
     pub plan_s: f64,
-    /// The action cost of Eq. (6) the model predicted for the chosen action (NaN while
-    /// babbling).
+    /// The cost the search minimised (`agent.select.cost`: Eq. (6) at the model's mean, or its
+    /// expectation) at the chosen action (NaN while babbling).
     pub cost_pred: f64,
     /// With `diagnose_true_best`: the action the same search finds on the simulator from the
     /// same state, its cost on the simulator, and the model's predicted cost of it (empty / NaN
@@ -82,7 +82,7 @@ pub struct TrueBest {
     pub action: Vec<f64>,
     /// Its cost on the simulator.
     pub cost_true: f64,
-    /// Its cost as the learned model predicts it.
+    /// Its cost as the learned model predicts it (the kind the loop's search minimises).
     pub cost_pred: f64,
 }
 

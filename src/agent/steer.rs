@@ -9,7 +9,7 @@
 //! if its prediction is not past the target, otherwise the cheapest action predicted not past it
 //! among the search's own start results and the line from the best of them to the search's choice.
 
-use crate::control::{action_cost_weighted, Selection};
+use crate::control::{action_cost, SelectConfig, Selection};
 use crate::dynamics::Dynamics;
 
 /// Bisections of the line between an admissible start result and the search's choice: 2^-12 of
@@ -66,7 +66,8 @@ pub enum StepChoice {
 }
 
 /// The step from `s` toward `steer_to` under the constraint `c`: `sel` (the search's result
-/// from `s` toward `steer_to` with weights `w`) when its prediction satisfies `c`; otherwise the
+/// from `s` toward `steer_to` with settings `cfg`, whose cost ranks the candidates) when its
+/// prediction satisfies `c`; otherwise the
 /// admissible action of least predicted cost among the search's start results (final and
 /// initial actions), no effort, and the points of the line from the cheapest admissible one to
 /// `sel.action` (bisected toward the constraint's edge); with none admissible, the evaluated
@@ -77,7 +78,7 @@ pub fn step_not_past<D: Dynamics + ?Sized>(
     s: &[f64],
     steer_to: &[f64],
     bounds: &[(f64, f64)],
-    w: &[f64],
+    cfg: &SelectConfig,
     c: &NotPast<'_>,
     sel: Selection,
 ) -> (Selection, StepChoice) {
@@ -106,7 +107,7 @@ pub fn step_not_past<D: Dynamics + ?Sized>(
     let mut evaluated: Vec<(f64, f64, Vec<f64>)> = candidates
         .into_iter()
         .map(|a| {
-            let cost = action_cost_weighted(model, s, steer_to, &a, w);
+            let cost = action_cost(model, s, steer_to, &a, cfg);
             (cost, c.excess(&predict(&a)), a)
         })
         .collect();
@@ -128,7 +129,7 @@ pub fn step_not_past<D: Dynamics + ?Sized>(
                 .map(|(x, y)| x + mid * (y - x))
                 .collect();
             let e = c.excess(&predict(&a));
-            let cost = action_cost_weighted(model, s, steer_to, &a, w);
+            let cost = action_cost(model, s, steer_to, &a, cfg);
             if e <= 0.0 {
                 lo = mid;
             } else {
@@ -151,7 +152,7 @@ pub fn step_not_past<D: Dynamics + ?Sized>(
     let ns = model.state_dim();
     let (mut mean, mut var) = (vec![0.0; ns], vec![0.0; ns]);
     model.predict_mean_var(s, &action, &mut mean, &mut var);
-    let cost = action_cost_weighted(model, s, steer_to, &action, w);
+    let cost = action_cost(model, s, steer_to, &action, cfg);
     let predicted_state = s.iter().zip(&mean).map(|(a, b)| a + b).collect();
     (
         Selection {
