@@ -13,9 +13,9 @@ pub mod select;
 pub mod squash;
 
 pub use select::{
-    action_cost, action_cost_weighted, select_action, select_action_checked, select_action_from,
-    ActionBounds, ActionObjective, CostKind, ExtraStart, Gradient, OptimizerKind, SelectConfig,
-    Selection, StartReport,
+    action_cost, select_action, select_action_checked, select_action_from, ActionBounds,
+    ActionObjective, CostKind, ExtraStart, Gradient, OptimizerKind, SelectConfig, Selection,
+    StartReport,
 };
 pub use squash::Squash;
 

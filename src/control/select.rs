@@ -496,7 +496,7 @@ impl Objective for ActionObjective<'_> {
         for (a, (&s, q)) in self.a.iter_mut().zip(x.iter().zip(&self.squash)) {
             *a = q.apply(s);
         }
-        let c = if self.expected {
+        if self.expected {
             self.response.mean_var_jacobian(
                 &self.a,
                 &mut self.mean,
@@ -504,14 +504,19 @@ impl Objective for ActionObjective<'_> {
                 &mut self.jac,
                 &mut self.var_jac,
             );
-            let c = cost_grad_action(
-                self.s,
-                &self.mean,
-                &self.jac,
-                self.target,
-                &self.w,
-                &mut self.grad_a,
-            );
+        } else {
+            self.mean_jacobian();
+        }
+        // [Paper] Eq. (6) and dC/da (exact with the model's own Jacobian).
+        let mut c = cost_grad_action(
+            self.s,
+            &self.mean,
+            &self.jac,
+            self.target,
+            &self.w,
+            &mut self.grad_a,
+        );
+        if self.expected {
             // E[C] = C(mean) + sum_i w_i var_i, and its gradient.
             let na = self.grad_a.len();
             let mut spread = 0.0;
@@ -522,19 +527,8 @@ impl Objective for ActionObjective<'_> {
                     *g += w * dv;
                 }
             }
-            c + spread
-        } else {
-            self.mean_jacobian();
-            // [Paper] Eq. (6) and dC/da (exact with the model's own Jacobian).
-            cost_grad_action(
-                self.s,
-                &self.mean,
-                &self.jac,
-                self.target,
-                &self.w,
-                &mut self.grad_a,
-            )
-        };
+            c += spread;
+        }
         // Chain rule through the squash (last factor of Eq. 8).
         for j in 0..grad.len() {
             grad[j] = self.grad_a[j] * self.squash[j].derivative(x[j]);
@@ -609,20 +603,6 @@ fn cost_of(kind: CostKind, s: &[f64], mean: &[f64], var: &[f64], target: &[f64],
         CostKind::Mean => c,
         CostKind::Expected => c + w.iter().zip(var).map(|(w, v)| w * v).sum::<f64>(),
     }
-}
-
-/// The cost of Eq. (6) of action `a` with the state weights `w` (the diagonal of `W`), from the
-/// model's predicted mean; for diagnostics. Panics on mismatched lengths (a caller bug).
-pub fn action_cost_weighted<D: Dynamics + ?Sized>(
-    model: &D,
-    s: &[f64],
-    target: &[f64],
-    a: &[f64],
-    w: &[f64],
-) -> f64 {
-    let mut mean = vec![0.0; model.state_dim()];
-    model.predict_mean(s, a, &mut mean);
-    cost(s, &mean, target, w)
 }
 
 /// SteerToState ([Paper] Sec. III-B): the action in `bounds` minimising the predicted cost of
