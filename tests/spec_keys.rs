@@ -58,3 +58,44 @@ pub fn prepare(spec: &Spec, sets: &[String]) -> Result<Prepared, String> {
 pub fn set(key: &str, value: &toml::Value) -> String {
     format!("{key}={value}")
 }
+
+/// The planning studies learn at a fifth of the overshoot they must resolve (claim C7a's
+/// threshold), as the loop's default learns at a fifth of the reaching tolerance; a partial
+/// `agent` override keeps it, and `--set` can still give the loop's 0.01 rad.
+#[test]
+fn planning_learns_at_a_fifth_of_its_overshoot_threshold() {
+    let planning: Vec<Spec> = specs()
+        .into_iter()
+        .filter(|s| s.study == "planning")
+        .collect();
+    assert_eq!(planning.len(), 2, "planning and planning_light");
+    for spec in &planning {
+        let c7a = spec.claims["C7a"].threshold;
+        let resolution = |sets: &[String]| {
+            let p = prepare(spec, sets).unwrap();
+            p.resolved.spec.params["agent"]["learn_resolution"]
+                .as_float()
+                .unwrap()
+        };
+        let r = resolution(&[]);
+        assert!(
+            (r - c7a / 5.0).abs() < 1e-15,
+            "{}: {r} vs C7a {c7a}",
+            spec.name
+        );
+        assert_eq!(
+            resolution(&["agent.select.starts=5".into()]),
+            r,
+            "{}: a partial agent override keeps the study's resolution",
+            spec.name
+        );
+        assert_eq!(resolution(&["agent.learn_resolution=0.01".into()]), 0.01);
+    }
+    // The other control studies keep the loop's default.
+    let learning = specs().into_iter().find(|s| s.name == "learning").unwrap();
+    let p = prepare(&learning, &[]).unwrap();
+    assert_eq!(
+        p.resolved.spec.params["agent"]["learn_resolution"].as_float(),
+        Some(0.01)
+    );
+}

@@ -26,7 +26,8 @@ use crate::util::{Checked, Validate};
 pub struct PlanningParams {
     /// The arm (default: PR2 shoulder pan and lift).
     pub arm: ArmSetup,
-    /// The loop (the planner's settings are `agent.planner`).
+    /// The loop (the planner's settings are `agent.planner`). Its default differs from the
+    /// loop's in one setting, `agent.learn_resolution` = [`PLANNING_LEARN_RESOLUTION`].
     pub agent: AgentConfig,
     /// The targets.
     pub targets: TargetsConfig,
@@ -37,11 +38,24 @@ pub struct PlanningParams {
     pub baselines: Baselines,
 }
 
+/// `agent.learn_resolution` of the planning study (rad): a fifth of the 0.01 rad overshoot the
+/// task must resolve (claim C7a), by the same rule that sets the loop's default (0.01 rad, a fifth
+/// of the 0.05 rad reaching tolerance; see [`AgentConfig::learn_resolution`]). Chosen from that
+/// rule, not by sweeping C7a. With the loop's 0.01 rad a light joint can rest 0.01-0.03 rad past
+/// its target for a whole move while every one-period prediction error stays under 0.01 rad, so
+/// the model never learns the rest it mispredicts (traced on planning_light's seed 2: the wrist
+/// flex rested 0.0128 rad past the target at zero effort, its predicted step 0.0074 rad off);
+/// measured side by side in `docs/results/2026-12-17-planning-resolution.md`.
+pub const PLANNING_LEARN_RESOLUTION: f64 = 0.002;
+
 impl Default for PlanningParams {
     fn default() -> Self {
         Self {
             arm: ArmSetup::two_joint(),
-            agent: AgentConfig::default(),
+            agent: AgentConfig {
+                learn_resolution: PLANNING_LEARN_RESOLUTION,
+                ..AgentConfig::default()
+            },
             targets: TargetsConfig {
                 count: 3,
                 iterations: 20,
