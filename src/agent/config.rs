@@ -57,7 +57,10 @@ pub struct AgentConfig {
     /// resolution; `rms` is `model.tau_q` times each output's RMS).
     pub learn_threshold: LearnThreshold,
     /// With `learn_threshold = "task"`: the position error (rad or m) the loop must resolve;
-    /// default 0.01, a fifth of the 0.05 rad reaching tolerance. See [`LearnThreshold::Task`].
+    /// default 0.01, a fifth of the 0.05 rad reaching tolerance (the planning study's default is
+    /// 0.002, a fifth of the overshoot it must resolve:
+    /// [`PLANNING_LEARN_RESOLUTION`](crate::studies::planning::PLANNING_LEARN_RESOLUTION)). See
+    /// [`LearnThreshold::Task`].
     pub learn_resolution: f64,
     /// Diagnostics: at every decision of the learned loop, also run the same search on the
     /// simulator ([`TrueModel`](crate::env::TrueModel)) from the same state, and record the action it finds, its true
