@@ -49,7 +49,9 @@ pub struct AgentConfig {
     /// default false: the paper follows the plan's waypoints). Measured (planning, planning_light,
     /// seeds 0-9, the `stop` look-ahead): C7a 7/10 and 1/10 either way; it removes the recorded
     /// overshoot of planning's seed 0 (0.0154 to 0.0039 rad) but that move then stalls (C7c 7 to
-    /// 21), so it is not the default.
+    /// 21), so it is not the default. On the defaults since (the expected cost, planning's
+    /// `learn_resolution` 0.002): planning C7a 8/10 either way, planning_light 7/10 against 9/10
+    /// (`docs/results/2026-12-17-planning-resolution.md`).
     pub plan_steps_not_past: bool,
     /// Overshoot tolerance of the planner's no-overshoot constraint (rad or m; default: 0.0).
     pub overshoot_tolerance: f64,
