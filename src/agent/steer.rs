@@ -9,7 +9,8 @@
 //! if its prediction is not past the target, otherwise the cheapest action predicted not past it
 //! among the search's own start results and the line from the best of them to the search's choice.
 
-use crate::control::{action_cost, SelectConfig, Selection};
+use crate::control::select::{cost_of, predict_for_cost};
+use crate::control::{SelectConfig, Selection};
 use crate::dynamics::Dynamics;
 
 /// Bisections of the line between an admissible start result and the search's choice: 2^-12 of
@@ -85,10 +86,18 @@ pub fn step_not_past<D: Dynamics + ?Sized>(
     if c.ok(&sel.predicted_state) {
         return (sel, StepChoice::Unchanged);
     }
-    let predict = |a: &[f64]| -> Vec<f64> {
-        let mut m = vec![0.0; model.state_dim()];
-        model.predict_mean(s, a, &mut m);
-        s.iter().zip(&m).map(|(x, d)| x + d).collect()
+    // One prediction per candidate gives both its cost (the search's own kind) and how far past
+    // the target it lands.
+    let ns = model.state_dim();
+    let w = cfg.weights(s.len());
+    let evaluate = |a: &[f64]| -> (f64, f64) {
+        let (mut mean, mut var) = (vec![0.0; ns], vec![0.0; ns]);
+        predict_for_cost(model, s, a, cfg.cost, &mut mean, &mut var);
+        let state: Vec<f64> = s.iter().zip(&mean).map(|(x, d)| x + d).collect();
+        (
+            cost_of(cfg.cost, s, &mean, &var, steer_to, &w),
+            c.excess(&state),
+        )
     };
     // (cost, excess, action) of every evaluated candidate: the starts' final and initial
     // actions (the search's minima and where it began) and no effort, which lets a joint at
@@ -107,8 +116,8 @@ pub fn step_not_past<D: Dynamics + ?Sized>(
     let mut evaluated: Vec<(f64, f64, Vec<f64>)> = candidates
         .into_iter()
         .map(|a| {
-            let cost = action_cost(model, s, steer_to, &a, cfg);
-            (cost, c.excess(&predict(&a)), a)
+            let (cost, excess) = evaluate(&a);
+            (cost, excess, a)
         })
         .collect();
     let cheapest_ok = |ev: &[(f64, f64, Vec<f64>)]| {
@@ -128,8 +137,7 @@ pub fn step_not_past<D: Dynamics + ?Sized>(
                 .zip(&sel.action)
                 .map(|(x, y)| x + mid * (y - x))
                 .collect();
-            let e = c.excess(&predict(&a));
-            let cost = action_cost(model, s, steer_to, &a, cfg);
+            let (cost, e) = evaluate(&a);
             if e <= 0.0 {
                 lo = mid;
             } else {
@@ -149,10 +157,9 @@ pub fn step_not_past<D: Dynamics + ?Sized>(
             (StepChoice::LeastPast, least)
         }
     };
-    let ns = model.state_dim();
     let (mut mean, mut var) = (vec![0.0; ns], vec![0.0; ns]);
     model.predict_mean_var(s, &action, &mut mean, &mut var);
-    let cost = action_cost(model, s, steer_to, &action, cfg);
+    let cost = cost_of(cfg.cost, s, &mean, &var, steer_to, &w);
     let predicted_state = s.iter().zip(&mean).map(|(a, b)| a + b).collect();
     (
         Selection {

@@ -589,15 +589,38 @@ pub fn action_cost<D: Dynamics + ?Sized>(
         "action_cost: target length"
     );
     let (mut mean, mut var) = (vec![0.0; model.state_dim()], vec![0.0; model.state_dim()]);
-    match cfg.cost {
-        CostKind::Mean => model.predict_mean(s, a, &mut mean),
-        CostKind::Expected => model.predict_mean_var(s, a, &mut mean, &mut var),
-    }
+    predict_for_cost(model, s, a, cfg.cost, &mut mean, &mut var);
     cost_of(cfg.cost, s, &mean, &var, target, &cfg.weights(s.len()))
 }
 
+/// What the cost `kind` needs of the prediction at `(s, a)`: the mean of `dS`, and its variance
+/// for [`CostKind::Expected`] (left at zero for [`CostKind::Mean`], which does not read it).
+pub(crate) fn predict_for_cost<D: Dynamics + ?Sized>(
+    model: &D,
+    s: &[f64],
+    a: &[f64],
+    kind: CostKind,
+    mean: &mut [f64],
+    var: &mut [f64],
+) {
+    match kind {
+        CostKind::Mean => {
+            model.predict_mean(s, a, mean);
+            var.fill(0.0);
+        }
+        CostKind::Expected => model.predict_mean_var(s, a, mean, var),
+    }
+}
+
 /// The cost `kind` names from a predicted mean and variance of `dS` ([`CostKind`]).
-fn cost_of(kind: CostKind, s: &[f64], mean: &[f64], var: &[f64], target: &[f64], w: &[f64]) -> f64 {
+pub(crate) fn cost_of(
+    kind: CostKind,
+    s: &[f64],
+    mean: &[f64],
+    var: &[f64],
+    target: &[f64],
+    w: &[f64],
+) -> f64 {
     let c = cost(s, mean, target, w);
     match kind {
         CostKind::Mean => c,
