@@ -106,3 +106,75 @@ fn a_missing_pid_gain_is_a_typed_reason_naming_the_joint() {
     assert_eq!(e.joint, first);
     assert_eq!(e.to_string(), format!("no gains for `{first}`"));
 }
+
+/// The light seven-joint test arm one period after a push from home, asked to come to rest
+/// 0.1 rad from where it is on every joint: a state where the search on the simulator itself
+/// (the true model) needs efforts of a few thousandths of the bounds.
+fn light_seven_question() -> (Arm, Vec<f64>, Vec<f64>) {
+    let mut arm = Arm::from_file(common::data("light_seven_joint.xml"), ArmConfig::default())
+        .expect("light seven-joint arm loads");
+    arm.step(&[0.05, -0.05, 0.02, -0.02, 0.005, -0.005, 0.005])
+        .unwrap();
+    let s = arm.state();
+    let n = s.len() / 2;
+    let mut goal: Vec<f64> = s[..n].iter().map(|q| q + 0.1).collect();
+    goal.extend(std::iter::repeat_n(0.0, n));
+    (arm, s, goal)
+}
+
+#[test]
+fn the_gauss_newton_start_reaches_in_20_iterations_what_the_default_search_needs_200_for() {
+    use sensorimotor::control::ExtraStart;
+    let (arm, s, goal) = light_seven_question();
+    let bounds = arm.action_bounds();
+    let tm = TrueModel::of(&arm).unwrap();
+    let default = SelectConfig::default().checked().unwrap();
+    let gn = SelectConfig {
+        extra_starts: vec![
+            ExtraStart::Zero,
+            ExtraStart::Previous,
+            ExtraStart::GaussNewton,
+        ],
+        ..SelectConfig::default()
+    }
+    .checked()
+    .unwrap();
+    let pick = |cfg| {
+        select_action_checked(
+            &tm,
+            &s,
+            &goal,
+            &bounds,
+            cfg,
+            None,
+            &mut ChaCha8Rng::seed_from_u64(1),
+        )
+        .unwrap()
+    };
+    let long = SelectConfig {
+        max_iters: 200,
+        ..SelectConfig::default()
+    }
+    .checked()
+    .unwrap();
+    let (d, g, l) = (pick(&default), pick(&gn), pick(&long));
+    // The same random starts, one more start.
+    assert_eq!(d.starts[0].initial_action, g.starts[0].initial_action);
+    // Measured: 20 iterations per start stop 43% above what 200 reach; with the Gauss-Newton
+    // start, 1.2% above it.
+    assert!(
+        d.cost > 1.2 * l.cost,
+        "default {} against 200 iterations' {}",
+        d.cost,
+        l.cost
+    );
+    assert!(
+        g.cost < 1.05 * l.cost,
+        "Gauss-Newton {} against 200 iterations' {}",
+        g.cost,
+        l.cost
+    );
+    // The costs are the simulator's.
+    let fresh = TrueModel::of(&arm).unwrap();
+    assert_eq!(g.cost, action_cost(&fresh, &s, &goal, &g.action, &gn));
+}

@@ -33,7 +33,30 @@ pub enum ExtraStart {
     Zero,
     /// The action of the previous decision (when the caller has one): what held the arm last.
     Previous,
+    /// Ours, off by default: one Gauss-Newton step from the zero action (clamped into the box),
+    /// the action that minimises Eq. (6) for the model's mean linearised there,
+    /// `min_a sum_i w_i (S_i + F_i(a0) + J_i (a - a0) - S*_i)^2` with `J = dF/dA` at `a0`,
+    /// clamped into the box (for joints the normal equations do not couple, that is the boxed
+    /// problem's minimiser). Eq. (6) is a weighted least-squares cost of a model that is nearly
+    /// linear in small actions, so this one step lands at (or near) its minimum where Rprop's
+    /// sign steps, starting at `rprop.step_init` in every dimension at once, need many halvings
+    /// per joint to reach it: on an arm whose light joints need a thousandth of their effort
+    /// bound, 20 iterations do not. One Jacobian and an `n x n` solve; no constant of its own
+    /// (the ridge [`GN_RIDGE`] only keeps the normal equations from exact singularity). Rprop
+    /// then refines it like any start, and the deepest minimum wins as before. Measured beside
+    /// the default on every control study (`docs/results/2026-12-17-gauss-newton-start.md`): the
+    /// simulator as the model settles the light seven-joint test arm with it (16 iterations to
+    /// 4), and the PR2's C3 passes on seeds 0-19 (17 of 20 without); not the default, because
+    /// planning_light's C7a passes on fewer seeds with it (7 of 10 against 9).
+    GaussNewton,
 }
+
+/// Relative ridge of [`ExtraStart::GaussNewton`]'s normal equations `(J^T W J + D) dA =
+/// -J^T W e`, `D` this times the diagonal of `J^T W J` (Marquardt's scaling, so joints whose
+/// efforts differ by orders of magnitude are treated alike): it only keeps the factorisation
+/// away from exact singularity (two actions the model cannot tell apart), six orders of
+/// magnitude above double precision and far below any change of the step that matters.
+pub const GN_RIDGE: f64 = 1e-10;
 
 /// How the search gets the action Jacobian `dF/dA` of its gradient (Eq. 8).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -113,11 +136,12 @@ pub struct SelectConfig {
     /// `0` is treated as 1.
     pub starts: usize,
     /// Deterministic starts besides the random ones (default: `["zero", "previous"]`, ours; the
-    /// paper's is `[]`). With them the chosen action's predicted cost is never worse than what
-    /// Rprop finds from letting go or from repeating the last action, so the search cannot kick
-    /// a joint that rests on its target when all random starts end in worse local minima (with
-    /// the paper's search alone, even the simulator as the model settles no target of the PR2
-    /// learning study, see `docs/results/2026-12-15-learning-light-joints.md`).
+    /// paper's is `[]`; `"gauss_newton"` is a third, see [`ExtraStart::GaussNewton`]). With them
+    /// the chosen action's predicted cost is never worse than what Rprop finds from letting go
+    /// or from repeating the last action, so the search cannot kick a joint that rests on its
+    /// target when all random starts end in worse local minima (with the paper's search alone,
+    /// even the simulator as the model settles no target of the PR2 learning study, see
+    /// `docs/results/2026-12-15-learning-light-joints.md`).
     pub extra_starts: Vec<ExtraStart>,
     /// Iterations per start (overrides `rprop.max_iters` / `gd.max_iters`; default: 20,
     /// [Paper] Sec. IV-C).
@@ -290,6 +314,7 @@ fn serde_plain_name(e: &ExtraStart) -> &'static str {
     match e {
         ExtraStart::Zero => "zero",
         ExtraStart::Previous => "previous",
+        ExtraStart::GaussNewton => "gauss_newton",
     }
 }
 
@@ -703,35 +728,99 @@ pub fn select_action_checked<D: Dynamics + ?Sized>(
     search(model, s, target, bounds, cfg, &starts)
 }
 
+/// A start of the search: an action, or the Gauss-Newton start, which needs the model at the
+/// state and so is resolved by [`search`].
+enum Start {
+    At(Vec<f64>),
+    GaussNewton,
+}
+
 /// The starts of a search in valid `bounds`: the random ones first (the same random numbers
-/// with or without extra starts), then the extra ones.
+/// with or without extra starts), then the extra ones in `cfg.extra_starts`' order.
 fn draw_starts(
     bounds: &[(f64, f64)],
     cfg: &SelectConfig,
     previous: Option<&[f64]>,
     rng: &mut impl Rng,
-) -> Vec<Vec<f64>> {
-    let mut starts: Vec<Vec<f64>> = (0..cfg.starts.max(1))
+) -> Vec<Start> {
+    let mut starts: Vec<Start> = (0..cfg.starts.max(1))
         .map(|_| {
-            bounds
-                .iter()
-                .map(|&(lo, hi)| if hi > lo { rng.gen_range(lo..=hi) } else { lo })
-                .collect()
+            Start::At(
+                bounds
+                    .iter()
+                    .map(|&(lo, hi)| if hi > lo { rng.gen_range(lo..=hi) } else { lo })
+                    .collect(),
+            )
         })
         .collect();
     for e in &cfg.extra_starts {
         match (e, previous) {
-            (ExtraStart::Zero, _) => starts.push(
-                bounds
-                    .iter()
-                    .map(|&(lo, hi)| 0.0f64.clamp(lo, hi))
-                    .collect(),
-            ),
-            (ExtraStart::Previous, Some(p)) if p.len() == bounds.len() => starts.push(p.to_vec()),
+            (ExtraStart::Zero, _) => starts.push(Start::At(zero_action(bounds))),
+            (ExtraStart::Previous, Some(p)) if p.len() == bounds.len() => {
+                starts.push(Start::At(p.to_vec()))
+            }
             (ExtraStart::Previous, _) => {}
+            (ExtraStart::GaussNewton, _) => starts.push(Start::GaussNewton),
         }
     }
     starts
+}
+
+/// The zero action clamped into `bounds`.
+fn zero_action(bounds: &[(f64, f64)]) -> Vec<f64> {
+    bounds
+        .iter()
+        .map(|&(lo, hi)| 0.0f64.clamp(lo, hi))
+        .collect()
+}
+
+/// [`ExtraStart::GaussNewton`]: from the zero action `a0`, the minimiser of Eq. (6) for the
+/// model's mean linearised at `a0`, clamped into `bounds`; `None` if the model's mean or
+/// Jacobian there is not finite or the normal equations cannot be factored.
+fn gauss_newton_start(
+    response: &dyn ActionResponse,
+    s: &[f64],
+    target: &[f64],
+    bounds: &[(f64, f64)],
+    w: &[f64],
+) -> Option<Vec<f64>> {
+    let (ns, na) = (s.len(), bounds.len());
+    let a0 = zero_action(bounds);
+    let (mut mean, mut jac) = (vec![0.0; ns], vec![0.0; ns * na]);
+    response.mean_jacobian(&a0, &mut mean, &mut jac);
+    if !(mean.iter().chain(&jac).all(|v| v.is_finite())) {
+        return None;
+    }
+    // Normal equations (J^T W J + r I) d = -J^T W e, e = S + F(a0) - S*.
+    let (mut h, mut g) = (vec![0.0; na * na], vec![0.0; na]);
+    for i in 0..ns {
+        let e = s[i] + mean[i] - target[i];
+        let row = &jac[i * na..(i + 1) * na];
+        for j in 0..na {
+            g[j] -= w[i] * row[j] * e;
+            for k in 0..=j {
+                h[j * na + k] += w[i] * row[j] * row[k];
+            }
+        }
+    }
+    for j in 0..na {
+        let d = &mut h[j * na + j];
+        // An action the linear model does not depend on (a zero column of J, so g_j = 0 too)
+        // keeps its start.
+        *d = if *d > 0.0 { *d * (1.0 + GN_RIDGE) } else { 1.0 };
+    }
+    if !crate::gp::linalg::cholesky_in_place(&mut h, na) {
+        return None;
+    }
+    crate::gp::linalg::solve_lower_in_place(&h, na, &mut g);
+    crate::gp::linalg::solve_upper_t_in_place(&h, na, &mut g);
+    let a: Vec<f64> = a0
+        .iter()
+        .zip(&g)
+        .zip(bounds)
+        .map(|((&a, &d), &(lo, hi))| (a + d).clamp(lo, hi))
+        .collect();
+    a.iter().all(|v| v.is_finite()).then_some(a)
 }
 
 /// One start: the optimiser from `a0` (its own objective and scratch, so starts can run in
@@ -814,10 +903,11 @@ pub fn select_action_from<D: Dynamics + ?Sized>(
             });
         }
     }
-    search(model, s, target, bounds, cfg, initial_actions)
+    let starts: Vec<Start> = initial_actions.iter().cloned().map(Start::At).collect();
+    search(model, s, target, bounds, cfg, &starts)
 }
 
-/// The search from `initial_actions` (one or more, each of the action's length), with settings,
+/// The search from `starts` (one or more; each action of the action's length), with settings,
 /// dimensions and bounds the caller checked.
 fn search<D: Dynamics + ?Sized>(
     model: &D,
@@ -825,10 +915,18 @@ fn search<D: Dynamics + ?Sized>(
     target: &[f64],
     bounds: &[(f64, f64)],
     cfg: &SelectConfig,
-    initial_actions: &[Vec<f64>],
+    starts: &[Start],
 ) -> Result<Selection, ControlError> {
     // The state's part of the model is computed once and shared by the starts.
     let response = model.at_state(s);
+    let w = cfg.weights(s.len());
+    let initial_actions: Vec<Vec<f64>> = starts
+        .iter()
+        .filter_map(|st| match st {
+            Start::At(a) => Some(a.clone()),
+            Start::GaussNewton => gauss_newton_start(&*response, s, target, bounds, &w),
+        })
+        .collect();
     let run = |a0: &Vec<f64>| run_start(&*response, s, target, bounds, cfg, a0);
     let reports: Vec<StartReport> = if cfg.parallel_starts && initial_actions.len() > 1 {
         initial_actions.par_iter().map(run).collect()
@@ -966,5 +1064,177 @@ mod tests {
         );
         let key = crate::Error::from(e).setting_key();
         assert_eq!(key.as_deref(), Some("rprop.tol_value"));
+    }
+
+    /// Three double integrators over a 0.5 s period, of inertia 1, 0.01 and 0.001 (a heavy
+    /// joint and two light ones), each with a ±5 effort box and cross-coupled through
+    /// `M^-1 = diag(1/I) + 0.2 (1/I_j I_k)^(1/2)`: linear in the action, so Eq. (6) at the mean
+    /// is an exact least-squares problem with one minimum.
+    struct Integrators;
+    const INERTIA: [f64; 3] = [1.0, 0.01, 0.001];
+    const PERIOD: f64 = 0.5;
+    fn integrators_minv(j: usize, k: usize) -> f64 {
+        let c = 0.2 / (INERTIA[j] * INERTIA[k]).sqrt();
+        if j == k {
+            1.0 / INERTIA[j] + c
+        } else {
+            c
+        }
+    }
+    impl Dynamics for Integrators {
+        fn state_dim(&self) -> usize {
+            6
+        }
+        fn action_dim(&self) -> usize {
+            3
+        }
+        fn predict_mean(&self, s: &[f64], a: &[f64], m: &mut [f64]) {
+            for j in 0..3 {
+                let acc: f64 = (0..3).map(|k| integrators_minv(j, k) * a[k]).sum();
+                m[j] = s[3 + j] * PERIOD + 0.5 * acc * PERIOD * PERIOD;
+                m[3 + j] = acc * PERIOD;
+            }
+        }
+        fn predict_mean_action_jacobian(
+            &self,
+            s: &[f64],
+            a: &[f64],
+            m: &mut [f64],
+            jac: &mut [f64],
+        ) {
+            self.predict_mean(s, a, m);
+            for j in 0..3 {
+                for k in 0..3 {
+                    jac[j * 3 + k] = 0.5 * integrators_minv(j, k) * PERIOD * PERIOD;
+                    jac[(3 + j) * 3 + k] = integrators_minv(j, k) * PERIOD;
+                }
+            }
+        }
+        fn predict_mean_var(&self, s: &[f64], a: &[f64], m: &mut [f64], v: &mut [f64]) {
+            self.predict_mean(s, a, m);
+            v.fill(0.0);
+        }
+    }
+
+    #[test]
+    fn the_gauss_newton_start_reaches_the_least_squares_minimum_the_other_starts_miss() {
+        // Moving, off target: the minimum needs efforts of very different sizes per joint.
+        let s = [0.0, 0.0, 0.0, 0.3, -0.4, 0.5];
+        let t = [0.2, 0.1, -0.1, 0.0, 0.0, 0.0];
+        let b = [(-5.0, 5.0); 3];
+        let paper = SelectConfig {
+            cost: CostKind::Mean,
+            ..SelectConfig::default()
+        };
+        let gn = SelectConfig {
+            extra_starts: vec![
+                ExtraStart::Zero,
+                ExtraStart::Previous,
+                ExtraStart::GaussNewton,
+            ],
+            ..paper.clone()
+        };
+        // The exact minimum: a dense solve of the normal equations, independent of the search.
+        let w = paper.weights(6);
+        let (mut m0, mut jac) = ([0.0; 6], [0.0; 18]);
+        Integrators.predict_mean_action_jacobian(&s, &[0.0; 3], &mut m0, &mut jac);
+        let mut h = [[0.0; 4]; 3];
+        for j in 0..3 {
+            for i in 0..6 {
+                h[j][3] -= w[i] * jac[i * 3 + j] * (s[i] + m0[i] - t[i]);
+                for k in 0..3 {
+                    h[j][k] += w[i] * jac[i * 3 + j] * jac[i * 3 + k];
+                }
+            }
+        }
+        for p in 0..3 {
+            for r in 0..3 {
+                if r != p {
+                    let f = h[r][p] / h[p][p];
+                    for c in 0..4 {
+                        h[r][c] -= f * h[p][c];
+                    }
+                }
+            }
+        }
+        let a_min: Vec<f64> = (0..3).map(|j| h[j][3] / h[j][j]).collect();
+        assert!(
+            a_min.iter().all(|a| a.abs() < 5.0),
+            "{a_min:?} inside the box"
+        );
+        let c_min = action_cost(&Integrators, &s, &t, &a_min, &paper);
+        let mut worst_paper: f64 = 0.0;
+        for seed in 0..10 {
+            let mut r1 = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            let mut r2 = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            let p = select_action(&Integrators, &s, &t, &b, &paper, &mut r1).unwrap();
+            let g = select_action(&Integrators, &s, &t, &b, &gn, &mut r2).unwrap();
+            worst_paper = worst_paper.max(p.cost / c_min);
+            assert!(
+                g.cost <= c_min * (1.0 + 1e-9),
+                "seed {seed}: {} vs {c_min}",
+                g.cost
+            );
+            // The start itself is the minimiser (up to the squash's round trip); Rprop may move
+            // along the cost's flattest direction without raising it.
+            let start = &g.starts.last().unwrap().initial_action;
+            for (x, y) in start.iter().zip(&a_min) {
+                assert!(
+                    (x - y).abs() <= 1e-9 * (1.0 + y.abs()),
+                    "{start:?} vs {a_min:?}"
+                );
+            }
+            // The random starts are the same numbers with or without the extra start.
+            assert_eq!(p.starts[0].initial_action, g.starts[0].initial_action);
+        }
+        // Without it, 20 iterations from the other starts stop above the minimum on some seed
+        // (measured: 1.12 times it at worst), so the start is what reaches it.
+        assert!(worst_paper > 1.05, "worst ratio {worst_paper}");
+    }
+
+    #[test]
+    fn the_gauss_newton_start_is_clamped_into_the_box() {
+        let s = [0.0; 6];
+        let w = SelectConfig::default().weights(6);
+        let b = [(-1.0, 1.0), (-0.5, 0.5), (-0.5, 0.5)];
+        let start = |t: &[f64]| gauss_newton_start(&*Integrators.at_state(&s), &s, t, &b, &w);
+        // A target far beyond what the box reaches: the linear minimiser lies outside it.
+        let far = start(&[50.0, 0.0, 0.0, 0.0, 0.0, 0.0]).unwrap();
+        assert!(
+            far.iter()
+                .zip(&b)
+                .all(|(x, &(lo, hi))| lo <= *x && *x <= hi),
+            "{far:?}"
+        );
+        assert!(
+            far.iter()
+                .zip(&b)
+                .any(|(x, &(lo, hi))| *x == lo || *x == hi),
+            "{far:?}"
+        );
+        // A near one: strictly inside.
+        let near = start(&[0.01, 0.0, 0.0, 0.0, 0.0, 0.0]).unwrap();
+        assert!(
+            near.iter().zip(&b).all(|(x, &(lo, hi))| lo < *x && *x < hi),
+            "{near:?}"
+        );
+        // The search tries it after the others when asked, and not by default.
+        let gn = SelectConfig {
+            extra_starts: vec![ExtraStart::Zero, ExtraStart::GaussNewton],
+            ..SelectConfig::default()
+        };
+        let t = [0.01, 0.0, 0.0, 0.0, 0.0, 0.0];
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
+        let sel = select_action(&Integrators, &s, &t, &b, &gn, &mut rng).unwrap();
+        assert_eq!(sel.starts.len(), gn.starts + 2);
+        let tried = &sel.starts.last().unwrap().initial_action;
+        assert!(
+            tried.iter().zip(&near).all(|(x, y)| (x - y).abs() <= 1e-12),
+            "{tried:?}"
+        );
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
+        let cfg = SelectConfig::default();
+        let sel = select_action(&Integrators, &s, &t, &b, &cfg, &mut rng).unwrap();
+        assert_eq!(sel.starts.len(), cfg.starts + 1);
     }
 }
