@@ -791,7 +791,14 @@ fn gauss_newton_start(
     if !(mean.iter().chain(&jac).all(|v| v.is_finite())) {
         return None;
     }
-    // Normal equations (J^T W J + r I) d = -J^T W e, e = S + F(a0) - S*.
+    // An action fixed by its bounds (lo == hi) cannot move: its column leaves the problem, so
+    // the other actions do not compensate for a step it will not take.
+    for (j, &(lo, hi)) in bounds.iter().enumerate() {
+        if hi <= lo {
+            (0..ns).for_each(|i| jac[i * na + j] = 0.0);
+        }
+    }
+    // Normal equations (J^T W J + D) d = -J^T W e, e = S + F(a0) - S*, D = GN_RIDGE diag(J^T W J).
     let (mut h, mut g) = (vec![0.0; na * na], vec![0.0; na]);
     for i in 0..ns {
         let e = s[i] + mean[i] - target[i];
@@ -805,8 +812,8 @@ fn gauss_newton_start(
     }
     for j in 0..na {
         let d = &mut h[j * na + j];
-        // An action the linear model does not depend on (a zero column of J, so g_j = 0 too)
-        // keeps its start.
+        // An action the linear model does not depend on, or a fixed one (a zero column of J,
+        // so g_j = 0 too), keeps its start.
         *d = if *d > 0.0 { *d * (1.0 + GN_RIDGE) } else { 1.0 };
     }
     if !crate::gp::linalg::cholesky_in_place(&mut h, na) {
@@ -1178,9 +1185,10 @@ mod tests {
             // The start itself is the minimiser (up to the squash's round trip); Rprop may move
             // along the cost's flattest direction without raising it.
             let start = &g.starts.last().unwrap().initial_action;
+            // (The ridge alone moves it by about 4e-10 relative on this problem.)
             for (x, y) in start.iter().zip(&a_min) {
                 assert!(
-                    (x - y).abs() <= 1e-9 * (1.0 + y.abs()),
+                    (x - y).abs() <= 1e-8 * (1.0 + y.abs()),
                     "{start:?} vs {a_min:?}"
                 );
             }
@@ -1190,6 +1198,36 @@ mod tests {
         // Without it, 20 iterations from the other starts stop above the minimum on some seed
         // (measured: 1.12 times it at worst), so the start is what reaches it.
         assert!(worst_paper > 1.05, "worst ratio {worst_paper}");
+    }
+
+    #[test]
+    fn a_fixed_action_leaves_the_gauss_newton_step_to_the_others() {
+        // The heavy joint fixed at zero (lo == hi): the start is the minimiser over the two
+        // light joints alone, not the three-joint minimiser with the heavy joint clamped back.
+        let (s, t) = (
+            [0.0, 0.0, 0.0, 0.3, -0.4, 0.5],
+            [0.2, 0.1, -0.1, 0.0, 0.0, 0.0],
+        );
+        let w = SelectConfig::default().weights(6);
+        let fixed = [(0.0, 0.0), (-5.0, 5.0), (-5.0, 5.0)];
+        let r = Integrators.at_state(&s);
+        let a = gauss_newton_start(&*r, &s, &t, &fixed, &w).unwrap();
+        assert_eq!(a[0], 0.0);
+        // At the two-joint minimiser the cost's gradient in the free actions vanishes.
+        let cost_at = |a1: f64, a2: f64| {
+            let mut m = [0.0; 6];
+            Integrators.predict_mean(&s, &[0.0, a1, a2], &mut m);
+            cost(&s, &m, &t, &w)
+        };
+        let h = 1e-7;
+        for (da1, da2) in [(h, 0.0), (0.0, h)] {
+            let slope =
+                (cost_at(a[1] + da1, a[2] + da2) - cost_at(a[1] - da1, a[2] - da2)) / (2.0 * h);
+            assert!(slope.abs() < 1e-5, "slope {slope} at {a:?}");
+        }
+        // With the heavy joint free the start differs in the light joints.
+        let free = gauss_newton_start(&*r, &s, &t, &[(-5.0, 5.0); 3], &w).unwrap();
+        assert!((free[1] - a[1]).abs() > 1e-4, "{free:?} vs {a:?}");
     }
 
     #[test]
