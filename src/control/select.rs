@@ -707,7 +707,7 @@ pub fn select_action<D: Dynamics + ?Sized>(
     cfg.validate()?;
     check_dims(model, s, target, bounds)?;
     let starts = draw_starts(bounds, cfg, None, rng);
-    search(model, s, target, bounds, cfg, &starts)
+    search(model, s, target, bounds, cfg, starts)
 }
 
 /// [`select_action`] with settings checked once by the caller: the loop's and the planner's
@@ -725,7 +725,7 @@ pub fn select_action_checked<D: Dynamics + ?Sized>(
 ) -> Result<Selection, ControlError> {
     check_dims(model, s, target, bounds)?;
     let starts = draw_starts(bounds, cfg, previous, rng);
-    search(model, s, target, bounds, cfg, &starts)
+    search(model, s, target, bounds, cfg, starts)
 }
 
 /// A start of the search: an action, or the Gauss-Newton start, which needs the model at the
@@ -911,7 +911,7 @@ pub fn select_action_from<D: Dynamics + ?Sized>(
         }
     }
     let starts: Vec<Start> = initial_actions.iter().cloned().map(Start::At).collect();
-    search(model, s, target, bounds, cfg, &starts)
+    search(model, s, target, bounds, cfg, starts)
 }
 
 /// The search from `starts` (one or more; each action of the action's length), with settings,
@@ -922,16 +922,17 @@ fn search<D: Dynamics + ?Sized>(
     target: &[f64],
     bounds: &[(f64, f64)],
     cfg: &SelectConfig,
-    starts: &[Start],
+    starts: Vec<Start>,
 ) -> Result<Selection, ControlError> {
     // The state's part of the model is computed once and shared by the starts.
     let response = model.at_state(s);
-    let w = cfg.weights(s.len());
     let initial_actions: Vec<Vec<f64>> = starts
-        .iter()
+        .into_iter()
         .filter_map(|st| match st {
-            Start::At(a) => Some(a.clone()),
-            Start::GaussNewton => gauss_newton_start(&*response, s, target, bounds, &w),
+            Start::At(a) => Some(a),
+            Start::GaussNewton => {
+                gauss_newton_start(&*response, s, target, bounds, &cfg.weights(s.len()))
+            }
         })
         .collect();
     let run = |a0: &Vec<f64>| run_start(&*response, s, target, bounds, cfg, a0);
