@@ -1189,7 +1189,7 @@ mod tests {
             // (The ridge alone moves it by about 4e-10 relative on this problem.)
             for (x, y) in start.iter().zip(&a_min) {
                 assert!(
-                    (x - y).abs() <= 1e-8 * (1.0 + y.abs()),
+                    (x - y).abs() <= 1e-9 * (1.0 + y.abs()),
                     "{start:?} vs {a_min:?}"
                 );
             }
