@@ -352,6 +352,51 @@ fn learning_reports_the_true_model_and_pid_beside_c3() {
     assert!(dir.join("seed-0/true_model_trajectory.csv").is_file());
 }
 
+/// With `--model`, a joint subset set on the command line that names that arm's joints is the
+/// controlled set (it was once dropped with the spec's PR2 names), and one that names a joint the
+/// arm lacks is refused with exit 2, naming it.
+#[test]
+fn a_joint_subset_of_the_model_given_by_model_is_controlled() {
+    let out = tempfile::tempdir().unwrap();
+    let run = |joints: &str| {
+        common::bin()
+            .current_dir(common::root())
+            .args([
+                "run",
+                "learning",
+                "--seed",
+                "0",
+                "--true-model",
+                "false",
+                "--model",
+            ])
+            .arg(common::data("two_link_arm.xml"))
+            .args(["--set", &format!("arm.env.joints={joints}")])
+            .args(["--set", "targets.count=1", "--set", "targets.iterations=2"])
+            .args(["--set", "agent.babble_samples=5", "--out"])
+            .arg(out.path())
+            .output()
+            .unwrap()
+    };
+    let o = run(r#"["shoulder"]"#);
+    assert!(matches!(o.status.code(), Some(0) | Some(1)), "{o:?}");
+    let dir = std::fs::read_dir(out.path().join("learning"))
+        .unwrap()
+        .next()
+        .unwrap()
+        .unwrap()
+        .path();
+    let traj = std::fs::read_to_string(dir.join("seed-0/trajectory.csv")).unwrap();
+    let head: Vec<&str> = traj.lines().next().unwrap().split(',').collect();
+    assert!(head.contains(&"q.shoulder"), "{head:?}");
+    assert!(!head.contains(&"q.elbow"), "the elbow is locked: {head:?}");
+
+    let o = run(r#"["shoulder","wrist"]"#);
+    assert_eq!(o.status.code(), Some(2), "{o:?}");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("'wrist' is not a motor-driven joint"), "{err}");
+}
+
 /// Runs `learning` on the five default seeds on `model` (learned loop only) and returns the
 /// claims of the run.
 fn learning_claims_on(model: &str) -> serde_json::Value {

@@ -338,12 +338,28 @@ pub fn model_path(ctx: &RunCtx, setup: &ArmSetup) -> PathBuf {
 /// Loads the arm of a study and puts it at its initial pose.
 pub fn load_arm(ctx: &RunCtx, setup: &ArmSetup) -> crate::Result<Arm> {
     let path = model_path(ctx, setup);
-    let mut cfg = setup.env.clone();
-    // With --model on another arm, the spec's joint subset (PR2 names) does not apply.
-    if ctx.model_override.is_some() {
-        cfg.joints.clear();
-    }
-    let mut arm = Arm::from_file(&path, cfg)?;
+    let cfg = setup.env.clone();
+    let mut arm = if ctx.model_override.is_some() && !cfg.joints.is_empty() {
+        // With --model on another arm, a joint subset that names none of its joints (a study's
+        // PR2 names) does not apply, and every motor-driven joint is controlled; a subset that
+        // names joints of this arm (`--set arm.env.joints=[...]`) does, and a subset naming some
+        // of them and not others is an error that names the missing ones.
+        let all = Arm::from_file(
+            &path,
+            ArmConfig {
+                joints: Vec::new(),
+                ..cfg.clone()
+            },
+        )?;
+        let known = |n: &String| all.joints().iter().any(|j| &j.name == n);
+        if cfg.joints.iter().any(known) {
+            Arm::from_file(&path, cfg)?
+        } else {
+            all
+        }
+    } else {
+        Arm::from_file(&path, cfg)?
+    };
     let q0 = if setup.initial_q.is_empty() || ctx.model_override.is_some() {
         initial_pose(&arm)
     } else {
