@@ -248,3 +248,62 @@ fn fit_honours_its_sample_budget_and_reports_progress_on_large_data() {
     assert_eq!(model("m1.json"), model("m2.json"));
     assert_eq!(model("m1.json").1, serde_json::json!(600));
 }
+
+/// `scripts/heldout_error.py` on a babble of the damped two-link arm: one table row per output,
+/// the held-out error falling from 5 to 20 training rows on the shoulder's `dq` (measured 1.94
+/// to 0.06), and a file that is not a babble CSV refused with exit 2.
+#[test]
+fn the_heldout_error_script_scores_a_babble() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("b.csv");
+    let o = bin()
+        .args(["babble", "--model"])
+        .arg(common::data("two_link_arm.xml"))
+        .args(["--samples", "40", "--seed", "0", "--out"])
+        .arg(&data)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{o:?}");
+    let script = |args: &[&str]| {
+        std::process::Command::new("python3")
+            .arg(common::root().join("scripts/heldout_error.py"))
+            .args(args)
+            .env("SENSORIMOTOR", assert_cmd::cargo::cargo_bin("sensorimotor"))
+            .output()
+            .expect("python3 runs scripts/heldout_error.py")
+    };
+    let o = script(&[
+        data.to_str().unwrap(),
+        "--train",
+        "5,20",
+        "--test-from",
+        "20",
+    ]);
+    assert!(o.status.success(), "{o:?}");
+    let text = String::from_utf8_lossy(&o.stdout);
+    let row = |name: &str| -> Vec<f64> {
+        let line = text
+            .lines()
+            .find(|l| l.starts_with(&format!("| `{name}` |")))
+            .unwrap_or_else(|| panic!("no row for {name}: {text}"));
+        line.split('|')
+            .skip(2)
+            .filter(|c| !c.trim().is_empty())
+            .map(|c| c.trim().parse().unwrap())
+            .collect()
+    };
+    for out in ["dq.shoulder", "dq.elbow", "dqd.shoulder", "dqd.elbow"] {
+        let r = row(out);
+        assert_eq!(r.len(), 2, "{out}: {r:?}");
+        assert!(r.iter().all(|v| v.is_finite() && *v >= 0.0), "{out}: {r:?}");
+    }
+    let shoulder = row("dq.shoulder");
+    assert!(
+        shoulder[1] < 0.2 && shoulder[0] > 2.0 * shoulder[1],
+        "{shoulder:?}"
+    );
+
+    let o = script(&[common::data("two_link_arm.xml").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{o:?}");
+    assert!(String::from_utf8_lossy(&o.stderr).contains("is not a babble CSV"));
+}
