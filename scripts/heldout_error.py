@@ -11,8 +11,9 @@ held-out mean). `--sklearn` adds, at the largest N, scikit-learn's GP (constant 
 noise, 3 restarts, inputs standardised) and an extra-trees ensemble on the same rows, to tell a fit
 of ours that misses from data that does not determine the function (needs scikit-learn).
 
-The binary is `target/release/sensorimotor` unless `SENSORIMOTOR` names another. Exit codes: 0
-done, 2 bad input.
+The binary is `target/release/sensorimotor` unless `SENSORIMOTOR` names another. An output whose
+held-out rows are all equal has no variance to normalise by and scores `nan`. Exit codes: 0 done,
+1 the binary or scikit-learn missing, 2 bad input (including data `fit` or `predict` refuses).
 """
 import argparse
 import csv
@@ -24,6 +25,7 @@ import tempfile
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 BIN = os.environ.get("SENSORIMOTOR", str(ROOT / "target" / "release" / "sensorimotor"))
+DATA = ""  # the input file's name, for messages
 
 
 def nmse(y, m):
@@ -48,10 +50,20 @@ def ours(rows, header, ins, outs, n, test, tmp):
         [BIN, "fit", "--inputs", ",".join(ins), "--outputs", ",".join(outs), "--out", str(model), str(train)],
         [BIN, "predict", "--out", str(pred), str(model), str(tmp / "test.csv")],
     ):
-        r = subprocess.run(cmd, capture_output=True, text=True)
+        try:
+            r = subprocess.run(cmd, capture_output=True, text=True)
+        except OSError as e:
+            print(f"heldout_error: cannot run {BIN} (build it, or set SENSORIMOTOR): {e}", file=sys.stderr)
+            sys.exit(1)
         if r.returncode != 0:
-            sys.exit(f"heldout_error: {' '.join(cmd[:2])} failed: {r.stderr.strip()}")
-    p = list(csv.DictReader(open(pred)))
+            print(
+                f"heldout_error: sensorimotor {cmd[1]} failed on rows of {DATA} "
+                f"(train{n}.csv: its first {n}; test.csv: from --test-from on): {r.stderr.strip()}",
+                file=sys.stderr,
+            )
+            sys.exit(2 if r.returncode == 2 else 1)
+    with open(pred, newline="") as f:
+        p = list(csv.DictReader(f))
     return [nmse([float(x[o]) for x in test], [float(x[o + ".mean"]) for x in p]) for o in outs]
 
 
@@ -87,11 +99,26 @@ def main():
     ap.add_argument("--test-from", type=int, default=150, help="first held-out row (0-based)")
     ap.add_argument("--sklearn", action="store_true")
     a = ap.parse_args()
+    global DATA
+    DATA = a.data
     try:
-        sizes = [int(v) for v in a.train.split(",")]
+        sizes = sorted({int(v) for v in a.train.split(",")})
     except ValueError:
-        print(f"heldout_error: --train wants integers, got {a.train!r}", file=sys.stderr)
+        sizes = []
+    if not sizes or sizes[0] < 1 or a.test_from < 1:
+        print(
+            f"heldout_error: --train wants positive integers (got {a.train!r}) and --test-from a "
+            f"positive row index (got {a.test_from})",
+            file=sys.stderr,
+        )
         return 2
+    if a.sklearn:
+        try:
+            import numpy  # noqa: F401
+            import sklearn  # noqa: F401
+        except ImportError as e:
+            print(f"heldout_error: --sklearn needs numpy and scikit-learn: {e}", file=sys.stderr)
+            return 1
     try:
         with open(a.data, newline="") as f:
             reader = csv.DictReader(f)

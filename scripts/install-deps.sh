@@ -5,6 +5,7 @@
 #   libmujoco-samples  mujoco-testspeed (the speed reference of benches/mujoco.rs)
 #   fonts-dejavu-core  the font the plots are drawn with
 #   python3            scripts/claims_table.py (the README's claims table; its --check is a test)
+#                      and scripts/heldout_error.py (tested without --sklearn, which needs scikit-learn)
 set -euo pipefail
 pkgs=(libmujoco-dev libclang-dev libmujoco-samples fonts-dejavu-core python3)
 missing=()

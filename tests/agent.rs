@@ -353,8 +353,9 @@ fn learning_reports_the_true_model_and_pid_beside_c3() {
 }
 
 /// With `--model`, a joint subset set on the command line that names that arm's joints is the
-/// controlled set (it was once dropped with the spec's PR2 names), and one that names a joint the
-/// arm lacks is refused with exit 2, naming it.
+/// controlled set (it was once dropped with the spec's PR2 names); one that also names a joint the
+/// arm lacks is refused with exit 2, naming it; one naming none of its joints is not applied, and
+/// a note on stderr says so.
 #[test]
 fn a_joint_subset_of_the_model_given_by_model_is_controlled() {
     let out = tempfile::tempdir().unwrap();
@@ -395,6 +396,15 @@ fn a_joint_subset_of_the_model_given_by_model_is_controlled() {
     assert_eq!(o.status.code(), Some(2), "{o:?}");
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("'wrist' is not a motor-driven joint"), "{err}");
+
+    let o = run(r#"["shouldr"]"#);
+    assert!(matches!(o.status.code(), Some(0) | Some(1)), "{o:?}");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains(r#"arm.env.joints ["shouldr"] names none of the motor-driven joints"#)
+            && err.contains("(shoulder, elbow)"),
+        "{err}"
+    );
 }
 
 /// Runs `learning` on the five default seeds on `model` (learned loop only) and returns the

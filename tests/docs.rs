@@ -37,7 +37,11 @@ use crate::common;
 
 /// Documented commands the test does not run, with the reason (exact text after joining the
 /// continuation lines).
-const NOT_RUN: &[(&str, &str)] = &[];
+const NOT_RUN: &[(&str, &str)] = &[(
+    "sensorimotor babble --model tests/data/light_seven_joint.xml --samples 300 --seed 1 --out l7-babble.csv",
+    "about 4 minutes: on the light seven-joint arm each of the 300 samples runs the stopping \
+     brake's bisection and the look-ahead ladder (babbling on that arm is tested in babble.rs)",
+)];
 
 /// At most this many commands may be exempt: the docs are tested, not the exceptions.
 const MAX_NOT_RUN: usize = 3;

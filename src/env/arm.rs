@@ -120,6 +120,14 @@ impl Arm {
         }
     }
 
+    /// The motor-driven joints of an MJCF file, in actuator order: the names a joint subset
+    /// (`ArmConfig::joints`) may use. Loads the model only (no environment checks).
+    pub fn motor_joints_of(path: impl AsRef<Path>) -> Result<Vec<String>, EnvError> {
+        Ok(super::lock::motor_joint_names(&Model::from_file(
+            path.as_ref(),
+        )?))
+    }
+
     /// The MJCF text with the left-out motor-driven joints locked, or `None` when every
     /// motor-driven joint is controlled.
     fn lock_text(

@@ -338,28 +338,19 @@ pub fn model_path(ctx: &RunCtx, setup: &ArmSetup) -> PathBuf {
 /// Loads the arm of a study and puts it at its initial pose.
 pub fn load_arm(ctx: &RunCtx, setup: &ArmSetup) -> crate::Result<Arm> {
     let path = model_path(ctx, setup);
-    let cfg = setup.env.clone();
-    let mut arm = if ctx.model_override.is_some() && !cfg.joints.is_empty() {
-        // With --model on another arm, a joint subset that names none of its joints (a study's
-        // PR2 names) does not apply, and every motor-driven joint is controlled; a subset that
-        // names joints of this arm (`--set arm.env.joints=[...]`) does, and a subset naming some
-        // of them and not others is an error that names the missing ones.
-        let all = Arm::from_file(
-            &path,
-            ArmConfig {
-                joints: Vec::new(),
-                ..cfg.clone()
-            },
-        )?;
-        let known = |n: &String| all.joints().iter().any(|j| &j.name == n);
-        if cfg.joints.iter().any(known) {
-            Arm::from_file(&path, cfg)?
-        } else {
-            all
+    let mut cfg = setup.env.clone();
+    if ctx.model_override.is_some() && !cfg.joints.is_empty() {
+        // With --model on another arm, a joint subset that names none of its motor-driven joints
+        // (a study's PR2 names) does not apply: every motor-driven joint is controlled, and a
+        // note says so. A subset that names some of them (`--set arm.env.joints=[...]`) applies,
+        // and one that also names a joint the arm lacks is an error naming it.
+        let motor = Arm::motor_joints_of(&path)?;
+        if !cfg.joints.iter().any(|n| motor.contains(n)) {
+            note_subset_not_applied(&cfg.joints, &path, &motor);
+            cfg.joints.clear();
         }
-    } else {
-        Arm::from_file(&path, cfg)?
-    };
+    }
+    let mut arm = Arm::from_file(&path, cfg)?;
     let q0 = if setup.initial_q.is_empty() || ctx.model_override.is_some() {
         initial_pose(&arm)
     } else {
@@ -367,6 +358,23 @@ pub fn load_arm(ctx: &RunCtx, setup: &ArmSetup) -> crate::Result<Arm> {
     };
     arm.reset(&q0)?;
     Ok(arm)
+}
+
+/// Prints, once per process for each (subset, model), that a joint subset naming none of the
+/// `--model` arm's motor-driven joints is not applied (a sweep loads the arm once per cell).
+fn note_subset_not_applied(joints: &[String], path: &Path, motor: &[String]) {
+    static SEEN: std::sync::Mutex<Vec<String>> = std::sync::Mutex::new(Vec::new());
+    let key = format!("{joints:?} {}", path.display());
+    let mut seen = SEEN.lock().unwrap_or_else(|e| e.into_inner());
+    if !seen.contains(&key) {
+        eprintln!(
+            "note: arm.env.joints {joints:?} names none of the motor-driven joints of {} ({}): \
+             every one of them is controlled",
+            path.display(),
+            motor.join(", ")
+        );
+        seen.push(key);
+    }
 }
 
 /// The default initial pose: 0 clamped into each joint's range, moved to the middle of the
