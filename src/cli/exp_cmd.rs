@@ -34,7 +34,8 @@ pub struct RunArgs {
     /// relative to `[params]` (a leading `params.` is accepted); values are TOML literals.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
-    /// Run the study on another MJCF arm (random targets inside its joint ranges).
+    /// Run the study on another MJCF arm (random targets inside its joint ranges; a joint subset,
+    /// `arm.env.joints`, applies when it names that arm's motor-driven joints).
     #[arg(long)]
     pub model: Option<PathBuf>,
     /// Output directory (the run goes to DIR/<experiment>/<run-id>/).
@@ -78,7 +79,8 @@ pub struct SweepArgs {
     /// Rerun cells recorded as failed (by default every recorded cell is skipped).
     #[arg(long)]
     pub retry_failed: bool,
-    /// Run the study on another MJCF arm.
+    /// Run the study on another MJCF arm (a joint subset, `arm.env.joints`, applies when it names
+    /// that arm's motor-driven joints).
     #[arg(long)]
     pub model: Option<PathBuf>,
     /// Directory of experiment specs.
