@@ -25,7 +25,6 @@ import tempfile
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 BIN = os.environ.get("SENSORIMOTOR", str(ROOT / "target" / "release" / "sensorimotor"))
-DATA = ""  # the input file's name, for messages
 
 
 def nmse(y, m):
@@ -43,7 +42,7 @@ def write(path, header, rows):
         w.writerows(rows)
 
 
-def ours(rows, header, ins, outs, n, test, tmp):
+def ours(data, rows, header, ins, outs, n, test, tmp):
     train, model, pred = (tmp / f"train{n}.csv", tmp / f"m{n}.json", tmp / f"p{n}.csv")
     write(train, header, rows[:n])
     for cmd in (
@@ -57,7 +56,7 @@ def ours(rows, header, ins, outs, n, test, tmp):
             sys.exit(1)
         if r.returncode != 0:
             print(
-                f"heldout_error: sensorimotor {cmd[1]} failed on rows of {DATA} "
+                f"heldout_error: sensorimotor {cmd[1]} failed on rows of {data} "
                 f"(train{n}.csv: its first {n}; test.csv: from --test-from on): {r.stderr.strip()}",
                 file=sys.stderr,
             )
@@ -99,8 +98,6 @@ def main():
     ap.add_argument("--test-from", type=int, default=150, help="first held-out row (0-based)")
     ap.add_argument("--sklearn", action="store_true")
     a = ap.parse_args()
-    global DATA
-    DATA = a.data
     try:
         sizes = sorted({int(v) for v in a.train.split(",")})
     except ValueError:
@@ -143,7 +140,7 @@ def main():
     with tempfile.TemporaryDirectory() as d:
         tmp = pathlib.Path(d)
         write(tmp / "test.csv", header, test)
-        table = {f"ours N={n}": ours(rows, header, ins, outs, n, test, tmp) for n in sizes}
+        table = {f"ours N={n}": ours(a.data, rows, header, ins, outs, n, test, tmp) for n in sizes}
     if a.sklearn:
         gp, trees = others(rows, ins, outs, max(sizes), a.test_from)
         table[f"sklearn GP N={max(sizes)}"] = gp

@@ -360,33 +360,20 @@ fn learning_reports_the_true_model_and_pid_beside_c3() {
 fn a_joint_subset_of_the_model_given_by_model_is_controlled() {
     let out = tempfile::tempdir().unwrap();
     let run = |joints: &str| {
-        common::bin()
-            .current_dir(common::root())
-            .args([
-                "run",
-                "learning",
-                "--seed",
-                "0",
-                "--true-model",
-                "false",
-                "--model",
-            ])
-            .arg(common::data("two_link_arm.xml"))
-            .args(["--set", &format!("arm.env.joints={joints}")])
-            .args(["--set", "targets.count=1", "--set", "targets.iterations=2"])
-            .args(["--set", "agent.babble_samples=5", "--out"])
-            .arg(out.path())
+        let subset = format!("arm.env.joints={joints}");
+        let sets = [
+            subset.as_str(),
+            "targets.count=1",
+            "targets.iterations=2",
+            "agent.babble_samples=5",
+        ];
+        test_arm_command("learning", &sets, out.path(), false)
             .output()
             .unwrap()
     };
     let o = run(r#"["shoulder"]"#);
     assert!(matches!(o.status.code(), Some(0) | Some(1)), "{o:?}");
-    let dir = std::fs::read_dir(out.path().join("learning"))
-        .unwrap()
-        .next()
-        .unwrap()
-        .unwrap()
-        .path();
+    let (_, _, dir) = run_metrics(out.path(), "learning");
     let traj = std::fs::read_to_string(dir.join("seed-0/trajectory.csv")).unwrap();
     let head: Vec<&str> = traj.lines().next().unwrap().split(',').collect();
     assert!(head.contains(&"q.shoulder"), "{head:?}");
@@ -565,9 +552,14 @@ pub(crate) fn run_metrics(
     (m, c, dir)
 }
 
-/// Runs `exp` through the binary on seed 0 of the two-link test arm, with `sets` (`--set`) and
-/// the true-model baselines on or off, into `out`; a claim outcome (exit 0 or 1) is expected.
-fn run_on_test_arm(exp: &str, sets: &[&str], out: &std::path::Path, true_model: bool) {
+/// The command that runs `exp` on seed 0 of the two-link test arm, with `sets` (`--set`) and the
+/// true-model baselines on or off, into `out`.
+fn test_arm_command(
+    exp: &str,
+    sets: &[&str],
+    out: &std::path::Path,
+    true_model: bool,
+) -> assert_cmd::Command {
     let mut c = common::bin();
     c.current_dir(common::root())
         .args(["run", exp, "--seed", "0", "--true-model"])
@@ -579,7 +571,14 @@ fn run_on_test_arm(exp: &str, sets: &[&str], out: &std::path::Path, true_model: 
     for s in sets {
         c.args(["--set", s]);
     }
-    let o = c.output().unwrap();
+    c
+}
+
+/// Runs [`test_arm_command`]; a claim outcome (exit 0 or 1) is expected.
+fn run_on_test_arm(exp: &str, sets: &[&str], out: &std::path::Path, true_model: bool) {
+    let o = test_arm_command(exp, sets, out, true_model)
+        .output()
+        .unwrap();
     assert!(matches!(o.status.code(), Some(0) | Some(1)), "{exp}: {o:?}");
 }
 
