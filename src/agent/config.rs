@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::control::SelectConfig;
+use crate::control::{ExtraStart, SelectConfig};
 use crate::error::{Inert, SettingError};
 use crate::model::ForwardModelConfig;
 use crate::plan::RrtStarConfig;
@@ -24,7 +24,11 @@ pub struct AgentConfig {
     pub true_step_factor: usize,
     /// The forward model (GPs, relevance determination, Algorithm 2), with `dynamics = "gp"`.
     pub model: ForwardModelConfig,
-    /// Action selection (SteerToState).
+    /// Action selection (SteerToState) of the loop's greedy steps (default:
+    /// [`SelectConfig::default`] with the Gauss–Newton start added, `extra_starts = ["zero",
+    /// "previous", "gauss_newton"]`, ours; the paper's search is the random starts alone). A
+    /// planned move (its steps along the plan and its hold at the goal) steers with the planner's
+    /// own `planner.select` instead, the selection that built the plan.
     pub select: SelectConfig,
     /// The RRT* planner (PlanPathToGoal), used by planned moves.
     pub planner: RrtStarConfig,
@@ -197,7 +201,10 @@ impl Default for AgentConfig {
             dynamics: DynamicsKind::Gp,
             true_step_factor: 1,
             model: ForwardModelConfig::default(),
-            select: SelectConfig::default(),
+            select: SelectConfig {
+                extra_starts: vec![ExtraStart::Zero, ExtraStart::Previous, ExtraStart::GaussNewton],
+                ..SelectConfig::default()
+            },
             planner: RrtStarConfig::default(),
             replan_tolerance: 0.05,
             max_replans: 5,

@@ -72,6 +72,9 @@ pub struct Agent {
     diag_rng: ChaCha8Rng,
     // The sections the hot paths use, checked with `cfg`.
     select: Checked<SelectConfig>,
+    /// The selection that steps along a plan: the planner's own (`planner.select`), the one
+    /// that built the plan's edges.
+    plan_select: Checked<SelectConfig>,
     planner: Checked<RrtStarConfig>,
     schedule: Vec<(f64, f64)>,
     bounds: Vec<(f64, f64)>,
@@ -174,6 +177,7 @@ impl Agent {
             arm,
             acting,
             select: Checked::part_of_checked(cfg.select.clone()),
+            plan_select: Checked::part_of_checked(cfg.planner.select.clone()),
             planner: Checked::part_of_checked(cfg.planner.clone()),
             cfg,
             records,
@@ -268,12 +272,13 @@ impl Agent {
     /// evaluate the prediction and update the model. `target` is the move's final target
     /// position (recorded). With `plan_origin` (following a plan whose no-overshoot constraint
     /// takes its direction of travel from these positions) the step is chosen under that
-    /// constraint ([`step_not_past`]).
+    /// constraint ([`step_not_past`]). `planned`: the iteration belongs to a planned move, which
+    /// steers with the planner's selection (`planner.select`) instead of the loop's.
     fn iterate(
         &mut self,
         steer_to: &[f64],
         target: &[f64],
-        phase: Phase,
+        (phase, planned): (Phase, bool),
         plan_s: f64,
         plan_origin: Option<&[f64]>,
     ) -> crate::Result<()> {
@@ -291,12 +296,19 @@ impl Agent {
             Acting::Learned(m) => m,
             Acting::Simulator(t) => t,
         };
+        // A planned move (its steps along the plan and its hold) is steered as the plan's edges
+        // were; a greedy move with the loop's selection.
+        let select = if planned {
+            &self.plan_select
+        } else {
+            &self.select
+        };
         let sel = select_action_checked(
             model,
             &s,
             steer_to,
             &self.bounds,
-            &self.select,
+            select,
             previous.as_deref(),
             &mut self.rng,
         )?;
@@ -307,7 +319,7 @@ impl Agent {
                     goal: target,
                     tolerance: self.cfg.overshoot_tolerance,
                 };
-                step_not_past(model, &s, steer_to, &self.bounds, &self.select, &c, sel).0
+                step_not_past(model, &s, steer_to, &self.bounds, select, &c, sel).0
             }
             None => sel,
         };
@@ -438,7 +450,7 @@ impl Agent {
         let start_q = self.arm.state()[..self.n_joints()].to_vec();
         let goal = goal_state(target_q);
         for _ in 0..iterations {
-            self.iterate(&goal, target_q, Phase::Control, 0.0, None)?;
+            self.iterate(&goal, target_q, (Phase::Control, false), 0.0, None)?;
         }
         Ok(self.outcome(first, &start_q, target_q, tolerance, 0, None))
     }

@@ -110,7 +110,7 @@ impl Agent {
                         .cfg
                         .plan_steps_not_past
                         .then_some(plan_origin.as_slice());
-                    self.iterate(w, target_q, Phase::Plan, plan_cost, origin)?;
+                    self.iterate(w, target_q, (Phase::Plan, true), plan_cost, origin)?;
                     plan_cost = 0.0;
                     done += 1;
                     let q = &self.arm.state()[..n];
@@ -136,7 +136,7 @@ impl Agent {
                     }
                 }
             } else {
-                self.iterate(&goal, target_q, Phase::Control, 0.0, None)?;
+                self.iterate(&goal, target_q, (Phase::Control, true), 0.0, None)?;
                 done += 1;
             }
         }

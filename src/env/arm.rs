@@ -5,7 +5,7 @@ use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
-use super::safety::{clamp_effort, resolve_safety};
+use super::safety::{clamp_effort, resolve_safety, stable_default_gain};
 use super::{ArmConfig, EnvError, JointSafety};
 use crate::mujoco::{Data, DataState, JointType, Model, ObjType};
 
@@ -194,7 +194,7 @@ impl Arm {
             super::lock::joints_to_lock(&model, &cfg.joints, &motor)?;
             joints.retain(|j| cfg.joints.contains(&j.name));
         }
-        resolve_safety(&model, &cfg, &mut joints)?;
+        let default_safety = resolve_safety(&model, &cfg, &mut joints)?;
         let dt = model.timestep();
         let ratio = cfg.control_period_s / dt;
         let max_steps = crate::util::limits::MAX_STEPS_PER_PERIOD;
@@ -270,7 +270,27 @@ impl Arm {
             qfrc: vec![0.0; nv],
         };
         arm.reset_home();
+        arm.cap_default_gains(&default_safety)?;
         Ok(arm)
+    }
+
+    /// Caps the default velocity gain of joints `which` at the clamp's stable gain for their
+    /// inertia at the home pose ([`stable_default_gain`]).
+    fn cap_default_gains(&mut self, which: &[usize]) -> Result<(), EnvError> {
+        if which.is_empty() {
+            return Ok(());
+        }
+        self.data.forward()?;
+        let dt = self.data.model().timestep();
+        for &i in which {
+            let dof = self.joints[i].dof_adr;
+            let inertia = self.data.mass_diag(dof);
+            let cap = stable_default_gain(inertia, self.data.model().dof_damping(dof), dt);
+            let k = &mut self.joints[i].safety.k_velocity;
+            *k = k.min(cap);
+        }
+        self.reset_home();
+        Ok(())
     }
 
     /// The configuration.

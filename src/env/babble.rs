@@ -102,6 +102,13 @@ pub const SENSED_FLOOR: f64 = 1.0 / 512.0;
 /// to use.
 pub const MIN_ACTION_SPREAD: f64 = 1e-3;
 
+/// A joint that starts a sample inside its babbling margin must stay or move inward, within this
+/// fraction of the margin: a tenth. At the end of its range (where some arms start a joint) the
+/// other joints' motion and the soft joint limit move it a hair outward within the first physics
+/// steps whatever its own draw, so without a slack every draw, the inward ones included, would
+/// count as leaving its range.
+pub const RANGE_START_SLACK: f64 = 0.1;
+
 /// Per joint, what one babble did (for reports; not written to the CSV).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct JointBabble {
@@ -411,8 +418,8 @@ impl Arm {
                 .enumerate()
                 .map(|(i, (j, &m))| {
                     j.usable_range.map(|(lo, hi)| {
-                        let q = s0[i];
-                        ((lo + m).min(q), (hi - m).max(q))
+                        let (q, slack) = (s0[i], RANGE_START_SLACK * m);
+                        ((lo + m).min(q - slack), (hi - m).max(q + slack))
                     })
                 })
                 .collect();

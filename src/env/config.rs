@@ -30,8 +30,10 @@ pub struct ArmConfig {
     /// `k_velocity` of the shrinking effort bounds (N·m·s/rad) for a joint that has no
     /// [`JointSafety`] of its own (neither in `safety` nor in the model's
     /// `<numeric name="safety:<joint>">`). Default 10, the PR2's `k_velocity` for the shoulder
-    /// pan and lift. See [`JointSafety`] for the controller; the clamp is explicit in time, so
-    /// keep `k_velocity · timestep / I` below 1 (I = the joint's smallest effective inertia).
+    /// pan and lift. See [`JointSafety`] for the controller. The clamp is explicit in time, so a
+    /// joint given this default gets at most half the gain at which the clamp would overshoot at
+    /// its inertia at the home pose ([`super::safety::stable_default_gain`]): a light joint gets
+    /// less, and the gains of the model's `safety:<joint>` numerics and of `safety` are kept.
     pub velocity_gain: f64,
     /// The safety controller of named joints, replacing the model's
     /// `<numeric name="safety:<joint>" data="k_velocity [k_position soft_lower soft_upper]">`

@@ -129,14 +129,33 @@ pub(super) fn clamp_effort(j: &JointInfo, a: f64, q: f64, qd: f64, vmax: Option<
 /// Prefix of the model's `<numeric>` elements that carry a joint's safety controller.
 pub const SAFETY_NUMERIC_PREFIX: &str = "safety:";
 
+/// The default velocity gain of a joint without a safety controller of its own, at most this
+/// fraction of the largest gain whose clamp does not overshoot: the clamp acts explicitly over each
+/// physics step `dt` (the joint's damping `b` implicitly), so a velocity excess `e` becomes
+/// `e (1 - k dt / I) / (1 + b dt / I)` after one step, which changes sign once
+/// `k > (I + b dt) / dt` (`I` the joint-space inertia). A gain far above that makes the clamp
+/// oscillate and then diverge, throwing a light joint out of its range within a period (a wrist
+/// of 1e-4 kg m^2 at 1 ms under the default 10 N m s/rad). Half: the inertia is taken at the home
+/// pose, and a joint's inertia varies with the pose of the joints after it.
+pub const DEFAULT_GAIN_STABILITY_FRACTION: f64 = 0.5;
+
+/// The largest default velocity gain ([`DEFAULT_GAIN_STABILITY_FRACTION`] of the clamp's
+/// no-overshoot bound) of a joint of joint-space inertia `inertia` and damping `damping` under
+/// physics step `dt`.
+pub(super) fn stable_default_gain(inertia: f64, damping: f64, dt: f64) -> f64 {
+    DEFAULT_GAIN_STABILITY_FRACTION * (inertia + damping * dt) / dt
+}
+
 /// Each controlled joint's safety controller: `cfg.safety`, else the model's
 /// `safety:<joint>` numeric, else `cfg.velocity_gain` alone. A name in either that is not a
 /// controlled joint is an error (a typo would otherwise switch a joint's limits off silently).
+/// Returns the indices of the joints given the default (`cfg.velocity_gain`), whose gain the
+/// arm caps once it knows their inertia ([`stable_default_gain`]).
 pub(super) fn resolve_safety(
     model: &Model,
     cfg: &ArmConfig,
     joints: &mut [JointInfo],
-) -> Result<(), EnvError> {
+) -> Result<Vec<usize>, EnvError> {
     let motor: Vec<String> = controlled_joints(model)?
         .into_iter()
         .map(|j| j.name)
@@ -162,12 +181,16 @@ pub(super) fn resolve_safety(
             }
         }
     }
-    for j in joints.iter_mut() {
+    let mut defaults = Vec::new();
+    for (i, j) in joints.iter_mut().enumerate() {
         j.safety = match cfg.safety.get(&j.name) {
             Some(s) => s.clone(),
             None => match model.numeric(&format!("{SAFETY_NUMERIC_PREFIX}{}", j.name)) {
                 Some(data) => JointSafety::from_numeric(&j.name, data)?,
-                None => JointSafety::velocity_only(cfg.velocity_gain),
+                None => {
+                    defaults.push(i);
+                    JointSafety::velocity_only(cfg.velocity_gain)
+                }
             },
         };
         j.usable_range = match (j.safety.soft_limits, j.safety.k_position > 0.0) {
@@ -178,7 +201,7 @@ pub(super) fn resolve_safety(
             _ => j.range,
         };
     }
-    Ok(())
+    Ok(defaults)
 }
 
 #[cfg(test)]

@@ -64,7 +64,10 @@ pub struct RrtStarConfig {
     pub time_weight: f64,
     /// Edge cost per unit of mean squared normalised action (default: 0.1).
     pub effort_weight: f64,
-    /// Action selection used to steer (default: [`SelectConfig::default`], the paper's).
+    /// Action selection that steers the tree's edges, and in the loop every step of a planned
+    /// move (default: [`SelectConfig::default`], without the Gauss–Newton start that the loop's
+    /// greedy steps add: a plan's waypoints are chosen under its no-overshoot constraint, and
+    /// steering to them as the plan's edges were steered keeps the plan's prediction).
     pub select: SelectConfig,
 }
 

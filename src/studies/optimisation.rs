@@ -28,7 +28,10 @@ use crate::util::{Checked, Validate};
 pub struct OptimisationParams {
     /// The arm (default: PR2 shoulder pan and shoulder lift, the paper's 2-joint setting).
     pub arm: ArmSetup,
-    /// The loop.
+    /// The loop (default: [`AgentConfig::default`] with the search's starts without the
+    /// Gauss–Newton one, `agent.select.extra_starts = ["zero", "previous"]`: C4 compares two
+    /// optimisers from the same starts, and a start at the minimiser of the linearised cost
+    /// leaves neither anything to find, so the comparison would measure the start instead).
     pub agent: AgentConfig,
     /// The targets of the warm-up moves; each of their iterations is one query.
     pub targets: TargetsConfig,
@@ -45,7 +48,10 @@ impl Default for OptimisationParams {
     fn default() -> Self {
         Self {
             arm: ArmSetup::two_joint(),
-            agent: AgentConfig::default(),
+            agent: AgentConfig {
+                select: SelectConfig::default(),
+                ..AgentConfig::default()
+            },
             targets: TargetsConfig {
                 count: 2,
                 iterations: 8,
