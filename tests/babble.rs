@@ -4,6 +4,7 @@
 
 use sensorimotor::env::{
     Arm, ArmConfig, BabbleDraw, BabbleLookahead, JointBabble, Samples, MIN_ACTION_SPREAD,
+    RANGE_START_SLACK,
 };
 
 use crate::common;
@@ -181,5 +182,55 @@ fn the_rest_lookahead_keeps_the_pr2_wrist_flex_from_swinging_at_its_velocity_lim
             amp_rest > 8.0 * amp_stop,
             "seed {seed}: amplitude rest {amp_rest}, stop {amp_stop}"
         );
+    }
+}
+
+/// A joint that starts at the end of its range (`range_end_two_link.xml`: the elbow at 0, its
+/// range [-1.1, 0]) is babbled: its draws toward the inside stay possible, so it moves inward
+/// and then both ways, on several seeds and for the default and the uniform draw.
+#[test]
+fn a_joint_that_starts_at_the_end_of_its_range_is_babbled() {
+    for draw in [BabbleDraw::Sensed, BabbleDraw::Uniform] {
+        for seed in 0..3 {
+            let (arm, s) = babble("range_end_two_link.xml", draw, seed);
+            assert!(
+                s.unmoved().is_empty(),
+                "{draw:?} seed {seed}: {:?}",
+                s.unmoved()
+            );
+            let k = index(&arm, "j2");
+            let (lo, hi) = arm.joints()[k].range.unwrap();
+            let q: Vec<f64> = s.s.iter().map(|x| x[k]).collect();
+            let min = q.iter().copied().fold(f64::INFINITY, f64::min);
+            assert!(
+                min < hi - 0.1,
+                "{draw:?} seed {seed}: j2 stayed above {min}"
+            );
+            // Within its range, up to the slack a start at the range's end may drift outward.
+            let slack = RANGE_START_SLACK * s.per_joint[k].margin + 1e-9;
+            assert!(
+                q.iter().all(|&v| v >= lo - slack && v <= hi + slack),
+                "{draw:?} seed {seed}: j2 left [{lo}, {hi}] by more than {slack}: {q:?}"
+            );
+            let (up, down) = (
+                s.ds.iter().any(|d| d[k] > 1e-3),
+                s.ds.iter().any(|d| d[k] < -1e-3),
+            );
+            assert!(
+                up && down,
+                "{draw:?} seed {seed}: j2 moved up {up}, down {down}"
+            );
+        }
+    }
+}
+
+/// Every joint of the xArm 7 test arm is babbled, its light wrist roll (0.17 kg, about 1e-4
+/// kg m^2, no safety controller of its own) included: the default velocity gain is capped
+/// where the clamp would ring ([`sensorimotor::env::DEFAULT_GAIN_STABILITY_FRACTION`]).
+#[test]
+fn babbling_moves_every_joint_of_the_xarm7_arm() {
+    for seed in 0..2 {
+        let (_, s) = babble("xarm7_arm.xml", BabbleDraw::Sensed, seed);
+        assert!(s.unmoved().is_empty(), "seed {seed}: {:?}", s.unmoved());
     }
 }

@@ -776,3 +776,32 @@ fn armature_setting_slows_a_light_joint_and_names_bad_joints() {
         .to_string()
         .contains("armature"));
 }
+
+/// A joint without a safety controller of its own gets the default velocity gain, capped at
+/// half the gain at which the explicit clamp overshoots at its inertia: the xArm 7's light wrist
+/// roll gets far less than the default 10, its heavy shoulder the default; the PR2's joints keep
+/// the gains of its `safety:<joint>` numerics.
+#[test]
+fn the_default_velocity_gain_is_capped_at_the_clamps_stable_gain() {
+    let arm = Arm::from_file(common::data("xarm7_arm.xml"), ArmConfig::default()).unwrap();
+    let k = |name: &str| {
+        arm.joints()
+            .iter()
+            .find(|j| j.name == name)
+            .unwrap()
+            .safety
+            .k_velocity
+    };
+    let default = ArmConfig::default().velocity_gain;
+    assert_eq!(k("joint1"), default);
+    let wrist = k("joint7");
+    // Inertia about 1.3e-4 kg m^2 plus 2 N m s/rad of damping at 1 ms: (I + b dt) / dt / 2.
+    assert!(wrist > 1.0 && wrist < 1.2, "joint7 k_velocity {wrist}");
+    let pr2 = Arm::from_file(common::pr2(), ArmConfig::default()).unwrap();
+    let flex = pr2
+        .joints()
+        .iter()
+        .find(|j| j.name == "r_wrist_flex_joint")
+        .unwrap();
+    assert_eq!(flex.safety.k_velocity, 4.0, "the model's numeric is kept");
+}

@@ -202,7 +202,11 @@ impl Default for AgentConfig {
             true_step_factor: 1,
             model: ForwardModelConfig::default(),
             select: SelectConfig {
-                extra_starts: vec![ExtraStart::Zero, ExtraStart::Previous, ExtraStart::GaussNewton],
+                extra_starts: vec![
+                    ExtraStart::Zero,
+                    ExtraStart::Previous,
+                    ExtraStart::GaussNewton,
+                ],
                 ..SelectConfig::default()
             },
             planner: RrtStarConfig::default(),

@@ -17,13 +17,14 @@ mod true_model;
 
 pub use arm::{Arm, JointInfo, JointKind, PAYLOAD_MAX_KG};
 pub use babble::{
-    JointBabble, Samples, MIN_ACTION_SPREAD, SENSED_FLOOR, SENSED_GROW, SENSED_SHRINK,
+    JointBabble, Samples, MIN_ACTION_SPREAD, RANGE_START_SLACK, SENSED_FLOOR, SENSED_GROW,
+    SENSED_SHRINK,
 };
 pub use config::{
     ArmConfig, BabbleCenter, BabbleDraw, BabbleLookahead, BabbleRedraw, MAX_BABBLE_REDRAWS,
 };
 pub use pid::{PidGains, PidOutcome, PID_NUMERIC_PREFIX};
-pub use safety::{JointSafety, SAFETY_NUMERIC_PREFIX};
+pub use safety::{JointSafety, DEFAULT_GAIN_STABILITY_FRACTION, SAFETY_NUMERIC_PREFIX};
 pub use true_model::{RolloutCounts, TrueModel, FD_STEP_REL};
 
 use crate::mujoco::MjError;
