@@ -150,3 +150,155 @@ fn plot_skips_figures_without_csvs_and_errors_without_any() {
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
 }
+
+/// Runs `sensorimotor plot DIR` under a deadline: a figure must finish, not spin.
+fn plot_within(dir: &Path, secs: u64) -> std::process::Output {
+    common::bin()
+        .arg("plot")
+        .arg(dir)
+        .timeout(std::time::Duration::from_secs(secs))
+        .output()
+        .unwrap_or_else(|e| panic!("`plot {}`: {e}", dir.display()))
+}
+
+#[test]
+fn figures_finish_fast_whatever_their_data_range() {
+    let d = tempfile::tempdir().unwrap();
+    let grid = |f: &dyn Fn(usize) -> String| {
+        let mut s = String::from("a.j1,a.j2,cost\n");
+        for k in 0..25 {
+            s.push_str(&format!(
+                "{},{},{}\n",
+                (k / 5) as f64 * 0.1,
+                (k % 5) as f64 * 0.1,
+                f(k)
+            ));
+        }
+        s
+    };
+    let traj = |f: &dyn Fn(usize) -> String| {
+        let mut s = String::from("time,phase,q.j1,tau.j1,target.j1,pred_err,replaced,payload_kg\n");
+        for i in 0..60 {
+            s.push_str(&format!("{},control,{}\n", i as f64 * 0.1, f(i)));
+        }
+        s
+    };
+    let tree = |v: &str| {
+        let mut s = String::from("node,parent,on_path,cost,variance,q.j1,qd.j1,tau.j1\n");
+        for n in 0..20 {
+            let x = if n == 7 {
+                v.to_string()
+            } else {
+                format!("{}", n as f64 * 0.1)
+            };
+            s.push_str(&format!("{n},{},0,0,0,{x},{x},{x}\n", n as i64 - 1));
+        }
+        s
+    };
+    // (case, file, contents, the figure it must draw)
+    let cases: Vec<(&str, &str, String, &str)> = vec![
+        (
+            "cost-huge",
+            "cost_grid.csv",
+            grid(&|k| {
+                if k == 12 {
+                    "1.7e308".into()
+                } else {
+                    k.to_string()
+                }
+            }),
+            "fig4",
+        ),
+        (
+            "cost-both",
+            "cost_grid.csv",
+            grid(&|k| match k {
+                3 => "-1.7e308".into(),
+                12 => "1.7e308".into(),
+                _ => k.to_string(),
+            }),
+            "fig4",
+        ),
+        (
+            "cost-flat-huge",
+            "cost_grid.csv",
+            grid(&|_| "1.7e308".into()),
+            "fig4",
+        ),
+        (
+            "cost-tiny-spread",
+            "cost_grid.csv",
+            grid(&|k| format!("{}", 1e300 * (1.0 + k as f64 * 1e-15))),
+            "fig4",
+        ),
+        (
+            "q-huge",
+            "trajectory.csv",
+            traj(&|i| {
+                format!(
+                    "{},0.5,0.2,0.01,0,{}",
+                    if i == 10 { "1e308" } else { "0.1" },
+                    if i > 30 { 0.3 } else { 0.0 }
+                )
+            }),
+            "fig3",
+        ),
+        (
+            "q-both",
+            "trajectory.csv",
+            traj(&|i| {
+                format!(
+                    "{},0.5,0.2,0.01,0,{}",
+                    match i {
+                        10 => "-1e308",
+                        11 => "1e308",
+                        _ => "0.1",
+                    },
+                    if i > 30 { 0.3 } else { 0.0 }
+                )
+            }),
+            "fig6",
+        ),
+        (
+            "tau-err-huge",
+            "trajectory.csv",
+            traj(&|i| {
+                format!(
+                    "0.1,{},0.2,{},1,0.3",
+                    if i == 5 { "1e308" } else { "0.5" },
+                    if i == 9 { "-1e308" } else { "0.01" }
+                )
+            }),
+            "fig6",
+        ),
+        (
+            "q-flat-huge",
+            "trajectory.csv",
+            traj(&|_| "1e308,1e308,1e308,1e308,0,0".into()),
+            "fig3",
+        ),
+        ("tree-huge", "tree.csv", tree("1e308"), "fig8"),
+        (
+            "tree-both",
+            "tree.csv",
+            tree("-1.7e308").replace("\n3,2,0,0,0,0.30000000000000004", "\n3,2,0,0,0,1.7e308"),
+            "fig8",
+        ),
+    ];
+    for (case, file, text, fig) in cases {
+        let dir = d.path().join(case);
+        write(&dir.join(file), &text);
+        if file == "trajectory.csv" {
+            write(&dir.join("trajectory_relevance.csv"), &text);
+            write(&dir.join("trajectory_no_relevance.csv"), &text);
+        }
+        let o = plot_within(&dir, 60);
+        assert!(
+            o.status.success(),
+            "{case}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let png = dir.join(format!("figures/{fig}.png"));
+        assert!(png.is_file(), "{case}: no {}", png.display());
+    }
+}

@@ -51,6 +51,10 @@ impl Figure for Fig4 {
             e
         };
         let (ex, ey) = (edges(&xs), edges(&ys));
+        let ((x0, x1), (y0, y1)) = (
+            bounded((ex[0], ex[ex.len() - 1])),
+            bounded((ey[0], ey[ey.len() - 1])),
+        );
         let (c0, c1) = range(self.grid.iter().map(|g| &g.2));
         let (c0, c1) = (c0 + 0.05 / 1.1 * (c1 - c0), c1 - 0.05 / 1.1 * (c1 - c0));
         let norm = |c: f64| if c1 > c0 { (c - c0) / (c1 - c0) } else { 0.5 };
@@ -62,7 +66,7 @@ impl Figure for Fig4 {
             .margin(10)
             .x_label_area_size(45)
             .y_label_area_size(65)
-            .build_cartesian_2d(ex[0]..ex[ex.len() - 1], ey[0]..ey[ey.len() - 1])
+            .build_cartesian_2d(x0..x1, y0..y1)
             .s()?;
         chart
             .configure_mesh()

@@ -136,6 +136,7 @@ pub(super) fn blues(t: f64) -> RGBColor {
     RGBColor(l(247.0, 8.0), l(251.0, 48.0), l(255.0, 107.0))
 }
 
+/// The finite values' span, padded by 5% on each side, as a [`bounded`] axis range.
 pub(super) fn range<'a>(xs: impl Iterator<Item = &'a f64>) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for &x in xs {
@@ -147,11 +148,42 @@ pub(super) fn range<'a>(xs: impl Iterator<Item = &'a f64>) -> (f64, f64) {
     if lo > hi {
         return (0.0, 1.0);
     }
+    let (lo, hi) = bounded((lo, hi));
     if lo == hi {
-        return (lo - 0.5, hi + 0.5);
+        return bounded((lo - 0.5, hi + 0.5));
     }
     let pad = 0.05 * (hi - lo);
-    (lo - pad, hi + pad)
+    bounded((lo - pad, hi + pad))
+}
+
+/// The largest magnitude an axis reaches. plotters' tick search divides the range's ends by
+/// ever finer tick spacings; near `f64::MAX` (or over a span that overflows to infinity) those
+/// quotients become infinite or NaN and the search never ends. Data beyond this bound is drawn
+/// at the axis's edge.
+pub(super) const AXIS_LIMIT: f64 = 1e300;
+
+/// Smallest width of an axis, relative to its largest magnitude: below it, consecutive ticks
+/// would not be distinct `f64`s.
+const AXIS_MIN_RELATIVE_WIDTH: f64 = 1e-9;
+
+/// An axis range plotters can draw in bounded time, whatever the data: ordered, finite, within
+/// [`AXIS_LIMIT`], and at least [`AXIS_MIN_RELATIVE_WIDTH`] of its magnitude wide (widened
+/// about its middle if narrower). Every figure's axes and colour bars go through it.
+pub(super) fn bounded((lo, hi): (f64, f64)) -> (f64, f64) {
+    let clamp = |v: f64| {
+        if v.is_nan() {
+            0.0
+        } else {
+            v.clamp(-AXIS_LIMIT, AXIS_LIMIT)
+        }
+    };
+    let (lo, hi) = (clamp(lo.min(hi)), clamp(hi.max(lo)));
+    let min_width = (lo.abs().max(hi.abs()) * AXIS_MIN_RELATIVE_WIDTH).max(1e-300);
+    if hi - lo >= min_width {
+        return (lo, hi);
+    }
+    let mid = lo / 2.0 + hi / 2.0;
+    (mid - min_width / 2.0, mid + min_width / 2.0)
 }
 
 /// Splits a polyline at non-finite points.
@@ -214,9 +246,10 @@ pub(super) fn draw_panel<DB: DrawingBackend<ErrorType: 'static>>(
     p: &Panel,
 ) -> R {
     let (x0, x1) = range(p.lines.iter().flat_map(|l| l.x.iter()));
-    let (y0, y1) = p
-        .yrange
-        .unwrap_or_else(|| range(p.lines.iter().flat_map(|l| l.y.iter())));
+    let (y0, y1) = bounded(
+        p.yrange
+            .unwrap_or_else(|| range(p.lines.iter().flat_map(|l| l.y.iter()))),
+    );
     let mut chart = ChartBuilder::on(area)
         .caption(&p.title, (FONT, 20))
         .margin(8)
@@ -286,11 +319,11 @@ pub(super) fn draw_colorbar<DB: DrawingBackend<ErrorType: 'static>>(
     label: &str,
     cmap: fn(f64) -> RGBColor,
 ) -> R {
-    let (lo, hi) = if lo < hi {
+    let (lo, hi) = bounded(if lo < hi {
         (lo, hi)
     } else {
         (lo - 0.5, lo + 0.5)
-    };
+    });
     let mut chart = ChartBuilder::on(area)
         .margin_top(40)
         .margin_bottom(50)
@@ -383,5 +416,50 @@ mod tests {
         assert_eq!(viridis(1.0), RGBColor(253, 231, 37));
         assert_eq!(viridis(f64::NAN), viridis(0.0));
         assert_eq!(blues(2.0), blues(1.0));
+    }
+
+    #[test]
+    fn bounded_axes_tick_in_bounded_time() {
+        use plotters::coord::ranged1d::Ranged;
+        use plotters::coord::types::RangedCoordf64;
+        let m = f64::MAX;
+        let cases = [
+            (0.0, 1.7e308),
+            (-1e308, 1e308),
+            (-m, m),
+            (m, m),
+            (1e308, 1e308),
+            (1e300, 1e300 * (1.0 + 1e-15)),
+            (-5e-324, 5e-324),
+            (f64::NAN, 1.0),
+            (2.0, 1.0),
+            (f64::NEG_INFINITY, f64::INFINITY),
+        ];
+        for (lo, hi) in cases {
+            let (a, b) = bounded((lo, hi));
+            assert!(
+                a.is_finite() && b.is_finite() && a < b,
+                "{lo}..{hi} -> {a}..{b}"
+            );
+            assert!((b - a).is_finite() && a.abs().max(b.abs()) <= 1.01 * AXIS_LIMIT);
+            // plotters' tick search over the range, on a thread: a range it cannot tick spins.
+            let (tx, rx) = std::sync::mpsc::channel();
+            std::thread::spawn(move || {
+                let axis = RangedCoordf64::from(a..b);
+                let n = [10, 100, 1000]
+                    .map(|k| axis.key_points(k).len())
+                    .iter()
+                    .sum::<usize>();
+                tx.send(n).ok();
+            });
+            let n = rx
+                .recv_timeout(std::time::Duration::from_secs(10))
+                .unwrap_or_else(|_| panic!("ticks of {a}..{b} (from {lo}..{hi}) did not finish"));
+            assert!(n > 0, "{lo}..{hi}: no ticks");
+        }
+        // Data spans within the bound are kept as they are.
+        assert_eq!(bounded((-2.0, 3.0)), (-2.0, 3.0));
+        let (lo, hi) = range([0.0, 1.7e308].iter());
+        assert!(lo < 0.0 && hi <= AXIS_LIMIT * 1.01);
     }
 }

@@ -94,7 +94,8 @@ fn draw_interval_panel<DB: DrawingBackend<ErrorType: 'static>>(
         x0 -= 0.3 * step;
         x1 += 0.3 * step;
     }
-    let (y0, y1) = p.yrange.unwrap_or_else(|| {
+    let (x0, x1) = bounded((x0, x1));
+    let (y0, y1) = bounded(p.yrange.unwrap_or_else(|| {
         pad(range(
             p.points
                 .iter()
@@ -103,7 +104,7 @@ fn draw_interval_panel<DB: DrawingBackend<ErrorType: 'static>>(
                 .collect::<Vec<_>>()
                 .iter(),
         ))
-    });
+    }));
     let labels: BTreeMap<u64, String> = p
         .ticks
         .iter()
@@ -174,7 +175,7 @@ fn draw_interval_panel<DB: DrawingBackend<ErrorType: 'static>>(
 /// `range`'s span widened by a further 5% on each side, so a point at an end stays whole.
 fn pad((lo, hi): (f64, f64)) -> (f64, f64) {
     let d = 0.05 * (hi - lo);
-    (lo - d, hi + d)
+    bounded((lo - d, hi + d))
 }
 
 /// One figure: a grid of columns, each a value panel and (claims) a pass-rate panel below it.
