@@ -1,7 +1,9 @@
 //! Messages that say what is wrong: one line naming the flag or key, the value as given and the
 //! fix; negative numbers reach the range check instead of clap's "unexpected argument".
 
-use crate::probe_util::{fails_in, scratch};
+use std::path::Path;
+
+use crate::probe_util::{fails_in, run_in, scratch, write};
 
 #[test]
 fn negative_numbers_for_numeric_flags_name_the_flag_and_its_range() {
@@ -138,7 +140,151 @@ fn a_clap_error_is_one_line() {
         &["babble", "--samples", "2"][..],
         &["frobnicate"][..],
     ] {
-        fails_in(d.path(), args, &["see --help"]);
+        fails_in(d.path(), args, &["--help)"]);
+    }
+}
+
+#[test]
+fn a_missing_argument_is_named_with_the_command_s_help() {
+    let d = scratch();
+    let p = d.path();
+    fails_in(
+        p,
+        &["run"],
+        &["not provided: <TARGET>", "(see sensorimotor run --help)"],
+    );
+    fails_in(p, &["sweep"], &["<TARGET>", "sensorimotor sweep --help"]);
+    fails_in(p, &["merge", "--out", "m"], &["<INPUTS>"]);
+    fails_in(
+        p,
+        &["fit", "x.csv", "--inputs", "a"],
+        &["--outputs <OUTPUTS>", "sensorimotor fit --help"],
+    );
+    fails_in(
+        p,
+        &["run", "learning", "--sed", "3"],
+        &["'--sed'", "a similar argument exists: '--seed'"],
+    );
+}
+
+/// A model written by `fit` on the two-link data, edited by `edit` and written to `dir/name`.
+fn edited_model(dir: &Path, name: &str, edit: impl Fn(&mut serde_json::Value)) -> String {
+    let good = dir.join("good.json");
+    if !good.exists() {
+        let data = crate::common::data("babble_two_link.csv");
+        let (code, _, err) = run_in(
+            dir,
+            &[
+                "fit",
+                data.to_str().unwrap(),
+                "--inputs",
+                "q.j1,qd.j1,tau.j1",
+                "--outputs",
+                "dq.j1",
+                "--out",
+                good.to_str().unwrap(),
+            ],
+        );
+        assert_eq!(code, Some(0), "{err}");
+    }
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&good).unwrap()).unwrap();
+    edit(&mut v);
+    write(dir, name, &v.to_string())
+}
+
+#[test]
+fn predict_names_the_bad_field_of_a_model_in_a_short_line_without_rust_types() {
+    let d = scratch();
+    let p = d.path();
+    let data = crate::common::data("babble_two_link.csv");
+    let data = data.to_str().unwrap();
+    let predict = |model: &str, needles: &[&str]| {
+        let line = fails_in(p, &["predict", model, data, "--out", "pred.csv"], needles);
+        assert!(line.len() < 400, "{} bytes: {line}", line.len());
+        for rust in ["Hyperparams {", "struct", "f64", "ModelFile", "elements"] {
+            assert!(!line.contains(rust), "{rust}: {line}");
+        }
+        assert!(!p.join("pred.csv").exists(), "{line}");
+    };
+    let negative = edited_model(p, "neg.json", |v| {
+        v["model"]["outputs"][0]["gp"]["hyperparams"]["inv_sq_lengthscales"][0] = (-1.0).into();
+    });
+    predict(
+        &negative,
+        &[
+            "neg.json",
+            "`model.outputs[0].gp`",
+            "inv_sq_lengthscales[0] = -1",
+            "refit it with `sensorimotor fit`",
+        ],
+    );
+    let typed = edited_model(p, "typed.json", |v| {
+        v["model"]["outputs"][0]["gp"]["hyperparams"]["signal_var"] = "x".into();
+    });
+    predict(
+        &typed,
+        &[
+            "`model.outputs[0].gp.hyperparams.signal_var`",
+            "expected a number",
+        ],
+    );
+    let missing = edited_model(p, "missing.json", |v| {
+        v.as_object_mut().unwrap().remove("inputs");
+    });
+    predict(&missing, &["missing field `inputs`"]);
+    for (name, text) in [("list.json", "[]"), ("number.json", "7")] {
+        let path = write(p, name, text);
+        predict(&path, &[name, "not a JSON object", "fit_seconds, inputs"]);
+    }
+}
+
+#[test]
+fn a_flag_without_effect_where_it_is_given_is_an_error() {
+    let d = scratch();
+    let p = d.path();
+    std::fs::create_dir_all(p.join("run")).unwrap();
+    for flag in [["--resamples", "5000"], ["--bootstrap-seed", "5"]] {
+        fails_in(
+            p,
+            &["plot", "run", flag[0], flag[1]],
+            &[flag[0], "has no effect on the run directory run", "drop it"],
+        );
+    }
+    let data = crate::common::data("babble_two_link.csv");
+    let fit = [
+        "fit",
+        data.to_str().unwrap(),
+        "--inputs",
+        "q.j1,qd.j1,tau.j1",
+        "--outputs",
+        "dq.j1",
+        "--out",
+        "m.json",
+        "--no-relevance",
+    ];
+    fails_in(
+        p,
+        &[&fit[..], &["--relevance-threshold", "0.5"]].concat(),
+        &[
+            "--relevance-threshold has no effect with --no-relevance",
+            "drop it",
+        ],
+    );
+    assert!(!p.join("m.json").exists());
+    // Its default is not a flag given: --no-relevance alone fits.
+    assert_eq!(run_in(p, &fit).0, Some(0));
+    for flag in [
+        &["--seed", "3"][..],
+        &["--jobs", "1"][..],
+        &["--out", "elsewhere"][..],
+        &["--true-model", "false"][..],
+    ] {
+        fails_in(
+            p,
+            &[&["run", "learning", "--print-spec"][..], flag].concat(),
+            &[flag[0], "has no effect with --print-spec", "drop it"],
+        );
     }
 }
 

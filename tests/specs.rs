@@ -78,6 +78,42 @@ fn spec_precedence_defaults_file_set() {
 }
 
 #[test]
+fn an_inline_table_in_set_keeps_the_spec_s_other_keys() {
+    // The spec file sets control.starts = 3 and the defaults control.iters; an inline table
+    // that sets only iters keeps both, exactly as the dotted key does.
+    let spec = Spec::load(&specs_dir().join("fake.toml")).unwrap();
+    let reg = registry(Fake::default());
+    let inline = runner::prepare(&spec, &reg, &["control={iters=40}".into()]).unwrap();
+    let dotted = runner::prepare(&spec, &reg, &["control.iters=40".into()]).unwrap();
+    let p = &inline.resolved.spec.params;
+    assert_eq!(p["control"]["starts"].as_integer(), Some(3));
+    assert_eq!(p["control"]["iters"].as_integer(), Some(40));
+    assert_eq!(p, &dotted.resolved.spec.params);
+    // On the binary: the optimisation spec's `max_iters = 20` survives `{starts=5}`.
+    let out = crate::common::bin()
+        .args([
+            "run",
+            "optimisation",
+            "--print-spec",
+            "--set",
+            "agent.select={starts=5}",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    let resolved: toml::Table = text.parse().unwrap();
+    let select = &resolved["params"]["agent"]["select"];
+    assert_eq!(select["starts"].as_integer(), Some(5), "{text}");
+    assert_eq!(select["max_iters"].as_integer(), Some(20), "{text}");
+    assert!(select.get("rprop").is_some(), "{text}");
+}
+
+#[test]
 fn spec_bad_set_key_names_key_and_valid_keys() {
     let d = tempfile::tempdir().unwrap();
     let e = runner::run_target(

@@ -209,7 +209,18 @@ pub fn run_list(a: ListArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-pub fn run_run(a: RunArgs) -> anyhow::Result<ExitCode> {
+pub fn run_run(a: RunArgs, given: &super::Given) -> anyhow::Result<ExitCode> {
+    if a.print_spec {
+        given.refuse(
+            &[
+                ("seed", "--seed"),
+                ("jobs", "--jobs"),
+                ("out", "--out"),
+                ("true_model", "--true-model"),
+            ],
+            "with --print-spec (it prints the resolved spec and runs nothing; the seeds, threads, output directory and references are a run's)",
+        )?;
+    }
     let registry = registry();
     let model = absolute_model(a.model)?;
     let opts = RunOptions {
@@ -280,10 +291,20 @@ pub fn run_check(a: CheckArgs) -> anyhow::Result<ExitCode> {
     Ok(code(check::check(&registry, &opts, &mut out)?))
 }
 
-pub fn run_plot(a: PlotArgs) -> anyhow::Result<ExitCode> {
+pub fn run_plot(a: PlotArgs, given: &super::Given) -> anyhow::Result<ExitCode> {
     if arms::is_sweep_dir(&a.run_dir) {
         return run_plot_sweep(a);
     }
+    given.refuse(
+        &[
+            ("resamples", "--resamples"),
+            ("bootstrap_seed", "--bootstrap-seed"),
+        ],
+        &format!(
+            "on the run directory {}: a run's figures draw no bootstrap intervals (only a sweep directory's do)",
+            a.run_dir.display()
+        ),
+    )?;
     if !a.metric.is_empty() {
         anyhow::bail!(
             "plot --metric: {} is not a sweep directory; --metric draws a sweep's metrics (a run directory's figures are Figs. 3-8)",

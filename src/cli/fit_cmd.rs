@@ -278,7 +278,13 @@ fn check_names(kind: &str, names: &[String]) -> anyhow::Result<()> {
     Ok(())
 }
 
-pub fn run_fit(a: FitArgs) -> anyhow::Result<ExitCode> {
+pub fn run_fit(a: FitArgs, given: &super::Given) -> anyhow::Result<ExitCode> {
+    if a.no_relevance {
+        given.refuse(
+            &[("relevance_threshold", "--relevance-threshold")],
+            "with --no-relevance (every input is kept, so none is dropped below a threshold)",
+        )?;
+    }
     check_names("inputs", &a.inputs)?;
     check_names("outputs", &a.outputs)?;
     if let Some(both) = a.outputs.iter().find(|o| a.inputs.contains(o)) {
@@ -558,6 +564,31 @@ fn check_model_file(file: &ModelFile, path: &std::path::Path) -> anyhow::Result<
     Ok(())
 }
 
+/// Parses a model file; an error names the field (`model.outputs[0].gp`) and says what it
+/// should hold in JSON's words, not Rust's (`a number`, not `f64`).
+fn read_model_file(text: &str) -> Result<ModelFile, String> {
+    let mut v: serde_json::Value =
+        serde_json::from_str(text).map_err(|e| format!("not JSON ({e})"))?;
+    if !v.is_object() {
+        return Err(
+            "the top level is not a JSON object with the keys fit_seconds, inputs, output_names, outputs and model"
+                .to_string(),
+        );
+    }
+    if let Some(cfg) = v.pointer_mut("/model/cfg") {
+        ForwardModelConfig::upgrade_flat_json(cfg);
+    }
+    serde_path_to_error::deserialize(v).map_err(|e| {
+        let path = e.path().to_string();
+        let what = sensorimotor::util::plain_serde_message(&e.into_inner().to_string());
+        if path == "." {
+            what
+        } else {
+            format!("`{path}`: {what}")
+        }
+    })
+}
+
 pub fn run_predict(a: PredictArgs) -> anyhow::Result<ExitCode> {
     check_out_not_input("--out", &a.out, &[&a.model, &a.data])?;
     // A model of MAX_MODEL_SAMPLES rows per output is a few MB of JSON; refuse what would not
@@ -574,19 +605,12 @@ pub fn run_predict(a: PredictArgs) -> anyhow::Result<ExitCode> {
     }
     let text = std::fs::read_to_string(&a.model)
         .with_context(|| format!("reading {}", a.model.display()))?;
-    let file: ModelFile = serde_json::from_str::<serde_json::Value>(&text)
-        .and_then(|mut v| {
-            if let Some(cfg) = v.pointer_mut("/model/cfg") {
-                ForwardModelConfig::upgrade_flat_json(cfg);
-            }
-            serde_json::from_value(v)
-        })
-        .with_context(|| {
-            format!(
-                "{} is not a model written by `sensorimotor fit --out`",
-                a.model.display()
-            )
-        })?;
+    let file = read_model_file(&text).map_err(|e| {
+        anyhow::anyhow!(
+            "{} is not a model written by `sensorimotor fit --out`: {e}; refit it with `sensorimotor fit`",
+            a.model.display()
+        )
+    })?;
     check_model_file(&file, &a.model)?;
     let model = file.model;
     let table = Table::read(&a.data)?;

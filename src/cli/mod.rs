@@ -9,7 +9,7 @@
 
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
 /// `println!` for the commands: writes a line to stdout and returns (`?`) the write error, in a
 /// function that returns `anyhow::Result` (std's `println!` panics on a closed pipe).
@@ -74,7 +74,10 @@ enum Command {
 
 /// Parses the command line, runs the command and maps the outcome to an exit code.
 pub fn main() -> ExitCode {
-    let cli = match Cli::try_parse() {
+    let parsed = Cli::command()
+        .try_get_matches()
+        .and_then(|m| Cli::from_arg_matches(&m).map(|c| (c, Given::of(&m))));
+    let (cli, given) = match parsed {
         Ok(c) => c,
         Err(e) => {
             // --help and --version are not errors.
@@ -85,10 +88,8 @@ pub fn main() -> ExitCode {
                 let _ = e.print();
                 return ExitCode::SUCCESS;
             }
-            let msg = e.to_string();
-            let first = msg.lines().next().unwrap_or("invalid arguments");
-            // One line: what is wrong, and where the flags are described.
-            eprintln!("{} (see --help)", printable(first));
+            // One line: what is wrong, what it names, and where the flags are described.
+            eprintln!("{}", printable(&clap_error_line(&e.to_string())));
             return ExitCode::from(2);
         }
     };
@@ -104,7 +105,7 @@ pub fn main() -> ExitCode {
             *last = Some(location);
         }
     }));
-    match std::panic::catch_unwind(|| dispatch(cli.command)) {
+    match std::panic::catch_unwind(|| dispatch(cli.command, &given)) {
         Ok(code) => code,
         Err(payload) => {
             let msg = sensorimotor::experiment::study::SeedFailure::from_panic(payload.as_ref());
@@ -121,6 +122,48 @@ pub fn main() -> ExitCode {
     }
 }
 
+/// clap's error as one line: its first line, the arguments it lists below it (the missing
+/// `<TARGET>`, say), its tip, and the command's `--help` (from its usage line):
+/// `error: the following required arguments were not provided: <TARGET> (see sensorimotor run --help)`.
+fn clap_error_line(msg: &str) -> String {
+    let mut lines = msg.lines();
+    let mut line = lines
+        .next()
+        .unwrap_or("error: invalid arguments")
+        .trim_end()
+        .to_string();
+    let mut listed = Vec::new();
+    let mut tips = Vec::new();
+    let mut command = String::from("sensorimotor");
+    let mut in_first_paragraph = true;
+    for l in lines {
+        let t = l.trim();
+        if t.is_empty() {
+            in_first_paragraph = false;
+        } else if let Some(tip) = t.strip_prefix("tip:") {
+            tips.push(tip.trim().to_string());
+        } else if let Some(usage) = t.strip_prefix("Usage:") {
+            // `Usage: sensorimotor run [OPTIONS] <TARGET>`: the words before the first argument.
+            let words: Vec<&str> = usage
+                .split_whitespace()
+                .take_while(|w| !w.starts_with(['<', '[', '-']))
+                .collect();
+            if !words.is_empty() {
+                command = words.join(" ");
+            }
+        } else if in_first_paragraph {
+            listed.push(t.to_string());
+        }
+    }
+    if !listed.is_empty() {
+        line = format!("{line} {}", listed.join(", "));
+    }
+    for tip in tips {
+        line = format!("{line}; {tip}");
+    }
+    format!("{line} (see {command} --help)")
+}
+
 /// Where the last panic happened (set by the panic hook, read when one reaches `main`).
 static LAST_PANIC: std::sync::Mutex<Option<String>> = std::sync::Mutex::new(None);
 
@@ -132,18 +175,54 @@ fn is_broken_pipe(e: &anyhow::Error) -> bool {
     })
 }
 
-fn dispatch(command: Command) -> ExitCode {
+/// The flags given on the command line (not taken from their defaults), by clap's id
+/// (`relevance_threshold`): a flag that has no effect where it is given is an error, which a
+/// default value is not.
+#[derive(Debug, Default)]
+pub(crate) struct Given(Vec<String>);
+
+impl Given {
+    fn of(m: &clap::ArgMatches) -> Self {
+        let Some((_, sub)) = m.subcommand() else {
+            return Given::default();
+        };
+        Given(
+            sub.ids()
+                .filter(|id| {
+                    sub.value_source(id.as_str()) == Some(clap::parser::ValueSource::CommandLine)
+                })
+                .map(|id| id.as_str().to_string())
+                .collect(),
+        )
+    }
+
+    /// Whether the flag with clap id `id` was given.
+    pub(crate) fn has(&self, id: &str) -> bool {
+        self.0.iter().any(|g| g == id)
+    }
+
+    /// The first of `flags` (`(clap id, flag as typed)`) that was given: an error saying it has
+    /// no effect `context` (`on a run directory: ...`), so the user drops it.
+    pub(crate) fn refuse(&self, flags: &[(&str, &str)], context: &str) -> anyhow::Result<()> {
+        match flags.iter().find(|(id, _)| self.has(id)) {
+            Some((_, flag)) => anyhow::bail!("{flag} has no effect {context}: drop it"),
+            None => Ok(()),
+        }
+    }
+}
+
+fn dispatch(command: Command, given: &Given) -> ExitCode {
     let result = match command {
         Command::Model { command } => model_cmd::run_model(command),
         Command::Babble(a) => model_cmd::run_babble(a),
-        Command::Fit(a) => fit_cmd::run_fit(a),
+        Command::Fit(a) => fit_cmd::run_fit(a, given),
         Command::Predict(a) => fit_cmd::run_predict(a),
         Command::List(a) => exp_cmd::run_list(a),
-        Command::Run(a) => exp_cmd::run_run(a),
+        Command::Run(a) => exp_cmd::run_run(a, given),
         Command::Sweep(a) => exp_cmd::run_sweep(a),
         Command::Merge(a) => exp_cmd::run_merge(a),
         Command::Check(a) => exp_cmd::run_check(a),
-        Command::Plot(a) => exp_cmd::run_plot(a),
+        Command::Plot(a) => exp_cmd::run_plot(a, given),
         Command::Compare(a) => exp_cmd::run_compare(a),
     };
     match result {
@@ -172,4 +251,23 @@ fn printable(line: &str) -> String {
             escaped
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn clap_errors_keep_the_arguments_they_list() {
+        let missing = "error: the following required arguments were not provided:\n  <TARGET>\n\nUsage: sensorimotor run <TARGET>\n\nFor more information, try '--help'.\n";
+        assert_eq!(
+            clap_error_line(missing),
+            "error: the following required arguments were not provided: <TARGET> (see sensorimotor run --help)"
+        );
+        let unknown = "error: unexpected argument '--sed' found\n\n  tip: a similar argument exists: '--seed'\n\nUsage: sensorimotor run --seed <SEED> <TARGET>\n\nFor more information, try '--help'.\n";
+        assert_eq!(
+            clap_error_line(unknown),
+            "error: unexpected argument '--sed' found; a similar argument exists: '--seed' (see sensorimotor run --help)"
+        );
+    }
 }

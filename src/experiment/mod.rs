@@ -449,26 +449,8 @@ pub struct TomlError(pub Box<toml::de::Error>);
 
 impl std::fmt::Display for TomlError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&readable_types(self.0.message().trim()))
+        f.write_str(&crate::util::plain_serde_message(self.0.message().trim()))
     }
-}
-
-/// A deserialiser's message with Rust's type names (`expected usize`) in words a spec's author
-/// reads (`expected a whole number >= 0`), the type name kept in parentheses.
-fn readable_types(message: &str) -> String {
-    let mut m = message.to_string();
-    for (rust, words) in [
-        ("expected usize", "expected a whole number >= 0 (usize)"),
-        ("expected u64", "expected a whole number >= 0 (u64)"),
-        ("expected u32", "expected a whole number >= 0 (u32)"),
-        ("expected i64", "expected a whole number (i64)"),
-        ("expected f64", "expected a number (f64)"),
-        ("expected a sequence", "expected an array"),
-        ("expected a map", "expected a table"),
-    ] {
-        m = m.replace(rust, words);
-    }
-    m
 }
 
 impl std::error::Error for TomlError {}

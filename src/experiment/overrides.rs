@@ -44,8 +44,13 @@ pub fn reject_moved(
             return Err(error(origin, &m.old, &m.new));
         }
     }
+    // An inline table's keys are dotted keys below the one it sets.
+    let mut keys = Vec::new();
     for arg in overrides {
-        let (key, _) = parse_override(arg)?;
+        let (key, value) = parse_override(arg)?;
+        dotted_keys(&key, &value, &mut keys);
+    }
+    for key in keys {
         for m in moved {
             // The key itself, or one below it (`agent.model.rprop.step_init` under
             // `agent.model.rprop`): the new key keeps the part below.
@@ -59,20 +64,55 @@ pub fn reject_moved(
     Ok(())
 }
 
-/// Whether the dotted `key` exists in `table`.
-fn has_path(table: &toml::Table, key: &str) -> bool {
-    let mut t = table;
-    let parts: Vec<&str> = key.split('.').collect();
-    for (i, part) in parts.iter().enumerate() {
-        match t.get(*part) {
-            None => return false,
-            Some(_) if i + 1 == parts.len() => return true,
-            Some(Value::Table(inner)) => t = inner,
-            Some(_) => return false,
+/// `key` and, below it, the dotted key of every entry of an inline table `value`.
+fn dotted_keys(key: &str, value: &Value, out: &mut Vec<String>) {
+    out.push(key.to_string());
+    if let Value::Table(t) = value {
+        for (k, v) in t {
+            dotted_keys(&format!("{key}.{k}"), v, out);
         }
     }
-    false
 }
+
+/// Whether the dotted `key` exists in `table`.
+fn has_path(table: &toml::Table, key: &str) -> bool {
+    get_path(table, key).is_some()
+}
+
+/// The value at the dotted `key` of `table`, if there is one.
+fn get_path<'a>(table: &'a toml::Table, key: &str) -> Option<&'a Value> {
+    let (parent, last) = match key.rsplit_once('.') {
+        Some((parent, last)) => (Some(parent), last),
+        None => (None, key),
+    };
+    let mut t = table;
+    for part in parent.into_iter().flat_map(|p| p.split('.')) {
+        match t.get(part) {
+            Some(Value::Table(inner)) => t = inner,
+            _ => return None,
+        }
+    }
+    t.get(last)
+}
+
+/// A value as an error message shows it: a table by its keys, anything else as TOML, cut after
+/// [`SHOWN_CHARS`] characters (a default table or a pasted array can run to kilobytes).
+fn shown(v: &Value) -> String {
+    let text = match v {
+        Value::Table(t) if !t.is_empty() => {
+            let keys: Vec<&str> = t.keys().map(String::as_str).collect();
+            format!("{{ {} }}", keys.join(", "))
+        }
+        other => other.to_string(),
+    };
+    match text.char_indices().nth(SHOWN_CHARS) {
+        Some((cut, _)) => format!("{} ...", &text[..cut]),
+        None => text,
+    }
+}
+
+/// How much of a value an error message shows ([`shown`]).
+const SHOWN_CHARS: usize = 120;
 
 fn invalid(origin: &str, key: impl Into<String>, reason: impl Into<String>) -> ExperimentError {
     ExperimentError::InvalidKey {
@@ -142,8 +182,19 @@ pub fn normalise_key(key: &str) -> String {
 }
 
 /// Sets the dotted `key` (relative to `[params]`) in `params`. The key must exist; the value
-/// must have the existing value's type (an integer is accepted for a float).
+/// must have the existing value's type (an integer is accepted for a float). An inline table
+/// (`--set 'agent.select={starts=3}'`) sets its keys one by one, as the dotted keys
+/// `agent.select.starts=3` would: the table's other keys keep their values, and each key must
+/// exist. A table that is empty by default (a map of names to values) takes the new one whole.
 pub fn set_path(params: &mut toml::Table, key: &str, value: Value) -> Result<()> {
+    if let Value::Table(entries) = &value {
+        if matches!(get_path(params, key), Some(Value::Table(t)) if !t.is_empty()) {
+            for (k, v) in entries {
+                set_path(params, &format!("{key}.{k}"), v.clone())?;
+            }
+            return Ok(());
+        }
+    }
     let origin = "--set";
     let parts: Vec<&str> = key.split('.').collect();
     let mut table = params;
@@ -172,8 +223,9 @@ pub fn set_path(params: &mut toml::Table, key: &str, value: Value) -> Result<()>
                     origin,
                     format!("params.{so_far}"),
                     format!(
-                        "is {} (`{other}`), not a table, so `{key}` does not exist",
-                        type_name(other)
+                        "is {} (`{}`), not a table, so `{key}` does not exist",
+                        type_name(other),
+                        shown(other)
                     ),
                 ))
             }
@@ -191,9 +243,11 @@ fn coerce(origin: &str, key: &str, old: &Value, new: Value) -> Result<Value> {
             origin,
             key,
             format!(
-                "expected {} (like `{o}`), got {} `{n}`",
+                "expected {} (like `{}`), got {} `{}`",
                 type_name(o),
-                type_name(&n)
+                shown(o),
+                type_name(&n),
+                shown(&n)
             ),
         )),
     }
@@ -243,6 +297,60 @@ mod tests {
         let e = err("gain=fast");
         assert!(e.contains("params.gain") && e.contains("float"), "{e}");
         assert!(resolve(&defaults, &file, &["gain".into()]).is_err());
+    }
+
+    #[test]
+    fn an_inline_table_merges_key_by_key_like_dotted_keys() {
+        let defaults = table("[agent.select]\nstarts = 1\nmax_iters = 20\n[gains]\n");
+        let file = table("[agent.select]\nmax_iters = 2\n");
+        let p = resolve(&defaults, &file, &["agent.select={starts=3}".into()]).unwrap();
+        assert_eq!(p["agent"]["select"]["starts"].as_integer(), Some(3));
+        assert_eq!(p["agent"]["select"]["max_iters"].as_integer(), Some(2));
+        let dotted = resolve(&defaults, &file, &["agent.select.starts=3".into()]).unwrap();
+        assert_eq!(p, dotted);
+        // Each key of the inline table is checked as its dotted key would be.
+        let e = resolve(&defaults, &file, &["agent={select={strats=3}}".into()])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("params.agent.select.strats"), "{e}");
+        let e = resolve(&defaults, &file, &["agent.select={starts=\"x\"}".into()])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("params.agent.select.starts"), "{e}");
+        // A map that is empty by default takes the table whole.
+        let p = resolve(&defaults, &file, &["gains={j1=2.0}".into()]).unwrap();
+        assert_eq!(p["gains"]["j1"].as_float(), Some(2.0));
+    }
+
+    #[test]
+    fn a_moved_key_inside_an_inline_table_is_rejected() {
+        let moved = [MovedKey {
+            old: "agent.model.fit_iters".into(),
+            new: "agent.model.fit.rprop.max_iters".into(),
+        }];
+        let e = reject_moved(
+            &toml::Table::new(),
+            "spec",
+            &["agent.model={fit_iters=3}".into()],
+            &moved,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("params.agent.model.fit.rprop.max_iters"), "{e}");
+    }
+
+    #[test]
+    fn a_table_in_a_message_is_shown_by_its_keys_and_long_values_are_cut() {
+        let defaults = table("[select]\nstarts = 1\nmax_iters = 20\n");
+        let e = resolve(&defaults, &toml::Table::new(), &["select=[1]".into()])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("like `{ max_iters, starts }`"), "{e}");
+        let long = format!("select.starts=\"{}\"", "x".repeat(5000));
+        let e = resolve(&defaults, &toml::Table::new(), &[long])
+            .unwrap_err()
+            .to_string();
+        assert!(e.len() < 400, "{} bytes: {e}", e.len());
     }
 
     #[test]

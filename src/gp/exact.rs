@@ -149,9 +149,9 @@ impl ExactGp {
                 got: hyp.inv_sq_lengthscales.len(),
             });
         }
-        if !hyp.is_valid() {
+        if let Some(bad) = hyp.first_invalid() {
             return Err(GpError::InvalidHyperparams {
-                reason: format!("every hyperparameter must be finite and > 0, got {hyp:?}"),
+                reason: format!("every hyperparameter must be finite and > 0, got {bad}"),
             });
         }
         check_finite(&x, d.max(1), "training input")?;

@@ -45,8 +45,23 @@ impl Hyperparams {
 
     /// True if every value is finite and positive.
     pub fn is_valid(&self) -> bool {
+        self.first_invalid().is_none()
+    }
+
+    /// The first value that is not finite and positive, by name and value
+    /// (`inv_sq_lengthscales[0] = -1`), or `None` when every value is.
+    pub fn first_invalid(&self) -> Option<String> {
         let ok = |v: f64| v.is_finite() && v > 0.0;
-        ok(self.signal_var) && ok(self.noise_std) && self.inv_sq_lengthscales.iter().all(|&l| ok(l))
+        if !ok(self.signal_var) {
+            return Some(format!("signal_var = {}", self.signal_var));
+        }
+        if !ok(self.noise_std) {
+            return Some(format!("noise_std = {}", self.noise_std));
+        }
+        self.inv_sq_lengthscales
+            .iter()
+            .position(|&l| !ok(l))
+            .map(|j| format!("inv_sq_lengthscales[{j}] = {}", self.inv_sq_lengthscales[j]))
     }
 }
 

@@ -34,6 +34,52 @@ pub fn short_hash(bytes: &[u8]) -> String {
     sha256_hex(bytes)[..16].to_string()
 }
 
+/// A serde error message in the words of the file's format rather than Rust's: `expected f64`
+/// becomes `expected a number`, `expected usize` `expected a whole number`, `expected struct
+/// ModelFile with 5 elements` `expected a table of keys`, `sequence` `an array`, `map` `a table`
+/// (the words of TOML; a JSON object is a table).
+pub fn plain_serde_message(msg: &str) -> String {
+    let mut out = String::with_capacity(msg.len());
+    let mut rest = msg;
+    while let Some(i) = rest.find("expected ") {
+        out.push_str(&rest[..i + "expected ".len()]);
+        rest = &rest[i + "expected ".len()..];
+        let word_end = rest
+            .find(|c: char| !(c.is_alphanumeric() || c == '_'))
+            .unwrap_or(rest.len());
+        let word = &rest[..word_end];
+        let plain = match word {
+            "f64" | "f32" => Some("a number"),
+            "usize" | "u64" | "u32" | "u16" | "u8" => Some("a whole number >= 0"),
+            "isize" | "i64" | "i32" | "i16" | "i8" => Some("a whole number"),
+            "bool" => Some("true or false"),
+            _ => None,
+        };
+        if let Some(p) = plain {
+            out.push_str(p);
+            rest = &rest[word_end..];
+        } else if let Some(after) = rest.strip_prefix("struct ") {
+            // `struct Name` and an optional ` with N elements`.
+            let name_end = after
+                .find(|c: char| !(c.is_alphanumeric() || c == '_'))
+                .unwrap_or(after.len());
+            let mut tail = &after[name_end..];
+            if let Some(t) = tail.strip_prefix(" with ") {
+                if let Some(e) = t.find(" elements") {
+                    tail = &t[e + " elements".len()..];
+                }
+            }
+            out.push_str("a table of keys");
+            rest = tail;
+        }
+    }
+    out.push_str(rest);
+    out.replace("expected a sequence", "expected an array")
+        .replace("type: sequence", "type: an array")
+        .replace("type: map", "type: a table")
+        .replace("expected a map", "expected a table")
+}
+
 /// SHA-256 of a file's contents ([`sha256_hex`]).
 pub fn sha256_file(path: &Path) -> std::io::Result<String> {
     Ok(sha256_hex(&std::fs::read(path)?))
@@ -202,6 +248,28 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn serde_messages_lose_their_rust_type_names() {
+        use super::plain_serde_message as p;
+        assert_eq!(
+            p("invalid type: string \"x\", expected f64"),
+            "invalid type: string \"x\", expected a number"
+        );
+        assert_eq!(
+            p("invalid length 0, expected struct ModelFile with 5 elements"),
+            "invalid length 0, expected a table of keys"
+        );
+        assert_eq!(
+            p("invalid type: sequence, expected struct Hyperparams"),
+            "invalid type: an array, expected a table of keys"
+        );
+        assert_eq!(
+            p("invalid value: integer `-1`, expected usize"),
+            "invalid value: integer `-1`, expected a whole number >= 0"
+        );
+        assert_eq!(p("missing field `inputs`"), "missing field `inputs`");
+    }
+
     use super::*;
 
     #[test]
