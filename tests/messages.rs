@@ -274,18 +274,6 @@ fn a_flag_without_effect_where_it_is_given_is_an_error() {
     assert!(!p.join("m.json").exists());
     // Its default is not a flag given: --no-relevance alone fits.
     assert_eq!(run_in(p, &fit).0, Some(0));
-    for flag in [
-        &["--seed", "3"][..],
-        &["--jobs", "1"][..],
-        &["--out", "elsewhere"][..],
-        &["--true-model", "false"][..],
-    ] {
-        fails_in(
-            p,
-            &[&["run", "learning", "--print-spec"][..], flag].concat(),
-            &[flag[0], "has no effect with --print-spec", "drop it"],
-        );
-    }
 }
 
 #[test]

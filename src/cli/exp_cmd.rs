@@ -209,18 +209,7 @@ pub fn run_list(a: ListArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-pub fn run_run(a: RunArgs, given: &super::Given) -> anyhow::Result<ExitCode> {
-    if a.print_spec {
-        given.refuse(
-            &[
-                ("seed", "--seed"),
-                ("jobs", "--jobs"),
-                ("out", "--out"),
-                ("true_model", "--true-model"),
-            ],
-            "with --print-spec (it prints the resolved spec and runs nothing; the seeds, threads, output directory and references are a run's)",
-        )?;
-    }
+pub fn run_run(a: RunArgs) -> anyhow::Result<ExitCode> {
     let registry = registry();
     let model = absolute_model(a.model)?;
     let opts = RunOptions {

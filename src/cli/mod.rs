@@ -218,7 +218,7 @@ fn dispatch(command: Command, given: &Given) -> ExitCode {
         Command::Fit(a) => fit_cmd::run_fit(a, given),
         Command::Predict(a) => fit_cmd::run_predict(a),
         Command::List(a) => exp_cmd::run_list(a),
-        Command::Run(a) => exp_cmd::run_run(a, given),
+        Command::Run(a) => exp_cmd::run_run(a),
         Command::Sweep(a) => exp_cmd::run_sweep(a),
         Command::Merge(a) => exp_cmd::run_merge(a),
         Command::Check(a) => exp_cmd::run_check(a),
