@@ -47,6 +47,10 @@ fn plot_draws_every_figure_as_svg_and_png() {
         &synthetic_trajectory(true, 0.0),
     );
     write(
+        &seed.join("trajectory_relevance.csv"),
+        &synthetic_trajectory(false, 0.0),
+    );
+    write(
         &seed.join("trajectory_no_relevance.csv"),
         &synthetic_trajectory(false, 0.3),
     );
@@ -301,4 +305,142 @@ fn figures_finish_fast_whatever_their_data_range() {
         let png = dir.join(format!("figures/{fig}.png"));
         assert!(png.is_file(), "{case}: no {}", png.display());
     }
+}
+
+/// A trajectory of the named joints (positions settle on 0.5 after 2 s of babbling).
+fn trajectory_of(joints: &[&str]) -> String {
+    let mut s = String::from("time,phase");
+    for j in joints {
+        s.push_str(&format!(",q.{j},tau.{j},target.{j}"));
+    }
+    s.push('\n');
+    for i in 0..80 {
+        let t = i as f64 * 0.1;
+        s.push_str(&format!(
+            "{t},{}",
+            if t < 2.0 { "babble" } else { "control" }
+        ));
+        for (k, _) in joints.iter().enumerate() {
+            let q = 0.5 * (1.0 - (-(t - 2.0).max(0.0)).exp()) + 0.01 * k as f64;
+            s.push_str(&format!(",{q},{},0.5", 0.1 * (t + k as f64).sin()));
+        }
+        s.push('\n');
+    }
+    s
+}
+
+#[test]
+fn fig7_draws_the_two_matching_runs_and_refuses_unlike_ones() {
+    let d = tempfile::tempdir().unwrap();
+    let seed = d.path().join("seed-0");
+    // trajectory.csv is the five-joint loop; Fig. 7 must not draw it.
+    write(
+        &seed.join("trajectory.csv"),
+        &trajectory_of(&["a1", "a2", "wrist3", "wrist4", "wrist5"]),
+    );
+    write(
+        &seed.join("trajectory_relevance.csv"),
+        &trajectory_of(&["a1", "a2"]),
+    );
+    write(
+        &seed.join("trajectory_no_relevance.csv"),
+        &trajectory_of(&["a1", "a2"]),
+    );
+    let r = plot::plot(d.path(), &PlotOptions::default()).unwrap();
+    assert!(r.drawn.contains(&"fig7".to_string()), "{:?}", r.skipped);
+    let svg = std::fs::read_to_string(seed.join("figures/fig7.svg")).unwrap();
+    for needle in [
+        "a1: with relevance",
+        "a2: with relevance",
+        "a1: without relevance",
+        "a2: without relevance",
+    ] {
+        assert!(svg.contains(needle), "fig7.svg lacks {needle:?}");
+    }
+    assert!(!svg.contains("wrist"), "fig7 drew trajectory.csv's joints");
+
+    // Runs of different joints: an error naming both files, exit 2.
+    write(
+        &seed.join("trajectory_no_relevance.csv"),
+        &trajectory_of(&["a1"]),
+    );
+    let e = plot::plot(d.path(), &PlotOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("trajectory_relevance.csv")
+            && e.contains("trajectory_no_relevance.csv")
+            && e.contains("same joints"),
+        "{e}"
+    );
+    let o = common::bin().arg("plot").arg(d.path()).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+
+    // Without the run with relevance, Fig. 7 is skipped (not drawn from trajectory.csv).
+    std::fs::remove_file(seed.join("trajectory_relevance.csv")).unwrap();
+    let r = plot::plot(d.path(), &PlotOptions::default()).unwrap();
+    assert!(!r.drawn.contains(&"fig7".to_string()));
+    assert!(r
+        .skipped
+        .iter()
+        .any(|(f, why)| f == "fig7" && why.contains("trajectory_relevance.csv")));
+}
+
+#[test]
+fn figure_units_follow_the_joint_kinds_of_the_runs_model() {
+    let d = tempfile::tempdir().unwrap();
+    let model = d.path().join("arm.xml");
+    write(
+        &model,
+        r#"<mujoco><worldbody><body name="b1"><joint name="h" type="hinge" axis="0 1 0"/>
+        <geom type="capsule" size="0.05" fromto="0 0 0 0.3 0 0" mass="1"/>
+        <body name="b2" pos="0.3 0 0"><joint name="s" type="slide" axis="1 0 0" limited="true" range="-0.2 0.2"/>
+        <geom type="sphere" size="0.05" mass="0.5"/></body></body></worldbody>
+        <actuator><motor joint="h" ctrllimited="true" ctrlrange="-5 5"/>
+        <motor joint="s" ctrllimited="true" ctrlrange="-5 5"/></actuator></mujoco>"#,
+    );
+    let run = d.path().join("run");
+    write(
+        &run.join("provenance.toml"),
+        &format!(
+            "[[inputs]]\npath = {:?}\nsha256 = \"0\"\n",
+            model.display().to_string()
+        ),
+    );
+    write(
+        &run.join("spec.resolved.toml"),
+        "[params.targets]\ntolerance = 0.07\n",
+    );
+    write(
+        &run.join("seed-3/trajectory.csv"),
+        &trajectory_of(&["h", "s"]),
+    );
+    plot::plot(&run, &PlotOptions::default()).unwrap();
+    let svg = std::fs::read_to_string(run.join("seed-3/figures/fig3.svg")).unwrap();
+    for needle in [
+        "q [rad]",
+        "q [m]",
+        "tau [N m]",
+        "tau [N]",
+        "seed 3",
+        "target ± 0.07 rad",
+        "settled",
+    ] {
+        assert!(svg.contains(needle), "fig3.svg lacks {needle:?}");
+    }
+    assert!(
+        !svg.contains("rad or m"),
+        "generic unit on a run whose model gives the kinds"
+    );
+    assert!(
+        !svg.contains(">-0<") && !svg.contains(">-0.0<"),
+        "a -0 tick"
+    );
+
+    // The same CSVs without the run's files: units are generic, the default tolerance.
+    let bare = d.path().join("bare");
+    write(&bare.join("trajectory.csv"), &trajectory_of(&["h"]));
+    plot::plot(&bare, &PlotOptions::default()).unwrap();
+    let svg = std::fs::read_to_string(bare.join("figures/fig3.svg")).unwrap();
+    assert!(svg.contains("q [rad or m]") && svg.contains("target ± 0.05 rad"));
 }

@@ -1,72 +1,43 @@
-//! Fig. 3: positions and targets per joint, then the efforts (the learning run).
+//! Fig. 3: per joint, position against target and effort (the learning run).
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::style::*;
-use super::traj::Traj;
+use super::traj::{draw_joint_rows, Traj};
+use super::units::RunInfo;
 
-/// Fig. 3 as small multiples: one position panel per joint (each on its own scale: the
-/// continuous roll joints wander radians while babbling, which would flatten every other joint's
-/// 0.5 rad steps on a shared, offset axis), then the efforts.
-pub(super) struct Fig3<'a>(pub(super) &'a Traj);
+/// Fig. 3 as small multiples: one row per joint, its position (with the target, the reaching
+/// tolerance and where it settled) and its effort, each on its own scale: the continuous roll
+/// joints wander radians while babbling and a wrist's torques are a fraction of a shoulder's,
+/// which a shared axis would flatten.
+pub(super) struct Fig3<'a>(pub(super) &'a Traj, pub(super) &'a RunInfo);
 impl Fig3<'_> {
-    pub(super) const JOINT_H: u32 = 170;
-    pub(super) const EFFORT_H: u32 = 300;
+    pub(super) const JOINT_H: u32 = 190;
 }
 impl Figure for Fig3<'_> {
     fn size(&self) -> (u32, u32) {
         let n = self.0.joints.len().max(1) as u32;
-        (1100, 40 + n * Self::JOINT_H + Self::EFFORT_H)
+        (1400, 50 + n * Self::JOINT_H)
     }
     fn draw<DB: DrawingBackend<ErrorType: 'static>>(&self, root: &DrawingArea<DB, Shift>) -> R {
-        let t = self.0;
-        let grey = RGBColor(200, 200, 200).mix(0.35);
-        let (head, rest) = root.split_vertically(40);
+        let (t, info) = (self.0, self.1);
+        let (head, rest) = root.split_vertically(50);
         head.draw(&Text::new(
-            "Fig. 3: joint positions (solid) vs targets (dashed), babbling shaded",
-            (20, 10),
-            (FONT, 20).into_font(),
+            format!(
+                "Fig. 3: joint positions and efforts{}; babbling shaded grey",
+                info.seed_note()
+            ),
+            (20, 14),
+            (FONT, 22).into_font(),
         ))
         .s()?;
-        let n = t.joints.len() as u32;
-        let (joints_area, bottom) = rest.split_vertically(n * Self::JOINT_H);
-        let rows = joints_area.split_evenly((t.joints.len().max(1), 1));
-        for (i, area) in rows.iter().enumerate().take(t.joints.len()) {
-            let mine = [(&t.q[i], false), (&t.target[i], true)]
-                .map(|(y, dashed)| Line {
-                    label: String::new(),
-                    x: t.time.clone(),
-                    y: y.clone(),
-                    color: pick(i),
-                    dashed,
-                })
-                .into_iter()
-                .collect();
-            draw_panel(
-                area,
-                &Panel {
-                    title: t.joints[i].clone(),
-                    xlabel: "",
-                    ylabel: "q [rad or m]",
-                    lines: mine,
-                    shade: t.babble_spans(),
-                    shade_color: grey,
-                    yrange: None,
-                },
-            )?;
-        }
-        draw_panel(
-            &bottom,
-            &Panel {
-                title: "efforts".into(),
-                xlabel: "time [s]",
-                ylabel: "effort [N m or N]",
-                lines: t.effort_lines(),
-                shade: t.babble_spans(),
-                shade_color: grey,
-                yrange: None,
-            },
+        draw_joint_rows(
+            &rest,
+            t,
+            info,
+            &t.babble_spans(),
+            RGBColor(200, 200, 200).mix(0.35),
         )
     }
 }

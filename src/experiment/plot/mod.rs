@@ -17,6 +17,7 @@ mod fig8;
 mod style;
 mod sweep_fig;
 mod traj;
+mod units;
 
 pub use style::{ensure_font, viridis, DrawError, NoFontError, FONT_CANDIDATES};
 pub use sweep_fig::{compare_figure, plot_sweep, SweepPlotOptions, MAX_PANELS};
@@ -28,6 +29,7 @@ use fig6::Fig6;
 use fig7::Fig7;
 use style::render;
 use traj::Traj;
+use units::RunInfo;
 
 use super::study::columns as col;
 use super::table::Csv;
@@ -60,10 +62,11 @@ pub struct PlotReport {
 /// The directory holding a run's CSVs: `dir` itself if it has any of them, else its
 /// `seed-<n>/` (the requested seed, or the lowest).
 pub fn data_dir(dir: &Path, seed: Option<u64>) -> Result<PathBuf> {
-    const FILES: [&str; 6] = [
+    const FILES: [&str; 7] = [
         "trajectory.csv",
         "cost_grid.csv",
         "ard.csv",
+        "trajectory_relevance.csv",
         "trajectory_no_relevance.csv",
         "tree.csv",
         "rprop_paths.csv",
@@ -115,12 +118,19 @@ pub fn plot(dir: &Path, opts: &PlotOptions) -> Result<PlotReport> {
         data_dir: data.clone(),
         ..Default::default()
     };
-    let need_font = ["trajectory.csv", "cost_grid.csv", "ard.csv", "tree.csv"]
-        .iter()
-        .any(|f| data.join(f).is_file());
+    let need_font = [
+        "trajectory.csv",
+        "cost_grid.csv",
+        "ard.csv",
+        "tree.csv",
+        "trajectory_relevance.csv",
+    ]
+    .iter()
+    .any(|f| data.join(f).is_file());
     if need_font {
         ensure_font()?;
     }
+    let info = RunInfo::read(&data);
     let done = |rep: &mut PlotReport, name: &str, files: Vec<PathBuf>| {
         rep.drawn.push(name.to_string());
         rep.files.extend(files);
@@ -129,6 +139,7 @@ pub fn plot(dir: &Path, opts: &PlotOptions) -> Result<PlotReport> {
     let mut empty = Vec::new();
     for f in [
         "trajectory.csv",
+        "trajectory_relevance.csv",
         "trajectory_no_relevance.csv",
         "cost_grid.csv",
         "ard.csv",
@@ -158,7 +169,7 @@ pub fn plot(dir: &Path, opts: &PlotOptions) -> Result<PlotReport> {
     // Rows without one finite joint position draw nothing: no figure.
     let traj = match traj {
         Some(t) if !has_positions(&t) => {
-            for fig in ["fig3", "fig6", "fig7"] {
+            for fig in ["fig3", "fig6"] {
                 rep.skipped.push((
                     fig.to_string(),
                     "trajectory.csv has no finite joint position".into(),
@@ -171,14 +182,14 @@ pub fn plot(dir: &Path, opts: &PlotOptions) -> Result<PlotReport> {
     let traj_drawable = traj.is_some() || !traj_path.is_file();
     match &traj {
         Some(t) => {
-            let f = render(&Fig3(t), "fig3", &out)?;
+            let f = render(&Fig3(t, &info), "fig3", &out)?;
             done(&mut rep, "fig3", f);
             if t.csv.index(col::PAYLOAD_KG).is_some()
                 && t.csv
                     .f64s(col::PAYLOAD_KG)
                     .is_some_and(|p| p.iter().any(|x| *x > 0.0))
             {
-                let f = render(&Fig6(t), "fig6", &out)?;
+                let f = render(&Fig6(t, &info), "fig6", &out)?;
                 done(&mut rep, "fig6", f);
             } else {
                 rep.skipped.push((
@@ -230,24 +241,20 @@ pub fn plot(dir: &Path, opts: &PlotOptions) -> Result<PlotReport> {
             rep.skipped.push(("fig5".into(), "no ard.csv".into()));
         }
     }
-    let nr = data.join("trajectory_no_relevance.csv");
-    if !skip_empty(&mut rep, &["fig7"], "trajectory_no_relevance.csv") {
-        if let (Some(t), true) = (&traj, nr.is_file()) {
-            let b = Traj::read(&nr)?;
-            if has_positions(&b) {
-                let f = render(&Fig7(t, &b), "fig7", &out)?;
+    if !skip_empty(&mut rep, &["fig7"], "trajectory_relevance.csv")
+        && !skip_empty(&mut rep, &["fig7"], "trajectory_no_relevance.csv")
+    {
+        match fig7_sources(&data)? {
+            Ok((with, without)) => {
+                let fig = Fig7 {
+                    with: &with,
+                    without: &without,
+                    info: &info,
+                };
+                let f = render(&fig, "fig7", &out)?;
                 done(&mut rep, "fig7", f);
-            } else {
-                rep.skipped.push((
-                    "fig7".into(),
-                    "trajectory_no_relevance.csv has no finite joint position".into(),
-                ));
             }
-        } else if traj_drawable {
-            rep.skipped.push((
-                "fig7".into(),
-                "needs trajectory.csv and trajectory_no_relevance.csv".into(),
-            ));
+            Err(why) => rep.skipped.push(("fig7".into(), why)),
         }
     }
     if !skip_empty(&mut rep, &["fig8"], "tree.csv") {
@@ -269,6 +276,40 @@ pub fn plot(dir: &Path, opts: &PlotOptions) -> Result<PlotReport> {
         }
     }
     Ok(rep)
+}
+
+/// Fig. 7's two runs: `trajectory_relevance.csv` (with relevance determination) and
+/// `trajectory_no_relevance.csv` (without), or why Fig. 7 is skipped. They must be runs of the
+/// same joints: a figure comparing unlike runs is an error.
+fn fig7_sources(data: &Path) -> Result<std::result::Result<(Traj, Traj), String>> {
+    let (wp, np) = (
+        data.join("trajectory_relevance.csv"),
+        data.join("trajectory_no_relevance.csv"),
+    );
+    if !(wp.is_file() && np.is_file()) {
+        return Ok(Err("needs trajectory_relevance.csv and trajectory_no_relevance.csv (written by the relevance study)".into()));
+    }
+    let (with, without) = (Traj::read(&wp)?, Traj::read(&np)?);
+    if with.joints != without.joints {
+        return Err(ExperimentError::Malformed {
+            path: wp,
+            message: format!(
+                "Fig. 7 compares runs of the same joints, but this file has {} and {} has {}; write both from one relevance run",
+                with.joints.join(", "),
+                np.display(),
+                without.joints.join(", ")
+            ),
+        });
+    }
+    for (t, f) in [
+        (&with, "trajectory_relevance.csv"),
+        (&without, "trajectory_no_relevance.csv"),
+    ] {
+        if !has_positions(t) {
+            return Ok(Err(format!("{f} has no finite joint position")));
+        }
+    }
+    Ok(Ok((with, without)))
 }
 
 /// Whether a trajectory has at least one finite joint position (else its figures would be

@@ -231,14 +231,96 @@ pub(super) struct Line {
     pub(super) dashed: bool,
 }
 
-pub(super) struct Panel<'a> {
+/// A shaded band between two series over the same `x` (a tolerance around a target).
+pub(super) struct Band {
+    pub(super) label: String,
+    pub(super) x: Vec<f64>,
+    pub(super) lo: Vec<f64>,
+    pub(super) hi: Vec<f64>,
+    pub(super) color: RGBAColor,
+}
+
+/// Marked points (where a joint settled), with their legend text.
+pub(super) struct Marks {
+    pub(super) label: String,
+    pub(super) at: Vec<(f64, f64)>,
+    pub(super) color: RGBColor,
+}
+
+pub(super) struct Panel {
     pub(super) title: String,
-    pub(super) xlabel: &'a str,
-    pub(super) ylabel: &'a str,
+    pub(super) xlabel: String,
+    pub(super) ylabel: String,
     pub(super) lines: Vec<Line>,
     pub(super) shade: Vec<(f64, f64)>,
     pub(super) shade_color: RGBAColor,
     pub(super) yrange: Option<(f64, f64)>,
+    pub(super) bands: Vec<Band>,
+    pub(super) marks: Vec<Marks>,
+    /// Draw the legend of the labelled series (off on all but one of a grid's panels).
+    pub(super) legend: bool,
+}
+
+impl Default for Panel {
+    fn default() -> Self {
+        Panel {
+            title: String::new(),
+            xlabel: String::new(),
+            ylabel: String::new(),
+            lines: vec![],
+            shade: vec![],
+            shade_color: WHITE.mix(0.0),
+            yrange: None,
+            bands: vec![],
+            marks: vec![],
+            legend: true,
+        }
+    }
+}
+
+impl Default for Line {
+    fn default() -> Self {
+        Line {
+            label: String::new(),
+            x: vec![],
+            y: vec![],
+            color: BLACK,
+            dashed: false,
+        }
+    }
+}
+
+/// Tick labels for an axis over `lo..hi`: as many decimals as the span needs, scientific
+/// notation for large or tiny magnitudes, and never "-0" (a tick a rounding error below zero).
+pub(super) fn tick_label(lo: f64, hi: f64) -> impl Fn(&f64) -> String {
+    let span = (hi - lo).abs();
+    let mag = lo.abs().max(hi.abs());
+    let scientific = mag >= 1e5 || (mag > 0.0 && mag < 1e-3) || span < 1e-4 * mag;
+    let decimals = if span > 0.0 {
+        (2.0 - span.log10().floor()).clamp(0.0, 8.0) as usize
+    } else {
+        2
+    };
+    move |v: &f64| {
+        if v.abs() <= span * 1e-9 {
+            return "0".into();
+        }
+        if scientific {
+            format!("{v:.2e}")
+        } else {
+            let s = format!("{v:.decimals$}");
+            let s = if s.contains('.') {
+                s.trim_end_matches('0').trim_end_matches('.').to_string()
+            } else {
+                s
+            };
+            if s == "-0" {
+                "0".into()
+            } else {
+                s
+            }
+        }
+    }
 }
 
 pub(super) fn draw_panel<DB: DrawingBackend<ErrorType: 'static>>(
@@ -246,22 +328,30 @@ pub(super) fn draw_panel<DB: DrawingBackend<ErrorType: 'static>>(
     p: &Panel,
 ) -> R {
     let (x0, x1) = range(p.lines.iter().flat_map(|l| l.x.iter()));
-    let (y0, y1) = bounded(
-        p.yrange
-            .unwrap_or_else(|| range(p.lines.iter().flat_map(|l| l.y.iter()))),
-    );
+    let (y0, y1) = bounded(p.yrange.unwrap_or_else(|| {
+        range(
+            p.lines
+                .iter()
+                .flat_map(|l| l.y.iter())
+                .chain(p.bands.iter().flat_map(|b| b.lo.iter().chain(&b.hi))),
+        )
+    }));
     let mut chart = ChartBuilder::on(area)
-        .caption(&p.title, (FONT, 20))
+        .caption(&p.title, (FONT, 18))
         .margin(8)
-        .x_label_area_size(40)
-        .y_label_area_size(60)
+        .x_label_area_size(if p.xlabel.is_empty() { 28 } else { 44 })
+        .y_label_area_size(70)
         .build_cartesian_2d(x0..x1, y0..y1)
         .s()?;
+    let (fx, fy) = (tick_label(x0, x1), tick_label(y0, y1));
     chart
         .configure_mesh()
-        .x_desc(p.xlabel)
-        .y_desc(p.ylabel)
-        .label_style((FONT, 13))
+        .x_desc(p.xlabel.as_str())
+        .y_desc(p.ylabel.as_str())
+        .x_label_formatter(&fx)
+        .y_label_formatter(&fy)
+        .label_style((FONT, 14))
+        .axis_desc_style((FONT, 15))
         .draw()
         .s()?;
     let sc = p.shade_color;
@@ -273,6 +363,24 @@ pub(super) fn draw_panel<DB: DrawingBackend<ErrorType: 'static>>(
         )
         .s()?;
     let mut labelled = false;
+    for b in &p.bands {
+        let c = b.color;
+        let hi = segments(&b.x, &b.hi);
+        let lo = segments(&b.x, &b.lo);
+        for (k, (h, l)) in hi.into_iter().zip(lo).enumerate() {
+            let mut poly = h;
+            poly.extend(l.into_iter().rev());
+            let anno = chart
+                .draw_series(std::iter::once(Polygon::new(poly, c.filled())))
+                .s()?;
+            if k == 0 && !b.label.is_empty() {
+                labelled = true;
+                anno.label(b.label.clone()).legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 5), (x + 24, y + 5)], c.filled())
+                });
+            }
+        }
+    }
     for l in &p.lines {
         let c = l.color;
         let style = ShapeStyle::from(&c).stroke_width(2);
@@ -299,11 +407,23 @@ pub(super) fn draw_panel<DB: DrawingBackend<ErrorType: 'static>>(
             }
         }
     }
-    if labelled {
+    for m in &p.marks {
+        let c = m.color;
+        let pts = m.at.iter().filter(|p| p.0.is_finite() && p.1.is_finite());
+        let anno = chart
+            .draw_series(pts.map(|&p| TriangleMarker::new(p, 7, c.filled())))
+            .s()?;
+        if !m.label.is_empty() && !m.at.is_empty() {
+            labelled = true;
+            anno.label(m.label.clone())
+                .legend(move |(x, y)| TriangleMarker::new((x + 12, y), 6, c.filled()));
+        }
+    }
+    if labelled && p.legend {
         chart
             .configure_series_labels()
-            .label_font((FONT, 12))
-            .background_style(WHITE.mix(0.8))
+            .label_font((FONT, 13))
+            .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
             .position(SeriesLabelPosition::UpperRight)
             .draw()

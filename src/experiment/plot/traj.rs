@@ -4,9 +4,11 @@
 use std::path::Path;
 
 use super::style::*;
+use super::units::RunInfo;
 use crate::experiment::study::columns as col;
 use crate::experiment::table::Csv;
 use crate::experiment::{ExperimentError, Result};
+use plotters::prelude::*;
 
 pub(super) struct Traj {
     pub(super) time: Vec<f64>,
@@ -48,71 +50,124 @@ impl Traj {
         })
     }
 
-    /// Vertical offset between joints in the stacked position plot.
-    pub(super) fn offset(&self) -> f64 {
-        let mut w: f64 = 0.0;
-        for (q, t) in self.q.iter().zip(&self.target) {
-            let (lo, hi) = range(q.iter().chain(t.iter()));
-            w = w.max(hi - lo);
-        }
-        if w > 0.0 {
-            w * 1.1
-        } else {
-            1.0
-        }
-    }
-
-    pub(super) fn position_lines(&self, offset: f64) -> Vec<Line> {
-        let mut out = vec![];
-        for (i, j) in self.joints.iter().enumerate() {
-            let off = offset * i as f64;
-            let label = if i == 0 {
-                col::joint(col::Q, j)
-            } else {
-                format!(
-                    "{} (+{})",
-                    col::joint(col::Q, j),
-                    crate::experiment::claims::fmt_value(off)
-                )
-            };
-            out.push(Line {
-                label,
-                x: self.time.clone(),
-                y: self.q[i].iter().map(|v| v + off).collect(),
-                color: pick(i),
-                dashed: false,
-            });
-            out.push(Line {
-                label: if i == 0 {
-                    "targets".into()
-                } else {
-                    String::new()
+    /// Joint `i`'s position panel: `q` solid, its target dashed, the reaching tolerance as a
+    /// band around the target (hinge joints: the tolerance is in rad), and a mark where the
+    /// joint settled on each target.
+    pub(super) fn position_panel(&self, i: usize, info: &RunInfo, legend: bool) -> Panel {
+        let j = &self.joints[i];
+        let tol = info.tolerance();
+        let mut p = Panel {
+            title: j.clone(),
+            ylabel: format!("q [{}]", info.position_unit([j])),
+            lines: vec![
+                Line {
+                    label: "q".into(),
+                    x: self.time.clone(),
+                    y: self.q[i].clone(),
+                    color: pick(0),
+                    dashed: false,
                 },
+                Line {
+                    label: "target".into(),
+                    x: self.time.clone(),
+                    y: self.target[i].clone(),
+                    color: BLACK,
+                    dashed: true,
+                },
+            ],
+            legend,
+            ..Panel::default()
+        };
+        if info.is_hinge(j) {
+            p.bands.push(Band {
+                label: format!("target ± {} rad", crate::experiment::claims::fmt_value(tol)),
                 x: self.time.clone(),
-                y: self.target[i].iter().map(|v| v + off).collect(),
-                color: pick(i),
-                dashed: true,
+                lo: self.target[i].iter().map(|t| t - tol).collect(),
+                hi: self.target[i].iter().map(|t| t + tol).collect(),
+                color: RGBColor(60, 170, 60).mix(0.25),
+            });
+            p.marks.push(Marks {
+                label: "settled".into(),
+                at: self.settled(i, tol),
+                color: RGBColor(200, 30, 30),
             });
         }
-        out
+        p
     }
 
-    pub(super) fn effort_lines(&self) -> Vec<Line> {
-        self.joints
-            .iter()
-            .enumerate()
-            .map(|(i, j)| Line {
-                label: col::joint(col::TAU, j),
+    /// Joint `i`'s effort panel, on its own scale (a wrist's torques are a fraction of a
+    /// shoulder's).
+    pub(super) fn effort_panel(&self, i: usize, info: &RunInfo) -> Panel {
+        let j = &self.joints[i];
+        Panel {
+            title: format!("{j}: effort"),
+            ylabel: format!("tau [{}]", info.effort_unit([j])),
+            lines: vec![Line {
+                label: String::new(),
                 x: self.time.clone(),
                 y: self.tau[i].clone(),
-                color: pick(i),
+                color: pick(1),
                 dashed: false,
-            })
-            .collect()
+            }],
+            ..Panel::default()
+        }
+    }
+
+    /// Where joint `i` settled: per stretch of rows with one target (outside babbling), the
+    /// first row from which it stays within `tol` of the target to the stretch's end.
+    pub(super) fn settled(&self, i: usize, tol: f64) -> Vec<(f64, f64)> {
+        let (q, target) = (&self.q[i], &self.target[i]);
+        let n = q.len().min(target.len()).min(self.time.len());
+        let mut out = vec![];
+        let mut start = 0;
+        while start < n {
+            let mut end = start + 1;
+            while end < n
+                && target[end].to_bits() == target[start].to_bits()
+                && self.phase[end] == self.phase[start]
+            {
+                end += 1;
+            }
+            if self.phase[start] != col::BABBLE && target[start].is_finite() {
+                let within = |k: usize| (q[k] - target[k]).abs() <= tol;
+                if let Some(k) = (start..end).rev().take_while(|&k| within(k)).last() {
+                    out.push((self.time[k], q[k]));
+                }
+            }
+            start = end;
+        }
+        out
     }
 
     pub(super) fn babble_spans(&self) -> Vec<(f64, f64)> {
         let m: Vec<bool> = self.phase.iter().map(|p| p == col::BABBLE).collect();
         spans(&self.time, &m)
     }
+}
+
+/// Draws one row per joint of `t`: its position panel, then (with `efforts`) its effort panel
+/// beside it; babbling or `shade` spans shaded in every panel. The legend is on the first row.
+pub(super) fn draw_joint_rows<DB: DrawingBackend<ErrorType: 'static>>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    t: &Traj,
+    info: &RunInfo,
+    shade: &[(f64, f64)],
+    shade_color: RGBAColor,
+) -> R {
+    let n = t.joints.len().max(1);
+    let cells = area.split_evenly((n, 2));
+    for i in 0..t.joints.len() {
+        let last = i + 1 == t.joints.len();
+        let xlabel = if last { "time [s]" } else { "" };
+        for (c, mut p) in [t.position_panel(i, info, i == 0), t.effort_panel(i, info)]
+            .into_iter()
+            .enumerate()
+        {
+            p.xlabel = xlabel.into();
+            p.shade = shade.to_vec();
+            p.shade_color = shade_color;
+            draw_panel(&cells[2 * i + c], &p)?;
+        }
+    }
+    Ok(())
 }
