@@ -55,6 +55,64 @@ mod babble {
     }
 
     #[test]
+    fn model_info_says_what_the_environment_applies() {
+        let out = bin()
+            .args(["model", "info"])
+            .arg(common::pr2())
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{out:?}");
+        let s = String::from_utf8_lossy(&out.stdout);
+        for needle in [
+            "gravity compensation: on (arm.env.gravity_compensation)",
+            "safety controller: on, velocity limit 3 rad/s",
+            "payload body: `payload` (arm.env.payload_body), 0 kg now, carried by every controlled joint",
+            "PID gains",
+        ] {
+            assert!(s.contains(needle), "missing {needle:?} in\n{s}");
+        }
+        // The wrist flex's safety controller and PID gains, as the model's numerics give them.
+        let rows: Vec<&str> = s
+            .lines()
+            .filter(|l| l.trim_start().starts_with("r_wrist_flex_joint"))
+            .collect();
+        assert!(rows.iter().any(|l| l.contains("[-2, -0.1]")), "{s}");
+        assert!(
+            rows.iter().any(|l| l.contains("300") && l.contains("pid:")),
+            "{s}"
+        );
+    }
+
+    #[test]
+    fn run_says_what_the_environment_applies_and_refuses_a_payload_that_changes_nothing() {
+        // light_two_link's link2 weighs 0.3 kg, the adaptation study's payload: setting it
+        // changes nothing, which is refused before any seed runs.
+        let dir = tempfile::tempdir().unwrap();
+        let out = bin()
+            .current_dir(common::root())
+            .args(["run", "adaptation", "--model"])
+            .arg(common::data("light_two_link.xml"))
+            .args(["--set", "arm.env.payload_body=link2", "--out"])
+            .arg(dir.path())
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{out:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        for needle in [
+            "gravity compensation: on",
+            "safety controller: on",
+            "payload body: `link2` (arm.env.payload_body), 0.3 kg now",
+            "error: run adaptation",
+            "`params.arm.env.payload_body`",
+            "changes nothing",
+        ] {
+            assert!(err.contains(needle), "missing {needle:?} in\n{err}");
+        }
+        assert!(!err.contains("panicked"), "{err}");
+        assert!(std::fs::read_dir(dir.path()).unwrap().next().is_none());
+    }
+
+    #[test]
     fn a_closed_stdout_is_not_an_error() {
         // The reader goes away before the program writes: the write fails with EPIPE, which the
         // program recognises by its io::ErrorKind and ends with 0, silently.

@@ -489,6 +489,28 @@ fn every_command_of_the_docs_runs() {
     run_documented_commands("docs/cluster.md", false);
     run_documented_commands("docs/FORMATS.md", false);
     run_documented_commands("docs/pr2-model.md", false);
+    run_documented_commands("docs/own-arm.md", false);
+}
+
+#[test]
+fn own_arm_lists_every_arm_env_setting() {
+    // Every key of `arm.env` (the defaults serialised, so a new setting cannot be missed) has
+    // its row in docs/own-arm.md's table, and the table names no key that does not exist.
+    let text = std::fs::read_to_string(common::root().join("docs/own-arm.md")).unwrap();
+    let table = toml::Table::try_from(sensorimotor::env::ArmConfig::default()).unwrap();
+    let mut keys: BTreeSet<String> = table.keys().cloned().collect();
+    // `velocity_limit_rad_s` is an Option; TOML serialises it as present here (Some(3.0)).
+    keys.insert("velocity_limit_rad_s".into());
+    let rows: BTreeSet<String> = text
+        .lines()
+        .filter_map(|l| l.strip_prefix("| `"))
+        .filter_map(|l| l.split('`').next())
+        .map(str::to_string)
+        .collect();
+    assert_eq!(
+        rows, keys,
+        "docs/own-arm.md's table against ArmConfig's keys"
+    );
 }
 
 #[test]
@@ -506,6 +528,7 @@ fn every_markdown_file_is_covered_by_a_docs_test() {
         "docs/cluster.md",
         "docs/FORMATS.md",
         "docs/pr2-model.md",
+        "docs/own-arm.md",
     ];
     for f in markdown_files() {
         let rel = relative(&f);

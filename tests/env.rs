@@ -776,3 +776,97 @@ fn armature_setting_slows_a_light_joint_and_names_bad_joints() {
         .to_string()
         .contains("armature"));
 }
+
+#[test]
+fn a_payload_that_changes_nothing_is_an_error() {
+    let light = |payload_body: &str, joints: &[&str]| {
+        let cfg = ArmConfig {
+            payload_body: payload_body.into(),
+            joints: joints.iter().map(|j| j.to_string()).collect(),
+            ..ArmConfig::default()
+        };
+        Arm::from_file(common::data("light_two_link.xml"), cfg).unwrap()
+    };
+    // A link of 0.3 kg given a payload of 0.3 kg: its mass does not change.
+    let mut arm = light("link2", &[]);
+    let e = arm.set_payload(0.3).unwrap_err();
+    assert!(matches!(e, EnvError::PayloadUnchanged { .. }), "{e}");
+    assert!(e.to_string().contains("`arm.env.payload_body`"), "{e}");
+    // Another mass on it changes the arm.
+    arm.set_payload(0.5).unwrap();
+    // A body above the controlled joints: nothing carries it.
+    let arm = light("base", &[]);
+    let e = arm.check_payload(0.3).unwrap_err();
+    assert!(
+        matches!(e, EnvError::PayloadNotCarried { .. }) && e.to_string().contains("j1, j2"),
+        "{e}"
+    );
+    // link1 moves with j1 only: with j2 alone controlled, nothing controlled carries it.
+    let e = light("link1", &["j2"]).check_payload(0.5).unwrap_err();
+    assert!(matches!(e, EnvError::PayloadNotCarried { .. }), "{e}");
+    assert!(light("link1", &["j1"]).check_payload(0.5).is_ok());
+    // The missing body's error names the real key.
+    let e = light("no_such_body", &[]).check_payload(0.3).unwrap_err();
+    assert!(e.to_string().contains("`arm.env.payload_body`"), "{e}");
+}
+
+#[test]
+fn the_env_report_says_what_is_applied() {
+    use sensorimotor::env::{PayloadReport, PidGains, Source};
+    let mut cfg = ArmConfig {
+        gravity_compensation: false,
+        ..ArmConfig::default()
+    };
+    cfg.safety.insert(
+        "r_wrist_roll_joint".into(),
+        sensorimotor::env::JointSafety::velocity_only(3.0),
+    );
+    let arm = Arm::from_file(common::pr2(), cfg).unwrap();
+    let mut gains = std::collections::BTreeMap::new();
+    let g = PidGains {
+        p: 1.0,
+        i: 0.0,
+        d: 0.5,
+        i_clamp: 0.0,
+    };
+    gains.insert("r_wrist_flex_joint".to_string(), g);
+    let r = arm.env_report(&gains).unwrap();
+    assert_eq!(r.gravity_compensation, None);
+    assert_eq!(r.velocity_limit, Some(3.0));
+    assert_eq!(r.velocity_unit, "rad/s");
+    let sources: Vec<Source> = r.safety.iter().map(|(_, _, s)| *s).collect();
+    assert_eq!(sources[0], Source::Model);
+    assert_eq!(sources[4], Source::Config);
+    assert_eq!(r.safety[4].1.k_velocity, 3.0);
+    assert!(
+        matches!(&r.payload, PayloadReport::Carried { name, kg, joints }
+        if name == "payload" && *kg == 0.0 && joints.len() == 5)
+    );
+    assert_eq!(r.pid[3].1, Some((g, Source::Config)));
+    assert!(matches!(r.pid[0].1, Some((_, Source::Model))));
+    let s = r.summary(true);
+    assert!(s.contains("gravity compensation: off"), "{s}");
+    assert!(s.contains("r_wrist_roll_joint from arm.env.safety"), "{s}");
+    assert!(
+        s.contains("r_wrist_flex_joint from baselines.pid_gains"),
+        "{s}"
+    );
+    assert!(!r.summary(false).contains("PID"), "{s}");
+    // Defaults on the light arm: compensation on, the fallback gain where the model has none,
+    // and no PID gains.
+    let cfg = ArmConfig {
+        velocity_gain: 7.0,
+        ..ArmConfig::default()
+    };
+    let arm = Arm::from_file(common::data("two_link_arm.xml"), cfg).unwrap();
+    let r = arm.env_report(&Default::default()).unwrap();
+    assert!(matches!(r.gravity_compensation, Some((n, kg)) if n >= 2 && kg > 0.0));
+    assert!(r
+        .safety
+        .iter()
+        .all(|(_, s, src)| *src == Source::Fallback && s.k_velocity == 7.0));
+    let d = r.detailed();
+    assert!(d.contains("missing (add <numeric name=\"pid:"), "{d}");
+    assert!(d.contains("arm.env.velocity_gain"), "{d}");
+    assert!(r.pid.iter().all(|(_, g)| g.is_none()));
+}

@@ -10,8 +10,9 @@ use sensorimotor::env::{Arm, ArmConfig, BabbleDraw, JointKind};
 
 #[derive(Debug, Subcommand)]
 pub enum ModelCommand {
-    /// Print the controlled joints (name, range, action bounds, usable effort), the timestep and
-    /// the control period.
+    /// Print the controlled joints (name, range, action bounds, usable effort), the timestep, the
+    /// control period, and what the environment applies with the default `arm.env` settings:
+    /// gravity compensation, the safety controller, the payload body and the stock PID's gains.
     Info {
         /// Path to the MJCF file.
         mjcf: PathBuf,
@@ -118,6 +119,8 @@ pub fn run_model(c: ModelCommand) -> anyhow::Result<ExitCode> {
             out.push_str(
                 "usable effort: the effort (N m or N) that takes the joint from rest to the velocity limit within one control period (inertia at the home pose with armature, damping), capped by the bound; the `usable_effort` babbling draw uses it\n",
             );
+            // What the environment applies to the arm (default `arm.env` settings).
+            out.push_str(&arm.env_report(&Default::default())?.detailed());
             let other = arm.uncontrolled_joints();
             if !other.is_empty() {
                 out.push_str(&format!(

@@ -348,6 +348,14 @@ impl Arm {
     pub fn payload(&self) -> f64 {
         self.payload_kg
     }
+    /// The bodies whose weight gravity compensation cancels (when it is on).
+    pub(super) fn compensated_bodies(&self) -> &[usize] {
+        &self.comp_bodies
+    }
+    /// The payload body's MuJoCo id, if the model has it.
+    pub(super) fn payload_body_id(&self) -> Option<usize> {
+        self.payload_body
+    }
     /// The simulation data, read-only (for diagnostics: body positions, forces).
     pub fn data(&self) -> &Data<Arc<Model>> {
         &self.data
@@ -585,9 +593,7 @@ impl Arm {
                 max: PAYLOAD_MAX_KG,
             });
         }
-        let b = self.payload_body.ok_or_else(|| EnvError::NoPayloadBody {
-            name: self.cfg.payload_body.clone(),
-        })?;
+        let b = self.check_payload(kg)?;
         let mut m = self.base_model.try_clone()?;
         let i = 0.4 * kg * PAYLOAD_RADIUS_M * PAYLOAD_RADIUS_M;
         m.set_body_mass(b, kg, [i, i, i])?;
@@ -596,6 +602,29 @@ impl Arm {
         self.data = data;
         self.payload_kg = kg;
         Ok(())
+    }
+
+    /// Checks that [`Arm::set_payload`]`(kg)` would change the arm: the payload body exists, some
+    /// controlled joint carries it, and `kg` differs from its current mass. Returns the body's
+    /// id. A study calls it before running, so a payload that changes nothing fails up front.
+    pub fn check_payload(&self, kg: f64) -> Result<usize, EnvError> {
+        let name = &self.cfg.payload_body;
+        let b = self
+            .payload_body
+            .ok_or_else(|| EnvError::NoPayloadBody { name: name.clone() })?;
+        if self.joints_carrying(b).is_empty() {
+            return Err(EnvError::PayloadNotCarried {
+                name: name.clone(),
+                joints: self.joint_names().join(", "),
+            });
+        }
+        if kg == self.payload_kg {
+            return Err(EnvError::PayloadUnchanged {
+                name: name.clone(),
+                kg,
+            });
+        }
+        Ok(b)
     }
 
     /// A second arm on the same current model (payload included), in the same state: scratch for

@@ -5,6 +5,8 @@
 //!   the model's motor actuators; the state is `[q, qd]` of those joints, the action their
 //!   actuators' controls, bounded by the control ranges.
 //! - [`ArmConfig`]: control period, velocity limit, gravity compensation, payload body.
+//! - [`EnvReport`] (`report.rs`): what the environment applies to an arm, as `model info` and `run`
+//!   print it.
 //! - [`Samples`] (`babble.rs`): `(S, A, dS)` records of motor babbling, written as CSV.
 
 mod arm;
@@ -12,6 +14,7 @@ mod babble;
 mod config;
 mod lock;
 mod pid;
+mod report;
 mod safety;
 mod true_model;
 
@@ -23,6 +26,7 @@ pub use config::{
     ArmConfig, BabbleCenter, BabbleDraw, BabbleLookahead, BabbleRedraw, MAX_BABBLE_REDRAWS,
 };
 pub use pid::{PidGains, PidOutcome, PID_NUMERIC_PREFIX};
+pub use report::{EnvReport, PayloadReport, Source};
 pub use safety::{JointSafety, SAFETY_NUMERIC_PREFIX};
 pub use true_model::{RolloutCounts, TrueModel, FD_STEP_REL};
 
@@ -102,11 +106,36 @@ pub enum EnvError {
     /// The model has no payload body.
     #[error(
         "the model has no body named '{name}' to carry a payload; add one (welded to the gripper) \
-         or set `payload_body` in the arm config"
+         or name the body that carries it with `arm.env.payload_body` (`model info` lists what the \
+         environment applies)"
     )]
     NoPayloadBody {
         /// The configured body name.
         name: String,
+    },
+    /// The payload body is moved by none of the controlled joints: a payload there changes nothing.
+    #[error(
+        "the payload body '{name}' (`arm.env.payload_body`) is moved by none of the controlled \
+         joints ({joints}), so a payload there changes nothing; name a body on the arm's last \
+         link (or control the joints that carry it, `arm.env.joints`)"
+    )]
+    PayloadNotCarried {
+        /// The configured body name.
+        name: String,
+        /// The controlled joints.
+        joints: String,
+    },
+    /// The payload mass equals the payload body's current mass: setting it changes nothing.
+    #[error(
+        "a payload of {kg} kg on body '{name}' (`arm.env.payload_body`) changes nothing: the body \
+         already has that mass; name a body meant to carry the payload (e.g. a massless \
+         <body name=\"payload\"> welded to the gripper) or choose another mass"
+    )]
+    PayloadUnchanged {
+        /// The configured body name.
+        name: String,
+        /// The requested mass (kg), equal to the body's.
+        kg: f64,
     },
     /// Writing a file failed.
     #[error("cannot write {path}: {reason}")]

@@ -89,7 +89,15 @@ impl Study for Adaptation {
     }
 
     fn preflight(&self, p: &AdaptationRun, ctx: &RunCtx) -> Result<(), StudyError> {
-        common::preflight_loop(ctx, &p.run).map(|_| ())
+        let arm = common::preflight_loop(ctx, &p.run, None)?;
+        // A payload that changes nothing (no body, one no controlled joint carries, the body's
+        // own mass) fails here, before any seed runs.
+        arm.check_payload(p.payload_kg)
+            .map_err(|e| StudyError::Unfit {
+                key: "arm.env.payload_body".into(),
+                reason: format!("{e} (payload_kg = {})", p.payload_kg),
+            })
+            .map(|_| ())
     }
 
     fn check(&self, p: AdaptationParams) -> Result<AdaptationRun, SettingError> {

@@ -314,10 +314,43 @@ pub fn control_inert(
 
 /// The preflight of a study's loop ([`crate::experiment::study::Study::preflight`]): the arm
 /// loads, and it can reach the targets. Returns the loaded arm for the study's own checks.
-pub fn preflight_loop(ctx: &RunCtx, run: &RunSettings) -> Result<Arm, StudyError> {
+/// Prints what the environment applies to the arm ([`crate::env::EnvReport`]); `pid_gains` are
+/// the spec's stock-PID gains (`None`: the study runs no PID reference).
+pub fn preflight_loop(
+    ctx: &RunCtx,
+    run: &RunSettings,
+    pid_gains: Option<&std::collections::BTreeMap<String, crate::env::PidGains>>,
+) -> Result<Arm, StudyError> {
     let arm = load_arm(ctx, &run.arm)?;
     check_targets(&arm, &run.targets, "targets")?;
+    note_env(&arm, &model_path(ctx, &run.arm), pid_gains)?;
     Ok(arm)
+}
+
+/// Prints, once per process for each distinct report, what the environment applies to the arm
+/// of a run (a sweep prepares each cell, `run all` each experiment).
+fn note_env(
+    arm: &Arm,
+    path: &Path,
+    pid_gains: Option<&std::collections::BTreeMap<String, crate::env::PidGains>>,
+) -> Result<(), StudyError> {
+    let report = arm.env_report(pid_gains.unwrap_or(&Default::default()))?;
+    let mut text = format!(
+        "arm {} ({} controlled joints: {}):\n",
+        path.display(),
+        arm.n_joints(),
+        arm.joint_names().join(", ")
+    );
+    for line in report.summary(pid_gains.is_some()).lines() {
+        text.push_str(&format!("  {line}\n"));
+    }
+    static SEEN: std::sync::Mutex<Vec<String>> = std::sync::Mutex::new(Vec::new());
+    let mut seen = SEEN.lock().unwrap_or_else(|e| e.into_inner());
+    if !seen.contains(&text) {
+        eprint!("{text}");
+        seen.push(text);
+    }
+    Ok(())
 }
 
 /// Resolves the model path of a study (the `--model` override wins).

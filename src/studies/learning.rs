@@ -138,7 +138,7 @@ impl Study for Learning {
     }
 
     fn preflight(&self, p: &LearningReady, ctx: &RunCtx) -> Result<(), StudyError> {
-        let arm = common::preflight_loop(ctx, &p.run)?;
+        let arm = common::preflight_loop(ctx, &p.run, Some(&p.baselines.pid_gains))?;
         p.baselines.check_against(&arm)
     }
 

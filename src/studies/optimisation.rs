@@ -92,7 +92,7 @@ impl Study for Optimisation {
     }
 
     fn preflight(&self, p: &OptimisationRun, ctx: &RunCtx) -> Result<(), StudyError> {
-        common::preflight_loop(ctx, &p.run).map(|_| ())
+        common::preflight_loop(ctx, &p.run, None).map(|_| ())
     }
 
     fn check(&self, p: OptimisationParams) -> Result<OptimisationRun, SettingError> {

@@ -95,7 +95,7 @@ impl Study for Planning {
     }
 
     fn preflight(&self, p: &PlanningRun, ctx: &RunCtx) -> Result<(), StudyError> {
-        let arm = common::preflight_loop(ctx, &p.run)?;
+        let arm = common::preflight_loop(ctx, &p.run, Some(&p.baselines.pid_gains))?;
         p.baselines.check_against(&arm)
     }
 

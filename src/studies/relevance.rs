@@ -124,7 +124,7 @@ impl Study for Relevance {
     }
 
     fn preflight(&self, p: &RelevanceRun, ctx: &RunCtx) -> Result<(), StudyError> {
-        let arm = common::preflight_loop(ctx, &p.run)?;
+        let arm = common::preflight_loop(ctx, &p.run, None)?;
         if let Some(t) = &p.all_joints_targets {
             common::check_targets(&arm, t, "all_joints_targets")?;
         }
