@@ -84,32 +84,65 @@ mod babble {
     }
 
     #[test]
-    fn run_says_what_the_environment_applies_and_refuses_a_payload_that_changes_nothing() {
+    fn run_refuses_a_payload_that_changes_nothing_before_any_seed_runs() {
         // light_two_link's link2 weighs 0.3 kg, the adaptation study's payload: setting it
-        // changes nothing, which is refused before any seed runs.
+        // changes nothing.
+        let dir = common::scratch();
+        let model = common::data("light_two_link.xml");
+        let model = model.to_str().unwrap();
+        for (body, needle) in [
+            ("link2", "changes nothing: the body already has that mass"),
+            ("base", "is moved by none of the controlled joints (j1, j2)"),
+        ] {
+            let set = format!("arm.env.payload_body={body}");
+            let args = [
+                "run",
+                "adaptation",
+                "--model",
+                model,
+                "--set",
+                &set,
+                "--set",
+                "arm.env.joints=[]",
+            ];
+            fails_with_one_line(
+                dir.path(),
+                &args,
+                &["`params.arm.env.payload_body`", needle],
+            );
+        }
+        assert!(!dir.path().join("runs").exists());
+    }
+
+    #[test]
+    fn run_says_what_the_environment_applies() {
         let dir = tempfile::tempdir().unwrap();
         let out = bin()
-            .current_dir(common::root())
-            .args(["run", "adaptation", "--model"])
+            .args([
+                "run",
+                "learning",
+                "--seed",
+                "0",
+                "--true-model",
+                "false",
+                "--model",
+            ])
             .arg(common::data("light_two_link.xml"))
-            .args(["--set", "arm.env.payload_body=link2", "--out"])
+            .args(["--set", "arm.env.gravity_compensation=false", "--out"])
             .arg(dir.path())
             .output()
             .unwrap();
-        assert_eq!(out.status.code(), Some(2), "{out:?}");
+        assert!(matches!(out.status.code(), Some(0 | 1)), "{out:?}");
         let err = String::from_utf8_lossy(&out.stderr);
         for needle in [
-            "gravity compensation: on",
-            "safety controller: on",
-            "payload body: `link2` (arm.env.payload_body), 0.3 kg now",
-            "error: run adaptation",
-            "`params.arm.env.payload_body`",
-            "changes nothing",
+            "light_two_link.xml (2 controlled joints: j1, j2):",
+            "gravity compensation: off (arm.env.gravity_compensation = false)",
+            "safety controller: on, velocity limit 3 rad/s",
+            "payload body: `payload` (arm.env.payload_body), 0 kg now",
+            "PID gains (the stock-PID reference): missing for j1, j2",
         ] {
             assert!(err.contains(needle), "missing {needle:?} in\n{err}");
         }
-        assert!(!err.contains("panicked"), "{err}");
-        assert!(std::fs::read_dir(dir.path()).unwrap().next().is_none());
     }
 
     #[test]

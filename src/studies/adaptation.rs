@@ -89,15 +89,15 @@ impl Study for Adaptation {
     }
 
     fn preflight(&self, p: &AdaptationRun, ctx: &RunCtx) -> Result<(), StudyError> {
-        let arm = common::preflight_loop(ctx, &p.run, None)?;
+        let arm = common::preflight_loop(ctx, &p.run)?;
         // A payload that changes nothing (no body, one no controlled joint carries, the body's
         // own mass) fails here, before any seed runs.
         arm.check_payload(p.payload_kg)
             .map_err(|e| StudyError::Unfit {
                 key: "arm.env.payload_body".into(),
                 reason: format!("{e} (payload_kg = {})", p.payload_kg),
-            })
-            .map(|_| ())
+            })?;
+        common::note_env(ctx, &p.run.arm, &arm, None)
     }
 
     fn check(&self, p: AdaptationParams) -> Result<AdaptationRun, SettingError> {
@@ -148,6 +148,7 @@ impl Study for Adaptation {
     }
 
     fn run(&self, p: &AdaptationRun, ctx: &RunCtx) -> Result<RunOutput, StudyError> {
+        common::flush_env_notes();
         let (r, agent) = Sequence::run(p, ctx, &p.run.agent)?;
         let mut out = RunOutput::default();
         let joints = common::joint_names(&agent.arm);

@@ -314,43 +314,53 @@ pub fn control_inert(
 
 /// The preflight of a study's loop ([`crate::experiment::study::Study::preflight`]): the arm
 /// loads, and it can reach the targets. Returns the loaded arm for the study's own checks.
-/// Prints what the environment applies to the arm ([`crate::env::EnvReport`]); `pid_gains` are
-/// the spec's stock-PID gains (`None`: the study runs no PID reference).
-pub fn preflight_loop(
-    ctx: &RunCtx,
-    run: &RunSettings,
-    pid_gains: Option<&std::collections::BTreeMap<String, crate::env::PidGains>>,
-) -> Result<Arm, StudyError> {
+pub fn preflight_loop(ctx: &RunCtx, run: &RunSettings) -> Result<Arm, StudyError> {
     let arm = load_arm(ctx, &run.arm)?;
     check_targets(&arm, &run.targets, "targets")?;
-    note_env(&arm, &model_path(ctx, &run.arm), pid_gains)?;
     Ok(arm)
 }
 
-/// Prints, once per process for each distinct report, what the environment applies to the arm
-/// of a run (a sweep prepares each cell, `run all` each experiment).
-fn note_env(
+/// The last step of a study's preflight, once everything passed: notes what the environment
+/// applies to the arm ([`crate::env::EnvReport`]), for [`flush_env_notes`] to print when a seed
+/// starts (so that a preflight that fails later, e.g. another sweep cell's, prints only its
+/// error). Each distinct report is printed once per process (a sweep prepares each cell, `run
+/// all` each experiment). `pid_gains` are the spec's stock-PID gains (`None`: the study runs no
+/// PID reference).
+pub fn note_env(
+    ctx: &RunCtx,
+    setup: &ArmSetup,
     arm: &Arm,
-    path: &Path,
     pid_gains: Option<&std::collections::BTreeMap<String, crate::env::PidGains>>,
 ) -> Result<(), StudyError> {
     let report = arm.env_report(pid_gains.unwrap_or(&Default::default()))?;
     let mut text = format!(
         "arm {} ({} controlled joints: {}):\n",
-        path.display(),
+        model_path(ctx, setup).display(),
         arm.n_joints(),
         arm.joint_names().join(", ")
     );
     for line in report.summary(pid_gains.is_some()).lines() {
         text.push_str(&format!("  {line}\n"));
     }
-    static SEEN: std::sync::Mutex<Vec<String>> = std::sync::Mutex::new(Vec::new());
-    let mut seen = SEEN.lock().unwrap_or_else(|e| e.into_inner());
-    if !seen.contains(&text) {
-        eprint!("{text}");
-        seen.push(text);
+    let mut notes = ENV_NOTES.lock().unwrap_or_else(|e| e.into_inner());
+    if !notes.0.contains(&text) {
+        notes.0.push(text);
     }
     Ok(())
+}
+
+/// The environment reports noted by [`note_env`] and how many of them were printed.
+static ENV_NOTES: std::sync::Mutex<(Vec<String>, usize)> = std::sync::Mutex::new((Vec::new(), 0));
+
+/// Prints (stderr) the environment reports noted since the last call; the first step of every
+/// study's seed.
+pub fn flush_env_notes() {
+    let mut notes = ENV_NOTES.lock().unwrap_or_else(|e| e.into_inner());
+    let (texts, printed) = &mut *notes;
+    for t in &texts[*printed..] {
+        eprint!("{t}");
+    }
+    *printed = texts.len();
 }
 
 /// Resolves the model path of a study (the `--model` override wins).

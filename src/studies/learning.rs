@@ -138,8 +138,9 @@ impl Study for Learning {
     }
 
     fn preflight(&self, p: &LearningReady, ctx: &RunCtx) -> Result<(), StudyError> {
-        let arm = common::preflight_loop(ctx, &p.run, Some(&p.baselines.pid_gains))?;
-        p.baselines.check_against(&arm)
+        let arm = common::preflight_loop(ctx, &p.run)?;
+        p.baselines.check_against(&arm)?;
+        common::note_env(ctx, &p.run.arm, &arm, Some(&p.baselines.pid_gains))
     }
 
     fn check(&self, p: LearningParams) -> Result<LearningReady, SettingError> {
@@ -154,6 +155,7 @@ impl Study for Learning {
     }
 
     fn run(&self, p: &LearningReady, ctx: &RunCtx) -> Result<RunOutput, StudyError> {
+        common::flush_env_notes();
         let (run, b) = (&p.run, &p.baselines);
         let (it, tol) = (run.targets.iterations, run.targets.tolerance);
         let arm = common::load_arm(ctx, &run.arm)?;

@@ -92,7 +92,8 @@ impl Study for Optimisation {
     }
 
     fn preflight(&self, p: &OptimisationRun, ctx: &RunCtx) -> Result<(), StudyError> {
-        common::preflight_loop(ctx, &p.run, None).map(|_| ())
+        let arm = common::preflight_loop(ctx, &p.run)?;
+        common::note_env(ctx, &p.run.arm, &arm, None)
     }
 
     fn check(&self, p: OptimisationParams) -> Result<OptimisationRun, SettingError> {
@@ -146,6 +147,7 @@ impl Study for Optimisation {
     }
 
     fn run(&self, p: &OptimisationRun, ctx: &RunCtx) -> Result<RunOutput, StudyError> {
+        common::flush_env_notes();
         let arm = common::load_arm(ctx, &p.run.arm)?;
         if arm.n_joints() != 2 {
             return Err(StudyError::Unfit {

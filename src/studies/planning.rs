@@ -95,8 +95,9 @@ impl Study for Planning {
     }
 
     fn preflight(&self, p: &PlanningRun, ctx: &RunCtx) -> Result<(), StudyError> {
-        let arm = common::preflight_loop(ctx, &p.run, Some(&p.baselines.pid_gains))?;
-        p.baselines.check_against(&arm)
+        let arm = common::preflight_loop(ctx, &p.run)?;
+        p.baselines.check_against(&arm)?;
+        common::note_env(ctx, &p.run.arm, &arm, Some(&p.baselines.pid_gains))
     }
 
     fn check(&self, p: PlanningParams) -> Result<PlanningRun, SettingError> {
@@ -119,6 +120,7 @@ impl Study for Planning {
     }
 
     fn run(&self, pr: &PlanningRun, ctx: &RunCtx) -> Result<RunOutput, StudyError> {
+        common::flush_env_notes();
         let p = &pr.run;
         let b = &pr.baselines;
         let mut out = RunOutput::default();

@@ -124,15 +124,17 @@ impl Study for Relevance {
     }
 
     fn preflight(&self, p: &RelevanceRun, ctx: &RunCtx) -> Result<(), StudyError> {
-        let arm = common::preflight_loop(ctx, &p.run, None)?;
+        let arm = common::preflight_loop(ctx, &p.run)?;
         if let Some(t) = &p.all_joints_targets {
             common::check_targets(&arm, t, "all_joints_targets")?;
         }
         // Part (b) on the compared joints.
         let mut setup = p.run.arm.clone();
         setup.env.joints = p.compare_joints.clone();
-        let arm = common::load_arm(ctx, &setup)?;
-        common::check_targets(&arm, &p.run.targets, "targets")
+        let compared = common::load_arm(ctx, &setup)?;
+        common::check_targets(&compared, &p.run.targets, "targets")?;
+        common::note_env(ctx, &p.run.arm, &arm, None)?;
+        common::note_env(ctx, &setup, &compared, None)
     }
 
     fn check(&self, p: RelevanceParams) -> Result<RelevanceRun, SettingError> {
@@ -199,6 +201,7 @@ impl Study for Relevance {
     }
 
     fn run(&self, pr: &RelevanceRun, ctx: &RunCtx) -> Result<RunOutput, StudyError> {
+        common::flush_env_notes();
         let p = &pr.run;
         let mut out = RunOutput::default();
 
