@@ -437,6 +437,47 @@ fn figure_units_follow_the_joint_kinds_of_the_runs_model() {
         "a -0 tick"
     );
 
+    // Figs. 4 and 8: the actions are efforts, the tree's axes positions and velocities; the
+    // grid minimum, the goal and the markers named in a legend.
+    let mut grid = String::from("a.h,a.s,cost\n");
+    for k in 0..36 {
+        let (x, y) = ((k / 6) as f64 - 2.5, (k % 6) as f64 - 2.5);
+        grid.push_str(&format!("{x},{y},{}\n", (x - 1.5).powi(2) + y * y));
+    }
+    write(&run.join("seed-3/cost_grid.csv"), &grid);
+    write(
+        &run.join("seed-3/rprop_paths.csv"),
+        "start,iter,a.h,a.s,cost\n0,0,-2,2,0\n0,1,0,1,0\n0,2,1.5,0,0\n",
+    );
+    write(
+        &run.join("seed-3/tree.csv"),
+        "node,parent,on_path,q.h,qd.h,tau.h\n0,-1,1,0,0,0\n1,0,1,0.2,0.3,1\n2,1,1,0.4,0,2\n",
+    );
+    let mut traj = trajectory_of(&["h", "s"]);
+    traj.push_str("8.0,plan,0.1,0,0.45,0.5,0,0.5\n");
+    write(&run.join("seed-3/trajectory.csv"), &traj);
+    plot::plot(&run, &PlotOptions::default()).unwrap();
+    let fig4 = std::fs::read_to_string(run.join("seed-3/figures/fig4.svg")).unwrap();
+    for needle in [
+        "a.h: action [N m]",
+        "a.s: action [N]",
+        "grid minimum",
+        "start",
+        "end",
+    ] {
+        assert!(fig4.contains(needle), "fig4.svg lacks {needle:?}");
+    }
+    let fig8 = std::fs::read_to_string(run.join("seed-3/figures/fig8.svg")).unwrap();
+    for needle in [
+        "q.h [rad]",
+        "qd.h [rad/s]",
+        "tau.h [N m]",
+        "goal",
+        "planned path",
+    ] {
+        assert!(fig8.contains(needle), "fig8.svg lacks {needle:?}");
+    }
+
     // The same CSVs without the run's files: units are generic, the default tolerance.
     let bare = d.path().join("bare");
     write(&bare.join("trajectory.csv"), &trajectory_of(&["h"]));

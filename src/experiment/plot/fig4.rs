@@ -9,11 +9,13 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::style::*;
+use super::units::RunInfo;
 
 pub(super) struct Fig4 {
     pub(super) j: [String; 2],
     pub(super) grid: Vec<(f64, f64, f64)>,
     pub(super) paths: BTreeMap<String, Vec<(f64, f64, f64)>>,
+    pub(super) info: RunInfo,
 }
 impl Figure for Fig4 {
     fn size(&self) -> (u32, u32) {
@@ -21,6 +23,7 @@ impl Figure for Fig4 {
     }
     fn draw<DB: DrawingBackend<ErrorType: 'static>>(&self, root: &DrawingArea<DB, Shift>) -> R {
         let (main, bar) = root.split_horizontally(880);
+        let (main, strip) = main.split_vertically(760);
         let mut xs: Vec<f64> = self
             .grid
             .iter()
@@ -68,12 +71,23 @@ impl Figure for Fig4 {
             .y_label_area_size(65)
             .build_cartesian_2d(x0..x1, y0..y1)
             .s()?;
+        // The action is each joint's motor effort.
+        let desc = |j: &String| {
+            format!(
+                "a.{j}: action [{}]",
+                self.info.effort_unit(std::slice::from_ref(j))
+            )
+        };
+        let (fx, fy) = (tick_label(x0, x1), tick_label(y0, y1));
         chart
             .configure_mesh()
             .disable_mesh()
-            .x_desc(format!("a.{}", self.j[0]))
-            .y_desc(format!("a.{}", self.j[1]))
-            .label_style((FONT, 13))
+            .x_desc(desc(&self.j[0]))
+            .y_desc(desc(&self.j[1]))
+            .x_label_formatter(&fx)
+            .y_label_formatter(&fy)
+            .label_style((FONT, 14))
+            .axis_desc_style((FONT, 15))
             .draw()
             .s()?;
         let idx = |v: &[f64], x: f64| v.binary_search_by(|p| p.total_cmp(&x)).ok();
@@ -86,6 +100,7 @@ impl Figure for Fig4 {
                 ))
             }))
             .s()?;
+        let mut legend = vec![];
         for (k, (start, path)) in self.paths.iter().enumerate() {
             let c = pick(k + 3);
             let pts: Vec<(f64, f64)> = path
@@ -101,36 +116,47 @@ impl Figure for Fig4 {
                 .s()?;
             chart
                 .draw_series(LineSeries::new(pts.clone(), c.stroke_width(2)))
-                .s()?
-                .label(format!("start {start}"))
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
-                });
+                .s()?;
+            legend.push((Glyph::Line(c, 2), format!("Rprop from start {start}")));
             chart
                 .draw_series(pts.iter().map(|&p| Circle::new(p, 3, c.filled())))
                 .s()?;
             if let (Some(&first), Some(&last)) = (pts.first(), pts.last()) {
                 chart
-                    .draw_series(std::iter::once(TriangleMarker::new(
-                        first,
-                        8,
-                        WHITE.filled(),
-                    )))
+                    .draw_series([
+                        TriangleMarker::new(first, 11, WHITE.filled()),
+                        TriangleMarker::new(first, 7, BLACK.filled()),
+                    ])
                     .s()?;
                 chart
-                    .draw_series(std::iter::once(Cross::new(last, 8, WHITE.stroke_width(3))))
+                    .draw_series([
+                        Cross::new(last, 8, WHITE.stroke_width(5)),
+                        Cross::new(last, 8, BLACK.stroke_width(2)),
+                    ])
                     .s()?;
             }
         }
         if !self.paths.is_empty() {
-            chart
-                .configure_series_labels()
-                .label_font((FONT, 12))
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .draw()
-                .s()?;
+            legend.push((Glyph::Triangle(BLACK), "start".into()));
+            legend.push((Glyph::Cross(BLACK), "end".into()));
         }
+        // The grid's best action: what C4a measures Rprop's result against.
+        let best = self
+            .grid
+            .iter()
+            .filter(|g| g.0.is_finite() && g.1.is_finite() && g.2.is_finite())
+            .min_by(|a, b| a.2.total_cmp(&b.2));
+        if let Some(&(x, y, _)) = best {
+            let white = RGBColor(255, 255, 255);
+            chart
+                .draw_series([
+                    Circle::new((x, y), 8, BLACK.filled()),
+                    Circle::new((x, y), 6, white.filled()),
+                ])
+                .s()?;
+            legend.push((Glyph::Ring(white), "grid minimum (C4a's reference)".into()));
+        }
+        draw_legend_strip(&strip, &legend)?;
         draw_colorbar(&bar, c0, c1, "cost", viridis)
     }
 }
@@ -188,5 +214,6 @@ pub(super) fn read(dir: &Path) -> Result<Option<Fig4>> {
         j: [j[0].clone(), j[1].clone()],
         grid,
         paths,
+        info: RunInfo::default(),
     }))
 }

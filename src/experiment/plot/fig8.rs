@@ -11,10 +11,18 @@ use plotters::prelude::*;
 use crate::experiment::study::columns as col;
 
 use super::style::*;
+use super::units::RunInfo;
+
+/// The `phase` of `trajectory.csv` rows that follow a plan.
+const PLAN_PHASE: &str = "plan";
 
 pub(super) struct Fig8 {
     pub(super) joint: String,
     pub(super) nodes: Vec<TreeNode>,
+    /// The first plan's goal position of `joint` (its target at the first `plan` row of
+    /// `trajectory.csv`; the tree is the first plan's), reached at rest.
+    pub(super) goal: Option<f64>,
+    pub(super) info: RunInfo,
 }
 pub(super) struct TreeNode {
     pub(super) id: i64,
@@ -30,9 +38,10 @@ impl Figure for Fig8 {
     }
     fn draw<DB: DrawingBackend<ErrorType: 'static>>(&self, root: &DrawingArea<DB, Shift>) -> R {
         let (main, bar) = root.split_horizontally(880);
+        let (main, strip) = main.split_vertically(780);
         let by_id: BTreeMap<i64, &TreeNode> = self.nodes.iter().map(|n| (n.id, n)).collect();
-        let (x0, x1) = range(self.nodes.iter().map(|n| &n.q));
-        let (y0, y1) = range(self.nodes.iter().map(|n| &n.qd));
+        let (x0, x1) = range(self.nodes.iter().map(|n| &n.q).chain(self.goal.iter()));
+        let (y0, y1) = range(self.nodes.iter().map(|n| &n.qd).chain([0.0].iter()));
         let (t0, t1) = range(self.nodes.iter().map(|n| &n.tau));
         let norm = |t: f64| if t1 > t0 { (t - t0) / (t1 - t0) } else { 0.5 };
         let mut chart = ChartBuilder::on(&main)
@@ -48,11 +57,20 @@ impl Figure for Fig8 {
             .y_label_area_size(65)
             .build_cartesian_2d(x0..x1, y0..y1)
             .s()?;
+        let j = std::slice::from_ref(&self.joint);
+        let (fx, fy) = (tick_label(x0, x1), tick_label(y0, y1));
         chart
             .configure_mesh()
-            .x_desc(format!("q.{}", self.joint))
-            .y_desc(format!("qd.{}", self.joint))
-            .label_style((FONT, 13))
+            .x_desc(format!("q.{} [{}]", self.joint, self.info.position_unit(j)))
+            .y_desc(format!(
+                "qd.{} [{}]",
+                self.joint,
+                self.info.velocity_unit(j)
+            ))
+            .x_label_formatter(&fx)
+            .y_label_formatter(&fy)
+            .label_style((FONT, 14))
+            .axis_desc_style((FONT, 15))
             .draw()
             .s()?;
         let ok = |n: &TreeNode| n.q.is_finite() && n.qd.is_finite();
@@ -89,9 +107,14 @@ impl Figure for Fig8 {
                 let (a, b) = edge(n)?;
                 Some(PathElement::new(vec![a, b], red.stroke_width(3)))
             }))
-            .s()?
-            .label("planned path")
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], red.stroke_width(3)));
+            .s()?;
+        let mut legend = vec![
+            (
+                Glyph::Line(RGBColor(160, 160, 160), 1),
+                "tree edge".to_string(),
+            ),
+            (Glyph::Line(red, 3), "planned path".to_string()),
+        ];
         if let Some(root_node) = self.nodes.iter().find(|n| n.parent < 0 && ok(n)) {
             chart
                 .draw_series(std::iter::once(TriangleMarker::new(
@@ -99,23 +122,27 @@ impl Figure for Fig8 {
                     9,
                     BLACK.filled(),
                 )))
-                .s()?
-                .label("root (start)")
-                .legend(|(x, y)| TriangleMarker::new((x + 10, y), 6, BLACK.filled()));
+                .s()?;
+            legend.push((Glyph::Triangle(BLACK), "root (start)".into()));
         }
-        chart
-            .configure_series_labels()
-            .label_font((FONT, 12))
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .s()?;
+        if let Some(g) = self.goal.filter(|g| g.is_finite()) {
+            let white = RGBColor(255, 255, 255);
+            chart
+                .draw_series([
+                    Circle::new((g, 0.0), 8, BLACK.filled()),
+                    Circle::new((g, 0.0), 6, white.filled()),
+                ])
+                .s()?;
+            legend.push((Glyph::Ring(white), "goal (target, at rest)".into()));
+        }
+        legend.push((Glyph::Ring(viridis(0.5)), "node (colour: torque)".into()));
+        draw_legend_strip(&strip, &legend)?;
         let (t0p, t1p) = (t0 + 0.05 / 1.1 * (t1 - t0), t1 - 0.05 / 1.1 * (t1 - t0));
         draw_colorbar(
             &bar,
             t0p,
             t1p,
-            &format!("tau.{} [N m]", self.joint),
+            &format!("tau.{} [{}]", self.joint, self.info.effort_unit(j)),
             viridis,
         )
     }
@@ -170,5 +197,23 @@ pub(super) fn read(dir: &Path, joint: Option<&str>) -> Result<Option<Fig8>> {
             tau: tau[k],
         })
         .collect();
-    Ok(Some(Fig8 { joint, nodes }))
+    let traj = dir.join("trajectory.csv");
+    let goal = if traj.is_file() {
+        let t = Csv::read(&traj)?;
+        let phase = t.strings(col::PHASE).unwrap_or_default();
+        let target = t.f64s(&col::joint(col::TARGET, &joint)).unwrap_or_default();
+        phase
+            .iter()
+            .zip(&target)
+            .find(|(p, _)| p.as_str() == PLAN_PHASE)
+            .map(|(_, t)| *t)
+    } else {
+        None
+    };
+    Ok(Some(Fig8 {
+        joint,
+        nodes,
+        goal,
+        info: RunInfo::default(),
+    }))
 }

@@ -209,7 +209,8 @@ pub fn plot(dir: &Path, opts: &PlotOptions) -> Result<PlotReport> {
         }
     }
     if !skip_empty(&mut rep, &["fig4"], "cost_grid.csv") {
-        if let Some(f4) = fig4::read(&data)? {
+        if let Some(mut f4) = fig4::read(&data)? {
+            f4.info = info.clone();
             if f4
                 .grid
                 .iter()
@@ -258,7 +259,8 @@ pub fn plot(dir: &Path, opts: &PlotOptions) -> Result<PlotReport> {
         }
     }
     if !skip_empty(&mut rep, &["fig8"], "tree.csv") {
-        if let Some(f8) = fig8::read(&data, opts.joint.as_deref())? {
+        if let Some(mut f8) = fig8::read(&data, opts.joint.as_deref())? {
+            f8.info = info.clone();
             if f8.nodes.iter().any(|n| n.q.is_finite() && n.qd.is_finite()) {
                 let f = render(&f8, "fig8", &out)?;
                 done(&mut rep, "fig8", f);

@@ -473,6 +473,65 @@ pub(super) fn draw_colorbar<DB: DrawingBackend<ErrorType: 'static>>(
     Ok(())
 }
 
+/// What a legend entry shows.
+#[derive(Clone, Copy)]
+pub(super) enum Glyph {
+    /// A line of this colour and width.
+    Line(RGBColor, u32),
+    /// A filled triangle (a start).
+    Triangle(RGBColor),
+    /// A cross (an end).
+    Cross(RGBColor),
+    /// A filled circle with a black ring (a marked point: a minimum, a goal).
+    Ring(RGBColor),
+}
+
+/// Draws `glyph` centred at `(x, y)` in pixels.
+pub(super) fn draw_glyph<DB: DrawingBackend<ErrorType: 'static>>(
+    area: &DrawingArea<DB, Shift>,
+    glyph: Glyph,
+    (x, y): (i32, i32),
+) -> R {
+    match glyph {
+        Glyph::Line(c, w) => area
+            .draw(&PathElement::new(
+                vec![(x - 12, y), (x + 12, y)],
+                c.stroke_width(w),
+            ))
+            .s(),
+        Glyph::Triangle(c) => area.draw(&TriangleMarker::new((x, y), 8, c.filled())).s(),
+        Glyph::Cross(c) => area.draw(&Cross::new((x, y), 7, c.stroke_width(3))).s(),
+        Glyph::Ring(c) => {
+            area.draw(&Circle::new((x, y), 8, BLACK.filled())).s()?;
+            area.draw(&Circle::new((x, y), 6, c.filled())).s()
+        }
+    }
+}
+
+/// A legend as rows of entries in its own strip (under a chart, so it covers no data).
+pub(super) fn draw_legend_strip<DB: DrawingBackend<ErrorType: 'static>>(
+    area: &DrawingArea<DB, Shift>,
+    entries: &[(Glyph, String)],
+) -> R {
+    let width = area.dim_in_pixel().0 as i32;
+    let (mut x, mut y) = (70, 14);
+    for (glyph, text) in entries {
+        let w = 44 + 8 * text.chars().count() as i32;
+        if x > 70 && x + w > width {
+            (x, y) = (70, y + 24);
+        }
+        draw_glyph(area, *glyph, (x, y))?;
+        area.draw(&Text::new(
+            text.clone(),
+            (x + 18, y - 8),
+            (FONT, 15).into_font(),
+        ))
+        .s()?;
+        x += w;
+    }
+    Ok(())
+}
+
 /// A figure that can be drawn on any plotters backend.
 pub(super) trait Figure {
     fn size(&self) -> (u32, u32);
