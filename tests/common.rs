@@ -110,6 +110,8 @@ pub fn check_opts(root: &Path, update: bool) -> CheckOptions {
             jobs: Some(2),
             ..RunOptions::default()
         },
+        report: None,
+        junit: None,
     }
 }
 

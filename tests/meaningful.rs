@@ -369,3 +369,204 @@ fn merge_refuses_cells_computed_on_other_inputs_whatever_the_sweep_files_say() {
     );
     assert!(!p.join("m2/summary.csv").exists());
 }
+
+/// Reads `claims.json` of the one run under `out/<experiment>/`.
+fn run_claims(out: &std::path::Path, experiment: &str) -> serde_json::Value {
+    let d = std::fs::read_dir(out.join(experiment))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.is_dir() && !p.file_name().unwrap().to_str().unwrap().starts_with('.'))
+        .expect("a run directory");
+    serde_json::from_str(&std::fs::read_to_string(d.join("claims.json")).unwrap()).unwrap()
+}
+
+fn claim<'a>(claims: &'a serde_json::Value, id: &str) -> &'a serde_json::Value {
+    claims
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["id"] == id)
+        .unwrap_or_else(|| panic!("no claim {id} in {claims}"))
+}
+
+#[test]
+fn a_claim_on_targets_that_never_settled_fails_whatever_the_budget() {
+    let d = scratch();
+    let p = d.path();
+    // One iteration per target: no target settles, C3's value (iterations + 1 = 2) is under
+    // its threshold of 10, and the claim must still fail: 2 is a bound, not a measurement.
+    let (code, out, err) = run_in(
+        p,
+        &[
+            "run",
+            "learning",
+            "--seed",
+            "0",
+            "--true-model",
+            "false",
+            "--set",
+            "targets.iterations=1",
+            "--out",
+            "r",
+        ],
+    );
+    assert_eq!(code, Some(1), "{out}{err}");
+    let c3 = out.lines().find(|l| l.starts_with("C3 ")).unwrap();
+    assert!(c3.contains("FAIL") && c3.contains("(censored)"), "{out}");
+    assert!(out.contains("never settled within 1 iteration(s)"), "{out}");
+    let claims = run_claims(&p.join("r"), "learning");
+    let c3 = claim(&claims, "C3");
+    assert_eq!(c3["passed"], false);
+    assert_eq!(c3["per_seed"][0]["censored"], true);
+    assert_eq!(c3["per_seed"][0]["passed"], false);
+    // planning_light at two iterations: C7c's 3 is under 20, and fails.
+    let (code, out, err) = run_in(
+        p,
+        &[
+            "run",
+            "planning_light",
+            "--seed",
+            "0",
+            "--true-model",
+            "false",
+            "--set",
+            "targets.iterations=2",
+            "--out",
+            "r",
+        ],
+    );
+    assert_eq!(code, Some(1), "{out}{err}");
+    let c7c = out.lines().find(|l| l.starts_with("C7c ")).unwrap();
+    assert!(c7c.contains("FAIL") && c7c.contains("(censored)"), "{out}");
+    let claims = run_claims(&p.join("r"), "planning_light");
+    assert_eq!(claim(&claims, "C7c")["per_seed"][0]["censored"], true);
+}
+
+#[test]
+fn a_claims_words_follow_the_values_it_was_measured_with() {
+    let d = scratch();
+    let p = d.path();
+    let mut args = vec![
+        "run",
+        "learning",
+        "--seed",
+        "0",
+        "--true-model",
+        "false",
+        "--out",
+        "r",
+        "--set",
+        "targets.tolerance=0.2",
+        "--set",
+        "arm.env.control_period_s=0.25",
+    ];
+    args.extend_from_slice(&TINY[..4]);
+    let (code, out, err) = run_in(p, &args);
+    assert!(code == Some(0) || code == Some(1), "{out}{err}");
+    let c3 = claim(&run_claims(&p.join("r"), "learning"), "C3").clone();
+    assert_eq!(
+        c3["description"],
+        "worst iterations until all joints are within 0.2 rad of a new target and stay (budget: 10 = 2.5 s)"
+    );
+    assert!(out.contains("within 0.2 rad"), "{out}");
+    assert!(!out.contains("0.05 rad") && !out.contains("{"), "{out}");
+}
+
+#[test]
+fn a_spec_without_claims_is_refused_unless_it_says_so() {
+    let d = scratch();
+    let p = d.path();
+    let body = "name = \"bare\"\ndescription = \"no claims\"\nstudy = \"learning\"\n[params.arm]\nmodel = \"models/pr2_right_arm.xml\"\n";
+    let spec = write(p, "bare.toml", body);
+    let mut args = vec!["run", spec.as_str(), "--seed", "0", "--out", "r"];
+    args.extend_from_slice(TINY);
+    let e = fails_in(
+        p,
+        &args,
+        &["bare.toml", "declares no claims", "no_claims = true"],
+    );
+    assert!(!e.contains("panicked"));
+    assert!(!p.join("r").exists(), "nothing runs");
+    let allowed = write(p, "allowed.toml", &format!("no_claims = true\n{body}"));
+    args[1] = allowed.as_str();
+    let (code, out, err) = run_in(p, &args);
+    assert_eq!(code, Some(0), "{out}{err}");
+    assert!(out.contains("no claims declared"), "{out}");
+}
+
+#[test]
+fn compare_and_check_refuse_a_claims_json_that_contradicts_itself() {
+    use sensorimotor::experiment::claims::{check_consistent, ClaimResult};
+    let good: Vec<ClaimResult> = serde_json::from_str(
+        &std::fs::read_to_string(
+            crate::common::root().join("results/baseline/learning/claims.json"),
+        )
+        .unwrap(),
+    )
+    .unwrap();
+    check_consistent(&good).unwrap();
+    let c3 = good.iter().position(|c| c.id == "C3").unwrap();
+    let mut twice = good.clone();
+    let again = twice[c3].per_seed[0].clone();
+    twice[c3].per_seed.push(again);
+    assert!(check_consistent(&twice)
+        .unwrap_err()
+        .contains("seed 0 twice"));
+    let mut lying = good.clone();
+    lying[c3].per_seed[1].value = Some(99.0);
+    let e = check_consistent(&lying).unwrap_err();
+    assert!(
+        e.contains("C3") && e.contains("seed 1") && e.contains("99"),
+        "{e}"
+    );
+    let mut overall = good.clone();
+    overall[c3].passed = !overall[c3].passed;
+    assert!(check_consistent(&overall)
+        .unwrap_err()
+        .contains("its seeds say"));
+    let mut censored = good.clone();
+    censored[c3].per_seed[0].censored = true;
+    assert!(check_consistent(&censored).is_err());
+    let mut dup = good.clone();
+    dup.push(good[0].clone());
+    assert!(check_consistent(&dup).unwrap_err().contains("twice"));
+    // Through the binary: `compare` names the file and what contradicts what.
+    let d = scratch();
+    let p = d.path();
+    let mut args = vec![
+        "run",
+        "learning",
+        "--seed",
+        "0",
+        "--out",
+        "r",
+        "--true-model",
+        "false",
+    ];
+    args.extend_from_slice(TINY);
+    let (code, out, err) = run_in(p, &args);
+    assert!(code == Some(0) || code == Some(1), "{out}{err}");
+    let run = std::fs::read_dir(p.join("r/learning"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|x| x.is_dir())
+        .unwrap();
+    let cj = run.join("claims.json");
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&cj).unwrap()).unwrap();
+    let c1 = v
+        .as_array_mut()
+        .unwrap()
+        .iter_mut()
+        .find(|c| c["id"] == "C1")
+        .unwrap();
+    let flipped = !c1["per_seed"][0]["passed"].as_bool().unwrap();
+    c1["per_seed"][0]["passed"] = flipped.into();
+    std::fs::write(&cj, serde_json::to_string(&v).unwrap()).unwrap();
+    let r = run.to_str().unwrap();
+    fails_in(
+        p,
+        &["compare", r, r, "--out", "cmp"],
+        &["claims.json", "inconsistent claims", "claim C1, seed 0"],
+    );
+}

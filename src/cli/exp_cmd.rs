@@ -113,6 +113,16 @@ pub struct CheckArgs {
     /// Print every compared value, not only what moved.
     #[arg(long, short)]
     pub verbose: bool,
+    /// Try a change against the baseline without editing a spec: as `run --set` (repeatable;
+    /// applied to every checked experiment; not with --update).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Also write the outcome as JSON (every compared value, its direction and status).
+    #[arg(long, value_name = "FILE.json")]
+    pub report: Option<PathBuf>,
+    /// Also write the outcome as JUnit XML (a test case per claim and per regressed value).
+    #[arg(long, value_name = "FILE.xml")]
+    pub junit: Option<PathBuf>,
     /// Where the check's run directories go.
     #[arg(long, default_value = "runs")]
     pub out: PathBuf,
@@ -273,8 +283,11 @@ pub fn run_check(a: CheckArgs) -> anyhow::Result<ExitCode> {
             out: a.out,
             jobs: a.jobs,
             base_dir: cwd(),
+            overrides: a.set,
             ..RunOptions::default()
         },
+        report: a.report,
+        junit: a.junit,
     };
     let mut out = std::io::stdout().lock();
     Ok(code(check::check(&registry, &opts, &mut out)?))

@@ -12,9 +12,11 @@ use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use super::claims::{fmt_value, ClaimResult};
+use serde::Serialize;
+
+use super::claims::{fmt_value, ClaimResult, Comparison};
 use super::runner::{self, Outcome, RunOptions, RunReport};
-use super::spec::{self, CheckSpec, Spec};
+use super::spec::{self, CheckSpec, Spec, Tolerance};
 use super::table::{parse_f64, Csv};
 use super::{read_file, write_file, ExperimentError, Registry, Result};
 use crate::util::stats::mean;
@@ -38,9 +40,101 @@ pub struct CheckOptions {
     pub only: Vec<String>,
     /// Print every compared value, not only what moved.
     pub verbose: bool,
-    /// How to run (experiments dir, output dir for the run directories, jobs, base dir). `seed`,
-    /// `overrides` and `model` must be unset: `check` runs the defaults.
+    /// How to run (experiments dir, output dir for the run directories, jobs, base dir).
+    /// `overrides` (`check --set`) try a change against the baseline; `seed` and `model` must be
+    /// unset (the baseline is at the specs' seeds, on their models), and `update` takes no
+    /// overrides (a baseline is always the specs' defaults).
     pub run: RunOptions,
+    /// Also write the outcome as JSON here (`check --report FILE.json`).
+    pub report: Option<PathBuf>,
+    /// Also write it as JUnit XML here (`check --junit FILE.xml`): one test case per claim and
+    /// per regressed value.
+    pub junit: Option<PathBuf>,
+}
+
+/// Which way a value is better: declared once, for claims by their comparison and for metrics
+/// by [`direction`]'s table.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Direction {
+    /// Smaller is better (an error, a settling time, a wall-clock time).
+    Lower,
+    /// Larger is better (a pass fraction, a ratio a claim wants above 1).
+    Higher,
+    /// No better side: any move out of tolerance is a regression.
+    Neither,
+}
+
+/// The relative tolerance of a wall-clock timing metric that the spec's `[check]` does not
+/// name: timings on shared machines vary by tens of percent, so only a slowdown past half the
+/// baseline's value regresses (a speed-up is an improvement).
+pub const TIMING_REL: f64 = 0.5;
+
+/// Whether a metric is a wall-clock time (compared by [`TIMING_REL`]): a `_s` metric of the
+/// decision, fit, refit, selection or planning work. Robot time (`babble_robot_s`,
+/// `settle_s_worst`, `load_time_s`) is simulated and deterministic, so it is not.
+pub fn is_timing(metric: &str) -> bool {
+    let m = metric.rsplit('.').next().unwrap_or(metric);
+    m.ends_with("_s")
+        && !m.contains("robot")
+        && !m.contains("settle")
+        && !m.starts_with("load_time")
+        && ["decide", "fit", "refit", "select", "plan_"]
+            .iter()
+            .any(|w| m.contains(w))
+}
+
+/// The declared direction of each metric the studies write, by name. References measured on
+/// something else (`true_model.*`, `pid.*`) and the arm a claim compares against (`*without*`,
+/// the greedy controller of the planning study) have none.
+pub fn direction(metric: &str) -> Direction {
+    use Direction::*;
+    if metric.starts_with("true_model.") || metric.starts_with("pid.") {
+        return Neither;
+    }
+    if is_timing(metric) {
+        return Lower;
+    }
+    const HIGHER: [&str; 7] = [
+        "_ratio_without_over_with",
+        "gd_over_rprop_cost",
+        "rprop_win_rate",
+        "own_joint_output_fraction",
+        "settled_fraction",
+        "holding_torque_change",
+        "replaced_after_loading",
+    ];
+    const LOWER: [&str; 12] = [
+        "err",
+        "unsettled",
+        "settle_iters",
+        "settle_s_worst",
+        "settle_worst_planned",
+        "settle_worst_with_relevance",
+        "excess",
+        "rprop_over_grid",
+        "rprop_cost_mean",
+        "reacquire_iters",
+        "hold_settle_iters",
+        "overshoot_planned",
+    ];
+    if HIGHER.iter().any(|w| metric.contains(w)) {
+        Higher
+    } else if metric.contains("without_relevance") || metric.contains("greedy") {
+        Neither
+    } else if LOWER.iter().any(|w| metric.contains(w)) || metric.ends_with("iae_with_relevance") {
+        Lower
+    } else {
+        Neither
+    }
+}
+
+/// A claim's direction: the side its comparison passes on.
+pub fn claim_direction(c: Comparison) -> Direction {
+    match c {
+        Comparison::Lt | Comparison::Le => Direction::Lower,
+        Comparison::Gt | Comparison::Ge => Direction::Higher,
+    }
 }
 
 /// The status of one compared value.
@@ -48,8 +142,12 @@ pub struct CheckOptions {
 pub enum Status {
     /// Within tolerance.
     Ok,
-    /// Out of tolerance (a regression).
+    /// Out of tolerance on a value with no better side (a regression).
     Moved,
+    /// Out of tolerance on the worse side (a regression).
+    Worse,
+    /// Out of tolerance on the better side (reported, not a regression).
+    Better,
     /// In the baseline, absent now (a regression).
     Missing,
     /// Absent from the baseline (a regression: a baseline that lacks a value its experiment
@@ -69,14 +167,17 @@ impl Status {
     pub fn is_regression(self) -> bool {
         matches!(
             self,
-            Status::Moved | Status::Missing | Status::New | Status::ClaimRegressed
+            Status::Moved | Status::Worse | Status::Missing | Status::New | Status::ClaimRegressed
         )
     }
 
-    fn label(self) -> &'static str {
+    /// The status as printed.
+    pub fn label(self) -> &'static str {
         match self {
             Status::Ok => "ok",
             Status::Moved => "MOVED",
+            Status::Worse => "WORSE",
+            Status::Better => "better",
             Status::Missing => "MISSING",
             Status::New => "NOT IN BASELINE",
             Status::Skipped => "skipped",
@@ -101,6 +202,15 @@ pub struct Row {
     pub allowed: Option<f64>,
     /// Status.
     pub status: Status,
+    /// Which way is better.
+    pub direction: Direction,
+}
+
+impl Row {
+    /// Whether this row is about a claim (`claim C3`).
+    pub fn is_claim(&self) -> bool {
+        self.what.starts_with("claim ")
+    }
 }
 
 /// Per-seed metrics from a run-level `metrics.csv`.
@@ -131,17 +241,32 @@ pub fn compare(
     };
     let base_names = names(base_metrics);
     let now_names = names(now_metrics);
-    let row =
-        |what: String, b: Option<f64>, n: Option<f64>, status: Status, allowed: Option<f64>| Row {
-            experiment: experiment.to_string(),
-            what,
-            baseline: b,
-            now: n,
-            allowed,
-            status,
-        };
+    let row = |what: String,
+               b: Option<f64>,
+               n: Option<f64>,
+               status: Status,
+               allowed: Option<f64>,
+               direction: Direction| Row {
+        experiment: experiment.to_string(),
+        what,
+        baseline: b,
+        now: n,
+        allowed,
+        status,
+        direction,
+    };
     for m in base_names.union(&now_names) {
-        let t = tol.for_metric(m);
+        let dir = direction(m);
+        let t = match tol.tolerance.get(m.as_str()) {
+            Some(t) => *t,
+            None if is_timing(m) => Tolerance {
+                abs: 0.0,
+                rel: TIMING_REL,
+                skip: false,
+            },
+            None => tol.default,
+        };
+        let row = |what, b, n, status, allowed| row(what, b, n, status, allowed, dir);
         let col = |src: &BTreeMap<u64, BTreeMap<String, f64>>| -> Vec<f64> {
             src.values().filter_map(|x| x.get(m).copied()).collect()
         };
@@ -160,7 +285,13 @@ pub fn compare(
             } else if t.accepts(bv, nv) {
                 Status::Ok
             } else {
-                Status::Moved
+                match (dir, nv > bv) {
+                    // A value that became (or stopped being) NaN has no better side.
+                    _ if bv.is_nan() || nv.is_nan() => Status::Moved,
+                    (Direction::Neither, _) => Status::Moved,
+                    (Direction::Lower, true) | (Direction::Higher, false) => Status::Worse,
+                    _ => Status::Better,
+                }
             }
         };
         let (bm, nm) = (mean(&b), mean(&n));
@@ -199,6 +330,7 @@ pub fn compare(
             c.value,
             status,
             None,
+            claim_direction(c.comparison),
         ));
     }
     for b in base_claims {
@@ -208,7 +340,14 @@ pub fn compare(
             } else {
                 Status::New
             };
-            rows.push(row(format!("claim {}", b.id), b.value, None, status, None));
+            rows.push(row(
+                format!("claim {}", b.id),
+                b.value,
+                None,
+                status,
+                None,
+                claim_direction(b.comparison),
+            ));
         }
     }
     rows
@@ -293,14 +432,8 @@ fn load_baseline(dir: &Path, spec: &Spec) -> Result<(SeedMetrics, Vec<ClaimResul
         }
     }
     let cpath = d.join("claims.json");
-    let claims: Vec<ClaimResult> =
-        serde_json::from_str(&baseline_file(&cpath)?).map_err(|source| {
-            ExperimentError::BadJson {
-                path: cpath.clone(),
-                what: "a claims.json written by `run`",
-                source,
-            }
-        })?;
+    baseline_file(&cpath)?;
+    let claims = super::claims::read_json(&cpath)?;
     let missing: Vec<&String> = spec
         .claims
         .keys()
@@ -453,10 +586,253 @@ pub fn format_rows(rows: &[&Row]) -> String {
     crate::util::text_table(&header, &rows)
 }
 
+/// Where a row is printed: claims first, then regressions, then the rest.
+fn display_group(r: &Row) -> u8 {
+    if r.is_claim() {
+        0
+    } else if r.status.is_regression() {
+        1
+    } else {
+        2
+    }
+}
+
+/// A `[params]` key (or `seeds`) whose value differs between the baseline's spec and this run's.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SpecDifference {
+    /// Dotted key relative to `[params]`, or `seeds`.
+    pub key: String,
+    /// The baseline's value as TOML (`absent` if it has none).
+    pub baseline: String,
+    /// This run's value as TOML (`absent` if it has none).
+    pub now: String,
+}
+
+fn flatten(prefix: &str, v: &toml::Value, out: &mut BTreeMap<String, String>) {
+    match v {
+        toml::Value::Table(t) => {
+            for (k, x) in t {
+                let key = if prefix.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{prefix}.{k}")
+                };
+                flatten(&key, x, out);
+            }
+        }
+        other => {
+            out.insert(prefix.to_string(), other.to_string());
+        }
+    }
+}
+
+/// The resolved `[params]` (and seeds) of this run against the baseline's `spec.resolved.toml`.
+pub fn spec_differences(baseline_spec: &Path, now: &Spec) -> Result<Vec<SpecDifference>> {
+    let text = baseline_file(baseline_spec)?;
+    let base: toml::Table =
+        text.parse()
+            .map_err(|e: toml::de::Error| ExperimentError::BadBaseline {
+                path: baseline_spec.to_path_buf(),
+                reason: format!("is not TOML: {}", e.message()),
+            })?;
+    let mut b = BTreeMap::new();
+    let mut n = BTreeMap::new();
+    if let Some(p) = base.get("params") {
+        flatten("", p, &mut b);
+    }
+    flatten("", &toml::Value::Table(now.params.clone()), &mut n);
+    if let Some(seeds) = base.get("seeds") {
+        b.insert("seeds".into(), seeds.to_string());
+    }
+    let seeds: Vec<toml::Value> = now
+        .seeds
+        .iter()
+        .map(|&s| toml::Value::Integer(s as i64))
+        .collect();
+    n.insert("seeds".into(), toml::Value::Array(seeds).to_string());
+    let keys: std::collections::BTreeSet<&String> = b.keys().chain(n.keys()).collect();
+    let absent = || "absent".to_string();
+    Ok(keys
+        .into_iter()
+        .filter(|k| b.get(*k) != n.get(*k))
+        .map(|k| SpecDifference {
+            key: k.clone(),
+            baseline: b.get(k).cloned().unwrap_or_else(absent),
+            now: n.get(k).cloned().unwrap_or_else(absent),
+        })
+        .collect())
+}
+
+/// A claim's outcome in this run (for the report).
+#[derive(Debug, Clone, Serialize)]
+pub struct ClaimOutcome {
+    /// Claim id.
+    pub id: String,
+    /// Passed on every seed.
+    pub passed: bool,
+    /// Worst value over seeds.
+    pub value: Option<f64>,
+}
+
+/// One experiment of a check (for the report).
+#[derive(Debug, Clone, Serialize)]
+pub struct ExperimentReport {
+    /// Experiment name.
+    pub name: String,
+    /// This run's directory.
+    pub run_dir: PathBuf,
+    /// Seeds run.
+    pub seeds: Vec<u64>,
+    /// Its claims now.
+    pub claims: Vec<ClaimOutcome>,
+    /// Where its spec differs from the baseline's.
+    pub spec_differences: Vec<SpecDifference>,
+}
+
+/// One compared value (for the report).
+#[derive(Debug, Clone, Serialize)]
+pub struct RowReport {
+    /// Experiment.
+    pub experiment: String,
+    /// `metric`, `metric[seed N]` or `claim ID`.
+    pub what: String,
+    /// Baseline value (null: none, or NaN).
+    pub baseline: Option<f64>,
+    /// Current value.
+    pub now: Option<f64>,
+    /// Allowed deviation.
+    pub allowed: Option<f64>,
+    /// Status as printed (`ok`, `WORSE`, `better`, `MOVED`, `REGRESSED`, ...).
+    pub status: &'static str,
+    /// `lower`, `higher` or `neither`: which way is better.
+    pub direction: Direction,
+    /// Whether it is a regression.
+    pub regression: bool,
+}
+
+impl RowReport {
+    fn of(r: &Row) -> RowReport {
+        RowReport {
+            experiment: r.experiment.clone(),
+            what: r.what.clone(),
+            baseline: r.baseline,
+            now: r.now,
+            allowed: r.allowed,
+            status: r.status.label(),
+            direction: r.direction,
+            regression: r.status.is_regression(),
+        }
+    }
+}
+
+/// The outcome of `check`, as `--report FILE.json` writes it.
+#[derive(Debug, Clone, Serialize)]
+pub struct CheckReport {
+    /// No regression.
+    pub passed: bool,
+    /// Number of regressions.
+    pub regressions: usize,
+    /// The baseline directory.
+    pub baseline: PathBuf,
+    /// The `--set` overrides tried.
+    pub overrides: Vec<String>,
+    /// Per experiment.
+    pub experiments: Vec<ExperimentReport>,
+    /// Every compared value.
+    pub rows: Vec<RowReport>,
+}
+
+fn xml_escape(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&apos;"),
+            c if (c as u32) < 0x20 && !matches!(c, '\n' | '\t' | '\r') => {}
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+/// The report as JUnit XML: a test suite per experiment, a test case per claim (failed when it
+/// regressed, skipped when it fails in the baseline too) and per regressed value (failed).
+pub fn junit_xml(report: &CheckReport) -> String {
+    let mut suites = String::new();
+    let (mut total, mut failures) = (0usize, 0usize);
+    for e in &report.experiments {
+        let mut cases = String::new();
+        let (mut n, mut failed, mut skipped) = (0usize, 0usize, 0usize);
+        let class = xml_escape(&format!("sensorimotor.check.{}", e.name));
+        for r in report.rows.iter().filter(|r| r.experiment == e.name) {
+            let is_claim = r.what.starts_with("claim ");
+            if !is_claim && !r.regression {
+                continue;
+            }
+            n += 1;
+            let detail = format!(
+                "{}: baseline {}, now {}{}, {} ({} is better)",
+                r.what,
+                fmt_opt(r.baseline),
+                fmt_opt(r.now),
+                r.allowed
+                    .map(|a| format!(", allowed deviation {}", fmt_value(a)))
+                    .unwrap_or_default(),
+                r.status,
+                match r.direction {
+                    Direction::Lower => "lower",
+                    Direction::Higher => "higher",
+                    Direction::Neither => "neither side",
+                }
+            );
+            let body = if r.regression {
+                failed += 1;
+                format!(
+                    "<failure message=\"{}\" type=\"{}\">{}</failure>",
+                    xml_escape(&detail),
+                    xml_escape(r.status),
+                    xml_escape(&detail)
+                )
+            } else if is_claim
+                && e.claims
+                    .iter()
+                    .any(|c| format!("claim {}", c.id) == r.what && !c.passed)
+            {
+                skipped += 1;
+                format!(
+                    "<skipped message=\"{}\"/>",
+                    xml_escape(&format!("{}: fails now and in the baseline", r.what))
+                )
+            } else {
+                String::new()
+            };
+            cases.push_str(&format!(
+                "    <testcase classname=\"{class}\" name=\"{}\">{body}</testcase>\n",
+                xml_escape(&r.what)
+            ));
+        }
+        total += n;
+        failures += failed;
+        suites.push_str(&format!(
+            "  <testsuite name=\"{}\" tests=\"{n}\" failures=\"{failed}\" errors=\"0\" skipped=\"{skipped}\">\n{cases}  </testsuite>\n",
+            xml_escape(&e.name)
+        ));
+    }
+    format!(
+        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuites name=\"sensorimotor check\" tests=\"{total}\" failures=\"{failures}\" errors=\"0\">\n{suites}</testsuites>\n"
+    )
+}
+
 /// `sensorimotor check`: runs the default experiments and compares them with the baseline
 /// (or, with `update`, writes the baseline). [`Outcome::Fail`] on a regression.
 pub fn check(registry: &Registry, opts: &CheckOptions, out: &mut dyn Write) -> Result<Outcome> {
-    if opts.run.seed.is_some() || !opts.run.overrides.is_empty() || opts.run.model.is_some() {
+    if opts.run.seed.is_some()
+        || opts.run.model.is_some()
+        || (opts.update && !opts.run.overrides.is_empty())
+    {
         return Err(ExperimentError::CheckTakesDefaults);
     }
     // The run directories must lie outside the baseline (an update replaces it whole, with
@@ -503,12 +879,13 @@ pub fn check(registry: &Registry, opts: &CheckOptions, out: &mut dyn Write) -> R
     // Prepare every spec before anything runs: a bad spec stops the check up front.
     let prepared = specs
         .iter()
-        .map(|s| runner::prepare(s, registry, &[]))
+        .map(|s| runner::prepare(s, registry, &opts.run.overrides))
         .collect::<Result<Vec<_>>>()?;
     let mut all_rows = Vec::new();
     let mut reports = Vec::new();
     let results = runner::run_all_prepared(&prepared, &opts.run)?;
-    for (s, report) in specs.iter().zip(results) {
+    let mut experiments = Vec::new();
+    for ((s, report), p) in specs.iter().zip(results).zip(&prepared) {
         let report = report?;
         if opts.update {
             reports.push(report);
@@ -562,7 +939,39 @@ pub fn check(registry: &Registry, opts: &CheckOptions, out: &mut dyn Write) -> R
             )
 .map_err(ExperimentError::Output)?;
         }
+        let differences = spec_differences(
+            &opts.baseline.join(&s.name).join("spec.resolved.toml"),
+            &p.resolved.spec,
+        )?;
+        if !differences.is_empty() {
+            let list: Vec<String> = differences
+                .iter()
+                .map(|d| format!("{} = {} (baseline: {})", d.key, d.now, d.baseline))
+                .collect();
+            writeln!(
+                out,
+                "note: {}: the spec differs from the baseline's: {}",
+                s.name,
+                list.join(", ")
+            )
+            .map_err(ExperimentError::Output)?;
+        }
         all_rows.extend(compare(&s.name, &s.check, &bm, &bc, &nm, &report.claims));
+        experiments.push(ExperimentReport {
+            name: s.name.clone(),
+            run_dir: report.run_dir.clone(),
+            seeds: now_seeds,
+            claims: report
+                .claims
+                .iter()
+                .map(|c| ClaimOutcome {
+                    id: c.id.clone(),
+                    passed: c.passed,
+                    value: c.value,
+                })
+                .collect(),
+            spec_differences: differences,
+        });
     }
     if opts.update {
         // Atomic as a whole: every experiment ran; stage all their files, then swap them in.
@@ -583,10 +992,27 @@ pub fn check(registry: &Registry, opts: &CheckOptions, out: &mut dyn Write) -> R
         return Ok(Outcome::Pass);
     }
     let regressions = all_rows.iter().filter(|r| r.status.is_regression()).count();
-    let shown: Vec<&Row> = all_rows
+    // Claims first, then regressions, then what moved without regressing.
+    let mut shown: Vec<&Row> = all_rows
         .iter()
         .filter(|r| opts.verbose || !matches!(r.status, Status::Ok | Status::Skipped))
         .collect();
+    shown.sort_by_key(|r| display_group(r));
+    let report = CheckReport {
+        passed: regressions == 0,
+        regressions,
+        baseline: opts.baseline.clone(),
+        overrides: opts.run.overrides.clone(),
+        experiments,
+        rows: all_rows.iter().map(RowReport::of).collect(),
+    };
+    if let Some(path) = &opts.report {
+        let json = serde_json::to_string_pretty(&report).expect("a check report serialises");
+        write_file(path, format!("{json}\n").as_bytes())?;
+    }
+    if let Some(path) = &opts.junit {
+        write_file(path, junit_xml(&report).as_bytes())?;
+    }
     if all_rows.iter().any(|r| r.status == Status::New) {
         writeln!(
             out,
@@ -641,6 +1067,58 @@ mod tests {
         assert_eq!(st("a[seed 1]"), Some(Status::Ok));
         assert_eq!(st("b"), Some(Status::Missing));
         assert_eq!(st("c"), Some(Status::New));
+    }
+
+    #[test]
+    fn directions_decide_worse_from_better_and_timings_are_relative() {
+        let tol = CheckSpec::default();
+        let base = m(&[
+            (0, "final_err_max_rad", 1.0),
+            (0, "decide_p99_s", 1.0),
+            (0, "samples_added", 4.0),
+        ]);
+        let now = m(&[
+            (0, "final_err_max_rad", 0.5),
+            (0, "decide_p99_s", 1.4),
+            (0, "samples_added", 5.0),
+        ]);
+        let rows = compare("e", &tol, &base, &[], &now, &[]);
+        let st = |w: &str| rows.iter().find(|r| r.what == w).map(|r| r.status);
+        assert_eq!(st("final_err_max_rad"), Some(Status::Better));
+        assert!(!Status::Better.is_regression());
+        // Within TIMING_REL of the baseline: ok; a slowdown past it is worse, a speed-up better.
+        assert_eq!(st("decide_p99_s"), Some(Status::Ok));
+        assert_eq!(st("samples_added"), Some(Status::Moved));
+        let slow = m(&[
+            (0, "final_err_max_rad", 2.0),
+            (0, "decide_p99_s", 1.6),
+            (0, "samples_added", 4.0),
+        ]);
+        let rows = compare("e", &tol, &base, &[], &slow, &[]);
+        let st = |w: &str| rows.iter().find(|r| r.what == w).map(|r| r.status);
+        assert_eq!(st("final_err_max_rad"), Some(Status::Worse));
+        assert_eq!(st("decide_p99_s"), Some(Status::Worse));
+        let fast = m(&[
+            (0, "final_err_max_rad", f64::NAN),
+            (0, "decide_p99_s", 0.2),
+            (0, "samples_added", 4.0),
+        ]);
+        let rows = compare("e", &tol, &base, &[], &fast, &[]);
+        let st = |w: &str| rows.iter().find(|r| r.what == w).map(|r| r.status);
+        assert_eq!(st("decide_p99_s"), Some(Status::Better));
+        assert_eq!(
+            st("final_err_max_rad"),
+            Some(Status::Moved),
+            "NaN has no better side"
+        );
+    }
+
+    #[test]
+    fn xml_is_escaped() {
+        assert_eq!(
+            xml_escape("a<b & \"c\" 'd'>\u{1}"),
+            "a&lt;b &amp; &quot;c&quot; &apos;d&apos;&gt;"
+        );
     }
 
     #[test]

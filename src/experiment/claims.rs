@@ -1,6 +1,12 @@
 //! Claims: a threshold and a comparison from the spec, applied to the value each seed's study
 //! measured. A claim passes only if it passes on **every** seed; the reported value is the
 //! worst case over seeds (the maximum for `<`/`<=`, the minimum for `>`/`>=`), with the range.
+//!
+//! A seed whose value is censored (the measure hit its "never" value, e.g. a target that never
+//! settled, counted as `iterations + 1`) fails the claim whatever the threshold: a bound is not a
+//! measurement. A description's `{name}` placeholders are filled from the threshold and the
+//! settings the study measured with (see [`fill_description`]), so overrides cannot make the
+//! printed words disagree with what was measured.
 
 use std::collections::BTreeMap;
 
@@ -91,6 +97,9 @@ pub struct SeedValue {
     pub value: Option<f64>,
     /// Whether the claim held on this seed.
     pub passed: bool,
+    /// The value is censored (the measure's "never" value): the seed fails.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub censored: bool,
 }
 
 /// A claim evaluated over all seeds of a run: one object of `claims.json`.
@@ -147,6 +156,63 @@ pub struct SeedClaims {
     pub notes: BTreeMap<String, String>,
     /// `references`.
     pub references: BTreeMap<String, BTreeMap<String, f64>>,
+    /// `claim_censored`: claim id -> why its value is censored on this seed.
+    pub censored: BTreeMap<String, String>,
+    /// `claim_params`: claim id -> the settings it was measured with.
+    pub params: BTreeMap<String, BTreeMap<String, f64>>,
+}
+
+impl SeedClaims {
+    /// One seed's claims as its study reported them.
+    pub fn of(seed: u64, o: &super::study::RunOutput) -> SeedClaims {
+        SeedClaims {
+            seed,
+            values: o.claim_values.clone(),
+            notes: o.claim_notes.clone(),
+            references: o.references.clone(),
+            censored: o.claim_censored.clone(),
+            params: o.claim_params.clone(),
+        }
+    }
+}
+
+/// Fills a description's placeholders: `{threshold}` with the claim's threshold, `{name}` with
+/// the setting `name` the study measured with, and `{threshold_s}` with the threshold times the
+/// setting `period_s` (an iteration budget in seconds). Returns the text and the placeholders
+/// it could not fill (left as written).
+pub fn fill_description(
+    template: &str,
+    threshold: f64,
+    params: &BTreeMap<String, f64>,
+) -> (String, Vec<String>) {
+    let mut out = String::with_capacity(template.len());
+    let mut unknown = Vec::new();
+    let mut rest = template;
+    while let Some(open) = rest.find('{') {
+        out.push_str(&rest[..open]);
+        let after = &rest[open + 1..];
+        let Some(close) = after.find('}') else {
+            out.push_str(&rest[open..]);
+            rest = "";
+            break;
+        };
+        let name = &after[..close];
+        let value = match name {
+            "threshold" => Some(threshold),
+            "threshold_s" => params.get("period_s").map(|p| threshold * p),
+            _ => params.get(name).copied(),
+        };
+        match value {
+            Some(v) => out.push_str(&fmt_setting(v)),
+            None => {
+                out.push_str(&rest[open..open + close + 2]);
+                unknown.push(name.to_string());
+            }
+        }
+        rest = &after[close + 1..];
+    }
+    out.push_str(rest);
+    (out, unknown)
 }
 
 /// Evaluates every claim of the spec over the seeds' values.
@@ -166,7 +232,11 @@ fn evaluate_one(id: &str, c: &ClaimSpec, seeds: &[SeedClaims]) -> ClaimResult {
     let mut notes: Vec<(u64, String)> = Vec::new();
     for s in seeds {
         let v = s.values.get(id).copied().filter(|v| v.is_finite());
-        let passed = v.is_some_and(|v| c.comparison.holds(v, c.threshold));
+        let censored = s.censored.get(id);
+        let passed = censored.is_none() && v.is_some_and(|v| c.comparison.holds(v, c.threshold));
+        if let Some(why) = censored {
+            notes.push((s.seed, format!("censored, fails: {why}")));
+        }
         match v {
             Some(v) => {
                 lo = lo.min(v);
@@ -193,6 +263,7 @@ fn evaluate_one(id: &str, c: &ClaimSpec, seeds: &[SeedClaims]) -> ClaimResult {
             seed: s.seed,
             value: v,
             passed,
+            censored: censored.is_some(),
         });
     }
     let passed = !per_seed.is_empty() && per_seed.iter().all(|p| p.passed);
@@ -217,9 +288,21 @@ fn evaluate_one(id: &str, c: &ClaimSpec, seeds: &[SeedClaims]) -> ClaimResult {
             }
         }
     }
+    let params = seeds
+        .iter()
+        .find_map(|s| s.params.get(id))
+        .cloned()
+        .unwrap_or_default();
+    let (description, unknown) = fill_description(&c.description, c.threshold, &params);
+    for name in unknown {
+        notes.push((
+            seeds.first().map_or(0, |s| s.seed),
+            format!("the description's `{{{name}}}` names no setting this study reports"),
+        ));
+    }
     ClaimResult {
         id: id.to_string(),
-        description: c.description.clone(),
+        description,
         value: if any_missing { None } else { worst },
         threshold: c.threshold,
         passed,
@@ -230,6 +313,83 @@ fn evaluate_one(id: &str, c: &ClaimSpec, seeds: &[SeedClaims]) -> ClaimResult {
         note: join_notes(&notes, seeds.len()),
         references,
     }
+}
+
+/// A setting as written in a spec: `10`, `0.05`, `1e-4` (the shortest form that reads back).
+fn fmt_setting(v: f64) -> String {
+    if v != 0.0 && v.abs() < 1e-3 {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
+/// Checks that a `claims.json` read back is consistent: no claim id twice, no seed twice within
+/// a claim, every seed's `passed` agreeing with its value and the threshold (a censored or
+/// missing value never passes), and the claim's `passed` agreeing with its seeds and with its
+/// worst value. The error names the claim and what contradicts what.
+pub fn check_consistent(claims: &[ClaimResult]) -> std::result::Result<(), String> {
+    let mut ids = std::collections::BTreeSet::new();
+    for c in claims {
+        if !ids.insert(c.id.as_str()) {
+            return Err(format!("lists claim {} twice", c.id));
+        }
+        let mut seeds = std::collections::BTreeSet::new();
+        for p in &c.per_seed {
+            if !seeds.insert(p.seed) {
+                return Err(format!("claim {}: lists seed {} twice", c.id, p.seed));
+            }
+            let holds = !p.censored && p.value.is_some_and(|v| c.comparison.holds(v, c.threshold));
+            if p.passed != holds {
+                return Err(format!(
+                    "claim {}, seed {}: `passed` is {} but value {}{} {} {} {}",
+                    c.id,
+                    p.seed,
+                    p.passed,
+                    p.value.map(fmt_value).unwrap_or_else(|| "null".into()),
+                    if p.censored { " (censored)" } else { "" },
+                    if holds { "meets" } else { "does not meet" },
+                    c.comparison.as_str(),
+                    fmt_value(c.threshold)
+                ));
+            }
+        }
+        let all = !c.per_seed.is_empty() && c.per_seed.iter().all(|p| p.passed);
+        if c.passed != all {
+            return Err(format!(
+                "claim {}: `passed` is {} but its seeds say {}",
+                c.id, c.passed, all
+            ));
+        }
+        if let Some(v) = c.value {
+            if c.passed && !c.comparison.holds(v, c.threshold) {
+                return Err(format!(
+                    "claim {}: `passed` is true but its value {} does not meet {} {}",
+                    c.id,
+                    fmt_value(v),
+                    c.comparison.as_str(),
+                    fmt_value(c.threshold)
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Reads a `claims.json` written by `run` and checks it with [`check_consistent`].
+pub fn read_json(path: &std::path::Path) -> super::Result<Vec<ClaimResult>> {
+    let text = super::read_file(path)?;
+    let claims: Vec<ClaimResult> =
+        serde_json::from_str(&text).map_err(|source| super::ExperimentError::BadJson {
+            path: path.to_path_buf(),
+            what: "a claims.json written by `run`",
+            source,
+        })?;
+    check_consistent(&claims).map_err(|reason| super::ExperimentError::InconsistentClaims {
+        path: path.to_path_buf(),
+        reason,
+    })?;
+    Ok(claims)
 }
 
 /// Joins per-seed notes: a note shared by every seed is written once.
@@ -291,7 +451,13 @@ pub fn format_table(results: &[ClaimResult]) -> String {
             let mut row = vec![
                 r.id.clone(),
                 r.description.clone(),
-                r.value.map(fmt_value).unwrap_or_else(|| "-".into()),
+                match r.value {
+                    Some(v) if r.per_seed.iter().any(|p| p.censored) => {
+                        format!("{} (censored)", fmt_value(v))
+                    }
+                    Some(v) => fmt_value(v),
+                    None => "-".into(),
+                },
                 r.range
                     .map(|[a, b]| format!("[{}, {}]", fmt_value(a), fmt_value(b)))
                     .unwrap_or_else(|| "-".into()),

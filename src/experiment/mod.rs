@@ -230,7 +230,7 @@ pub enum ExperimentError {
         source: rayon::ThreadPoolBuildError,
     },
     /// `check` was given per-run options.
-    #[error("check runs the default experiments: no --seed, --set or --model")]
+    #[error("check runs the specs' seeds on their models: no --seed or --model; and `check --update` writes the specs' defaults: no --set (try a change with `check --set KEY=VALUE`, without --update)")]
     CheckTakesDefaults,
     /// No experiment of that name in the experiments directory.
     #[error("unknown experiment `{name}` in {dir}; available: {}; or give a path to a .toml spec", if available.is_empty() { "(none)".to_string() } else { available.join(", ") })]
@@ -331,6 +331,15 @@ pub enum ExperimentError {
         /// The parser's error.
         #[source]
         source: serde_json::Error,
+    },
+    /// A `claims.json` parses but contradicts itself (a seed twice, `passed` against the value
+    /// and threshold): its results cannot be trusted.
+    #[error("{}: inconsistent claims: {reason}; it was not written by `run` as it is (rerun the experiment to get a consistent one)", path.display())]
+    InconsistentClaims {
+        /// The file.
+        path: PathBuf,
+        /// What contradicts what.
+        reason: String,
     },
     /// A CSV file could not be parsed.
     #[error("{}: not a CSV table", path.display())]

@@ -316,12 +316,7 @@ fn evaluate_claims(spec: &Spec, ok: &[(u64, RunOutput)]) -> Vec<ClaimResult> {
     }
     let seed_claims: Vec<SeedClaims> = ok
         .iter()
-        .map(|(seed, o)| SeedClaims {
-            seed: *seed,
-            values: o.claim_values.clone(),
-            notes: o.claim_notes.clone(),
-            references: o.references.clone(),
-        })
+        .map(|(seed, o)| SeedClaims::of(*seed, o))
         .collect();
     claims::evaluate(&spec.claims, &seed_claims)
 }
@@ -511,10 +506,22 @@ pub fn run_target(
     out: &mut dyn Write,
 ) -> Result<Outcome> {
     check_jobs(opts.jobs)?;
-    let prepared = specs_for_target(target, &opts.experiments_dir)?
+    let specs = specs_for_target(target, &opts.experiments_dir)?;
+    let prepared = specs
         .iter()
         .map(|s| prepare(s, registry, &opts.overrides))
         .collect::<Result<Vec<_>>>()?;
+    // After the keys are checked: a wrong key is the first thing to fix.
+    if let Some(s) = specs.iter().find(|s| s.claims.is_empty() && !s.no_claims) {
+        return Err(ExperimentError::InvalidKey {
+            origin: s
+                .source
+                .as_ref()
+                .map_or_else(|| format!("experiment `{}`", s.name), |p| p.display().to_string()),
+            key: "claims".into(),
+            reason: "declares no claims, so its run would pass on nothing; add a `[claims.NAME]` table (see docs/FORMATS.md), or set `no_claims = true` at the top to run it as a measurement only".into(),
+        });
+    }
     for p in &prepared {
         run_seeds_of(&p.resolved.spec, opts)?;
     }

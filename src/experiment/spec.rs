@@ -94,6 +94,9 @@ pub struct Spec {
     pub claims: BTreeMap<String, ClaimSpec>,
     /// `[check]`.
     pub check: CheckSpec,
+    /// `no_claims = true`: the spec measures without claims on purpose. Without it, `run`
+    /// refuses a spec that declares no claims (it would pass on nothing).
+    pub no_claims: bool,
     /// The file this spec was read from (None for a string).
     pub source: Option<PathBuf>,
 }
@@ -123,6 +126,8 @@ struct SpecFile {
     claims: BTreeMap<String, ClaimSpec>,
     #[serde(default)]
     check: CheckFile,
+    #[serde(default)]
+    no_claims: bool,
 }
 
 /// `[check]` as written: `abs`, `rel` and per-metric tables whose omitted fields take the
@@ -151,6 +156,8 @@ struct SpecOut<'a> {
     description: &'a str,
     study: &'a str,
     seeds: &'a [u64],
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    no_claims: bool,
     params: &'a toml::Table,
     claims: &'a BTreeMap<String, ClaimSpec>,
     check: CheckOut<'a>,
@@ -279,6 +286,7 @@ impl SpecFile {
             params: self.params,
             claims: self.claims,
             check,
+            no_claims: self.no_claims,
             source,
         })
     }
@@ -348,6 +356,7 @@ impl Spec {
             description: &self.description,
             study: &self.study,
             seeds: &self.seeds,
+            no_claims: self.no_claims,
             params: &self.params,
             claims: &self.claims,
             check: CheckOut {

@@ -107,6 +107,14 @@ pub struct RunOutput {
     pub claim_values: BTreeMap<String, f64>,
     /// Extra per-claim notes (e.g. "greedy overshoot recorded: 0.12 rad").
     pub claim_notes: BTreeMap<String, String>,
+    /// Claims whose value on this seed is censored, with why: the measure hit its "never" value
+    /// (e.g. a target that never settled counts as `iterations + 1`), so the number is a bound,
+    /// not a measurement. The harness fails such a claim on this seed whatever its threshold.
+    pub claim_censored: BTreeMap<String, String>,
+    /// The settings a claim was measured with, by name (e.g. `C3` -> `tolerance` -> 0.05): the
+    /// `{name}` placeholders of the claim's description are filled from them, so the printed
+    /// words follow the values actually used.
+    pub claim_params: BTreeMap<String, BTreeMap<String, f64>>,
     /// Reference values beside a claim, not claims themselves: claim id -> label -> value, e.g.
     /// `C3` -> `true model` -> 4 (the same measure with the simulator as the model). The harness
     /// reports each label's worst over the seeds next to the claim (`claims.json`, the table).

@@ -169,6 +169,23 @@ impl Study for Adaptation {
         out.claim_values
             .insert("C6b".into(), r.reacquire_worst as f64);
         out.claim_values.insert("C6c".into(), r.dtau_max);
+        if r.never_settled > 0 {
+            out.claim_censored.insert(
+                "C6b".into(),
+                format!(
+                    "{} of the 3 moves after loading never settled (counted as their budget + 1)",
+                    r.never_settled
+                ),
+            );
+        }
+        out.claim_params.insert(
+            "C6b".into(),
+            std::collections::BTreeMap::from([
+                ("tolerance".into(), p.run.targets.tolerance),
+                ("iterations".into(), p.run.targets.iterations as f64),
+                ("hold_iterations".into(), p.hold_iterations as f64),
+            ]),
+        );
         out.trajectory = common::trajectory_table(
             &joints,
             &crate::agent::output_names(&joints),
@@ -210,6 +227,8 @@ struct Sequence {
     replaced_after: usize,
     added_after: usize,
     reacquire_worst: usize,
+    /// Of the three moves after loading (hold, A, B), those that never settled.
+    never_settled: usize,
     hold_settle: usize,
     torque_before: Vec<f64>,
     torque_after: Vec<f64>,
@@ -245,6 +264,10 @@ impl Sequence {
         let again_b = agent.go_to(b, it, tol)?;
         let settle =
             |m: &crate::agent::MoveOutcome, budget: usize| m.settled_after.unwrap_or(budget + 1);
+        let never_settled = [&hold, &again_a, &again_b]
+            .iter()
+            .filter(|m| m.settled_after.is_none())
+            .count();
         let reacquire_worst = settle(&hold, p.hold_iterations)
             .max(settle(&again_a, it))
             .max(settle(&again_b, it));
@@ -259,6 +282,7 @@ impl Sequence {
             replaced_after: agent.total_replaced() - replaced_before,
             added_after: agent.total_added() - added_before,
             reacquire_worst,
+            never_settled,
             hold_settle: settle(&hold, p.hold_iterations),
             torque_before,
             torque_after,

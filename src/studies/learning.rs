@@ -199,6 +199,27 @@ impl Study for Learning {
         out.claim_values.insert("C1".into(), c1);
         out.claim_values.insert("C2".into(), p99 / period);
         out.claim_values.insert("C3".into(), worst_settle as f64);
+        let unsettled = reach.settled.iter().filter(|s| s.is_none()).count();
+        if unsettled > 0 {
+            out.claim_censored.insert(
+                "C3".into(),
+                format!(
+                    "{unsettled} of {} target(s) never settled within {it} iteration(s) (counted as {})",
+                    reach.settled.len(),
+                    it + 1
+                ),
+            );
+        }
+        out.claim_params.insert(
+            "C3".into(),
+            BTreeMap::from([
+                ("tolerance".into(), tol),
+                ("iterations".into(), it as f64),
+                ("period_s".into(), period),
+            ]),
+        );
+        out.claim_params
+            .insert("C2".into(), BTreeMap::from([("period_s".into(), period)]));
         out.claim_notes.insert(
             "C3".into(),
             format!(

@@ -200,6 +200,13 @@ impl Study for Optimisation {
             }
         }
         let mut out = q.finish(&joints);
+        let budget = std::collections::BTreeMap::from([
+            ("starts".to_string(), p.rprop.starts as f64),
+            ("max_iters".to_string(), p.rprop.max_iters as f64),
+            ("cost_floor".to_string(), p.cost_floor),
+        ]);
+        out.claim_params.insert("C4a".into(), budget.clone());
+        out.claim_params.insert("C4b".into(), budget);
         out.trajectory = common::trajectory_table(
             &joints,
             &crate::agent::output_names(&joints),

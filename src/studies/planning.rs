@@ -144,6 +144,27 @@ impl Study for Planning {
             .insert("C7b".into(), learned.overshoot[GREEDY]);
         out.claim_values
             .insert("C7c".into(), learned.worst_settle[PLANNED] as f64);
+        let it = p.targets.iterations;
+        if learned.unsettled[PLANNED] > 0 {
+            out.claim_censored.insert(
+                "C7c".into(),
+                format!(
+                    "{} planned move(s) never settled within {it} iteration(s) (counted as {})",
+                    learned.unsettled[PLANNED],
+                    it + 1
+                ),
+            );
+        }
+        let tolerance = p.targets.tolerance;
+        for id in ["C7a", "C7b", "C7c"] {
+            out.claim_params.insert(
+                id.into(),
+                std::collections::BTreeMap::from([
+                    ("tolerance".into(), tolerance),
+                    ("iterations".into(), it as f64),
+                ]),
+            );
+        }
         // The same comparison with the simulator as the model.
         if b.true_model && ctx.true_model {
             let truth = Comparison::run(pr, ctx, &baselines::true_model_agent(&p.agent, b))?;
@@ -205,6 +226,8 @@ struct Comparison {
     overshoot: [f64; 2],
     /// Worst iterations to settle over the compared targets (`iterations + 1`: never).
     worst_settle: [usize; 2],
+    /// Compared targets that never settled: greedy, planned.
+    unsettled: [usize; 2],
     /// The trajectories: greedy, planned.
     trajectory: [Table; 2],
     /// The first plan of the planned run.
@@ -222,6 +245,7 @@ impl Comparison {
         let p = &pr.run;
         let mut overshoot = [0.0f64; 2];
         let mut worst_settle = [0usize; 2];
+        let mut unsettled = [0usize; 2];
         let mut tree = None;
         let mut plan_s = Vec::new();
         let mut trajectory: [Table; 2] = Default::default();
@@ -244,6 +268,7 @@ impl Comparison {
                 overshoot[k] = overshoot[k].max(m.overshoot);
                 worst_settle[k] =
                     worst_settle[k].max(m.settled_after.unwrap_or(p.targets.iterations + 1));
+                unsettled[k] += usize::from(m.settled_after.is_none());
                 if planned && tree.is_none() {
                     tree = m.first_plan.clone();
                 }
@@ -269,6 +294,7 @@ impl Comparison {
             targets: all_targets,
             overshoot,
             worst_settle,
+            unsettled,
             trajectory,
             tree,
             plan_s,

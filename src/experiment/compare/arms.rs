@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use crate::experiment::claims::{ClaimResult, ClaimSpec};
+use crate::experiment::claims::ClaimSpec;
 use crate::experiment::identity::InputFile;
 use crate::experiment::provenance::Provenance;
 use crate::experiment::spec::Spec;
@@ -363,14 +363,7 @@ fn load_run(arg: &str, dir: &Path) -> Result<Arm> {
         });
     }
     let claims_path = dir.join("claims.json");
-    let claims: Vec<ClaimResult> =
-        serde_json::from_str(&read_file(&claims_path)?).map_err(|source| {
-            ExperimentError::BadJson {
-                path: claims_path.clone(),
-                what: "a claims.json written by `run`",
-                source,
-            }
-        })?;
+    let claims = crate::experiment::claims::read_json(&claims_path)?;
     for c in &claims {
         for v in &c.per_seed {
             let Some(s) = seeds.iter_mut().find(|s| s.seed == v.seed) else {

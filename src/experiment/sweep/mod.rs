@@ -599,12 +599,7 @@ fn measured(
         .iter()
         .map(|(k, v)| (k.clone(), summary::finite(*v)))
         .collect();
-    let sc = SeedClaims {
-        seed,
-        values: o.claim_values.clone(),
-        notes: o.claim_notes.clone(),
-        references: o.references.clone(),
-    };
+    let sc = SeedClaims::of(seed, o);
     let claims = claims::evaluate(claim_specs, &[sc])
         .into_iter()
         .map(|c| {
