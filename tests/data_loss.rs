@@ -118,3 +118,73 @@ fn a_write_never_replaces_a_device_or_fifo_and_names_a_file_in_the_way() {
     );
     assert!(p.join("dir").is_dir());
 }
+
+#[test]
+fn two_specs_of_one_name_are_refused_wherever_specs_are_listed() {
+    let d = scratch();
+    let p = d.path();
+    let exps = p.join("exps");
+    std::fs::create_dir_all(&exps).unwrap();
+    let body = std::fs::read_to_string(p.join("experiments/optimisation.toml")).unwrap();
+    write(&exps, "a.toml", &body);
+    write(&exps, "b.toml", &body);
+    let needles = [
+        "a.toml",
+        "b.toml",
+        "`optimisation` is also the name of",
+        "rename one",
+    ];
+    fails_in(p, &["list", "--experiments", "exps"], &needles);
+    fails_in(
+        p,
+        &[
+            "check",
+            "--update",
+            "--experiments",
+            "exps",
+            "--baseline",
+            "bl",
+            "--out",
+            "r",
+        ],
+        &needles,
+    );
+    fails_in(
+        p,
+        &[
+            "check",
+            "--experiments",
+            "exps",
+            "--baseline",
+            "bl",
+            "--out",
+            "r",
+        ],
+        &needles,
+    );
+    fails_in(
+        p,
+        &["run", "all", "--experiments", "exps", "--out", "r"],
+        &needles,
+    );
+    // Named one by one, too.
+    fails_in(
+        p,
+        &[
+            "check",
+            "--only",
+            "exps/a.toml",
+            "--only",
+            "exps/b.toml",
+            "--baseline",
+            "bl",
+            "--out",
+            "r",
+        ],
+        &needles,
+    );
+    assert!(
+        !p.join("bl").exists() && !p.join("r").exists(),
+        "nothing written"
+    );
+}

@@ -860,6 +860,7 @@ pub fn check(registry: &Registry, opts: &CheckOptions, out: &mut dyn Write) -> R
             .map(|n| Spec::load(&spec::locate(n, dir)?))
             .collect::<Result<_>>()?
     };
+    spec::refuse_duplicate_names(&specs)?;
     // Fail before running anything if a baseline is missing, empty or unreadable, or an
     // interrupted update left it half-written; an update first finishes or undoes that one.
     if opts.update {

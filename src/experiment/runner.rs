@@ -121,6 +121,7 @@ pub fn list(dir: &Path, out: &mut dyn Write) -> Result<()> {
         .iter()
         .map(|f| Spec::load(f))
         .collect::<Result<Vec<_>>>()?;
+    spec::refuse_duplicate_names(&specs)?;
     spec::sort_in_claim_order(&mut specs);
     for s in specs {
         writeln!(
@@ -469,6 +470,7 @@ pub fn specs_for_target(target: &str, dir: &Path) -> Result<Vec<Spec>> {
             .iter()
             .map(|f| Spec::load(f))
             .collect::<Result<Vec<_>>>()?;
+        spec::refuse_duplicate_names(&specs)?;
         spec::sort_in_claim_order(&mut specs);
         Ok(specs)
     } else {

@@ -433,6 +433,27 @@ pub fn sort_in_claim_order(specs: &mut [Spec]) {
 }
 
 /// The spec files in an experiments directory (`*.toml`), sorted by file name.
+/// Refuses two specs of one `name`: their run directories and baselines (`DIR/<name>/`) would
+/// be the same, so one would overwrite or be compared with the other's. The error names both.
+pub fn refuse_duplicate_names(specs: &[Spec]) -> Result<()> {
+    let mut seen: BTreeMap<&str, &Spec> = BTreeMap::new();
+    for s in specs {
+        if let Some(first) = seen.insert(&s.name, s) {
+            return Err(invalid(
+                &origin_of(&s.source),
+                "name",
+                format!(
+                    "`{}` is also the name of {}: every experiment needs its own name (its run directories and baseline are <dir>/{}/); rename one",
+                    s.name,
+                    origin_of(&first.source),
+                    s.name
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 pub fn spec_files(dir: &Path) -> Result<Vec<PathBuf>> {
     let rd = std::fs::read_dir(dir)
         .map_err(|e| ExperimentError::io("listing experiments in", dir, e))?;
