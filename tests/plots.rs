@@ -115,6 +115,12 @@ fn plot_draws_every_figure_as_svg_and_png() {
             svg.starts_with("<svg") && svg.len() > 5_000 && svg.contains("<text"),
             "{fig}.svg is trivial"
         );
+        if fig == "fig5" {
+            assert!(
+                svg.contains("orange outline: the output") && svg.contains("own qd and tau"),
+                "fig5 outlines unexplained"
+            );
+        }
         let png = std::fs::read(seed.join(format!("figures/{fig}.png"))).unwrap();
         assert_eq!(&png[1..4], b"PNG");
         assert!(

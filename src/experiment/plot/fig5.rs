@@ -64,16 +64,16 @@ impl Fig5 {
 impl Figure for Fig5 {
     fn size(&self) -> (u32, u32) {
         let rows = self.iterations.len().div_ceil(2).max(1) as u32;
-        (1500, 100 + 600 * rows)
+        (1600, 100 + 600 * rows)
     }
     fn draw<DB: DrawingBackend<ErrorType: 'static>>(&self, root: &DrawingArea<DB, Shift>) -> R {
         let root = root
             .titled(
-                "Fig. 5: normalised ARD weights (output x input)",
-                (FONT, 24),
+                "Fig. 5: normalised ARD weights, output (rows) x input (columns); orange outline: the output's own qd and tau",
+                (FONT, 22),
             )
             .s()?;
-        let (main, bar) = root.split_horizontally(1400);
+        let (main, bar) = root.split_horizontally(1440);
         let cols = if self.iterations.len() > 1 { 2 } else { 1 };
         let rows = self.iterations.len().div_ceil(cols).max(1);
         let areas = main.split_evenly((rows, cols));
@@ -97,10 +97,10 @@ impl Figure for Fig5 {
                 }
             }
             let mut chart = ChartBuilder::on(area)
-                .caption(caption, (FONT, 18))
+                .caption(caption, (FONT, 19))
                 .margin(6)
-                .x_label_area_size((longest(inputs) * 7 + 10).min(220))
-                .y_label_area_size((longest(outputs) * 7 + 10).min(220))
+                .x_label_area_size((longest(inputs) * 9 + 12).min(260))
+                .y_label_area_size((longest(outputs) * 9 + 12).min(260))
                 .build_cartesian_2d(
                     // A usize range a..b has b - a + 1 segments.
                     (0..ni.max(1) - 1).into_segmented(),
@@ -114,7 +114,7 @@ impl Figure for Fig5 {
                 .y_labels(no)
                 .x_label_formatter(&|_| String::new())
                 .y_label_formatter(&yfmt)
-                .y_label_style((FONT, 11))
+                .y_label_style((FONT, 14))
                 .draw()
                 .s()?;
             chart
@@ -147,7 +147,7 @@ impl Figure for Fig5 {
             // Input names below the x axis, rotated and anchored at the axis (plotters centres
             // rotated mesh labels on the tick, which would run them into the heat map).
             let (bx, by) = area.get_base_pixel();
-            let style = TextStyle::from((FONT, 11).into_font())
+            let style = TextStyle::from((FONT, 14).into_font())
                 .transform(FontTransform::Rotate90)
                 .pos(Pos::new(HPos::Left, VPos::Center));
             for (i, name) in inputs.iter().enumerate() {

@@ -448,15 +448,18 @@ pub(super) fn draw_colorbar<DB: DrawingBackend<ErrorType: 'static>>(
         .margin_top(40)
         .margin_bottom(50)
         .margin_right(10)
-        .y_label_area_size(60)
+        .y_label_area_size(84)
         .build_cartesian_2d(0.0..1.0, lo..hi)
         .s()?;
+    let ticks = tick_label(lo, hi);
     chart
         .configure_mesh()
         .disable_x_mesh()
         .disable_x_axis()
         .y_desc(label)
-        .label_style((FONT, 12))
+        .y_label_formatter(&ticks)
+        .label_style((FONT, 13))
+        .axis_desc_style((FONT, 14))
         .draw()
         .s()?;
     let n = 100;
