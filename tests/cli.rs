@@ -55,6 +55,97 @@ mod babble {
     }
 
     #[test]
+    fn model_info_says_what_the_environment_applies() {
+        let out = bin()
+            .args(["model", "info"])
+            .arg(common::pr2())
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{out:?}");
+        let s = String::from_utf8_lossy(&out.stdout);
+        for needle in [
+            "gravity compensation: on (arm.env.gravity_compensation)",
+            "safety controller: on, velocity limit 3 rad/s",
+            "payload body: `payload` (arm.env.payload_body), 0 kg now, carried by every controlled joint",
+            "PID gains",
+        ] {
+            assert!(s.contains(needle), "missing {needle:?} in\n{s}");
+        }
+        // The wrist flex's safety controller and PID gains, as the model's numerics give them.
+        let rows: Vec<&str> = s
+            .lines()
+            .filter(|l| l.trim_start().starts_with("r_wrist_flex_joint"))
+            .collect();
+        assert!(rows.iter().any(|l| l.contains("[-2, -0.1]")), "{s}");
+        assert!(
+            rows.iter().any(|l| l.contains("300") && l.contains("pid:")),
+            "{s}"
+        );
+    }
+
+    #[test]
+    fn run_refuses_a_payload_that_changes_nothing_before_any_seed_runs() {
+        // light_two_link's link2 weighs 0.3 kg, the adaptation study's payload: setting it
+        // changes nothing.
+        let dir = common::scratch();
+        let model = common::data("light_two_link.xml");
+        let model = model.to_str().unwrap();
+        for (body, needle) in [
+            ("link2", "changes nothing: the body already has that mass"),
+            ("base", "is moved by none of the controlled joints (j1, j2)"),
+        ] {
+            let set = format!("arm.env.payload_body={body}");
+            let args = [
+                "run",
+                "adaptation",
+                "--model",
+                model,
+                "--set",
+                &set,
+                "--set",
+                "arm.env.joints=[]",
+            ];
+            fails_with_one_line(
+                dir.path(),
+                &args,
+                &["`params.arm.env.payload_body`", needle],
+            );
+        }
+        assert!(!dir.path().join("runs").exists());
+    }
+
+    #[test]
+    fn run_says_what_the_environment_applies() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = bin()
+            .args([
+                "run",
+                "learning",
+                "--seed",
+                "0",
+                "--true-model",
+                "false",
+                "--model",
+            ])
+            .arg(common::data("light_two_link.xml"))
+            .args(["--set", "arm.env.gravity_compensation=false", "--out"])
+            .arg(dir.path())
+            .output()
+            .unwrap();
+        assert!(matches!(out.status.code(), Some(0 | 1)), "{out:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        for needle in [
+            "light_two_link.xml (2 controlled joints: j1, j2):",
+            "gravity compensation: off (arm.env.gravity_compensation = false)",
+            "safety controller: on, velocity limit 3 rad/s",
+            "payload body: `payload` (arm.env.payload_body), 0 kg now",
+            "PID gains (the stock-PID reference): missing for j1, j2",
+        ] {
+            assert!(err.contains(needle), "missing {needle:?} in\n{err}");
+        }
+    }
+
+    #[test]
     fn a_closed_stdout_is_not_an_error() {
         // The reader goes away before the program writes: the write fails with EPIPE, which the
         // program recognises by its io::ErrorKind and ends with 0, silently.

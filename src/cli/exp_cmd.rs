@@ -113,6 +113,16 @@ pub struct CheckArgs {
     /// Print every compared value, not only what moved.
     #[arg(long, short)]
     pub verbose: bool,
+    /// Try a change against the baseline without editing a spec: as `run --set` (repeatable;
+    /// applied to every checked experiment; not with --update).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Also write the outcome as JSON (every compared value, its direction and status).
+    #[arg(long, value_name = "FILE.json")]
+    pub report: Option<PathBuf>,
+    /// Also write the outcome as JUnit XML (a test case per claim and per regressed value).
+    #[arg(long, value_name = "FILE.xml")]
+    pub junit: Option<PathBuf>,
     /// Where the check's run directories go.
     #[arg(long, default_value = "runs")]
     pub out: PathBuf,
@@ -273,17 +283,30 @@ pub fn run_check(a: CheckArgs) -> anyhow::Result<ExitCode> {
             out: a.out,
             jobs: a.jobs,
             base_dir: cwd(),
+            overrides: a.set,
             ..RunOptions::default()
         },
+        report: a.report,
+        junit: a.junit,
     };
     let mut out = std::io::stdout().lock();
     Ok(code(check::check(&registry, &opts, &mut out)?))
 }
 
-pub fn run_plot(a: PlotArgs) -> anyhow::Result<ExitCode> {
+pub fn run_plot(a: PlotArgs, given: &super::Given) -> anyhow::Result<ExitCode> {
     if arms::is_sweep_dir(&a.run_dir) {
         return run_plot_sweep(a);
     }
+    given.refuse(
+        &[
+            ("resamples", "--resamples"),
+            ("bootstrap_seed", "--bootstrap-seed"),
+        ],
+        &format!(
+            "on the run directory {}: a run's figures draw no bootstrap intervals (only a sweep directory's do)",
+            a.run_dir.display()
+        ),
+    )?;
     if !a.metric.is_empty() {
         anyhow::bail!(
             "plot --metric: {} is not a sweep directory; --metric draws a sweep's metrics (a run directory's figures are Figs. 3-8)",

@@ -98,7 +98,8 @@ impl Study for Optimisation {
     }
 
     fn preflight(&self, p: &OptimisationRun, ctx: &RunCtx) -> Result<(), StudyError> {
-        common::preflight_loop(ctx, &p.run).map(|_| ())
+        let arm = common::preflight_loop(ctx, &p.run)?;
+        common::note_env(ctx, &p.run.arm, &arm, None)
     }
 
     fn check(&self, p: OptimisationParams) -> Result<OptimisationRun, SettingError> {
@@ -152,6 +153,7 @@ impl Study for Optimisation {
     }
 
     fn run(&self, p: &OptimisationRun, ctx: &RunCtx) -> Result<RunOutput, StudyError> {
+        common::flush_env_notes();
         let arm = common::load_arm(ctx, &p.run.arm)?;
         if arm.n_joints() != 2 {
             return Err(StudyError::Unfit {
@@ -204,6 +206,13 @@ impl Study for Optimisation {
             }
         }
         let mut out = q.finish(&joints);
+        let budget = std::collections::BTreeMap::from([
+            ("starts".to_string(), p.rprop.starts as f64),
+            ("max_iters".to_string(), p.rprop.max_iters as f64),
+            ("cost_floor".to_string(), p.cost_floor),
+        ]);
+        out.claim_params.insert("C4a".into(), budget.clone());
+        out.claim_params.insert("C4b".into(), budget);
         out.trajectory = common::trajectory_table(
             &joints,
             &crate::agent::output_names(&joints),

@@ -136,6 +136,7 @@ pub(super) fn blues(t: f64) -> RGBColor {
     RGBColor(l(247.0, 8.0), l(251.0, 48.0), l(255.0, 107.0))
 }
 
+/// The finite values' span, padded by 5% on each side, as a [`bounded`] axis range.
 pub(super) fn range<'a>(xs: impl Iterator<Item = &'a f64>) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for &x in xs {
@@ -147,11 +148,42 @@ pub(super) fn range<'a>(xs: impl Iterator<Item = &'a f64>) -> (f64, f64) {
     if lo > hi {
         return (0.0, 1.0);
     }
+    let (lo, hi) = bounded((lo, hi));
     if lo == hi {
-        return (lo - 0.5, hi + 0.5);
+        return bounded((lo - 0.5, hi + 0.5));
     }
     let pad = 0.05 * (hi - lo);
-    (lo - pad, hi + pad)
+    bounded((lo - pad, hi + pad))
+}
+
+/// The largest magnitude an axis reaches. plotters' tick search divides the range's ends by
+/// ever finer tick spacings; near `f64::MAX` (or over a span that overflows to infinity) those
+/// quotients become infinite or NaN and the search never ends. Data beyond this bound is drawn
+/// at the axis's edge.
+pub(super) const AXIS_LIMIT: f64 = 1e300;
+
+/// Smallest width of an axis, relative to its largest magnitude: below it, consecutive ticks
+/// would not be distinct `f64`s.
+const AXIS_MIN_RELATIVE_WIDTH: f64 = 1e-9;
+
+/// An axis range plotters can draw in bounded time, whatever the data: ordered, finite, within
+/// [`AXIS_LIMIT`], and at least [`AXIS_MIN_RELATIVE_WIDTH`] of its magnitude wide (widened
+/// about its middle if narrower). Every figure's axes and colour bars go through it.
+pub(super) fn bounded((lo, hi): (f64, f64)) -> (f64, f64) {
+    let clamp = |v: f64| {
+        if v.is_nan() {
+            0.0
+        } else {
+            v.clamp(-AXIS_LIMIT, AXIS_LIMIT)
+        }
+    };
+    let (lo, hi) = (clamp(lo.min(hi)), clamp(hi.max(lo)));
+    let min_width = (lo.abs().max(hi.abs()) * AXIS_MIN_RELATIVE_WIDTH).max(1e-300);
+    if hi - lo >= min_width {
+        return (lo, hi);
+    }
+    let mid = lo / 2.0 + hi / 2.0;
+    (mid - min_width / 2.0, mid + min_width / 2.0)
 }
 
 /// Splits a polyline at non-finite points.
@@ -199,14 +231,96 @@ pub(super) struct Line {
     pub(super) dashed: bool,
 }
 
-pub(super) struct Panel<'a> {
+/// A shaded band between two series over the same `x` (a tolerance around a target).
+pub(super) struct Band {
+    pub(super) label: String,
+    pub(super) x: Vec<f64>,
+    pub(super) lo: Vec<f64>,
+    pub(super) hi: Vec<f64>,
+    pub(super) color: RGBAColor,
+}
+
+/// Marked points (where a joint settled), with their legend text.
+pub(super) struct Marks {
+    pub(super) label: String,
+    pub(super) at: Vec<(f64, f64)>,
+    pub(super) color: RGBColor,
+}
+
+pub(super) struct Panel {
     pub(super) title: String,
-    pub(super) xlabel: &'a str,
-    pub(super) ylabel: &'a str,
+    pub(super) xlabel: String,
+    pub(super) ylabel: String,
     pub(super) lines: Vec<Line>,
     pub(super) shade: Vec<(f64, f64)>,
     pub(super) shade_color: RGBAColor,
     pub(super) yrange: Option<(f64, f64)>,
+    pub(super) bands: Vec<Band>,
+    pub(super) marks: Vec<Marks>,
+    /// Draw the legend of the labelled series (off on all but one of a grid's panels).
+    pub(super) legend: bool,
+}
+
+impl Default for Panel {
+    fn default() -> Self {
+        Panel {
+            title: String::new(),
+            xlabel: String::new(),
+            ylabel: String::new(),
+            lines: vec![],
+            shade: vec![],
+            shade_color: WHITE.mix(0.0),
+            yrange: None,
+            bands: vec![],
+            marks: vec![],
+            legend: true,
+        }
+    }
+}
+
+impl Default for Line {
+    fn default() -> Self {
+        Line {
+            label: String::new(),
+            x: vec![],
+            y: vec![],
+            color: BLACK,
+            dashed: false,
+        }
+    }
+}
+
+/// Tick labels for an axis over `lo..hi`: as many decimals as the span needs, scientific
+/// notation for large or tiny magnitudes, and never "-0" (a tick a rounding error below zero).
+pub(super) fn tick_label(lo: f64, hi: f64) -> impl Fn(&f64) -> String {
+    let span = (hi - lo).abs();
+    let mag = lo.abs().max(hi.abs());
+    let scientific = mag >= 1e5 || (mag > 0.0 && mag < 1e-3) || span < 1e-4 * mag;
+    let decimals = if span > 0.0 {
+        (2.0 - span.log10().floor()).clamp(0.0, 8.0) as usize
+    } else {
+        2
+    };
+    move |v: &f64| {
+        if v.abs() <= span * 1e-9 {
+            return "0".into();
+        }
+        if scientific {
+            format!("{v:.2e}")
+        } else {
+            let s = format!("{v:.decimals$}");
+            let s = if s.contains('.') {
+                s.trim_end_matches('0').trim_end_matches('.').to_string()
+            } else {
+                s
+            };
+            if s == "-0" {
+                "0".into()
+            } else {
+                s
+            }
+        }
+    }
 }
 
 pub(super) fn draw_panel<DB: DrawingBackend<ErrorType: 'static>>(
@@ -214,21 +328,30 @@ pub(super) fn draw_panel<DB: DrawingBackend<ErrorType: 'static>>(
     p: &Panel,
 ) -> R {
     let (x0, x1) = range(p.lines.iter().flat_map(|l| l.x.iter()));
-    let (y0, y1) = p
-        .yrange
-        .unwrap_or_else(|| range(p.lines.iter().flat_map(|l| l.y.iter())));
+    let (y0, y1) = bounded(p.yrange.unwrap_or_else(|| {
+        range(
+            p.lines
+                .iter()
+                .flat_map(|l| l.y.iter())
+                .chain(p.bands.iter().flat_map(|b| b.lo.iter().chain(&b.hi))),
+        )
+    }));
     let mut chart = ChartBuilder::on(area)
-        .caption(&p.title, (FONT, 20))
+        .caption(&p.title, (FONT, 18))
         .margin(8)
-        .x_label_area_size(40)
-        .y_label_area_size(60)
+        .x_label_area_size(if p.xlabel.is_empty() { 28 } else { 44 })
+        .y_label_area_size(70)
         .build_cartesian_2d(x0..x1, y0..y1)
         .s()?;
+    let (fx, fy) = (tick_label(x0, x1), tick_label(y0, y1));
     chart
         .configure_mesh()
-        .x_desc(p.xlabel)
-        .y_desc(p.ylabel)
-        .label_style((FONT, 13))
+        .x_desc(p.xlabel.as_str())
+        .y_desc(p.ylabel.as_str())
+        .x_label_formatter(&fx)
+        .y_label_formatter(&fy)
+        .label_style((FONT, 14))
+        .axis_desc_style((FONT, 15))
         .draw()
         .s()?;
     let sc = p.shade_color;
@@ -240,6 +363,24 @@ pub(super) fn draw_panel<DB: DrawingBackend<ErrorType: 'static>>(
         )
         .s()?;
     let mut labelled = false;
+    for b in &p.bands {
+        let c = b.color;
+        let hi = segments(&b.x, &b.hi);
+        let lo = segments(&b.x, &b.lo);
+        for (k, (h, l)) in hi.into_iter().zip(lo).enumerate() {
+            let mut poly = h;
+            poly.extend(l.into_iter().rev());
+            let anno = chart
+                .draw_series(std::iter::once(Polygon::new(poly, c.filled())))
+                .s()?;
+            if k == 0 && !b.label.is_empty() {
+                labelled = true;
+                anno.label(b.label.clone()).legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 5), (x + 24, y + 5)], c.filled())
+                });
+            }
+        }
+    }
     for l in &p.lines {
         let c = l.color;
         let style = ShapeStyle::from(&c).stroke_width(2);
@@ -266,11 +407,23 @@ pub(super) fn draw_panel<DB: DrawingBackend<ErrorType: 'static>>(
             }
         }
     }
-    if labelled {
+    for m in &p.marks {
+        let c = m.color;
+        let pts = m.at.iter().filter(|p| p.0.is_finite() && p.1.is_finite());
+        let anno = chart
+            .draw_series(pts.map(|&p| TriangleMarker::new(p, 7, c.filled())))
+            .s()?;
+        if !m.label.is_empty() && !m.at.is_empty() {
+            labelled = true;
+            anno.label(m.label.clone())
+                .legend(move |(x, y)| TriangleMarker::new((x + 12, y), 6, c.filled()));
+        }
+    }
+    if labelled && p.legend {
         chart
             .configure_series_labels()
-            .label_font((FONT, 12))
-            .background_style(WHITE.mix(0.8))
+            .label_font((FONT, 13))
+            .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
             .position(SeriesLabelPosition::UpperRight)
             .draw()
@@ -286,24 +439,27 @@ pub(super) fn draw_colorbar<DB: DrawingBackend<ErrorType: 'static>>(
     label: &str,
     cmap: fn(f64) -> RGBColor,
 ) -> R {
-    let (lo, hi) = if lo < hi {
+    let (lo, hi) = bounded(if lo < hi {
         (lo, hi)
     } else {
         (lo - 0.5, lo + 0.5)
-    };
+    });
     let mut chart = ChartBuilder::on(area)
         .margin_top(40)
         .margin_bottom(50)
         .margin_right(10)
-        .y_label_area_size(60)
+        .y_label_area_size(84)
         .build_cartesian_2d(0.0..1.0, lo..hi)
         .s()?;
+    let ticks = tick_label(lo, hi);
     chart
         .configure_mesh()
         .disable_x_mesh()
         .disable_x_axis()
         .y_desc(label)
-        .label_style((FONT, 12))
+        .y_label_formatter(&ticks)
+        .label_style((FONT, 13))
+        .axis_desc_style((FONT, 14))
         .draw()
         .s()?;
     let n = 100;
@@ -317,6 +473,65 @@ pub(super) fn draw_colorbar<DB: DrawingBackend<ErrorType: 'static>>(
             )
         }))
         .s()?;
+    Ok(())
+}
+
+/// What a legend entry shows.
+#[derive(Clone, Copy)]
+pub(super) enum Glyph {
+    /// A line of this colour and width.
+    Line(RGBColor, u32),
+    /// A filled triangle (a start).
+    Triangle(RGBColor),
+    /// A cross (an end).
+    Cross(RGBColor),
+    /// A filled circle with a black ring (a marked point: a minimum, a goal).
+    Ring(RGBColor),
+}
+
+/// Draws `glyph` centred at `(x, y)` in pixels.
+pub(super) fn draw_glyph<DB: DrawingBackend<ErrorType: 'static>>(
+    area: &DrawingArea<DB, Shift>,
+    glyph: Glyph,
+    (x, y): (i32, i32),
+) -> R {
+    match glyph {
+        Glyph::Line(c, w) => area
+            .draw(&PathElement::new(
+                vec![(x - 12, y), (x + 12, y)],
+                c.stroke_width(w),
+            ))
+            .s(),
+        Glyph::Triangle(c) => area.draw(&TriangleMarker::new((x, y), 8, c.filled())).s(),
+        Glyph::Cross(c) => area.draw(&Cross::new((x, y), 7, c.stroke_width(3))).s(),
+        Glyph::Ring(c) => {
+            area.draw(&Circle::new((x, y), 8, BLACK.filled())).s()?;
+            area.draw(&Circle::new((x, y), 6, c.filled())).s()
+        }
+    }
+}
+
+/// A legend as rows of entries in its own strip (under a chart, so it covers no data).
+pub(super) fn draw_legend_strip<DB: DrawingBackend<ErrorType: 'static>>(
+    area: &DrawingArea<DB, Shift>,
+    entries: &[(Glyph, String)],
+) -> R {
+    let width = area.dim_in_pixel().0 as i32;
+    let (mut x, mut y) = (70, 14);
+    for (glyph, text) in entries {
+        let w = 44 + 8 * text.chars().count() as i32;
+        if x > 70 && x + w > width {
+            (x, y) = (70, y + 24);
+        }
+        draw_glyph(area, *glyph, (x, y))?;
+        area.draw(&Text::new(
+            text.clone(),
+            (x + 18, y - 8),
+            (FONT, 15).into_font(),
+        ))
+        .s()?;
+        x += w;
+    }
     Ok(())
 }
 
@@ -383,5 +598,50 @@ mod tests {
         assert_eq!(viridis(1.0), RGBColor(253, 231, 37));
         assert_eq!(viridis(f64::NAN), viridis(0.0));
         assert_eq!(blues(2.0), blues(1.0));
+    }
+
+    #[test]
+    fn bounded_axes_tick_in_bounded_time() {
+        use plotters::coord::ranged1d::Ranged;
+        use plotters::coord::types::RangedCoordf64;
+        let m = f64::MAX;
+        let cases = [
+            (0.0, 1.7e308),
+            (-1e308, 1e308),
+            (-m, m),
+            (m, m),
+            (1e308, 1e308),
+            (1e300, 1e300 * (1.0 + 1e-15)),
+            (-5e-324, 5e-324),
+            (f64::NAN, 1.0),
+            (2.0, 1.0),
+            (f64::NEG_INFINITY, f64::INFINITY),
+        ];
+        for (lo, hi) in cases {
+            let (a, b) = bounded((lo, hi));
+            assert!(
+                a.is_finite() && b.is_finite() && a < b,
+                "{lo}..{hi} -> {a}..{b}"
+            );
+            assert!((b - a).is_finite() && a.abs().max(b.abs()) <= 1.01 * AXIS_LIMIT);
+            // plotters' tick search over the range, on a thread: a range it cannot tick spins.
+            let (tx, rx) = std::sync::mpsc::channel();
+            std::thread::spawn(move || {
+                let axis = RangedCoordf64::from(a..b);
+                let n = [10, 100, 1000]
+                    .map(|k| axis.key_points(k).len())
+                    .iter()
+                    .sum::<usize>();
+                tx.send(n).ok();
+            });
+            let n = rx
+                .recv_timeout(std::time::Duration::from_secs(10))
+                .unwrap_or_else(|_| panic!("ticks of {a}..{b} (from {lo}..{hi}) did not finish"));
+            assert!(n > 0, "{lo}..{hi}: no ticks");
+        }
+        // Data spans within the bound are kept as they are.
+        assert_eq!(bounded((-2.0, 3.0)), (-2.0, 3.0));
+        let (lo, hi) = range([0.0, 1.7e308].iter());
+        assert!(lo < 0.0 && hi <= AXIS_LIMIT * 1.01);
     }
 }
