@@ -30,6 +30,10 @@ WHY_END = "<!-- claims-why:end -->"
 WHY_LINE = re.compile(r"^- \*\*(?P<id>[^*]+)\*\* \(`(?P<exp>[^`]+)`\)")
 
 
+# Reference labels of earlier results, as they read now (with their unit).
+LABELS = {"stock PID, periods": "stock PID (control periods)"}
+
+
 def fail(msg):
     print(f"error: claims_table.py: {msg}", file=sys.stderr)
     sys.exit(2)
@@ -70,7 +74,9 @@ def table(rows):
         rng = c.get("range") or [None, None]
         r = f"[{fmt(rng[0])}, {fmt(rng[1])}]" if rng[0] is not None else ""
         res = "pass" if c["passed"] else "**FAIL**"
-        refs = "; ".join(f"{x['label']} {fmt(x['value'])}" for x in c.get("references", []))
+        refs = "; ".join(
+            f"{LABELS.get(x['label'], x['label'])} {fmt(x['value'])}" for x in c.get("references", [])
+        )
         lines.append(
             f"| {c['id']} | {c['description']} | {c.get('paper', '')} | `{exp}` | {fmt(c['value'])} "
             f"| {r} | {c['comparison']} {fmt(c['threshold'])} | {res} | {refs} |"

@@ -337,7 +337,7 @@ fn learning_reports_the_true_model_and_pid_beside_c3() {
         .iter()
         .map(|r| r["label"].as_str().unwrap())
         .collect();
-    assert_eq!(labels, ["stock PID, periods", "true model"]);
+    assert_eq!(labels, ["stock PID (control periods)", "true model"]);
     let metrics = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
     let header = metrics.lines().next().unwrap();
     for c in [

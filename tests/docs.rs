@@ -798,3 +798,62 @@ fn the_claims_table_check_fails_when_readme_and_baseline_disagree() {
     assert_eq!(code, Some(1), "{err}");
     assert!(err.contains("C1 (`learning`) has a why-line"), "{err}");
 }
+
+#[test]
+fn documented_sweeps_write_to_different_folders() {
+    // A user who follows the README and then docs/cluster.md must not resume (or be refused by)
+    // the README's sweep: every sweep the docs show outside the results pages writes its own
+    // folder (`--out`, else the default `sweeps/<experiment>`).
+    let mut seen: Vec<(String, String)> = Vec::new();
+    for f in markdown_files() {
+        if relative(&f).starts_with("docs/results/") {
+            continue;
+        }
+        for c in commands(&f).unwrap_or_else(|e| panic!("{e}")) {
+            if subcommand(&c.text) != "sweep" {
+                continue;
+            }
+            let e = Edit::new(&c.text);
+            let exp = e.words.get(2).map(|w| w.value.clone()).unwrap_or_default();
+            let out = e.value("--out").unwrap_or(format!("sweeps/{exp}"));
+            let at = format!("{}:{}", c.file, c.line);
+            if let Some((_, other)) = seen.iter().find(|(o, _)| *o == out) {
+                panic!("{at} and {other} both sweep into {out}: give one of them its own --out");
+            }
+            seen.push((out, at));
+        }
+    }
+    assert!(seen.len() >= 3, "{seen:?}");
+}
+
+#[test]
+fn the_default_output_folders_are_git_ignored() {
+    let ignore = std::fs::read_to_string(common::root().join(".gitignore")).unwrap();
+    for folder in ["/runs", "/sweeps", "/comparisons"] {
+        assert!(
+            ignore.lines().any(|l| l == folder),
+            "{folder} not in .gitignore"
+        );
+    }
+}
+
+#[test]
+fn formats_says_how_run_all_runs() {
+    let text = std::fs::read_to_string(common::root().join("docs/FORMATS.md")).unwrap();
+    assert!(
+        !text.contains("in file-name order and prints"),
+        "run all is not sequential"
+    );
+    assert!(text.contains("`run all` runs every `experiments/*.toml` at once"));
+}
+
+#[test]
+fn every_reference_in_the_claims_table_has_its_unit() {
+    // The stock PID's settling time is in control periods; "periods 3.02" alone says none.
+    let readme = std::fs::read_to_string(common::root().join("README.md")).unwrap();
+    assert!(
+        !readme.contains("stock PID, periods"),
+        "unit-less reference label"
+    );
+    assert!(readme.contains("stock PID (control periods) 3.02"));
+}

@@ -144,3 +144,28 @@ fn each_bad_value_is_a_one_line_error_naming_the_flag_with_exit_2() {
         assert!(!out.exists(), "{args:?} wrote a model");
     }
 }
+
+#[test]
+fn fit_without_out_says_the_model_was_not_saved() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = common::bin()
+        .current_dir(dir.path())
+        .arg("fit")
+        .arg(common::data("babble_two_link.csv"))
+        .args(["--inputs", ARM_IN, "--outputs", "dq.j1"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{out:?}");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("the model was not saved (no --out); give --out model.json"),
+        "{err}"
+    );
+    assert!(std::fs::read_dir(dir.path()).unwrap().next().is_none());
+    // With --out it says where it saved, and no note.
+    let path = dir.path().join("m.json");
+    let a = fit(&[], &path).success();
+    let o = a.get_output();
+    assert!(String::from_utf8_lossy(&o.stdout).contains("wrote "));
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("not saved"));
+}

@@ -401,6 +401,11 @@ pub fn run_fit(a: FitArgs, given: &super::Given) -> anyhow::Result<ExitCode> {
         sensorimotor::util::write_atomic(out, &json)
             .with_context(|| format!("writing {}", out.display()))?;
         println!("wrote {}", out.display());
+    } else {
+        // The summary above is all a fit without `--out` leaves: say so, and how to keep it.
+        eprintln!(
+            "note: the model was not saved (no --out); give --out model.json to save it for `predict`"
+        );
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -262,7 +262,7 @@ impl Study for Learning {
                 Ok(pid) => {
                     pid.metrics(it, &mut out.metrics);
                     refs.insert(
-                        "stock PID, periods".into(),
+                        "stock PID (control periods)".into(),
                         pid.settle_s_worst(it) / pid.period,
                     );
                 }
