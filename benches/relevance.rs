@@ -31,6 +31,7 @@ fn fixture() -> EqualWork {
         model_override: None,
         base_dir: Path::new(env!("CARGO_MANIFEST_DIR")),
         true_model: false,
+        inputs: None,
     };
     let pr = Relevance
         .check(RelevanceParams::default())

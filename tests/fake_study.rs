@@ -21,6 +21,9 @@ pub struct Fake {
     pub calls: Arc<AtomicUsize>,
     /// Checks so far (one per prepared spec, whatever the number of seeds).
     pub checks: Arc<AtomicUsize>,
+    /// The first seed to run writes this text over its `input` file after reading it (a file
+    /// edited while a run goes on).
+    pub edit_input_to: Option<String>,
 }
 
 /// The fake study's `[params]`.
@@ -105,6 +108,24 @@ impl Study for Fake {
                 source: std::io::Error::other("boom"),
             }));
         }
+        // The input as the run read it, and its length as a metric (`input_bytes`).
+        let input_bytes = if p.input.is_empty() {
+            None
+        } else {
+            let path = ctx.base_dir.join(&p.input);
+            let text = ctx.read_input(&path).map_err(|source| {
+                StudyError::Library(sensorimotor::Error::Io {
+                    context: format!("fake study reading {}", path.display()),
+                    source,
+                })
+            })?;
+            if let Some(new) = &self.edit_input_to {
+                if self.calls.load(Ordering::SeqCst) == 1 {
+                    std::fs::write(&path, new).unwrap();
+                }
+            }
+            Some(text.len())
+        };
         let err = 0.1 * gain + 0.01 * ctx.seed as f64 + self.offset;
         let mut out = RunOutput {
             trajectory: Table {
@@ -150,6 +171,9 @@ impl Study for Fake {
                 ]],
             },
         );
+        if let Some(n) = input_bytes {
+            out.metrics.insert("input_bytes".into(), n as f64);
+        }
         out.metrics.insert("err".into(), err);
         out.metrics.insert("starts".into(), starts as f64);
         out.metrics

@@ -273,3 +273,113 @@ fn a_failing_seed_leaves_no_run_dir_and_runs_never_overwrite() {
     assert!(error_chain(&e).contains("panicked: unlucky starts"), "{e}");
     assert_eq!(run_dirs(&d.path().join("fake")).len(), 2);
 }
+
+#[test]
+fn an_input_edited_during_a_run_changes_no_later_seed_nor_the_recorded_hash() {
+    let d = tempfile::tempdir().unwrap();
+    let original = "<mujoco/> the first version";
+    std::fs::write(d.path().join("arm.xml"), original).unwrap();
+    let spec = crate::common::spec_with_input(d.path(), "fake", "arm.xml");
+    let f = Fake {
+        edit_input_to: Some("<mujoco/> edited while seed 0 ran: longer".into()),
+        ..Fake::default()
+    };
+    let r = runner::run_spec(
+        &spec,
+        &registry(f.clone()),
+        &RunOptions {
+            base_dir: d.path().to_path_buf(),
+            jobs: Some(1),
+            ..run_opts(&d.path().join("runs"))
+        },
+    )
+    .unwrap();
+    // The edit happened, during the run ...
+    assert_ne!(
+        std::fs::read_to_string(d.path().join("arm.xml")).unwrap(),
+        original
+    );
+    // ... and every seed read the bytes the run hashed.
+    for (seed, m) in &r.metrics {
+        assert_eq!(m["input_bytes"], original.len() as f64, "seed {seed}");
+    }
+    let recorded: Vec<&str> = r
+        .provenance
+        .inputs
+        .iter()
+        .map(|i| i.sha256.as_str())
+        .collect();
+    assert_eq!(
+        recorded,
+        [sensorimotor::util::sha256_hex(original.as_bytes()).as_str()]
+    );
+}
+
+#[test]
+fn a_study_s_arm_is_built_from_the_run_s_snapshot_of_its_model() {
+    use sensorimotor::experiment::inputs::InputFiles;
+    use sensorimotor::experiment::study::RunCtx;
+    use sensorimotor::studies::common::{load_arm, ArmSetup};
+    let d = tempfile::tempdir().unwrap();
+    let model = d.path().join("arm.xml");
+    std::fs::copy(crate::common::data("light_two_link.xml"), &model).unwrap();
+    let files = InputFiles::new();
+    files.read(&model).unwrap();
+    // The file on disk is replaced by one that does not compile ...
+    std::fs::write(&model, "<mujoco><not-mjcf/></mujoco>").unwrap();
+    let ctx = |inputs| RunCtx {
+        experiment: "x",
+        seed: 0,
+        model_override: Some(&model),
+        base_dir: d.path(),
+        true_model: false,
+        inputs,
+    };
+    let setup = ArmSetup::default();
+    // ... the run's snapshot still builds the arm it read; the file as it is now does not.
+    let arm = load_arm(&ctx(Some(&files)), &setup).unwrap();
+    assert_eq!(arm.joint_names().len(), 2);
+    assert!(load_arm(&ctx(None), &setup).is_err());
+}
+
+#[test]
+fn a_sweep_axis_that_model_overrides_is_an_error() {
+    let d = crate::probe_util::scratch();
+    let light = crate::common::data("light_two_link.xml");
+    let light = light.to_str().unwrap();
+    let axis = format!("arm.model=models/pr2_right_arm.xml,{light}");
+    let line = crate::probe_util::fails_in(
+        d.path(),
+        &[
+            "sweep", "learning", "--set", &axis, "--model", light, "--seeds", "0..1", "--out", "s",
+        ],
+        &[
+            "the axis `arm.model`",
+            "--model",
+            "drop --model, or the axis",
+        ],
+    );
+    assert!(!d.path().join("s").exists(), "{line}");
+    // Another axis with --model is a sweep of that arm.
+    let out = crate::probe_util::bin_in(d.path())
+        .args([
+            "sweep",
+            "learning",
+            "--set",
+            "agent.babble_samples=5,6",
+            "--model",
+            light,
+            "--shard",
+            "1/1000",
+            "--out",
+            "t",
+        ])
+        .output()
+        .unwrap();
+    assert_ne!(
+        out.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}

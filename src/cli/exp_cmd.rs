@@ -231,6 +231,7 @@ pub fn run_run(a: RunArgs) -> anyhow::Result<ExitCode> {
         base_dir: cwd(),
         jobs: a.jobs,
         true_model: a.true_model,
+        inputs: Default::default(),
     };
     let mut out = std::io::stdout().lock();
     if a.print_spec {

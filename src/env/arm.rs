@@ -120,6 +120,25 @@ impl Arm {
         }
     }
 
+    /// As [`Arm::from_file`] on `xml`, the text of the file at `path` read earlier: MuJoCo
+    /// compiles that text, not the file as it is now ([`Model::from_xml_at`]: includes and
+    /// assets still resolve beside `path`). A run builds every seed's arm from the bytes it read
+    /// once.
+    pub fn from_text_at(path: &Path, xml: &str, cfg: ArmConfig) -> Result<Arm, EnvError> {
+        let model = Model::from_xml_at(xml, path)?;
+        match Arm::lock_text(&model, &cfg, || Some(xml.to_string()))? {
+            Some(locked) => Arm::from_model(Model::from_xml_at(&locked, path)?, cfg),
+            None => Arm::from_model(model, cfg),
+        }
+    }
+
+    /// [`Arm::motor_joints_of`] on `xml`, the text of the file at `path` read earlier.
+    pub fn motor_joints_of_text(path: &Path, xml: &str) -> Result<Vec<String>, EnvError> {
+        Ok(super::lock::motor_joint_names(&Model::from_xml_at(
+            xml, path,
+        )?))
+    }
+
     /// The motor-driven joints of an MJCF file, in actuator order: the names a joint subset
     /// (`ArmConfig::joints`) may use. Loads the model only (no environment checks).
     pub fn motor_joints_of(path: impl AsRef<Path>) -> Result<Vec<String>, EnvError> {

@@ -12,6 +12,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use super::inputs::InputFiles;
 use super::spec::ResolvedSpec;
 use super::study::{PreparedStudy, RunCtx};
 use super::{ExperimentError, Result};
@@ -51,6 +52,18 @@ impl Identity {
         model: Option<&Path>,
         base_dir: &Path,
     ) -> Result<Identity> {
+        Identity::of_read(resolved, study, model, base_dir, &InputFiles::new())
+    }
+
+    /// As [`Identity::of`], hashing the input files as `files` holds them (read now if it does
+    /// not yet): the bytes a run's seeds then use.
+    pub fn of_read(
+        resolved: &ResolvedSpec,
+        study: &dyn PreparedStudy,
+        model: Option<&Path>,
+        base_dir: &Path,
+        files: &InputFiles,
+    ) -> Result<Identity> {
         let name = &resolved.spec.name;
         let seed = resolved.spec.seeds.first().copied().unwrap_or(0);
         let ctx = RunCtx {
@@ -60,6 +73,7 @@ impl Identity {
             base_dir,
             // only the input files are asked for here; they do not depend on the baselines
             true_model: false,
+            inputs: None,
         };
         let mut paths: Vec<PathBuf> = study.inputs(&ctx);
         if let Some(m) = model {
@@ -73,12 +87,12 @@ impl Identity {
             if inputs.iter().any(|i| i.path == path) {
                 continue;
             }
-            let sha256 =
-                crate::util::sha256_file(&canon).map_err(|error| ExperimentError::Input {
-                    experiment: name.clone(),
-                    path: p.clone(),
-                    error,
-                })?;
+            let bytes = files.read(&canon).map_err(|error| ExperimentError::Input {
+                experiment: name.clone(),
+                path: p.clone(),
+                error,
+            })?;
+            let sha256 = crate::util::sha256_hex(&bytes);
             inputs.push(InputFile { path, sha256 });
         }
         inputs.sort_by(|a, b| a.path.cmp(&b.path));

@@ -27,6 +27,7 @@ pub mod check;
 pub mod claims;
 pub mod compare;
 pub mod identity;
+pub mod inputs;
 pub mod overrides;
 pub mod plot;
 pub mod provenance;
@@ -211,6 +212,14 @@ pub enum ExperimentError {
         first: String,
         /// The other.
         second: String,
+    },
+    /// A sweep axis chooses an input file that `--model` replaces in every cell.
+    #[error("sweep: the axis {axes} chooses the model file, and --model {} replaces it in every cell, so its cells would all run one model: drop --model, or the axis", model.display())]
+    AxisOverriddenByModel {
+        /// The axes (`` `arm.model` ``).
+        axes: String,
+        /// `--model`.
+        model: PathBuf,
     },
     /// A baseline file is missing, empty or unreadable (`check` fails closed).
     #[error("baseline {}: {reason}; restore it (e.g. `git checkout results/baseline`) or rewrite the baseline with `sensorimotor check --update`", path.display())]

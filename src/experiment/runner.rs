@@ -12,6 +12,7 @@ use rayon::prelude::*;
 
 use super::claims::{self, ClaimResult, SeedClaims};
 use super::identity::Identity;
+use super::inputs::InputFiles;
 use super::provenance::{self, Provenance};
 use super::run_dir;
 use super::spec::{self, ResolvedSpec, Spec};
@@ -70,6 +71,9 @@ pub struct RunOptions {
     /// Run the studies' true-model baselines ([`RunCtx::true_model`]); `None`: yes for one
     /// experiment, no for `all` (they cost minutes; `run all` stays quick).
     pub true_model: Option<bool>,
+    /// The input files, read once for everything run with these options (clones share them):
+    /// the bytes the identity hashes are the bytes every seed uses.
+    pub inputs: InputFiles,
 }
 
 impl Default for RunOptions {
@@ -83,6 +87,7 @@ impl Default for RunOptions {
             base_dir: std::env::current_dir().unwrap_or_else(|_| PathBuf::from(".")),
             jobs: None,
             true_model: None,
+            inputs: InputFiles::new(),
         }
     }
 }
@@ -225,6 +230,7 @@ pub(crate) fn ctx<'a>(experiment: &'a str, seed: u64, opts: &'a RunOptions) -> R
         model_override: opts.model.as_deref(),
         base_dir: &opts.base_dir,
         true_model: opts.true_model.unwrap_or(true),
+        inputs: Some(&opts.inputs),
     }
 }
 
@@ -357,11 +363,12 @@ pub fn run_prepared(prepared: &Prepared, opts: &RunOptions) -> Result<RunReport>
     if let Some(&first) = seeds.first() {
         preflight(prepared, first, opts)?;
     }
-    let identity = Identity::of(
+    let identity = Identity::of_read(
         resolved,
         prepared.study.as_ref(),
         opts.model.as_deref(),
         &opts.base_dir,
+        &opts.inputs,
     )?;
     let start = SystemTime::now();
     let t0 = Instant::now();

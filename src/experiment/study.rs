@@ -89,6 +89,20 @@ pub struct RunCtx<'a> {
     /// second per 5-joint decision on this project's machines). `run <experiment>` and `check`
     /// run them as the spec says; `run all` skips them unless `--true-model true`.
     pub true_model: bool,
+    /// The run's input files, read once ([`super::inputs::InputFiles`]): a study reads its
+    /// inputs through [`RunCtx::read_input`], so every seed uses the bytes the run hashed.
+    pub inputs: Option<&'a super::inputs::InputFiles>,
+}
+
+impl RunCtx<'_> {
+    /// The text of the input file `path`: the run's snapshot of it, or (without one) the file
+    /// as it is now.
+    pub fn read_input(&self, path: &Path) -> std::io::Result<String> {
+        match self.inputs {
+            Some(files) => files.read_text(path),
+            None => super::inputs::InputFiles::new().read_text(path),
+        }
+    }
 }
 
 /// What a study returns from one run. Claim *values* come from the study; thresholds and

@@ -236,9 +236,27 @@ impl Model {
     /// Loads and compiles an MJCF document given as a string (through a MuJoCo VFS; 2.2.2 has no
     /// `mj_loadXMLString`). Relative `file=` references resolve against the working directory.
     pub fn from_xml_str(xml: &str) -> Result<Model, MjError> {
-        error::init()?;
-        let source = "<string>";
         let name = CString::new("model_from_string.xml").expect("static name has no NUL");
+        Model::from_xml_named(xml, &name, "<string>")
+    }
+
+    /// Compiles `xml`, the text of the file at `path` read earlier, as if MuJoCo read it from
+    /// `path`: the text comes from memory (a VFS file named by the path), while relative
+    /// `file=` references (includes, meshes) resolve beside `path` on disk, and MuJoCo's
+    /// messages name `path`. A run reads each input once and compiles those bytes for every seed,
+    /// so a file edited during the run changes nothing.
+    pub fn from_xml_at(xml: &str, path: &Path) -> Result<Model, MjError> {
+        use std::os::unix::ffi::OsStrExt;
+        let shown = path.display().to_string();
+        let name = CString::new(path.as_os_str().as_bytes()).map_err(|_| MjError::Io {
+            path: shown.clone(),
+            reason: "path contains a NUL byte".into(),
+        })?;
+        Model::from_xml_named(xml, &name, &shown)
+    }
+
+    fn from_xml_named(xml: &str, name: &CString, source: &str) -> Result<Model, MjError> {
+        error::init()?;
         let bytes = xml.as_bytes();
         let len = i32::try_from(bytes.len())
             .map_err(|_| MjError::InvalidArgument("MJCF string longer than 2 GiB".into()))?;
@@ -266,7 +284,7 @@ impl Model {
             let i = (v.nfile - 1) as usize;
             std::ptr::copy_nonoverlapping(bytes.as_ptr(), v.filedata[i] as *mut u8, bytes.len());
         }
-        load(&name, vfs.0.as_ptr(), source)
+        load(name, vfs.0.as_ptr(), source)
     }
 
     /// A deep copy (`mj_copyModel`), e.g. to change masses without touching a shared model.
@@ -708,6 +726,28 @@ mod tests {
         assert_eq!(m.name_or_id(ObjType::Body, 0), "world");
         let tip = m.require_id(ObjType::Body, "tip").unwrap();
         assert!(m.body_in_subtree(tip, 1) && !m.body_in_subtree(1, tip));
+    }
+
+    #[test]
+    fn text_compiled_at_a_path_ignores_the_file_there_but_finds_its_includes() {
+        let dir = tempfile::tempdir().unwrap();
+        // The file on disk says one thing (two actuators, an include that does not exist) ...
+        let main = dir.path().join("arm.xml");
+        std::fs::write(&main, "<mujoco><include file=\"gone.xml\"/></mujoco>").unwrap();
+        // ... the text read earlier another: its include beside the path is found on disk.
+        std::fs::write(
+            dir.path().join("part.xml"),
+            "<mujoco><option timestep=\"0.004\"/></mujoco>",
+        )
+        .unwrap();
+        let text = ONE_LINK.replacen("<mujoco>", "<mujoco><include file=\"part.xml\"/>", 1);
+        let m = Model::from_xml_at(&text, &main).unwrap();
+        assert_eq!((m.nu(), m.timestep()), (1, 0.004));
+        // A message names the path, not a VFS name.
+        let e = Model::from_xml_at("<mujoco><bogus/></mujoco>", &main)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("arm.xml"), "{e}");
     }
 
     #[test]

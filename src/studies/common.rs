@@ -381,19 +381,26 @@ pub fn model_path(ctx: &RunCtx, setup: &ArmSetup) -> PathBuf {
 /// Loads the arm of a study and puts it at its initial pose.
 pub fn load_arm(ctx: &RunCtx, setup: &ArmSetup) -> crate::Result<Arm> {
     let path = model_path(ctx, setup);
+    // The run's snapshot of the file: every seed compiles the bytes the run hashed.
+    let xml = ctx
+        .read_input(&path)
+        .map_err(|e| crate::mujoco::MjError::Io {
+            path: path.display().to_string(),
+            reason: e.to_string(),
+        })?;
     let mut cfg = setup.env.clone();
     if ctx.model_override.is_some() && !cfg.joints.is_empty() {
         // With --model on another arm, a joint subset that names none of its motor-driven joints
         // (a study's PR2 names) does not apply: every motor-driven joint is controlled, and a
         // note says so. A subset that names some of them (`--set arm.env.joints=[...]`) applies,
         // and one that also names a joint the arm lacks is an error naming it.
-        let motor = Arm::motor_joints_of(&path)?;
+        let motor = Arm::motor_joints_of_text(&path, &xml)?;
         if !cfg.joints.iter().any(|n| motor.contains(n)) {
             note_subset_not_applied(&cfg.joints, &path, &motor);
             cfg.joints.clear();
         }
     }
-    let mut arm = Arm::from_file(&path, cfg)?;
+    let mut arm = Arm::from_text_at(&path, &xml, cfg)?;
     let q0 = if setup.initial_q.is_empty() || ctx.model_override.is_some() {
         initial_pose(&arm)
     } else {

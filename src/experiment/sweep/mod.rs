@@ -48,9 +48,10 @@ use toml::Value;
 
 use super::claims::{self, SeedClaims};
 use super::identity::Identity;
+use super::inputs::InputFiles;
 use super::runner::{self, Outcome, Prepared, RunOptions};
 use super::spec::{self, Spec};
-use super::study::{self, RunOutput, SeedFailure};
+use super::study::{self, RunCtx, RunOutput, SeedFailure};
 use super::{
     check_bound, check_jobs, check_seed, error_chain, to_json, to_toml, write_file,
     ExperimentError, Registry, Result,
@@ -337,22 +338,21 @@ fn prepare_cells(
     opts: &SweepOptions,
     axes: &[(String, Vec<Value>)],
     n_cells: usize,
+    files: &InputFiles,
 ) -> Result<(runner::Prepared, Identity, Vec<GridCell>)> {
-    let base = runner::prepare(spec, registry, &[])?;
     let model = opts.model.as_deref();
-    let base_identity = Identity::of(&base.resolved, base.study.as_ref(), model, &opts.base_dir)?;
+    let identity_of = |p: &Prepared| {
+        Identity::of_read(&p.resolved, p.study.as_ref(), model, &opts.base_dir, files)
+    };
+    let base = runner::prepare(spec, registry, &[])?;
+    let base_identity = identity_of(&base)?;
     let mut cells = Vec::with_capacity(n_cells);
     let mut seen: BTreeMap<String, String> = BTreeMap::new();
     for values in grid(axes) {
         let sets: Vec<String> = values.iter().map(|(k, v)| format!("{k}={v}")).collect();
         let prepared = runner::prepare(spec, registry, &sets)?;
         let key = cell_key(&values);
-        let identity = Identity::of(
-            &prepared.resolved,
-            prepared.study.as_ref(),
-            model,
-            &opts.base_dir,
-        )?;
+        let identity = identity_of(&prepared)?;
         let identity_hash = identity.hash();
         if let Some(first) = seen.insert(identity_hash.clone(), key.clone()) {
             return Err(ExperimentError::DuplicateCell { first, second: key });
@@ -365,19 +365,69 @@ fn prepare_cells(
             inputs: identity.inputs_label(),
         });
     }
+    if let Some(m) = model {
+        reject_axes_under_model(&cells, m, &opts.base_dir)?;
+    }
     Ok((base, base_identity, cells))
+}
+
+/// With `--model`, an axis that chooses the model file (`arm.model`) would sweep nothing: each
+/// cell would run the `--model` arm. Found by content, whatever the study calls its model key:
+/// two cells that read different files without `--model`, and the same ones with it.
+fn reject_axes_under_model(cells: &[GridCell], model: &Path, base_dir: &Path) -> Result<()> {
+    let read_without_model = |c: &GridCell| -> Vec<PathBuf> {
+        let ctx = RunCtx {
+            experiment: &c.prepared.resolved.spec.name,
+            seed: 0,
+            model_override: None,
+            base_dir,
+            true_model: false,
+            inputs: None,
+        };
+        let mut paths: Vec<PathBuf> = c
+            .prepared
+            .study
+            .inputs(&ctx)
+            .iter()
+            .map(|p| crate::util::canonical_path(&base_dir.join(p)))
+            .collect();
+        paths.sort();
+        paths
+    };
+    let Some(first) = cells.first() else {
+        return Ok(());
+    };
+    let first_paths = read_without_model(first);
+    for c in &cells[1..] {
+        if c.inputs == first.inputs && read_without_model(c) != first_paths {
+            let axes: Vec<String> = c
+                .values
+                .iter()
+                .filter(|(k, v)| first.values.get(*k) != Some(v))
+                .map(|(k, _)| format!("`{k}`"))
+                .collect();
+            return Err(ExperimentError::AxisOverriddenByModel {
+                axes: axes.join(", "),
+                model: model.to_path_buf(),
+            });
+        }
+    }
+    Ok(())
 }
 
 pub fn sweep(spec: &Spec, registry: &Registry, opts: &SweepOptions) -> Result<SweepReport> {
     let (axes, n_cells) = check_sweep_args(opts)?;
     let n_seeds = opts.seeds.len();
     // Prepare every cell before anything runs: a bad axis stops everything.
-    let (base, base_identity, cells) = prepare_cells(spec, registry, opts, &axes, n_cells)?;
+    // Every input read once, for the identities and every cell's seeds.
+    let files = InputFiles::new();
+    let (base, base_identity, cells) = prepare_cells(spec, registry, opts, &axes, n_cells, &files)?;
     // Every cell on the run's inputs before anything runs (e.g. targets the arm cannot reach).
     if let Some(&first) = opts.seeds.first() {
         let inputs = RunOptions {
             model: opts.model.clone(),
             base_dir: opts.base_dir.clone(),
+            inputs: files.clone(),
             ..RunOptions::default()
         };
         for c in &cells {
@@ -441,6 +491,7 @@ pub fn sweep(spec: &Spec, registry: &Registry, opts: &SweepOptions) -> Result<Sw
         model: opts.model.clone(),
         base_dir: opts.base_dir.clone(),
         true_model: Some(false),
+        inputs: files.clone(),
         ..RunOptions::default()
     };
     let new: Vec<Result<(usize, CellRecord)>> = runner::pool(opts.jobs)?.install(|| {
