@@ -591,7 +591,7 @@ skip = true
         assert!(e.contains("`seeds`") && e.contains("an array"), "{e}");
         let e = err("name = \"x\"\ndescription = \"d\"\n[claims.C1]\ndescription = \"d\"\nthreshold = \"1\"\ncomparison = \"<\"\n");
         assert!(
-            e.contains("claims.C1.threshold") && e.contains("f64"),
+            e.contains("claims.C1.threshold") && e.contains("a number"),
             "{e}"
         );
         let e = err("name = \"x\"\ndescription = \"d\"\n[claims.C1]\ndescription = \"d\"\nthreshold = 1\ncomparison = \"=\"\n");
