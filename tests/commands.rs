@@ -89,7 +89,7 @@ fn bad_nested_agent_setting_fails_before_the_run_naming_the_key() {
         ("agent.model.tau_k=2.0", ["params.agent.model", "tau_k"]),
         (
             "agent.model.retest_on_change=-1",
-            ["params.agent.model.retest_on_change", "usize"],
+            ["params.agent.model.retest_on_change", "a whole number >= 0"],
         ),
         // The arm's environment is checked before a seed starts, with its full key.
         (
