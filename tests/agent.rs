@@ -439,7 +439,8 @@ fn learning_over_ten_seeds(model: &str, sets: &[&str]) -> Vec<(u64, bool, bool, 
         c.args(["--set", s]);
     }
     let o = c.output().unwrap();
-    assert!(o.status.success(), "{o:?}");
+    // 0: every claim passed on every seed; 1: some claim failed on a seed (the rows say which).
+    assert!(matches!(o.status.code(), Some(0) | Some(1)), "{o:?}");
     let mut r = csv::Reader::from_path(out.path().join("sweep").join("summary.csv")).unwrap();
     let head = r.headers().unwrap().clone();
     let col = |name: &str| head.iter().position(|h| h == name).unwrap();
