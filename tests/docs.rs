@@ -777,22 +777,22 @@ fn the_claims_table_check_fails_when_readme_and_baseline_disagree() {
         )
     };
     assert_eq!(check(&readme).0, Some(0));
-    // A value of the table edited by hand.
+    // A value of the table edited by hand (C5b, a claim that fails in the baseline).
     let row = readme
         .lines()
-        .find(|l| l.starts_with("| C3 |"))
-        .expect("the table has a C3 row");
+        .find(|l| l.starts_with("| C5b |"))
+        .expect("the table has a C5b row");
     let (code, err) = check(&readme.replace(row, &row.replace("**FAIL**", "pass")));
     assert_eq!(code, Some(1), "{err}");
     assert!(err.contains("differs"), "{err}");
     // A failing claim without its line in the why-list.
     let why = readme
         .lines()
-        .find(|l| l.starts_with("- **C3** (`learning`)"))
-        .expect("the why-list has a C3 line");
-    let (code, err) = check(&readme.replace(why, "- C3 moved"));
+        .find(|l| l.starts_with("- **C5b** (`relevance`)"))
+        .expect("the why-list has a C5b line");
+    let (code, err) = check(&readme.replace(why, "- C5b moved"));
     assert_eq!(code, Some(1), "{err}");
-    assert!(err.contains("C3 (`learning`) fails"), "{err}");
+    assert!(err.contains("C5b (`relevance`) fails"), "{err}");
     // A why-line for a claim that passes.
     let (code, err) = check(&readme.replace(why, &format!("{why}\n- **C1** (`learning`): x")));
     assert_eq!(code, Some(1), "{err}");
