@@ -92,7 +92,7 @@ pub fn gain_sweep_opts(out: &Path) -> SweepOptions {
         seeds: vec![0, 1],
         jobs: Some(2),
         out: Some(out.to_path_buf()),
-        progress: false,
+        progress: sensorimotor::experiment::progress::ProgressMode::Quiet,
         ..SweepOptions::default()
     }
 }

@@ -38,7 +38,7 @@ fn run_sweep(out: &Path, axes: &[&str], seeds: Vec<u64>) {
         seeds,
         jobs: Some(2),
         out: Some(out.to_path_buf()),
-        progress: false,
+        progress: sensorimotor::experiment::progress::ProgressMode::Quiet,
         base_dir: root(),
         ..SweepOptions::default()
     };

@@ -53,6 +53,8 @@ mod plan_following;
 mod plots;
 /// Running the binary as a hostile user would (the tests by class).
 mod probe_util;
+/// Progress on stderr off a terminal (`run`, `sweep`, `check`) and `--quiet`.
+mod progress;
 /// The references made cheap without changing them: the true model's memory, the secant
 /// search's exact costs, a typed reason for a reference that cannot run.
 mod references;

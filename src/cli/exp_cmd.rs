@@ -11,6 +11,7 @@ use clap::Args;
 use sensorimotor::experiment::check::{self, CheckOptions};
 use sensorimotor::experiment::compare::{self, arms, CompareOptions};
 use sensorimotor::experiment::plot::{self, PlotOptions, SweepPlotOptions};
+use sensorimotor::experiment::progress::ProgressMode;
 use sensorimotor::experiment::runner::{self, RunOptions};
 use sensorimotor::experiment::sweep::{self, SweepOptions};
 use sensorimotor::experiment::Registry;
@@ -54,6 +55,10 @@ pub struct RunArgs {
     /// per 5-joint decision). Default: true for one experiment, false for `all`.
     #[arg(long, value_name = "BOOL")]
     pub true_model: Option<bool>,
+    /// No progress on stderr (by default: a bar on a terminal, elsewhere a line per finished
+    /// seed with the time elapsed and left). Errors and the results are printed all the same.
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 #[derive(Debug, Args)]
@@ -86,6 +91,10 @@ pub struct SweepArgs {
     /// Directory of experiment specs.
     #[arg(long, default_value = "experiments")]
     pub experiments: PathBuf,
+    /// No progress on stderr (by default: a bar on a terminal, elsewhere a line per finished
+    /// (cell, seed) with the time elapsed and left). Errors and the results are printed all the same.
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 #[derive(Debug, Args)]
@@ -132,6 +141,10 @@ pub struct CheckArgs {
     /// Seeds run in parallel on this many threads (default: all cores).
     #[arg(long, value_parser = super::args::jobs, allow_hyphen_values = true)]
     pub jobs: Option<usize>,
+    /// No progress on stderr (by default: a bar on a terminal, elsewhere a line per finished
+    /// seed with the time elapsed and left). Errors and the results are printed all the same.
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 #[derive(Debug, Args)]
@@ -209,6 +222,15 @@ fn code(o: runner::Outcome) -> ExitCode {
     ExitCode::from(o.exit_code())
 }
 
+/// `--quiet` as the harness's progress mode.
+fn progress(quiet: bool) -> ProgressMode {
+    if quiet {
+        ProgressMode::Quiet
+    } else {
+        ProgressMode::Auto
+    }
+}
+
 fn cwd() -> PathBuf {
     std::env::current_dir().unwrap_or_else(|_| PathBuf::from("."))
 }
@@ -232,6 +254,7 @@ pub fn run_run(a: RunArgs) -> anyhow::Result<ExitCode> {
         jobs: a.jobs,
         true_model: a.true_model,
         inputs: Default::default(),
+        progress: progress(a.quiet),
     };
     let mut out = std::io::stdout().lock();
     if a.print_spec {
@@ -253,7 +276,7 @@ pub fn run_sweep(a: SweepArgs) -> anyhow::Result<ExitCode> {
         out: a.out,
         shard: a.shard.as_deref().map(sweep::parse_shard).transpose()?,
         retry_failed: a.retry_failed,
-        progress: true,
+        progress: progress(a.quiet),
         model,
         base_dir: cwd(),
     };
@@ -285,6 +308,7 @@ pub fn run_check(a: CheckArgs) -> anyhow::Result<ExitCode> {
             jobs: a.jobs,
             base_dir: cwd(),
             overrides: a.set,
+            progress: progress(a.quiet),
             ..RunOptions::default()
         },
         report: a.report,

@@ -17,6 +17,7 @@
 //! | [`provenance`] | git revision, MuJoCo version, host, time stamps, spec hash |
 //! | [`identity`] | what determines a result: experiment, spec, input files (SHA-256), version |
 //! | [`runner`] | `list` and `run`: prepare (resolve + check), run the seeds, the claims table |
+//! | [`progress`] | progress on stderr: the bar on a terminal, a line per finished seed or item elsewhere |
 //! | [`run_dir`] | run directories: reserve an id, write a seed's files, publish atomically |
 //! | [`sweep`] | `sweep` and `merge`: grids, shards, resumable cell files, summaries |
 //! | [`check`] | `check`: compare with `results/baseline/`, `--update` to refresh it |
@@ -30,6 +31,7 @@ pub mod identity;
 pub mod inputs;
 pub mod overrides;
 pub mod plot;
+pub mod progress;
 pub mod provenance;
 pub mod registry;
 pub mod run_dir;

@@ -13,6 +13,7 @@ use rayon::prelude::*;
 use super::claims::{self, ClaimResult, SeedClaims};
 use super::identity::Identity;
 use super::inputs::InputFiles;
+use super::progress::{Progress, ProgressMode};
 use super::provenance::{self, Provenance};
 use super::run_dir;
 use super::spec::{self, ResolvedSpec, Spec};
@@ -74,6 +75,9 @@ pub struct RunOptions {
     /// The input files, read once for everything run with these options (clones share them):
     /// the bytes the identity hashes are the bytes every seed uses.
     pub inputs: InputFiles,
+    /// Progress on stderr: a bar on a terminal, a line per finished seed elsewhere, or nothing
+    /// (`--quiet`).
+    pub progress: ProgressMode,
 }
 
 impl Default for RunOptions {
@@ -88,6 +92,7 @@ impl Default for RunOptions {
             jobs: None,
             true_model: None,
             inputs: InputFiles::new(),
+            progress: ProgressMode::Auto,
         }
     }
 }
@@ -241,13 +246,19 @@ fn run_seeds(
     opts: &RunOptions,
 ) -> Result<Vec<(u64, RunOutput)>> {
     let name = &prepared.resolved.spec.name;
-    let pb = seed_progress(seeds.len(), name);
+    let pb = Progress::new(
+        opts.progress,
+        seeds.len(),
+        "seeds",
+        name,
+        "{prefix} [{elapsed_precise}] {wide_bar} {pos}/{len} seeds (eta {eta})",
+    );
     let work = || -> Vec<(u64, std::result::Result<RunOutput, SeedFailure>)> {
         seeds
             .par_iter()
             .map(|&s| {
                 let r = study::run_seed(prepared.study.as_ref(), &ctx(name, s, opts));
-                pb.inc(1);
+                pb.item_done(&format!("seed {s}"), r.is_err());
                 (s, r)
             })
             .collect()
@@ -259,7 +270,7 @@ fn run_seeds(
     } else {
         pool(opts.jobs)?.install(work)
     };
-    pb.finish_and_clear();
+    pb.finish();
     outputs
         .into_iter()
         .map(|(seed, r)| {
@@ -271,23 +282,6 @@ fn run_seeds(
                 })
         })
         .collect()
-}
-
-/// A progress bar over a run's seeds on stderr (indicatif draws it only when stderr is a
-/// terminal, so logs and tests see nothing).
-fn seed_progress(n: usize, name: &str) -> indicatif::ProgressBar {
-    let pb = indicatif::ProgressBar::with_draw_target(
-        Some(n as u64),
-        indicatif::ProgressDrawTarget::stderr(),
-    );
-    if let Ok(style) = indicatif::ProgressStyle::with_template(
-        "{prefix} [{elapsed_precise}] {wide_bar} {pos}/{len} seeds (eta {eta})",
-    ) {
-        pb.set_style(style);
-    }
-    pb.set_prefix(name.to_string());
-    pb.tick();
-    pb
 }
 
 /// The seeds a run takes: `--seed N` or the spec's, each checked against the bounds.

@@ -49,6 +49,7 @@ use toml::Value;
 use super::claims::{self, SeedClaims};
 use super::identity::Identity;
 use super::inputs::InputFiles;
+use super::progress::{Progress, ProgressMode};
 use super::runner::{self, Outcome, Prepared, RunOptions};
 use super::spec::{self, Spec};
 use super::study::{self, RunCtx, RunOutput, SeedFailure};
@@ -73,8 +74,9 @@ pub struct SweepOptions {
     pub shard: Option<(usize, usize)>,
     /// Rerun cells recorded as failed.
     pub retry_failed: bool,
-    /// Show the progress bar (on stderr; indicatif hides it when stderr is not a terminal).
-    pub progress: bool,
+    /// Progress on stderr: a bar on a terminal, a line per finished (cell, seed) elsewhere, or
+    /// nothing (`--quiet`).
+    pub progress: ProgressMode,
     /// `--model other.xml`.
     pub model: Option<PathBuf>,
     /// Directory relative paths in `[params]` resolve against.
@@ -90,7 +92,7 @@ impl Default for SweepOptions {
             out: None,
             shard: None,
             retry_failed: false,
-            progress: true,
+            progress: ProgressMode::Auto,
             model: None,
             base_dir: std::env::current_dir().unwrap_or_else(|_| PathBuf::from(".")),
         }
@@ -483,7 +485,13 @@ pub fn sweep(spec: &Spec, registry: &Registry, opts: &SweepOptions) -> Result<Sw
     let (mut done, todo) = finished(&spec.name, &cells, &items, &cells_dir, opts);
     let skipped = done.len();
     // Run the rest in parallel, each written to its cell file as it finishes.
-    let pb = progress_bar(opts.progress, todo.len(), &spec.name);
+    let pb = Progress::new(
+        opts.progress,
+        todo.len(),
+        "items",
+        &spec.name,
+        "{prefix} [{elapsed_precise}] {wide_bar} {pos}/{len} cells (eta {eta}) {msg}",
+    );
     let failed_now = AtomicUsize::new(0);
     // A sweep measures the loop as configured; the studies' true-model baselines (minutes per
     // cell) are not run. `--set 'agent.dynamics="gp","true"'` sweeps the true model itself.
@@ -498,17 +506,18 @@ pub fn sweep(spec: &Spec, registry: &Registry, opts: &SweepOptions) -> Result<Sw
         todo.par_iter()
             .map(|t| {
                 let rec = run_cell(&spec.name, &cells[t.cell], t, &run_opts);
-                if rec.status != CellStatus::Ok {
+                let failed = rec.status != CellStatus::Ok;
+                if failed {
                     let f = failed_now.fetch_add(1, Ordering::Relaxed) + 1;
                     pb.set_message(format!("{f} failed"));
                 }
                 write_file(&t.path, &to_json("a cell file", &rec)?)?;
-                pb.inc(1);
+                pb.item_done(&item_name(&rec.cell, t.seed), failed);
                 Ok((t.pos, rec))
             })
             .collect()
     });
-    pb.finish_and_clear();
+    pb.finish();
     let ran = new.len();
     for r in new {
         let (pos, rec) = r?;
@@ -566,24 +575,13 @@ fn finished(
     (done, todo)
 }
 
-/// The progress bar on stderr (hidden when not asked for; indicatif hides it when stderr is not
-/// a terminal).
-fn progress_bar(show: bool, len: usize, prefix: &str) -> indicatif::ProgressBar {
-    let pb = if show {
-        indicatif::ProgressBar::with_draw_target(
-            Some(len as u64),
-            indicatif::ProgressDrawTarget::stderr(),
-        )
+/// A (cell, seed) as progress names it: `agent.babble_samples=40 seed 1` (`seed 1` without axes).
+fn item_name(cell: &str, seed: u64) -> String {
+    if cell.is_empty() {
+        format!("seed {seed}")
     } else {
-        indicatif::ProgressBar::hidden()
-    };
-    if let Ok(style) = indicatif::ProgressStyle::with_template(
-        "{prefix} [{elapsed_precise}] {wide_bar} {pos}/{len} cells (eta {eta}) {msg}",
-    ) {
-        pb.set_style(style);
+        format!("{cell} seed {seed}")
     }
-    pb.set_prefix(prefix.to_string());
-    pb
 }
 
 /// Runs one (cell, seed) and records it: its metrics and claims, or its failure.
