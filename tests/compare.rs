@@ -143,6 +143,18 @@ fn paired_difference_is_the_mean_of_the_per_seed_differences() {
         let row = &rows[&(metric.to_string(), arm.clone())];
         assert_eq!(row["pairing"], "paired", "{row:?}");
         assert_eq!(row["n_shared"], "10");
+        // The p-values are those of the per-seed differences.
+        assert_eq!(num(row, "p_sign"), stats::sign_test(&diffs).p);
+        assert_eq!(
+            num(row, "p_wilcoxon"),
+            stats::wilcoxon_signed_rank(&diffs).p
+        );
+        if metric == "C3" {
+            // Censored in this fixture (a target that never settled in six iterations): no
+            // mean difference (`censored_claims_report_the_median_not_the_mean`).
+            assert_eq!(row["diff_mean"], "", "{row:?}");
+            continue;
+        }
         let got = num(row, "diff_mean");
         assert!(
             (got - expect).abs() <= 1e-12 * expect.abs().max(1.0),
@@ -150,12 +162,6 @@ fn paired_difference_is_the_mean_of_the_per_seed_differences() {
         );
         let (lo, hi) = (num(row, "diff_ci95_lo"), num(row, "diff_ci95_hi"));
         assert!(lo <= got && got <= hi, "{metric}: {lo} {got} {hi}");
-        // The p-values are those of the per-seed differences.
-        assert_eq!(num(row, "p_sign"), stats::sign_test(&diffs).p);
-        assert_eq!(
-            num(row, "p_wilcoxon"),
-            stats::wilcoxon_signed_rank(&diffs).p
-        );
         let reference = &rows[&(metric.to_string(), "agent.babble_samples=10".to_string())];
         assert_eq!(reference["pairing"], "reference");
         assert_eq!(reference["resamples"], "10000");
@@ -293,9 +299,236 @@ fn arms_without_shared_seeds_are_compared_unpaired() {
         assert_eq!(r["p_wilcoxon"], "");
         assert_eq!(r["p_sign"], "");
         let reference = &rows[&(r["metric"].clone(), r["reference"].clone())];
+        if [r, reference]
+            .iter()
+            .any(|x| x["n_censored"].parse::<usize>().unwrap_or(0) > 0)
+        {
+            // A censored value in either arm: no difference of means.
+            assert_eq!(r["diff_mean"], "", "{r:?}");
+            continue;
+        }
         let expect = num(r, "mean") - num(reference, "mean");
         assert!((num(r, "diff_mean") - expect).abs() < 1e-12, "{r:?}");
     }
+}
+
+/// Per-seed `censored` flags of a claim in the cell files of the cell whose `param_<key>` is
+/// `value`.
+fn censored_seeds(dir: &Path, key: &str, value: &str, claim: &str) -> usize {
+    std::fs::read_dir(dir.join("cells"))
+        .unwrap()
+        .map(|e| {
+            let c: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(e.unwrap().path()).unwrap()).unwrap();
+            c
+        })
+        .filter(|c| c["params"][key] == value)
+        .filter(|c| c["claims"][claim]["censored"] == true)
+        .count()
+}
+
+/// `compare DIR --out TMP` (every claim), which must succeed: the output folder and stdout.
+fn compare_all(dir: &Path) -> (tempfile::TempDir, String) {
+    let out = tempfile::tempdir().unwrap();
+    let o = bin()
+        .args(["compare", &s(dir), "--out", &s(out.path())])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    (out, String::from_utf8_lossy(&o.stdout).into_owned())
+}
+
+#[test]
+fn censored_claims_report_the_median_not_the_mean() {
+    // In this cheap fixture C3 (iterations to settle, `iterations + 1` = never) is censored on
+    // every seed of babble_samples=10 and on some of babble_samples=20.
+    let f = fixture();
+    let c10 = censored_seeds(&f.one_axis, "agent.babble_samples", "10", "C3");
+    let c20 = censored_seeds(&f.one_axis, "agent.babble_samples", "20", "C3");
+    assert!(
+        c10 > 0 && c20 > 0,
+        "the fixture has no censored C3: {c10} {c20}"
+    );
+    let (out, stdout) = compare_all(&f.one_axis);
+    let rows = comparison(out.path());
+    for (value, censored) in [("10", c10), ("20", c20)] {
+        let r = &rows[&("C3".to_string(), format!("agent.babble_samples={value}"))];
+        assert_eq!(r["n_censored"], censored.to_string(), "{r:?}");
+        // No mean, std or interval of bounds; the median and the pass rate remain.
+        for k in ["mean", "std", "ci95_lo", "ci95_hi"] {
+            assert_eq!(r[k], "", "{k}: {r:?}");
+        }
+        let xs: Vec<f64> = summary_values(&f.one_axis, "agent.babble_samples", value, "claim_C3")
+            .into_values()
+            .collect();
+        assert_eq!(num(r, "median"), stats::median(&xs), "{r:?}");
+        assert!(!r["pass_rate"].is_empty());
+        let line = stdout
+            .lines()
+            .find(|l| l.starts_with("C3 ") && l.contains(&format!("agent.babble_samples={value} ")))
+            .unwrap_or_else(|| panic!("{stdout}"));
+        assert!(
+            line.contains(&format!("({censored} censored)")) && line.contains("n/a (censored)"),
+            "{line}"
+        );
+    }
+    // An uncensored claim keeps its mean.
+    let c1 = &rows[&("C1".to_string(), "agent.babble_samples=10".to_string())];
+    assert_eq!(c1["n_censored"], "0");
+    assert!(!c1["mean"].is_empty() && !c1["ci95_lo"].is_empty());
+    // The sweep's own aggregates say the same.
+    let wide = Csv::read(&f.one_axis.join("aggregate.csv")).unwrap();
+    let cell = wide
+        .strings("param_agent.babble_samples")
+        .unwrap()
+        .iter()
+        .position(|v| v == "10")
+        .unwrap();
+    assert_eq!(wide.strings("claim_C3_mean").unwrap()[cell], "");
+    assert_eq!(
+        wide.strings("claim_C3_n_censored").unwrap()[cell],
+        c10.to_string()
+    );
+    assert_eq!(
+        wide.strings("claim_C3_median").unwrap()[cell],
+        rows[&("C3".to_string(), "agent.babble_samples=10".to_string())]["median"]
+    );
+}
+
+#[test]
+fn aggregate_compare_and_plot_give_one_interval() {
+    // One method (the expanded percentile bootstrap at its default resamples and seed) for a
+    // cell's interval wherever it is read: aggregate.csv, aggregate_long.csv and compare.
+    let f = fixture();
+    let out = tempfile::tempdir().unwrap();
+    bin()
+        .args([
+            "compare",
+            &s(&f.one_axis),
+            "--metric",
+            "tracking_err_mean_rad",
+        ])
+        .args(["--out", &s(out.path())])
+        .assert()
+        .success();
+    let rows = comparison(out.path());
+    let long = Csv::read(&f.one_axis.join("aggregate_long.csv")).unwrap();
+    let wide = Csv::read(&f.one_axis.join("aggregate.csv")).unwrap();
+    let col = |name: &str| long.index(name).unwrap();
+    for value in ["10", "20"] {
+        let r = &rows[&(
+            "tracking_err_mean_rad".to_string(),
+            format!("agent.babble_samples={value}"),
+        )];
+        let l = long
+            .rows
+            .iter()
+            .find(|x| {
+                x[col("param_agent.babble_samples")] == value
+                    && x[col("metric")] == "tracking_err_mean_rad"
+            })
+            .unwrap();
+        let w = wide
+            .strings("param_agent.babble_samples")
+            .unwrap()
+            .iter()
+            .position(|v| v == value)
+            .unwrap();
+        for end in ["ci95_lo", "ci95_hi"] {
+            assert_eq!(l[col(end)], r[end], "{end}, cell {value}");
+            assert_eq!(
+                wide.strings(&format!("tracking_err_mean_rad_{end}"))
+                    .unwrap()[w],
+                r[end],
+                "{end}, cell {value}"
+            );
+        }
+        // And it is the bootstrap of the seeds' values, as `plot SWEEP_DIR` draws it.
+        let xs: Vec<f64> = summary_values(
+            &f.one_axis,
+            "agent.babble_samples",
+            value,
+            "tracking_err_mean_rad",
+        )
+        .into_values()
+        .collect();
+        let (lo, hi) = stats::Bootstrap::default().mean_ci(&xs);
+        assert!(
+            (num(r, "ci95_lo") - lo).abs() <= 1e-12 * lo.abs().max(1e-300),
+            "{lo}"
+        );
+        assert!(
+            (num(r, "ci95_hi") - hi).abs() <= 1e-12 * hi.abs().max(1e-300),
+            "{hi}"
+        );
+    }
+}
+
+#[test]
+fn smallest_attainable_p_and_holm_are_reported() {
+    let f = fixture();
+    let (out, stdout) = compare_all(&f.two_axes);
+    let c = Csv::read(&out.path().join("comparison.csv")).unwrap();
+    let m = |r: &Vec<String>, k: &str| r[c.index(k).unwrap()].clone();
+    let paired_claims: Vec<&Vec<String>> = c
+        .rows
+        .iter()
+        .filter(|r| m(r, "kind") == "claim" && m(r, "pairing") == "paired")
+        .collect();
+    assert!(paired_claims.len() >= 6, "{:?}", c.rows);
+    // Two seeds: whatever the differences, no p below 2 / 2^n, n <= 2 non-zero differences.
+    for r in &paired_claims {
+        let pmin: f64 = m(r, "p_min").parse().unwrap();
+        let p: f64 = m(r, "p_sign").parse().unwrap();
+        assert!(pmin >= 0.5 && p >= pmin, "{r:?}");
+    }
+    assert!(
+        stdout.contains("the smallest p-value the exact tests can give is"),
+        "{stdout}"
+    );
+    // Holm over the claims of the comparison, per test, beside the raw p.
+    for (raw, adj) in [("p_wilcoxon", "p_wilcoxon_holm"), ("p_sign", "p_sign_holm")] {
+        let ps: Vec<f64> = paired_claims
+            .iter()
+            .map(|r| m(r, raw).parse().unwrap())
+            .collect();
+        let want = stats::holm(&ps);
+        for (r, w) in paired_claims.iter().zip(want) {
+            assert_eq!(m(r, adj).parse::<f64>().unwrap(), w, "{r:?}");
+        }
+    }
+    // Metric rows are not part of the family; JSON has the same fields.
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.path().join("comparison.json")).unwrap())
+            .unwrap();
+    let row = json["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["pairing"] == "paired" && r["kind"] == "claim")
+        .unwrap();
+    for k in [
+        "p_min",
+        "p_wilcoxon_holm",
+        "p_sign_holm",
+        "median",
+        "n_censored",
+    ] {
+        assert!(row.get(k).is_some_and(|v| !v.is_null()), "{k}: {row}");
+    }
+    assert!(stdout.contains("p signed-rank Holm"), "{stdout}");
+}
+
+#[test]
+fn holm_on_a_hand_made_family() {
+    // Three claims' p-values 0.01, 0.04, 0.03: sorted 0.01 x 3, 0.03 x 2, 0.04 x 1 ->
+    // 0.03, 0.06, max(0.06, 0.04) = 0.06.
+    let a = stats::holm(&[0.01, 0.04, 0.03]);
+    for (x, w) in a.iter().zip([0.03, 0.06, 0.06]) {
+        assert!((x - w).abs() < 1e-12, "{a:?}");
+    }
+    // Five pairs: the exact tests cannot go below 0.0625.
+    assert_eq!(stats::min_two_sided_p(5), 0.0625);
 }
 
 /// The text of every `<text>` element of an SVG.

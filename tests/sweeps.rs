@@ -103,12 +103,15 @@ fn sweep_runs_the_cartesian_grid_and_writes_summaries() {
         (mean[0] - 0.11).abs() < 1e-12 && (std[0] - 0.01).abs() < 1e-12,
         "{mean:?} {std:?}"
     );
-    let hi = a.f64s("err_ci95_hi").unwrap();
-    // t(0.975, 2) in closed form, (2p - 1) / sqrt(2p(1 - p)) = 4.30265... (tables: 4.303).
-    let t = 0.95 / (2.0 * 0.975 * 0.025f64).sqrt();
+    // The interval is `compare`'s and `plot`'s: the expanded percentile bootstrap at its defaults.
+    let (lo, hi) = (
+        a.f64s("err_ci95_lo").unwrap(),
+        a.f64s("err_ci95_hi").unwrap(),
+    );
+    let want = sensorimotor::util::stats::Bootstrap::default().mean_ci(&[0.10, 0.11, 0.12]);
     assert!(
-        (hi[0] - (0.11 + t * 0.01 / 3f64.sqrt())).abs() < 1e-9,
-        "{hi:?}"
+        (lo[0] - want.0).abs() < 1e-12 && (hi[0] - want.1).abs() < 1e-12,
+        "{lo:?} {hi:?} vs {want:?}"
     );
     assert!(d.path().join("sweep.toml").is_file() && d.path().join("spec.resolved.toml").is_file());
     assert_eq!(

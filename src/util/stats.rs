@@ -49,6 +49,15 @@ pub fn percentile(xs: &[f64], p: f64) -> f64 {
     s[rank.min(s.len()) - 1]
 }
 
+/// Median of the finite values (the mean of the two middle ones for an even count; NaN if
+/// there is none). Unlike the mean it stays a measurement when some values are censored at a
+/// "never" value beyond every measured one, as long as fewer than half are.
+pub fn median(xs: &[f64]) -> f64 {
+    let mut s = finite(xs);
+    s.sort_by(f64::total_cmp);
+    quantile_sorted(&s, 0.5)
+}
+
 /// Quantile `q` (in [0, 1]) of sorted values by linear interpolation between the order
 /// statistics at positions `q (n - 1)` (Hyndman and Fan's type 7, R's and numpy's default).
 pub fn quantile_sorted(sorted: &[f64], q: f64) -> f64 {
@@ -214,6 +223,10 @@ pub struct SignTest {
     pub p: f64,
 }
 
+/// Up to this many non-zero differences the sign test sums the binomial coefficients itself
+/// (they stay exact in f64 far below it, and 2^n is exact); beyond, statrs's binomial cdf.
+const EXACT_SIGN_MAX: usize = 1000;
+
 /// The exact sign test of `diffs` (finite values; zeros dropped).
 pub fn sign_test(diffs: &[f64]) -> SignTest {
     let d: Vec<f64> = finite(diffs).into_iter().filter(|x| *x != 0.0).collect();
@@ -222,12 +235,49 @@ pub fn sign_test(diffs: &[f64]) -> SignTest {
     let k = positive.min(n - positive);
     let p = if n == 0 {
         1.0
+    } else if n <= EXACT_SIGN_MAX {
+        // Exactly (up to one rounding per term): sum of C(n, i) for i <= k, over 2^n. statrs's
+        // cdf goes through the incomplete beta function and can land a few ulps below the
+        // attainable values (0.99999999999999911 for a p of 1).
+        let mut c = 1.0f64;
+        let mut sum = 0.0f64;
+        for i in 0..=k {
+            sum += c;
+            c = c * (n - i) as f64 / (i + 1) as f64;
+        }
+        (2.0 * sum / 2f64.powi(n as i32)).min(1.0)
     } else {
         Binomial::new(0.5, n as u64)
             .map(|b| (2.0 * b.cdf(k as u64)).min(1.0))
             .unwrap_or(f64::NAN)
     };
     SignTest { n, positive, p }
+}
+
+/// The smallest two-sided p-value the exact sign test or the exact signed-rank test can give
+/// on `n` non-zero differences: `min(1, 2 / 2^n)`, reached when every difference has one sign
+/// (the most extreme of the 2^n equally likely sign patterns, and its mirror). 0.0625 at 5
+/// pairs, 0.002 at 10: with few seeds "not significant" may be the test's floor, not evidence of
+/// no effect. 1 for `n = 0`.
+pub fn min_two_sided_p(n: usize) -> f64 {
+    (2.0 * 0.5f64.powi(n.min(2000) as i32)).min(1.0)
+}
+
+/// Holm's step-down adjustment of a family of p-values (Holm 1979: controls the probability of
+/// any false rejection in the family, for any dependence between the tests): the i-th smallest
+/// of `m` p-values becomes `max over j <= i of min(1, (m - j + 1) p_(j))`, in the input order.
+/// NaN entries are not part of the family (they stay NaN and do not count in `m`).
+pub fn holm(ps: &[f64]) -> Vec<f64> {
+    let mut idx: Vec<usize> = (0..ps.len()).filter(|&i| !ps[i].is_nan()).collect();
+    idx.sort_by(|&a, &b| ps[a].total_cmp(&ps[b]));
+    let m = idx.len();
+    let mut out = vec![f64::NAN; ps.len()];
+    let mut running = 0.0f64;
+    for (rank, &i) in idx.iter().enumerate() {
+        running = running.max(((m - rank) as f64 * ps[i]).min(1.0));
+        out[i] = running;
+    }
+    out
 }
 
 /// Up to this many non-zero differences the signed-rank test is exact; beyond, the normal
@@ -429,6 +479,47 @@ mod tests {
         assert!((t.p - 0.125).abs() < 1e-12, "{}", t.p);
         assert!((sign_test(&[1.0; 10]).p - 2.0 / 1024.0).abs() < 1e-12);
         assert_eq!(sign_test(&[0.0, 0.0]).p, 1.0);
+        // Never below the attainable floor, and exactly 1 where it is 1.
+        assert_eq!(sign_test(&[-0.5]).p, 1.0);
+        assert_eq!(sign_test(&[1.0, -1.0]).p, 1.0);
+        let many: Vec<f64> = (0..200)
+            .map(|i| if i % 3 == 0 { -1.0 } else { 1.0 })
+            .collect();
+        let p = sign_test(&many).p;
+        let b = Binomial::new(0.5, 200).unwrap();
+        assert!((p - 2.0 * b.cdf(67)).abs() < 1e-12, "{p}");
+    }
+
+    #[test]
+    fn medians() {
+        assert_eq!(median(&[3.0, 1.0, 16.0, f64::NAN, 2.0]), 2.5);
+        assert_eq!(median(&[16.0, 5.0, 16.0]), 16.0);
+        assert!(median(&[f64::NAN]).is_nan());
+    }
+
+    #[test]
+    fn smallest_attainable_p_is_the_tests_floor() {
+        assert_eq!(min_two_sided_p(5), 0.0625);
+        assert_eq!(min_two_sided_p(10), 2.0 / 1024.0);
+        assert_eq!((min_two_sided_p(0), min_two_sided_p(1)), (1.0, 1.0));
+        // Both exact tests reach it when every difference has one sign, and not below.
+        let d = [0.5, 1.0, 2.0, 3.0, 4.0];
+        assert_eq!(wilcoxon_signed_rank(&d).p, min_two_sided_p(5));
+        assert_eq!(sign_test(&d).p, min_two_sided_p(5));
+        // Ties do not lower it.
+        assert_eq!(wilcoxon_signed_rank(&[1.0; 5]).p, min_two_sided_p(5));
+    }
+
+    #[test]
+    fn holm_adjusts_step_down() {
+        // m = 4: sorted 0.01, 0.02, 0.03, 0.5 -> 0.04, max(0.04, 0.06), max(0.06, 0.06), 0.5.
+        let a = holm(&[0.03, 0.01, f64::NAN, 0.5, 0.02]);
+        let want = [0.06, 0.04, f64::NAN, 0.5, 0.06];
+        for (x, w) in a.iter().zip(want) {
+            assert!((x - w).abs() < 1e-12 || (x.is_nan() && w.is_nan()), "{a:?}");
+        }
+        assert_eq!(holm(&[0.6, 0.7]), vec![1.0, 1.0]);
+        assert_eq!(holm(&[0.2]), vec![0.2]);
     }
 
     #[test]

@@ -24,8 +24,19 @@ pub struct SeedResult {
     pub ok: bool,
     /// Metrics (a non-finite or missing value is NaN).
     pub metrics: BTreeMap<String, f64>,
-    /// Claims: the value (NaN when not measured) and whether it passed.
-    pub claims: BTreeMap<String, (f64, bool)>,
+    /// Claims: the value and whether it passed, per claim id.
+    pub claims: BTreeMap<String, SeedClaim>,
+}
+
+/// One claim on one seed of an arm.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SeedClaim {
+    /// The value (NaN when not measured).
+    pub value: f64,
+    /// Whether the seed passed the claim.
+    pub passed: bool,
+    /// The value is censored: the measure's "never" value (a bound, not a measurement).
+    pub censored: bool,
 }
 
 /// Where an arm's results come from.
@@ -266,7 +277,16 @@ fn load_sweep(arg: &str, dir: &Path) -> Result<Vec<Arm>> {
                 claims: r
                     .claims
                     .iter()
-                    .map(|(k, c)| (k.clone(), (c.value.unwrap_or(f64::NAN), c.passed)))
+                    .map(|(k, c)| {
+                        (
+                            k.clone(),
+                            SeedClaim {
+                                value: c.value.unwrap_or(f64::NAN),
+                                passed: c.passed,
+                                censored: c.censored,
+                            },
+                        )
+                    })
                     .collect(),
             });
         }
@@ -377,8 +397,14 @@ fn load_run(arg: &str, dir: &Path) -> Result<Arm> {
                     ),
                 ));
             };
-            s.claims
-                .insert(c.id.clone(), (v.value.unwrap_or(f64::NAN), v.passed));
+            s.claims.insert(
+                c.id.clone(),
+                SeedClaim {
+                    value: v.value.unwrap_or(f64::NAN),
+                    passed: v.passed,
+                    censored: v.censored,
+                },
+            );
         }
     }
     seeds.sort_by_key(|s| s.seed);

@@ -22,7 +22,7 @@
 pub mod arms;
 mod report;
 
-pub use arms::{Arm, ArmKind, SeedResult};
+pub use arms::{Arm, ArmKind, SeedClaim, SeedResult};
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::io::Write;
@@ -105,11 +105,18 @@ pub struct Row {
     pub n_seeds: usize,
     /// Seeds with a finite value (what the statistics use).
     pub n: usize,
-    /// Mean over those seeds.
+    /// Claims: of those, the seeds whose value is censored (the measure's "never" value, e.g.
+    /// `iterations + 1` for a target that never settled).
+    pub n_censored: Option<usize>,
+    /// Median over those seeds (censored values at their "never" value: the median stays a
+    /// measurement while fewer than half are censored, and is "never" otherwise).
+    pub median: Option<f64>,
+    /// Mean over those seeds; None when a value is censored (a mean of bounds is no estimate).
     pub mean: Option<f64>,
-    /// Their sample standard deviation.
+    /// Their sample standard deviation (None when a value is censored).
     pub std: Option<f64>,
-    /// 95% percentile-bootstrap interval of the mean, lower end.
+    /// 95% expanded percentile-bootstrap interval of the mean, lower end (None when a value is
+    /// censored).
     pub ci95_lo: Option<f64>,
     /// Upper end.
     pub ci95_hi: Option<f64>,
@@ -125,7 +132,9 @@ pub struct Row {
     pub pairing: Pairing,
     /// Seeds both arms measured (the pairs; 0 when unpaired).
     pub n_shared: usize,
-    /// Mean difference arm − reference (paired: over the shared seeds).
+    /// Mean difference arm − reference (paired: over the shared seeds); None when a value of
+    /// either arm is censored (the rank tests remain: a censored value still ranks above every
+    /// measured one).
     pub diff_mean: Option<f64>,
     /// 95% bootstrap interval of the difference, lower end.
     pub diff_ci95_lo: Option<f64>,
@@ -137,6 +146,13 @@ pub struct Row {
     pub wilcoxon_exact: Option<bool>,
     /// Two-sided exact sign-test p-value of the paired differences.
     pub p_sign: Option<f64>,
+    /// The smallest two-sided p-value either test can give on these pairs (`2 / 2^n`, n the
+    /// non-zero differences): a p at this floor is as small as the seeds allow.
+    pub p_min: Option<f64>,
+    /// Claims: `p_wilcoxon` adjusted by Holm's method over the claims of the comparison.
+    pub p_wilcoxon_holm: Option<f64>,
+    /// Claims: `p_sign` adjusted by Holm's method over the claims of the comparison.
+    pub p_sign_holm: Option<f64>,
 }
 
 /// What `compare` found.
@@ -246,6 +262,7 @@ pub fn compare(args: &[String], opts: &CompareOptions) -> Result<CompareReport> 
             rows.push(row);
         }
     }
+    holm_over_claims(&mut rows);
     Ok(CompareReport {
         warnings: provenance_warnings(&arms),
         reference: reference.label.clone(),
@@ -368,6 +385,32 @@ pub fn select(arms: &[Arm], patterns: &[String], command: &str) -> Result<Vec<(S
     Ok(out)
 }
 
+/// Holm's adjustment of the paired claim rows' p-values, one family per test: every claim of
+/// every arm against the reference, the hypotheses a comparison's reader judges together.
+/// Metric rows (`--metric`, chosen after the fact, often many) are not part of it.
+fn holm_over_claims(rows: &mut [Row]) {
+    let family: Vec<usize> = (0..rows.len())
+        .filter(|&i| rows[i].kind == Kind::Claim && rows[i].pairing == Pairing::Paired)
+        .collect();
+    let nan = |x: Option<f64>| x.unwrap_or(f64::NAN);
+    let w = stats::holm(
+        &family
+            .iter()
+            .map(|&i| nan(rows[i].p_wilcoxon))
+            .collect::<Vec<_>>(),
+    );
+    let s = stats::holm(
+        &family
+            .iter()
+            .map(|&i| nan(rows[i].p_sign))
+            .collect::<Vec<_>>(),
+    );
+    for (k, &i) in family.iter().enumerate() {
+        rows[i].p_wilcoxon_holm = opt(w[k]);
+        rows[i].p_sign_holm = opt(s[k]);
+    }
+}
+
 /// The arm's value of a claim or metric per seed (NaN for a failed seed or a missing value).
 pub fn values(arm: &Arm, name: &str, kind: Kind) -> Vec<(u64, f64)> {
     arm.seeds
@@ -377,12 +420,24 @@ pub fn values(arm: &Arm, name: &str, kind: Kind) -> Vec<(u64, f64)> {
                 f64::NAN
             } else {
                 match kind {
-                    Kind::Claim => s.claims.get(name).map(|c| c.0).unwrap_or(f64::NAN),
+                    Kind::Claim => s.claims.get(name).map(|c| c.value).unwrap_or(f64::NAN),
                     Kind::Metric => s.metrics.get(name).copied().unwrap_or(f64::NAN),
                 }
             };
             (s.seed, v)
         })
+        .collect()
+}
+
+/// The seeds on which the arm's value of a claim is censored (none for a metric).
+fn censored_seeds(arm: &Arm, name: &str, kind: Kind) -> BTreeSet<u64> {
+    if kind == Kind::Metric {
+        return BTreeSet::new();
+    }
+    arm.seeds
+        .iter()
+        .filter(|s| s.ok && s.claims.get(name).is_some_and(|c| c.censored))
+        .map(|s| s.seed)
         .collect()
 }
 
@@ -394,11 +449,17 @@ fn opt(x: f64) -> Option<f64> {
 fn arm_row(arm: &Arm, name: &str, kind: Kind, b: &Bootstrap) -> Row {
     let xs: Vec<f64> = values(arm, name, kind).into_iter().map(|v| v.1).collect();
     let s = stats::Summary::of(&xs);
-    let (lo, hi) = b.mean_ci(&xs);
+    let censored = censored_seeds(arm, name, kind).len();
+    // A mean, and so its interval, of values some of which are bounds is no estimate: left out.
+    let (lo, hi) = match censored {
+        0 => b.mean_ci(&xs),
+        _ => (f64::NAN, f64::NAN),
+    };
+    let uncensored = |x: f64| opt(x).filter(|_| censored == 0);
     let passed = (kind == Kind::Claim).then(|| {
         arm.seeds
             .iter()
-            .filter(|s| s.ok && s.claims.get(name).is_some_and(|c| c.1))
+            .filter(|s| s.ok && s.claims.get(name).is_some_and(|c| c.passed))
             .count()
     });
     Row {
@@ -407,8 +468,10 @@ fn arm_row(arm: &Arm, name: &str, kind: Kind, b: &Bootstrap) -> Row {
         arm: arm.label.clone(),
         n_seeds: arm.seeds.len(),
         n: s.n,
-        mean: opt(s.mean),
-        std: opt(s.std),
+        n_censored: (kind == Kind::Claim).then_some(censored),
+        median: opt(stats::median(&xs)),
+        mean: uncensored(s.mean),
+        std: uncensored(s.std),
         ci95_lo: opt(lo),
         ci95_hi: opt(hi),
         pass_rate: passed.map(|p| p as f64 / arm.seeds.len().max(1) as f64),
@@ -423,6 +486,9 @@ fn arm_row(arm: &Arm, name: &str, kind: Kind, b: &Bootstrap) -> Row {
         p_wilcoxon: None,
         wilcoxon_exact: None,
         p_sign: None,
+        p_min: None,
+        p_wilcoxon_holm: None,
+        p_sign_holm: None,
     }
 }
 
@@ -437,30 +503,47 @@ fn versus(row: &mut Row, arm: &Arm, reference: &Arm, name: &str, kind: Kind, b: 
         .into_iter()
         .filter(|v| v.1.is_finite())
         .collect();
-    let diffs: Vec<f64> = mine
-        .iter()
-        .filter_map(|(s, v)| theirs.get(s).map(|r| v - r))
+    let paired: Vec<u64> = mine
+        .keys()
+        .filter(|s| theirs.contains_key(s))
+        .copied()
         .collect();
+    let diffs: Vec<f64> = paired.iter().map(|s| mine[s] - theirs[s]).collect();
+    // Differences of means of bounds are no estimates either (see `arm_row`); the rank tests
+    // stay valid: a censored value ranks above every measured one.
+    let (mine_c, theirs_c) = (
+        censored_seeds(arm, name, kind),
+        censored_seeds(reference, name, kind),
+    );
+    let means_valid = if diffs.is_empty() {
+        mine_c.is_empty() && theirs_c.is_empty()
+    } else {
+        !paired
+            .iter()
+            .any(|s| mine_c.contains(s) || theirs_c.contains(s))
+    };
+    let valid = |x: f64| opt(x).filter(|_| means_valid);
     if diffs.is_empty() {
         let a: Vec<f64> = theirs.values().copied().collect();
         let m: Vec<f64> = mine.values().copied().collect();
         let (lo, hi) = b.diff_ci(&a, &m);
         row.pairing = Pairing::Unpaired;
-        row.diff_mean = opt(stats::mean(&m) - stats::mean(&a));
-        row.diff_ci95_lo = opt(lo);
-        row.diff_ci95_hi = opt(hi);
+        row.diff_mean = valid(stats::mean(&m) - stats::mean(&a));
+        row.diff_ci95_lo = valid(lo);
+        row.diff_ci95_hi = valid(hi);
         return;
     }
     let (lo, hi) = b.mean_ci(&diffs);
     let w = stats::wilcoxon_signed_rank(&diffs);
     row.pairing = Pairing::Paired;
     row.n_shared = diffs.len();
-    row.diff_mean = opt(stats::mean(&diffs));
-    row.diff_ci95_lo = opt(lo);
-    row.diff_ci95_hi = opt(hi);
+    row.diff_mean = valid(stats::mean(&diffs));
+    row.diff_ci95_lo = valid(lo);
+    row.diff_ci95_hi = valid(hi);
     row.p_wilcoxon = Some(w.p);
     row.wilcoxon_exact = Some(w.exact);
     row.p_sign = Some(stats::sign_test(&diffs).p);
+    row.p_min = Some(stats::min_two_sided_p(w.n));
 }
 
 /// Warnings when arms ran on different input files (the model, by SHA-256) or crate versions.

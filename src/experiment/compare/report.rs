@@ -25,6 +25,9 @@ struct Statistics {
     bootstrap_seed: u64,
     difference: String,
     tests: String,
+    min_p: String,
+    holm: String,
+    censored: String,
     missing: String,
 }
 
@@ -40,6 +43,9 @@ fn statistics(r: &CompareReport) -> Statistics {
         tests: format!(
             "two-sided Wilcoxon signed-rank (zero differences dropped, tied |d| share their mean rank; exact up to {WILCOXON_EXACT_MAX} pairs, normal approximation beyond) and two-sided exact sign test, on the paired differences"
         ),
+        min_p: "min p = 2 / 2^n (n the non-zero paired differences), the smallest two-sided p-value either exact test can give on those pairs, reached when every difference has one sign; a p at this floor is marked (floor): with few seeds 'not significant' may be the tests' floor, not evidence of no difference".into(),
+        holm: "Holm's step-down correction over the claims of the comparison (every claim of every arm against the reference; one family per test), beside the raw p; metrics (--metric) are not part of the family".into(),
+        censored: "a claim's value is censored on a seed when the measure hit its 'never' value (e.g. iterations + 1: a target that never settled); such a value is a bound, not a measurement, so the mean, its interval and the mean difference are left out (n/a) wherever a value is censored, while the median, the pass rate and the rank tests (a censored value ranks above every measured one) remain".into(),
         missing: "failed seeds and non-finite values are left out of every statistic; a failed seed counts as not passed".into(),
     }
 }
@@ -61,60 +67,85 @@ fn cells(r: &Row) -> Vec<String> {
         (Some(c), Some(t)) => format!("{} ({c} {})", r.metric, fmt_value(t)),
         _ => r.metric.clone(),
     };
-    let n = if r.n == r.n_seeds {
+    let mut n = if r.n == r.n_seeds {
         r.n.to_string()
     } else {
         format!("{}/{}", r.n, r.n_seeds)
+    };
+    let censored = r.n_censored.unwrap_or(0);
+    if censored > 0 {
+        n.push_str(&format!(" ({censored} censored)"));
+    }
+    // With a censored value the mean is left out; say why instead of a bare "-".
+    let mean = match (r.mean, censored) {
+        (None, c) if c > 0 => "n/a (censored)".to_string(),
+        (m, _) => f(m),
+    };
+    // The median is "never" (a bound) when it rests on a censored value: half or more are.
+    let median = match r.median {
+        Some(m) if censored > 0 && 2 * censored >= r.n => format!("{} (censored)", fmt_value(m)),
+        m => f(m),
     };
     let pass = r
         .passed
         .map(|p| format!("{p}/{}", r.n_seeds))
         .unwrap_or_else(|| "-".into());
-    let (diff, diff_ci, pairs, pw, ps) = match r.pairing {
-        Pairing::Reference => (
-            "(reference)".into(),
-            String::new(),
-            String::new(),
-            String::new(),
-            String::new(),
-        ),
+    // A p-value at the smallest the pairs allow is marked: it cannot be smaller with these seeds.
+    let p = |x: Option<f64>| match (x, r.p_min) {
+        (Some(p), Some(m)) if p <= m => format!("{} (floor)", fmt_value(p)),
+        (p, _) => f(p),
+    };
+    let empty = || vec![String::new(); 6];
+    let (diff, diff_ci, tests) = match r.pairing {
+        Pairing::Reference => ("(reference)".into(), String::new(), empty()),
         Pairing::Paired => (
             f(r.diff_mean),
             interval(r.diff_ci95_lo, r.diff_ci95_hi),
-            r.n_shared.to_string(),
-            match (r.p_wilcoxon, r.wilcoxon_exact) {
-                (Some(p), Some(false)) => format!("{} (normal)", fmt_value(p)),
-                (p, _) => f(p),
-            },
-            f(r.p_sign),
+            vec![
+                r.n_shared.to_string(),
+                match (r.p_wilcoxon, r.wilcoxon_exact) {
+                    (Some(p), Some(false)) => format!("{} (normal)", fmt_value(p)),
+                    (x, _) => p(x),
+                },
+                f(r.p_wilcoxon_holm),
+                p(r.p_sign),
+                f(r.p_sign_holm),
+                f(r.p_min),
+            ],
         ),
         Pairing::Unpaired => (
             f(r.diff_mean),
             interval(r.diff_ci95_lo, r.diff_ci95_hi),
-            "unpaired".into(),
-            "-".into(),
-            "-".into(),
+            vec![
+                "unpaired".into(),
+                "-".into(),
+                "-".into(),
+                "-".into(),
+                "-".into(),
+                "-".into(),
+            ],
         ),
     };
-    vec![
+    let mut out = vec![
         metric,
         r.arm.clone(),
         n,
-        f(r.mean),
+        median,
+        mean,
         interval(r.ci95_lo, r.ci95_hi),
         pass,
         diff,
         diff_ci,
-        pairs,
-        pw,
-        ps,
-    ]
+    ];
+    out.extend(tests);
+    out
 }
 
-const HEADER: [&str; 11] = [
+const HEADER: [&str; 15] = [
     "claim / metric",
     "arm",
     "n",
+    "median",
     "mean",
     "95% CI",
     "pass",
@@ -122,7 +153,10 @@ const HEADER: [&str; 11] = [
     "diff 95% CI",
     "pairs",
     "p signed-rank",
+    "p signed-rank Holm",
     "p sign",
+    "p sign Holm",
+    "min p",
 ];
 
 fn experiments(r: &CompareReport) -> String {
@@ -151,10 +185,29 @@ pub(super) fn terminal(r: &CompareReport) -> String {
         "95% CI: expanded percentile bootstrap of the mean over seeds, {} resamples, seed {}. diff = arm - reference, paired over shared seeds (`pairs`), else unpaired. p: two-sided Wilcoxon signed-rank (exact) and exact sign test on the paired differences.\n",
         s.resamples, s.bootstrap_seed
     ));
-    if let Some(n) = few_seeds(r) {
+    out.push_str("Holm: p adjusted over the claims of this comparison. Censored claim values (the \"never\" value) leave the mean out (n/a): read the median and the pass rate.\n");
+    for n in few_seeds(r).into_iter().chain(floor_note(r)) {
         out.push_str(&format!("note: {n}\n"));
     }
     out
+}
+
+/// A note when some paired test's smallest attainable p is above 0.05: with that many pairs no
+/// result can reach the usual level, which a reader of "not significant" should know.
+fn floor_note(r: &CompareReport) -> Option<String> {
+    let p = r
+        .rows
+        .iter()
+        .filter(|row| row.pairing == Pairing::Paired)
+        .filter_map(|row| row.p_min)
+        .filter(|m| *m > 0.05)
+        .max_by(f64::total_cmp)?;
+    // p_min = 2 / 2^n: the non-zero differences it rests on.
+    let n = (1.0 - p.log2()).round().max(0.0);
+    Some(format!(
+        "with {n} non-zero paired difference(s) the smallest p-value the exact tests can give is {} (all differences of one sign), above 0.05: a p there says the seeds are too few to tell, not that the arms agree; run more seeds (10 non-zero differences reach 0.002)",
+        fmt_value(p)
+    ))
 }
 
 /// Fewest seeds below which a bootstrap interval says little (it cannot reach past the data:
@@ -186,7 +239,11 @@ fn markdown(r: &CompareReport) -> String {
         "- Intervals: {}, {} resamples, seed {}.\n- Differences: {}.\n- Tests: {}.\n- Missing values: {}.\n\n",
         s.interval, s.resamples, s.bootstrap_seed, s.difference, s.tests, s.missing
     ));
-    if let Some(n) = few_seeds(r) {
+    out.push_str(&format!(
+        "- Smallest p: {}.\n- Multiple claims: {}.\n- Censored values: {}.\n\n",
+        s.min_p, s.holm, s.censored
+    ));
+    for n in few_seeds(r).into_iter().chain(floor_note(r)) {
         out.push_str(&format!("Note: {n}.\n\n"));
     }
     out.push_str(&format!("| {} |\n", HEADER.join(" | ")));
@@ -231,7 +288,7 @@ fn markdown(r: &CompareReport) -> String {
     out
 }
 
-const CSV_COLUMNS: [&str; 24] = [
+const CSV_COLUMNS: [&str; 29] = [
     "metric",
     "kind",
     "arm",
@@ -239,6 +296,8 @@ const CSV_COLUMNS: [&str; 24] = [
     "pairing",
     "n_seeds",
     "n",
+    "n_censored",
+    "median",
     "mean",
     "std",
     "ci95_lo",
@@ -254,6 +313,9 @@ const CSV_COLUMNS: [&str; 24] = [
     "p_wilcoxon",
     "wilcoxon_exact",
     "p_sign",
+    "p_min",
+    "p_wilcoxon_holm",
+    "p_sign_holm",
     "resamples",
     "bootstrap_seed",
 ];
@@ -273,6 +335,8 @@ fn csv(r: &CompareReport) -> Result<Vec<u8>> {
                 row.pairing.as_str().into(),
                 row.n_seeds.to_string(),
                 row.n.to_string(),
+                row.n_censored.map(|c| c.to_string()).unwrap_or_default(),
+                x(row.median),
                 x(row.mean),
                 x(row.std),
                 x(row.ci95_lo),
@@ -294,6 +358,9 @@ fn csv(r: &CompareReport) -> Result<Vec<u8>> {
                     .map(|e| if e { "1" } else { "0" }.to_string())
                     .unwrap_or_default(),
                 x(row.p_sign),
+                x(row.p_min),
+                x(row.p_wilcoxon_holm),
+                x(row.p_sign_holm),
                 r.bootstrap.resamples.to_string(),
                 r.bootstrap.seed.to_string(),
             ]

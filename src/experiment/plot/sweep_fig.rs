@@ -493,7 +493,7 @@ pub fn plot_sweep(dir: &Path, opts: &SweepPlotOptions) -> Result<PlotReport> {
                     let passed = a
                         .seeds
                         .iter()
-                        .filter(|s| s.ok && s.claims.get(name).is_some_and(|c| c.1))
+                        .filter(|s| s.ok && s.claims.get(name).is_some_and(|c| c.passed))
                         .count();
                     passes.push(Point {
                         x: *x,

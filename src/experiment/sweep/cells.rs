@@ -33,6 +33,10 @@ pub struct CellClaim {
     pub value: Option<f64>,
     /// Whether it passed.
     pub passed: bool,
+    /// The value is censored (the measure's "never" value, e.g. a target that never settled):
+    /// a bound, not a measurement. Absent (false) in files of uncensored values.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub censored: bool,
 }
 
 /// A finished (cell, seed): the JSON cell file.

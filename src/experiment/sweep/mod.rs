@@ -606,6 +606,7 @@ fn run_cell(experiment: &str, cell: &GridCell, t: &Todo, opts: &RunOptions) -> C
                 let failed = CellClaim {
                     value: None,
                     passed: false,
+                    censored: false,
                 };
                 claim_specs
                     .keys()
@@ -657,6 +658,7 @@ fn measured(
                 CellClaim {
                     value: c.value,
                     passed: c.passed,
+                    censored: c.per_seed.iter().any(|p| p.censored),
                 },
             )
         })

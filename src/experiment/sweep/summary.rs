@@ -1,7 +1,18 @@
 //! `summary.csv` (one row per (cell, seed)), `aggregate.csv` (one row per cell: mean, std,
-//! 95% t-interval per metric, claim pass rate) and `aggregate_long.csv` (the same statistics, one
-//! row per cell and metric or claim). The statistics are [`crate::util::stats`]'s, over the
-//! seeds whose cell succeeded and whose value is finite.
+//! 95% interval per metric, claim median, pass rate and censored count) and `aggregate_long.csv`
+//! (the same statistics, one row per cell and metric or claim). The statistics are
+//! [`crate::util::stats`]'s, over the seeds whose cell succeeded and whose value is finite.
+//!
+//! **One interval method** across `aggregate.csv`, `compare` and `plot SWEEP_DIR`: the 95%
+//! expanded percentile bootstrap of the mean ([`Bootstrap`], at its defaults: 10 000 resamples,
+//! seed 0, those of `compare` and `plot`), so one cell shows one interval wherever it is read.
+//! Why the bootstrap rather than Student's t: the values over seeds are often skewed or bounded
+//! (iteration counts, fractions, errors near zero), where the t interval's normal assumption is
+//! what fails; the expansion gives the bootstrap the t interval's coverage at few seeds.
+//!
+//! **Censored claims**: where some seed's claim value is censored (the measure's "never" value),
+//! its mean, std and interval are left empty (a mean of bounds is no estimate); the median, the
+//! pass rate and the number censored are written.
 
 use std::collections::BTreeSet;
 use std::path::Path;
@@ -9,7 +20,7 @@ use std::path::Path;
 use super::cells::{CellRecord, CellStatus};
 use crate::experiment::table;
 use crate::experiment::{write_file, Result};
-use crate::util::stats::Summary;
+use crate::util::stats::{self, Bootstrap};
 
 pub(crate) fn finite(x: f64) -> Option<f64> {
     x.is_finite().then_some(x)
@@ -92,8 +103,9 @@ pub fn write_summaries(dir: &Path, records: &[CellRecord]) -> Result<()> {
         }
     }
     for c in &ckeys {
-        header.push(format!("claim_{c}_mean"));
-        header.push(format!("claim_{c}_pass_rate"));
+        for s in ["mean", "median", "pass_rate", "n_censored"] {
+            header.push(format!("claim_{c}_{s}"));
+        }
     }
     let rows: Vec<Vec<String>> = cells
         .iter()
@@ -109,7 +121,9 @@ pub fn write_summaries(dir: &Path, records: &[CellRecord]) -> Result<()> {
             }
             for (s, rate) in &c.claims {
                 row.push(stat(s.mean));
+                row.push(stat(s.median));
                 row.push(table::fmt_f64(*rate));
+                row.push(s.n_censored.to_string());
             }
             row
         })
@@ -127,6 +141,8 @@ pub fn write_summaries(dir: &Path, records: &[CellRecord]) -> Result<()> {
             "kind",
             "n_seeds",
             "n",
+            "n_censored",
+            "median",
             "mean",
             "std",
             "ci95_lo",
@@ -143,21 +159,25 @@ pub fn write_summaries(dir: &Path, records: &[CellRecord]) -> Result<()> {
             row.extend([name.to_string(), kind.to_string(), c.n_seeds.to_string()]);
             row
         };
-        let values = |row: &mut Vec<String>, s: &Summary| {
+        let values = |row: &mut Vec<String>, s: &Stat, kind: &str| {
             row.push(s.n.to_string());
-            for x in [s.mean, s.std, s.ci95_lo, s.ci95_hi] {
+            row.push(match kind {
+                "claim" => s.n_censored.to_string(),
+                _ => String::new(),
+            });
+            for x in [s.median, s.mean, s.std, s.ci95_lo, s.ci95_hi] {
                 row.push(stat(x));
             }
         };
         for (m, s) in mkeys.iter().zip(&c.metrics) {
             let mut row = lead(m, "metric");
-            values(&mut row, s);
+            values(&mut row, s, "metric");
             row.push(String::new());
             rows.push(row);
         }
         for (id, (s, rate)) in ckeys.iter().zip(&c.claims) {
             let mut row = lead(id, "claim");
-            values(&mut row, s);
+            values(&mut row, s, "claim");
             row.push(table::fmt_f64(*rate));
             rows.push(row);
         }
@@ -168,14 +188,49 @@ pub fn write_summaries(dir: &Path, records: &[CellRecord]) -> Result<()> {
     )
 }
 
+/// The statistics of one quantity over a cell's seeds.
+struct Stat {
+    n: usize,
+    n_censored: usize,
+    median: f64,
+    /// NaN (written empty) when a value is censored, as are `std` and the interval.
+    mean: f64,
+    std: f64,
+    ci95_lo: f64,
+    ci95_hi: f64,
+}
+
+impl Stat {
+    fn of(xs: &[f64], n_censored: usize) -> Stat {
+        let (mean, std, (ci95_lo, ci95_hi)) = if n_censored == 0 {
+            (
+                stats::mean(xs),
+                stats::std_dev(xs),
+                Bootstrap::default().mean_ci(xs),
+            )
+        } else {
+            (f64::NAN, f64::NAN, (f64::NAN, f64::NAN))
+        };
+        Stat {
+            n: stats::finite(xs).len(),
+            n_censored,
+            median: stats::median(xs),
+            mean,
+            std,
+            ci95_lo,
+            ci95_hi,
+        }
+    }
+}
+
 /// The statistics of one cell: per metric (in `mkeys` order) and per claim (in `ckeys` order,
 /// with its pass rate over all seeds; a failed cell counts as not passed).
 struct CellStats<'a> {
     first: &'a CellRecord,
     n_seeds: usize,
     n_ok: usize,
-    metrics: Vec<Summary>,
-    claims: Vec<(Summary, f64)>,
+    metrics: Vec<Stat>,
+    claims: Vec<(Stat, f64)>,
 }
 
 impl<'a> CellStats<'a> {
@@ -192,7 +247,7 @@ impl<'a> CellStats<'a> {
                     .iter()
                     .filter_map(|r| r.metrics.get(*m).copied().flatten())
                     .collect();
-                Summary::of(&xs)
+                Stat::of(&xs, 0)
             })
             .collect();
         let claims = ckeys
@@ -206,7 +261,11 @@ impl<'a> CellStats<'a> {
                     .iter()
                     .filter(|r| r.claims.get(*c).is_some_and(|c| c.passed))
                     .count();
-                (Summary::of(&xs), passed as f64 / g.len() as f64)
+                let censored = ok
+                    .iter()
+                    .filter(|r| r.claims.get(*c).is_some_and(|c| c.censored))
+                    .count();
+                (Stat::of(&xs, censored), passed as f64 / g.len() as f64)
             })
             .collect();
         CellStats {
