@@ -857,3 +857,177 @@ fn every_reference_in_the_claims_table_has_its_unit() {
     );
     assert!(readme.contains("stock PID (control periods) 3.02"));
 }
+
+/// The fenced `toml` blocks of a Markdown file that are experiment specs (a top-level `name`
+/// and `description`, as every spec has): (line of the fence, text).
+fn spec_blocks(text: &str) -> Vec<(usize, String)> {
+    let mut out = Vec::new();
+    let mut block: Option<(usize, String)> = None;
+    for (i, line) in text.lines().enumerate() {
+        match (&mut block, line.trim_start()) {
+            (None, l) if l.starts_with("```toml") => block = Some((i + 1, String::new())),
+            (Some(_), l) if l.starts_with("```") => {
+                let (at, body) = block.take().unwrap();
+                let is_spec = body.lines().any(|l| l.starts_with("name ="))
+                    && body.lines().any(|l| l.starts_with("description ="));
+                if is_spec {
+                    out.push((at, body));
+                }
+            }
+            (Some((_, body)), _) => {
+                body.push_str(line);
+                body.push('\n');
+            }
+            _ => {}
+        }
+    }
+    out
+}
+
+#[test]
+fn every_example_spec_of_the_docs_runs_and_passes() {
+    let mut found = 0;
+    for file in markdown_files() {
+        let text = std::fs::read_to_string(&file).unwrap();
+        for (line, body) in spec_blocks(&text) {
+            found += 1;
+            let dir = workdir();
+            let spec = dir.path().join("example.toml");
+            std::fs::write(&spec, &body).unwrap();
+            let o = common::bin()
+                .current_dir(dir.path())
+                .args([
+                    "run",
+                    "example.toml",
+                    "--seed",
+                    "0",
+                    "--true-model",
+                    "false",
+                ])
+                .args(["--jobs", "1", "--out", "runs"])
+                .output()
+                .unwrap();
+            assert!(
+                o.status.success(),
+                "{}:{line}: the example spec does not run and pass:\n{}{}",
+                relative(&file),
+                String::from_utf8_lossy(&o.stdout),
+                String::from_utf8_lossy(&o.stderr)
+            );
+        }
+    }
+    // FORMATS §1's spec, at least.
+    assert!(found >= 1, "no example spec found in the docs");
+}
+
+/// Every `sensorimotor` command's `--help` (subcommands of subcommands too): (command words,
+/// text).
+fn help_texts() -> Vec<(Vec<String>, String)> {
+    fn walk(words: Vec<String>, out: &mut Vec<(Vec<String>, String)>) {
+        let o = common::bin().args(&words).arg("--help").output().unwrap();
+        assert!(o.status.success(), "{words:?} --help");
+        let text = String::from_utf8(o.stdout).unwrap();
+        let subs: Vec<String> = text
+            .lines()
+            .skip_while(|l| !l.starts_with("Commands:"))
+            .skip(1)
+            .take_while(|l| l.starts_with("  "))
+            .filter_map(|l| l.split_whitespace().next().map(String::from))
+            .filter(|s| s != "help")
+            .collect();
+        out.push((words.clone(), text));
+        for s in subs {
+            let mut w = words.clone();
+            w.push(s);
+            walk(w, out);
+        }
+    }
+    let mut out = Vec::new();
+    walk(Vec::new(), &mut out);
+    out
+}
+
+/// The examples of an option's help line: a backquoted `--flag value`, or a backquoted bare
+/// value of the line's own flag (`0..8` in `--seeds`' help): (flag, value).
+fn help_examples(text: &str) -> Vec<(String, String)> {
+    let mut out = Vec::new();
+    for line in text.lines() {
+        let Some(flag) = line
+            .split_whitespace()
+            .find(|w| w.starts_with("--"))
+            .filter(|_| line.trim_start().starts_with('-'))
+        else {
+            continue;
+        };
+        let flag = flag.trim_end_matches(',').to_string();
+        let takes_value = line.contains(&format!("{flag} <"));
+        for (i, span) in line.split('`').enumerate() {
+            if i % 2 == 0 {
+                continue;
+            }
+            if let Some((f, v)) = span.split_once(' ').filter(|_| span.starts_with("--")) {
+                out.push((f.to_string(), v.to_string()));
+            } else if takes_value
+                && !span.is_empty()
+                && span
+                    .chars()
+                    .all(|c| c.is_ascii_digit() || ".,=/".contains(c))
+            {
+                out.push((flag.clone(), span.to_string()));
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn every_example_of_the_help_texts_runs() {
+    let experiments: Vec<String> = std::fs::read_dir(common::root().join("experiments"))
+        .unwrap()
+        .filter_map(|e| {
+            let p = e.unwrap().path();
+            (p.extension()? == "toml").then(|| p.file_stem().unwrap().to_string_lossy().into())
+        })
+        .collect();
+    let out = tempfile::tempdir().unwrap();
+    let mut tried = 0;
+    let mut failures = Vec::new();
+    for (words, text) in help_texts() {
+        for (flag, value) in help_examples(&text) {
+            tried += 1;
+            let command = words.join(" ");
+            // Each example must work on some named experiment; the work is cut as the docs
+            // test cuts it (`run` only resolves, `sweep` runs an empty share of its grid).
+            let works = |exp: &str| -> bool {
+                let mut c = common::bin();
+                c.current_dir(common::root()).args(&words).arg(exp);
+                c.args([flag.as_str(), value.as_str()]);
+                match command.as_str() {
+                    "run" => {
+                        c.arg("--print-spec");
+                    }
+                    "sweep" => {
+                        if flag != "--seeds" {
+                            c.args(["--seeds", "0..1"]);
+                        }
+                        if flag != "--shard" {
+                            c.args(["--shard", &empty_shard()]);
+                        }
+                        c.args(["--quiet", "--out"]);
+                        c.arg(out.path().join(format!("s{tried}-{exp}")));
+                    }
+                    _ => return false,
+                }
+                c.output().unwrap().status.success()
+            };
+            if !experiments.iter().any(|e| works(e)) {
+                failures.push(format!(
+                    "`sensorimotor {command} --help` shows `{flag} {value}`, which no experiment accepts (or `{command}`'s examples are not run by this test: add it)"
+                ));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    // run's --set, sweep's --set, --seeds (three) and --shard, at least.
+    assert!(tried >= 6, "only {tried} examples found in the help texts");
+}

@@ -383,3 +383,78 @@ fn a_sweep_axis_that_model_overrides_is_an_error() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+/// The fake spec with a claim on the metric `metric` (`err` = 0.1 * gain + 0.01 * seed: 0.20 to
+/// 0.24 over seeds 0-4 at the spec's gain 2), `err < threshold`.
+fn spec_with_metric_claim(dir: &Path, metric: &str, threshold: f64) -> PathBuf {
+    let body = std::fs::read_to_string(specs_dir().join("fake.toml")).unwrap();
+    write_spec(
+        dir,
+        "fake",
+        &format!(
+            "{body}\n[claims.err_small]\nmetric = \"{metric}\"\ndescription = \"err below {{threshold}}\"\nthreshold = {threshold}\ncomparison = \"<\"\n"
+        ),
+    )
+}
+
+/// A fresh directory, the fake study's registry, and options running into `<dir>/runs`.
+fn metric_claim_setup() -> (tempfile::TempDir, Registry, RunOptions) {
+    let d = tempfile::tempdir().unwrap();
+    let o = run_opts(&d.path().join("runs"));
+    (d, registry(Fake::default()), o)
+}
+
+#[test]
+fn a_claim_on_a_metric_is_checked_like_the_studys() {
+    let (d, reg, o) = metric_claim_setup();
+    let pass = spec_with_metric_claim(&d.path().join("pass"), "err", 0.25);
+    let r = runner::run_spec(&Spec::load(&pass).unwrap(), &reg, &o).unwrap();
+    let c = r.claims.iter().find(|c| c.id == "err_small").unwrap();
+    assert!(c.passed, "{c:?}");
+    assert_eq!(c.description, "err below 0.25");
+    // Each seed's value is its metric, the claim's the worst of them.
+    for s in &c.per_seed {
+        let m = r.metrics.iter().find(|(seed, _)| *seed == s.seed).unwrap();
+        assert_eq!(s.value, Some(m.1["err"]), "seed {}", s.seed);
+    }
+    assert!((c.value.unwrap() - 0.24).abs() < 1e-12, "{c:?}");
+    // A threshold two seeds miss: the claim fails, exit 1, as a study's claim does.
+    let fail = spec_with_metric_claim(&d.path().join("fail"), "err", 0.225);
+    let out = runner::run_target(fail.to_str().unwrap(), &reg, &o, &mut Vec::new());
+    assert_eq!(exit_code(&out), 1);
+    let json = std::fs::read_to_string(
+        run_dirs(&d.path().join("runs/fake"))
+            .last()
+            .unwrap()
+            .join("claims.json"),
+    )
+    .unwrap();
+    let claims: Vec<serde_json::Value> = serde_json::from_str(&json).unwrap();
+    let c = claims.iter().find(|c| c["id"] == "err_small").unwrap();
+    assert_eq!(c["passed"], false);
+    assert_eq!(
+        c["per_seed"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|s| s["passed"] == false)
+            .count(),
+        2
+    );
+}
+
+#[test]
+fn a_claim_on_an_unknown_metric_is_an_error_naming_the_closest() {
+    let (d, reg, o) = metric_claim_setup();
+    let spec = spec_with_metric_claim(&d.path().join("specs"), "er", 0.25);
+    let out = runner::run_target(spec.to_str().unwrap(), &reg, &o, &mut Vec::new());
+    assert_eq!(exit_code(&out), 2);
+    let e = error_chain(&out.unwrap_err());
+    assert!(
+        e.contains("`claims.err_small.metric` = \"er\" names no metric")
+            && e.contains("closest: err,"),
+        "{e}"
+    );
+    // Nothing is published.
+    assert!(run_dirs(&d.path().join("runs/fake")).is_empty());
+}

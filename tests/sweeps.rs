@@ -323,3 +323,39 @@ fn merge_takes_two_runs_of_one_shard_that_differ_only_in_timings() {
     let e = sweep::merge(&[a, b], &d.path().join("m2")).unwrap_err();
     assert!(matches!(e, ExperimentError::MergeConflict { .. }), "{e}");
 }
+
+#[test]
+fn sweep_checks_claims_on_metrics_and_refuses_unknown_ones() {
+    // The fake spec with `err_small`: `err < 0.205`, swept over gain=1,2 and seeds 0, 1.
+    let sweep_with_claim = |metric: &str, out: &Path| {
+        let mut spec = fake_spec();
+        let mut c = spec.claims["C1"].clone();
+        c.metric = Some(metric.to_string());
+        c.threshold = 0.205;
+        spec.claims.insert("err_small".into(), c);
+        sweep::sweep(&spec, &registry(Fake::default()), &gain_sweep_opts(out))
+    };
+    let d = tempfile::tempdir().unwrap();
+    let r = sweep_with_claim("err", d.path()).unwrap();
+    // Each (cell, seed): the claim's value is the cell's `err`, passing where it is below.
+    for rec in &r.records {
+        let err = rec.metrics["err"].unwrap();
+        let c = &rec.claims["err_small"];
+        assert_eq!(c.value, Some(err), "{rec:?}");
+        assert_eq!(c.passed, err < 0.205, "{rec:?}");
+    }
+    // err = 0.1 * gain + 0.01 * seed: 0.21 (gain 2, seed 1) fails, the others pass.
+    let passed = |p: bool| {
+        r.records
+            .iter()
+            .filter(|x| x.claims["err_small"].passed == p)
+            .count()
+    };
+    assert_eq!((passed(true), passed(false)), (3, 1));
+    let e = tempfile::tempdir().unwrap();
+    let err = sweep_with_claim("er", e.path()).unwrap_err();
+    assert!(
+        matches!(err, ExperimentError::UnknownClaimMetric { ref metric, ref close, .. } if metric == "er" && close[0] == "err"),
+        "{err}"
+    );
+}

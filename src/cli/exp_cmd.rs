@@ -31,7 +31,7 @@ pub struct RunArgs {
     /// Seed (overrides the spec's seeds: one run with this seed).
     #[arg(long, value_parser = super::args::seed, allow_hyphen_values = true)]
     pub seed: Option<u64>,
-    /// Override a `[params]` key: `--set control.starts=5` (repeatable; last one wins). Keys are
+    /// Override a `[params]` key: `--set agent.select.starts=5` (repeatable; last one wins). Keys are
     /// relative to `[params]` (a leading `params.` is accepted); values are TOML literals.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
@@ -65,7 +65,7 @@ pub struct RunArgs {
 pub struct SweepArgs {
     /// Experiment name or spec path.
     pub target: String,
-    /// Grid axis: `--set key=v1,v2` (repeatable; keys relative to `[params]`).
+    /// Grid axis: `--set agent.babble_samples=40,80` (repeatable; keys relative to `[params]`).
     #[arg(long = "set", value_name = "KEY=V1,V2,...")]
     pub set: Vec<String>,
     /// Seeds, as a half-open range `0..8`, `0..=7`, or a list `1,2,5`.

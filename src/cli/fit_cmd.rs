@@ -143,7 +143,8 @@ pub struct PredictArgs {
     pub model: PathBuf,
     /// CSV with (at least) the model's input columns.
     pub data: PathBuf,
-    /// Output CSV: `<output>.mean` and `<output>.var` per row.
+    /// Output CSV: `<output>.mean` and `<output>.var` per row (`.var` the latent variance, of the
+    /// noise-free function: add `noise_std^2` from the model JSON for a new observation's).
     #[arg(long)]
     pub out: PathBuf,
 }

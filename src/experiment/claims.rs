@@ -86,6 +86,34 @@ pub struct ClaimSpec {
     /// Where in the paper (figure, section), if given.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub paper: Option<String>,
+    /// A claim on a metric the study writes (`metrics.csv`'s column of that name), instead of a
+    /// claim the study measures under this id: any spec can put a threshold on any metric.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub metric: Option<String>,
+}
+
+/// The claims whose `metric` names no metric in `written` (the metrics the study wrote): per
+/// claim, its id, the metric and up to five written names closest to it (edit distance).
+pub fn unknown_metrics(
+    claims: &BTreeMap<String, ClaimSpec>,
+    written: &std::collections::BTreeSet<&String>,
+) -> Vec<(String, String, Vec<String>)> {
+    claims
+        .iter()
+        .filter_map(|(id, c)| {
+            let m = c.metric.as_ref()?;
+            if written.contains(m) {
+                return None;
+            }
+            let mut near: Vec<(usize, &String)> = written
+                .iter()
+                .map(|w| (strsim::levenshtein(m, w), *w))
+                .collect();
+            near.sort();
+            let close = near.iter().take(5).map(|(_, w)| w.to_string()).collect();
+            Some((id.clone(), m.clone(), close))
+        })
+        .collect()
 }
 
 /// A claim's value on one seed.
@@ -160,6 +188,8 @@ pub struct SeedClaims {
     pub censored: BTreeMap<String, String>,
     /// `claim_params`: claim id -> the settings it was measured with.
     pub params: BTreeMap<String, BTreeMap<String, f64>>,
+    /// `metrics`: the values of claims on a metric (`[claims.<ID>] metric = "..."`).
+    pub metrics: BTreeMap<String, f64>,
 }
 
 impl SeedClaims {
@@ -172,6 +202,7 @@ impl SeedClaims {
             references: o.references.clone(),
             censored: o.claim_censored.clone(),
             params: o.claim_params.clone(),
+            metrics: o.metrics.clone(),
         }
     }
 }
@@ -231,8 +262,14 @@ fn evaluate_one(id: &str, c: &ClaimSpec, seeds: &[SeedClaims]) -> ClaimResult {
     let mut hi = f64::NEG_INFINITY;
     let mut notes: Vec<(u64, String)> = Vec::new();
     for s in seeds {
-        let v = s.values.get(id).copied().filter(|v| v.is_finite());
-        let censored = s.censored.get(id);
+        // A claim on a metric takes that metric's value; the study's own measure of an id is
+        // then not this claim's (and a metric is never censored).
+        let source = match &c.metric {
+            Some(m) => s.metrics.get(m),
+            None => s.values.get(id),
+        };
+        let v = source.copied().filter(|v| v.is_finite());
+        let censored = s.censored.get(id).filter(|_| c.metric.is_none());
         let passed = censored.is_none() && v.is_some_and(|v| c.comparison.holds(v, c.threshold));
         if let Some(why) = censored {
             notes.push((s.seed, format!("censored, fails: {why}")));
@@ -248,7 +285,7 @@ fn evaluate_one(id: &str, c: &ClaimSpec, seeds: &[SeedClaims]) -> ClaimResult {
             }
             None => {
                 any_missing = true;
-                let why = if s.values.contains_key(id) {
+                let why = if source.is_some() {
                     "value is not finite"
                 } else {
                     "not measured"
@@ -500,6 +537,7 @@ mod tests {
                 threshold: t,
                 comparison: cmp,
                 paper: None,
+                metric: None,
             },
         );
         m

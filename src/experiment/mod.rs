@@ -103,7 +103,7 @@ pub enum ExperimentError {
         source: TomlError,
     },
     /// `--set` is not of the form `key=value`.
-    #[error("--set `{arg}`: expected KEY=VALUE (e.g. `--set control.starts=5`)")]
+    #[error("--set `{arg}`: expected KEY=VALUE (e.g. `--set agent.select.starts=5`)")]
     BadOverride {
         /// The argument as given.
         arg: String,
@@ -282,6 +282,21 @@ pub enum ExperimentError {
         /// What is wrong (names the valid keys or values).
         #[source]
         source: study::ParamsCause,
+    },
+    /// A claim on a metric (`[claims.<ID>] metric = "..."`) names a metric the study did not
+    /// write on any seed.
+    #[error("experiment `{experiment}`: `claims.{claim}.metric` = \"{metric}\" names no metric the study writes (it wrote {count}); closest: {}; see a run's metrics.csv for every name", close.join(", "))]
+    UnknownClaimMetric {
+        /// The experiment.
+        experiment: String,
+        /// The claim's id.
+        claim: String,
+        /// The metric it names.
+        metric: String,
+        /// The written names closest to it.
+        close: Vec<String>,
+        /// How many metrics the study wrote.
+        count: usize,
     },
     /// A study failed (returned an error or panicked) on one seed.
     #[error("experiment `{experiment}`, seed {seed}")]

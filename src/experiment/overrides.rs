@@ -1,7 +1,7 @@
 //! The precedence `study defaults` < the spec's `[params]` < `--set key=value` (ripgrep's "last
 //! one wins"), on TOML values, done once for every study.
 //!
-//! `--set` keys are relative to `[params]`: `--set control.starts=5` sets `params.control.starts`
+//! `--set` keys are relative to `[params]`: `--set agent.select.starts=5` sets `params.agent.select.starts`
 //! (a leading `params.` is accepted and stripped). A `--set` key must already exist in the merged
 //! defaults + file table; the value is parsed as a TOML literal (number, bool, string, array,
 //! inline table) and falls back to a plain string, so `--set model=other.xml` works unquoted.

@@ -303,6 +303,28 @@ fn run_seeds_of(spec: &Spec, opts: &RunOptions) -> Result<Vec<u64>> {
     Ok(seeds)
 }
 
+/// An error for the first claim on a metric (`metric = "..."`) that is not among `written`
+/// (the names of the metrics the seeds wrote), naming the closest names written.
+pub(crate) fn check_claim_metrics<'a>(
+    spec: &Spec,
+    written: impl IntoIterator<Item = &'a String>,
+) -> Result<()> {
+    let written: std::collections::BTreeSet<&String> = written.into_iter().collect();
+    match claims::unknown_metrics(&spec.claims, &written)
+        .into_iter()
+        .next()
+    {
+        Some((claim, metric, close)) => Err(ExperimentError::UnknownClaimMetric {
+            experiment: spec.name.clone(),
+            claim,
+            metric,
+            close,
+            count: written.len(),
+        }),
+        None => Ok(()),
+    }
+}
+
 /// The claims over the seeds; a claim value the spec does not declare is reported and ignored.
 fn evaluate_claims(spec: &Spec, ok: &[(u64, RunOutput)]) -> Vec<ClaimResult> {
     for (seed, o) in ok {
@@ -386,6 +408,7 @@ pub fn run_prepared(prepared: &Prepared, opts: &RunOptions) -> Result<RunReport>
             run_dir::write_seed(&partial, &spec.name, *seed, o)?;
         }
         // The run-level files: metrics, claims, the resolved spec.
+        check_claim_metrics(spec, ok.iter().flat_map(|(_, o)| o.metrics.keys()))?;
         let claims = evaluate_claims(spec, &ok);
         let metrics: Vec<(u64, BTreeMap<String, f64>)> =
             ok.iter().map(|(s, o)| (*s, o.metrics.clone())).collect();

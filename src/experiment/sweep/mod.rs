@@ -529,6 +529,14 @@ pub fn sweep(spec: &Spec, registry: &Registry, opts: &SweepOptions) -> Result<Sw
         .filter(|r| r.status != CellStatus::Ok)
         .count();
     write_summaries(&dir, &records)?;
+    // A claim on a metric no cell wrote is a spec error, found once the cells ran.
+    let mut ok = records
+        .iter()
+        .filter(|r| r.status == CellStatus::Ok)
+        .peekable();
+    if ok.peek().is_some() {
+        runner::check_claim_metrics(spec, ok.flat_map(|r| r.metrics.keys()))?;
+    }
     Ok(SweepReport {
         dir,
         records,
