@@ -7,6 +7,10 @@
 //! `src/mujoco/mod.rs`, "Errors never end the process").
 //!
 //! Missing headers or a missing libclang end the build with a message naming the Debian packages.
+//!
+//! It also lists the named experiments (`experiments/*.toml`) and the models (`models/*`) in
+//! `$OUT_DIR/shipped.rs`, which the binary `include!`s: an installed binary (`cargo install
+//! --path .`) carries them (`src/cli/shipped.rs`).
 
 use std::env;
 use std::path::{Path, PathBuf};
@@ -84,6 +88,50 @@ fn main() {
     };
     let out = PathBuf::from(env::var("OUT_DIR").expect("cargo sets OUT_DIR")).join("mujoco_sys.rs");
     if let Err(e) = bindings.write_to_file(&out) {
+        fail(&format!("cannot write {}: {e}", out.display()));
+    }
+    ship_tree();
+}
+
+/// Writes `$OUT_DIR/shipped.rs`: `SHIPPED`, every file of `experiments/` and `models/` as
+/// (path relative to the crate root, `include_bytes!` of it), sorted by path.
+fn ship_tree() {
+    let root =
+        PathBuf::from(env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR"));
+    let mut files = Vec::new();
+    for dir in ["experiments", "models"] {
+        // A folder as a whole: a file added, removed or edited there reruns the script.
+        println!("cargo:rerun-if-changed={dir}");
+        let rd = match std::fs::read_dir(root.join(dir)) {
+            Ok(rd) => rd,
+            Err(e) => fail(&format!("cannot list {dir}/ to ship it in the binary: {e}")),
+        };
+        for e in rd.flatten() {
+            let p = e.path();
+            let keep = match dir {
+                "experiments" => p.extension().is_some_and(|x| x == "toml"),
+                _ => true,
+            };
+            if keep && p.is_file() {
+                let name = e.file_name().to_string_lossy().into_owned();
+                files.push((format!("{dir}/{name}"), p));
+            }
+        }
+    }
+    files.sort();
+    let mut text = String::from(
+        "/// The files the binary ships: (path relative to the tree, contents).\n\
+         pub const SHIPPED: &[(&str, &[u8])] = &[\n",
+    );
+    for (rel, path) in &files {
+        text.push_str(&format!(
+            "    ({rel:?}, include_bytes!({:?})),\n",
+            path.display().to_string()
+        ));
+    }
+    text.push_str("];\n");
+    let out = PathBuf::from(env::var("OUT_DIR").expect("cargo sets OUT_DIR")).join("shipped.rs");
+    if let Err(e) = std::fs::write(&out, text) {
         fail(&format!("cannot write {}: {e}", out.display()));
     }
 }

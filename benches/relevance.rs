@@ -25,14 +25,7 @@ use sensorimotor::studies::relevance::{all_joints_loop, EqualWork, RelevancePara
 use sensorimotor::studies::Relevance;
 
 fn fixture() -> EqualWork {
-    let ctx = RunCtx {
-        experiment: "relevance",
-        seed: 0,
-        model_override: None,
-        base_dir: Path::new(env!("CARGO_MANIFEST_DIR")),
-        true_model: false,
-        inputs: None,
-    };
+    let ctx = RunCtx::at("relevance", 0, Path::new(env!("CARGO_MANIFEST_DIR")));
     let pr = Relevance
         .check(RelevanceParams::default())
         .expect("the default relevance settings pass their check");

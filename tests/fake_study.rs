@@ -91,7 +91,7 @@ impl Study for Fake {
         if p.input.is_empty() {
             Vec::new()
         } else {
-            vec![ctx.base_dir.join(&p.input)]
+            vec![ctx.resolve("input", std::path::Path::new(&p.input))]
         }
     }
 
@@ -112,7 +112,7 @@ impl Study for Fake {
         let input_bytes = if p.input.is_empty() {
             None
         } else {
-            let path = ctx.base_dir.join(&p.input);
+            let path = ctx.resolve("input", std::path::Path::new(&p.input));
             let text = ctx.read_input(&path).map_err(|source| {
                 StudyError::Library(sensorimotor::Error::Io {
                     context: format!("fake study reading {}", path.display()),

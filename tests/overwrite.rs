@@ -251,12 +251,12 @@ fn check_says_when_the_baseline_was_computed_on_another_model() {
     let d = tempfile::tempdir().unwrap();
     let specs = d.path().join("specs");
     std::fs::create_dir_all(&specs).unwrap();
+    // The spec's `input` is relative to the spec's folder.
     spec_with_input(&specs, "fake", "arm.xml");
-    std::fs::write(d.path().join("arm.xml"), "<mujoco model='a'/>").unwrap();
+    std::fs::write(specs.join("arm.xml"), "<mujoco model='a'/>").unwrap();
     let opts = |update| {
         let mut o = check_opts(d.path(), update);
         o.run.experiments_dir = specs.clone();
-        o.run.base_dir = d.path().to_path_buf();
         o
     };
     let mut out = Vec::new();
@@ -264,7 +264,7 @@ fn check_says_when_the_baseline_was_computed_on_another_model() {
     let mut out = Vec::new();
     check::check(&registry(Fake::default()), &opts(false), &mut out).unwrap();
     assert!(!String::from_utf8(out).unwrap().contains("computed on"));
-    std::fs::write(d.path().join("arm.xml"), "<mujoco model='b'/>").unwrap();
+    std::fs::write(specs.join("arm.xml"), "<mujoco model='b'/>").unwrap();
     let mut out = Vec::new();
     check::check(&registry(Fake::default()), &opts(false), &mut out).unwrap();
     let text = String::from_utf8(out).unwrap();

@@ -7,13 +7,18 @@ use std::path::Path;
 use crate::common::{bin, scratch};
 
 /// The optimisation experiment made cheap (one target, a coarse grid: under a second a seed), as
-/// `<dir>/opt2.toml`.
+/// `<dir>/opt2.toml`, on the repository's PR2 model (by absolute path: `dir` is no experiment root
+/// with `models/` in it).
 fn cheap_spec(dir: &Path) {
     let text = std::fs::read_to_string(crate::common::root().join("experiments/optimisation.toml"))
         .unwrap()
         .replace("name = \"optimisation\"", "name = \"opt2\"")
         .replace("grid_points = 101", "grid_points = 21")
-        .replace("count = 2\n", "count = 1\n");
+        .replace("count = 2\n", "count = 1\n")
+        .replace(
+            "\"models/pr2_right_arm.xml\"",
+            &format!("{:?}", crate::common::pr2().display().to_string()),
+        );
     assert!(
         text.contains("grid_points = 21") && text.contains("count = 1\n"),
         "{text}"

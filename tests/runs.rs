@@ -328,12 +328,9 @@ fn a_study_s_arm_is_built_from_the_run_s_snapshot_of_its_model() {
     // The file on disk is replaced by one that does not compile ...
     std::fs::write(&model, "<mujoco><not-mjcf/></mujoco>").unwrap();
     let ctx = |inputs| RunCtx {
-        experiment: "x",
-        seed: 0,
         model_override: Some(&model),
-        base_dir: d.path(),
-        true_model: false,
         inputs,
+        ..RunCtx::at("x", 0, d.path())
     };
     let setup = ArmSetup::default();
     // ... the run's snapshot still builds the arm it read; the file as it is now does not.

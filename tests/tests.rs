@@ -2,6 +2,8 @@
 
 /// The closed loop of Algorithm 1 on the PR2 model.
 mod agent;
+/// Runs from any folder: shipped experiments and model, paths against the spec or the command line.
+mod anywhere;
 /// Motor babbling on arms it was not tuned for (per-joint redraws, the sensed amplitude).
 mod babble;
 /// The control studies' baselines: the simulator as a model, the PR2's stock PID.

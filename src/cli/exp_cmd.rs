@@ -19,9 +19,10 @@ use sensorimotor::util::stats::Bootstrap;
 
 #[derive(Debug, Args)]
 pub struct ListArgs {
-    /// Directory of experiment specs.
-    #[arg(long, default_value = "experiments")]
-    pub experiments: PathBuf,
+    /// Directory of experiment specs (default: `experiments/` in the working directory, else the
+    /// experiments shipped in the binary).
+    #[arg(long, value_name = "DIR")]
+    pub experiments: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]
@@ -42,9 +43,10 @@ pub struct RunArgs {
     /// Output directory (the run goes to DIR/<experiment>/<run-id>/).
     #[arg(long, default_value = "runs")]
     pub out: PathBuf,
-    /// Directory of experiment specs.
-    #[arg(long, default_value = "experiments")]
-    pub experiments: PathBuf,
+    /// Directory of experiment specs (default: `experiments/` in the working directory, else the
+    /// experiments shipped in the binary).
+    #[arg(long, value_name = "DIR")]
+    pub experiments: Option<PathBuf>,
     /// Seeds run in parallel on this many threads (default: all cores).
     #[arg(long, value_parser = super::args::jobs, allow_hyphen_values = true)]
     pub jobs: Option<usize>,
@@ -88,9 +90,10 @@ pub struct SweepArgs {
     /// that arm's motor-driven joints).
     #[arg(long)]
     pub model: Option<PathBuf>,
-    /// Directory of experiment specs.
-    #[arg(long, default_value = "experiments")]
-    pub experiments: PathBuf,
+    /// Directory of experiment specs (default: `experiments/` in the working directory, else the
+    /// experiments shipped in the binary).
+    #[arg(long, value_name = "DIR")]
+    pub experiments: Option<PathBuf>,
     /// No progress on stderr (by default: a bar on a terminal, elsewhere a line per finished
     /// (cell, seed) with the time elapsed and left). Errors and the results are printed all the same.
     #[arg(long, short)]
@@ -135,9 +138,10 @@ pub struct CheckArgs {
     /// Where the check's run directories go.
     #[arg(long, default_value = "runs")]
     pub out: PathBuf,
-    /// Directory of experiment specs.
-    #[arg(long, default_value = "experiments")]
-    pub experiments: PathBuf,
+    /// Directory of experiment specs (default: `experiments/` in the working directory, else the
+    /// experiments shipped in the binary).
+    #[arg(long, value_name = "DIR")]
+    pub experiments: Option<PathBuf>,
     /// Seeds run in parallel on this many threads (default: all cores).
     #[arg(long, value_parser = super::args::jobs, allow_hyphen_values = true)]
     pub jobs: Option<usize>,
@@ -237,7 +241,7 @@ fn cwd() -> PathBuf {
 
 pub fn run_list(a: ListArgs) -> anyhow::Result<ExitCode> {
     let mut out = std::io::stdout().lock();
-    runner::list(&a.experiments, &mut out)?;
+    runner::list(&super::shipped::experiments_dir(a.experiments)?, &mut out)?;
     Ok(ExitCode::SUCCESS)
 }
 
@@ -245,7 +249,7 @@ pub fn run_run(a: RunArgs) -> anyhow::Result<ExitCode> {
     let registry = registry();
     let model = absolute_model(a.model)?;
     let opts = RunOptions {
-        experiments_dir: a.experiments,
+        experiments_dir: super::shipped::experiments_dir_for(&a.target, a.experiments)?,
         out: a.out,
         seed: a.seed,
         overrides: a.set,
@@ -281,7 +285,8 @@ pub fn run_sweep(a: SweepArgs) -> anyhow::Result<ExitCode> {
         base_dir: cwd(),
     };
     let mut out = std::io::stdout().lock();
-    let o = sweep::sweep_command(&a.target, &a.experiments, &registry, &opts, &mut out)
+    let experiments = super::shipped::experiments_dir_for(&a.target, a.experiments)?;
+    let o = sweep::sweep_command(&a.target, &experiments, &registry, &opts, &mut out)
         .with_context(|| format!("sweep {}", a.target))?;
     Ok(code(o))
 }
@@ -303,7 +308,7 @@ pub fn run_check(a: CheckArgs) -> anyhow::Result<ExitCode> {
         only: a.only,
         verbose: a.verbose,
         run: RunOptions {
-            experiments_dir: a.experiments,
+            experiments_dir: super::shipped::experiments_dir(a.experiments)?,
             out: a.out,
             jobs: a.jobs,
             base_dir: cwd(),

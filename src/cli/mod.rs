@@ -32,6 +32,7 @@ mod args;
 mod exp_cmd;
 mod fit_cmd;
 mod model_cmd;
+mod shipped;
 
 /// Self-learning sensorimotor framework on a simulated MuJoCo arm: learn, adapt, plan, benchmark.
 #[derive(Debug, Parser)]

@@ -13,8 +13,8 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use super::inputs::InputFiles;
-use super::spec::ResolvedSpec;
-use super::study::{PreparedStudy, RunCtx};
+use super::runner::Prepared;
+use super::study::RunCtx;
 use super::{ExperimentError, Result};
 
 /// One file a result depends on.
@@ -43,45 +43,42 @@ pub struct Identity {
 }
 
 impl Identity {
-    /// The identity of `study` run with `resolved` (and `--model` = `model`, relative paths
-    /// against `base_dir`): hashes every input file now. A file that cannot be read is an error
+    /// The identity of a prepared experiment run with `--model` = `model` (command-line paths
+    /// relative to `cwd`): hashes every input file now. A file that cannot be read is an error
     /// naming it.
-    pub fn of(
-        resolved: &ResolvedSpec,
-        study: &dyn PreparedStudy,
-        model: Option<&Path>,
-        base_dir: &Path,
-    ) -> Result<Identity> {
-        Identity::of_read(resolved, study, model, base_dir, &InputFiles::new())
+    pub fn of(prepared: &Prepared, model: Option<&Path>, cwd: &Path) -> Result<Identity> {
+        Identity::of_read(prepared, model, cwd, &InputFiles::new())
     }
 
     /// As [`Identity::of`], hashing the input files as `files` holds them (read now if it does
     /// not yet): the bytes a run's seeds then use.
     pub fn of_read(
-        resolved: &ResolvedSpec,
-        study: &dyn PreparedStudy,
+        prepared: &Prepared,
         model: Option<&Path>,
-        base_dir: &Path,
+        cwd: &Path,
         files: &InputFiles,
     ) -> Result<Identity> {
+        let resolved = &prepared.resolved;
         let name = &resolved.spec.name;
         let seed = resolved.spec.seeds.first().copied().unwrap_or(0);
         let ctx = RunCtx {
             experiment: name,
             seed,
             model_override: model,
-            base_dir,
+            root: prepared.root.as_deref().unwrap_or(cwd),
+            cwd,
+            cli_overrides: &resolved.overrides,
             // only the input files are asked for here; they do not depend on the baselines
             true_model: false,
             inputs: None,
         };
-        let mut paths: Vec<PathBuf> = study.inputs(&ctx);
+        let mut paths: Vec<PathBuf> = prepared.study.inputs(&ctx);
         if let Some(m) = model {
             paths.push(m.to_path_buf());
         }
         let mut inputs: Vec<InputFile> = Vec::new();
         for p in paths {
-            let p = if p.is_absolute() { p } else { base_dir.join(p) };
+            let p = if p.is_absolute() { p } else { cwd.join(p) };
             let canon = crate::util::canonical_path(&p);
             let path = canon.display().to_string();
             if inputs.iter().any(|i| i.path == path) {

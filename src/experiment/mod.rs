@@ -243,6 +243,12 @@ pub enum ExperimentError {
     /// `check` was given per-run options.
     #[error("check runs the specs' seeds on their models: no --seed or --model; and `check --update` writes the specs' defaults: no --set (try a change with `check --set KEY=VALUE`, without --update)")]
     CheckTakesDefaults,
+    /// The experiments directory does not exist (or is not a directory).
+    #[error("the experiments folder {} does not exist: give the folder of the spec files with `--experiments DIR` (without the flag: `experiments/` in the working directory, else the experiments shipped in the binary)", dir.display())]
+    NoExperimentsDir {
+        /// The directory asked for.
+        dir: PathBuf,
+    },
     /// No experiment of that name in the experiments directory.
     #[error("unknown experiment `{name}` in {dir}; available: {}; or give a path to a .toml spec", if available.is_empty() { "(none)".to_string() } else { available.join(", ") })]
     UnknownExperiment {

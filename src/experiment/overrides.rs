@@ -80,7 +80,7 @@ fn has_path(table: &toml::Table, key: &str) -> bool {
 }
 
 /// The value at the dotted `key` of `table`, if there is one.
-fn get_path<'a>(table: &'a toml::Table, key: &str) -> Option<&'a Value> {
+pub(crate) fn get_path<'a>(table: &'a toml::Table, key: &str) -> Option<&'a Value> {
     let (parent, last) = match key.rsplit_once('.') {
         Some((parent, last)) => (Some(parent), last),
         None => (None, key),

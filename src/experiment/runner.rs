@@ -63,8 +63,9 @@ pub struct RunOptions {
     pub overrides: Vec<String>,
     /// `--model other.xml`.
     pub model: Option<PathBuf>,
-    /// Directory relative paths in `[params]` are resolved against (default: the current
-    /// directory, i.e. run from the crate root).
+    /// The working directory: relative paths given on the command line (`--set`) resolve
+    /// against it, and so do a spec's that has no file (default: the current directory). A spec
+    /// file's own resolve against its experiment root ([`spec::root_of`]).
     pub base_dir: PathBuf,
     /// Seeds run in parallel on this many threads (default: all cores). Timing claims (C1, C2)
     /// are measured while other seeds run: use `--jobs 1` to time a seed alone.
@@ -169,6 +170,9 @@ pub struct Prepared {
     pub resolved: ResolvedSpec,
     /// The study with its checked params.
     pub study: Arc<dyn PreparedStudy>,
+    /// The experiment root of the spec's file ([`spec::root_of`]); `None` for a spec without
+    /// one (its paths resolve against the working directory).
+    pub root: Option<PathBuf>,
 }
 
 impl std::fmt::Debug for Prepared {
@@ -211,6 +215,7 @@ pub fn prepare(spec: &Spec, registry: &Registry, overrides: &[String]) -> Result
                 source: e.cause,
             })?;
     Ok(Prepared {
+        root: spec.source.as_deref().map(spec::root_of),
         resolved,
         study: prepared,
     })
@@ -227,13 +232,15 @@ pub(crate) fn pool(jobs: Option<usize>) -> Result<rayon::ThreadPool> {
         .map_err(|source| ExperimentError::ThreadPool { jobs, source })
 }
 
-/// The context of one seed.
-pub(crate) fn ctx<'a>(experiment: &'a str, seed: u64, opts: &'a RunOptions) -> RunCtx<'a> {
+/// The context of one seed of `prepared`.
+pub(crate) fn ctx<'a>(prepared: &'a Prepared, seed: u64, opts: &'a RunOptions) -> RunCtx<'a> {
     RunCtx {
-        experiment,
+        experiment: &prepared.resolved.spec.name,
         seed,
         model_override: opts.model.as_deref(),
-        base_dir: &opts.base_dir,
+        root: prepared.root.as_deref().unwrap_or(&opts.base_dir),
+        cwd: &opts.base_dir,
+        cli_overrides: &prepared.resolved.overrides,
         true_model: opts.true_model.unwrap_or(true),
         inputs: Some(&opts.inputs),
     }
@@ -257,7 +264,7 @@ fn run_seeds(
         seeds
             .par_iter()
             .map(|&s| {
-                let r = study::run_seed(prepared.study.as_ref(), &ctx(name, s, opts));
+                let r = study::run_seed(prepared.study.as_ref(), &ctx(prepared, s, opts));
                 pb.item_done(&format!("seed {s}"), r.is_err());
                 (s, r)
             })
@@ -350,7 +357,7 @@ pub(crate) fn preflight(prepared: &Prepared, seed: u64, opts: &RunOptions) -> Re
     let name = &prepared.resolved.spec.name;
     prepared
         .study
-        .preflight(&ctx(name, seed, opts))
+        .preflight(&ctx(prepared, seed, opts))
         .map_err(|source| ExperimentError::Unfit {
             experiment: name.clone(),
             source: Box::new(source),
@@ -380,8 +387,7 @@ pub fn run_prepared(prepared: &Prepared, opts: &RunOptions) -> Result<RunReport>
         preflight(prepared, first, opts)?;
     }
     let identity = Identity::of_read(
-        resolved,
-        prepared.study.as_ref(),
+        prepared,
         opts.model.as_deref(),
         &opts.base_dir,
         &opts.inputs,
@@ -597,12 +603,7 @@ pub fn print_resolved(
 ) -> Result<()> {
     for s in specs_for_target(target, &opts.experiments_dir)? {
         let p = prepare(&s, registry, &opts.overrides)?;
-        let identity = Identity::of(
-            &p.resolved,
-            p.study.as_ref(),
-            opts.model.as_deref(),
-            &opts.base_dir,
-        )?;
+        let identity = Identity::of(&p, opts.model.as_deref(), &opts.base_dir)?;
         writeln!(out, "{}", p.resolved.to_toml_string_with(&identity))
             .map_err(ExperimentError::Output)?;
     }

@@ -454,7 +454,29 @@ pub fn refuse_duplicate_names(specs: &[Spec]) -> Result<()> {
     Ok(())
 }
 
+/// The experiment root of the spec file `source`: the folder its relative paths (`arm.model`)
+/// and the defaults' resolve against. It is the file's folder, as for Cargo's manifests; for a
+/// file in a folder named `experiments`, the folder above it, where a tree laid out as this
+/// repository (and the tree the binary ships) keeps `models/` beside `experiments/`: the specs
+/// there name `models/pr2_right_arm.xml`, whichever folder the command runs in. Absolute; the
+/// folder where the file is seen (a symbolic link to a spec file is not followed).
+pub fn root_of(source: &Path) -> PathBuf {
+    let file = std::path::absolute(source).unwrap_or_else(|_| source.to_path_buf());
+    let dir = file.parent().map(Path::to_path_buf).unwrap_or(file);
+    match (dir.file_name(), dir.parent()) {
+        (Some(name), Some(above)) if name == "experiments" => above.to_path_buf(),
+        _ => dir,
+    }
+}
+
+/// The spec files (`*.toml`) of the experiments directory `dir`, sorted; a missing `dir` is
+/// [`ExperimentError::NoExperimentsDir`].
 pub fn spec_files(dir: &Path) -> Result<Vec<PathBuf>> {
+    if !dir.is_dir() {
+        return Err(ExperimentError::NoExperimentsDir {
+            dir: dir.to_path_buf(),
+        });
+    }
     let rd = std::fs::read_dir(dir)
         .map_err(|e| ExperimentError::io("listing experiments in", dir, e))?;
     let mut out = Vec::new();
@@ -469,10 +491,16 @@ pub fn spec_files(dir: &Path) -> Result<Vec<PathBuf>> {
     Ok(out)
 }
 
+/// Whether a `run`/`sweep` target names a spec file (it ends in `.toml` or has a `/`) rather
+/// than an experiment of the experiments directory.
+pub fn is_path_target(target: &str) -> bool {
+    target.ends_with(".toml") || target.contains('/')
+}
+
 /// Finds a spec: `target` is a path to a `.toml` file, or the name of `<dir>/<target>.toml`.
 pub fn locate(target: &str, dir: &Path) -> Result<PathBuf> {
     let as_path = Path::new(target);
-    if target.ends_with(".toml") || target.contains('/') {
+    if is_path_target(target) {
         if as_path.is_file() {
             return Ok(as_path.to_path_buf());
         }
@@ -485,6 +513,11 @@ pub fn locate(target: &str, dir: &Path) -> Result<PathBuf> {
     let p = dir.join(format!("{target}.toml"));
     if p.is_file() {
         return Ok(p);
+    }
+    if !dir.is_dir() {
+        return Err(ExperimentError::NoExperimentsDir {
+            dir: dir.to_path_buf(),
+        });
     }
     let available = spec_files(dir)
         .unwrap_or_default()

@@ -83,8 +83,15 @@ pub struct RunCtx<'a> {
     pub seed: u64,
     /// `--model other.xml`: run the same study on another MJCF arm.
     pub model_override: Option<&'a Path>,
-    /// Directory that relative paths in the params (e.g. the model) are resolved against.
-    pub base_dir: &'a Path,
+    /// The experiment root ([`super::spec::root_of`]): a relative path in the params that the
+    /// spec file or the defaults gave resolves against it ([`RunCtx::resolve`]).
+    pub root: &'a Path,
+    /// The working directory: a relative path given on the command line (`--set`, a sweep's
+    /// axis) resolves against it, as command-line paths do.
+    pub cwd: &'a Path,
+    /// The command line's `[params]` settings (`key=value`, as `--set` takes them): which keys
+    /// the command line gave.
+    pub cli_overrides: &'a [String],
     /// Run the studies' true-model baselines (the simulator as the model: exact but about a
     /// second per 5-joint decision on this project's machines). `run <experiment>` and `check`
     /// run them as the spec says; `run all` skips them unless `--true-model true`.
@@ -94,7 +101,53 @@ pub struct RunCtx<'a> {
     pub inputs: Option<&'a super::inputs::InputFiles>,
 }
 
-impl RunCtx<'_> {
+impl<'a> RunCtx<'a> {
+    /// A context whose relative paths all resolve against `root` (no command-line settings, no
+    /// `--model`, no true-model baselines, files read as they are now): for benches and tests.
+    pub fn at(experiment: &'a str, seed: u64, root: &'a Path) -> RunCtx<'a> {
+        RunCtx {
+            experiment,
+            seed,
+            model_override: None,
+            root,
+            cwd: root,
+            cli_overrides: &[],
+            true_model: false,
+            inputs: None,
+        }
+    }
+
+    /// The path `path` of the params' key `key` (dotted, relative to `[params]`: `arm.model`),
+    /// made absolute: against the working directory when the command line gave the key (a path
+    /// typed there is relative to where it was typed), otherwise against the experiment root
+    /// (a path in a file is relative to that file, as in Cargo's manifests).
+    pub fn resolve(&self, key: &str, path: &Path) -> std::path::PathBuf {
+        if path.is_absolute() {
+            return path.to_path_buf();
+        }
+        let from_cli = self.cli_overrides.iter().any(|o| {
+            let Ok((k, v)) = super::overrides::parse_override(o) else {
+                return false;
+            };
+            match key.strip_prefix(&k) {
+                Some("") => true,
+                // An inline table (`--set 'arm={model="a.xml"}'`) gives the keys it holds.
+                Some(rest) => match (rest.strip_prefix('.'), &v) {
+                    (Some(sub), toml::Value::Table(t)) => {
+                        super::overrides::get_path(t, sub).is_some()
+                    }
+                    _ => false,
+                },
+                None => false,
+            }
+        });
+        if from_cli {
+            self.cwd.join(path)
+        } else {
+            self.root.join(path)
+        }
+    }
+
     /// The text of the input file `path`: the run's snapshot of it, or (without one) the file
     /// as it is now.
     pub fn read_input(&self, path: &Path) -> std::io::Result<String> {

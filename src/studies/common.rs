@@ -19,7 +19,9 @@ use crate::util::{limits, Checked, Validate};
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ArmSetup {
-    /// MJCF file, relative to the crate root (default: `models/pr2_right_arm.xml`).
+    /// MJCF file, relative to the experiment root (a spec file's folder, or the folder above an
+    /// `experiments/` folder; see `experiment::spec::root_of`), or to the working directory when
+    /// given on the command line (default: `models/pr2_right_arm.xml`).
     pub model: String,
     /// Initial pose of the controlled joints (empty: the model's reference pose clamped into
     /// range, see [`initial_pose`]).
@@ -367,14 +369,7 @@ pub fn flush_env_notes() {
 pub fn model_path(ctx: &RunCtx, setup: &ArmSetup) -> PathBuf {
     match ctx.model_override {
         Some(p) => p.to_path_buf(),
-        None => {
-            let p = Path::new(&setup.model);
-            if p.is_absolute() {
-                p.to_path_buf()
-            } else {
-                ctx.base_dir.join(p)
-            }
-        }
+        None => ctx.resolve("arm.model", Path::new(&setup.model)),
     }
 }
 

@@ -79,7 +79,8 @@ pub struct SweepOptions {
     pub progress: ProgressMode,
     /// `--model other.xml`.
     pub model: Option<PathBuf>,
-    /// Directory relative paths in `[params]` resolve against.
+    /// The working directory: command-line paths (`--set`, the axes) resolve against it, and a
+    /// spec's without a file; a spec file's own against its experiment root ([`spec::root_of`]).
     pub base_dir: PathBuf,
 }
 
@@ -343,9 +344,7 @@ fn prepare_cells(
     files: &InputFiles,
 ) -> Result<(runner::Prepared, Identity, Vec<GridCell>)> {
     let model = opts.model.as_deref();
-    let identity_of = |p: &Prepared| {
-        Identity::of_read(&p.resolved, p.study.as_ref(), model, &opts.base_dir, files)
-    };
+    let identity_of = |p: &Prepared| Identity::of_read(p, model, &opts.base_dir, files);
     let base = runner::prepare(spec, registry, &[])?;
     let base_identity = identity_of(&base)?;
     let mut cells = Vec::with_capacity(n_cells);
@@ -382,7 +381,9 @@ fn reject_axes_under_model(cells: &[GridCell], model: &Path, base_dir: &Path) ->
             experiment: &c.prepared.resolved.spec.name,
             seed: 0,
             model_override: None,
-            base_dir,
+            root: c.prepared.root.as_deref().unwrap_or(base_dir),
+            cwd: base_dir,
+            cli_overrides: &c.prepared.resolved.overrides,
             true_model: false,
             inputs: None,
         };
@@ -598,7 +599,7 @@ fn run_cell(experiment: &str, cell: &GridCell, t: &Todo, opts: &RunOptions) -> C
     let prepared = &cell.prepared;
     let out = study::run_seed(
         prepared.study.as_ref(),
-        &runner::ctx(experiment, t.seed, opts),
+        &runner::ctx(prepared, t.seed, opts),
     );
     let claim_specs = &prepared.resolved.spec.claims;
     let (status, error, metrics, claims) = match out {
