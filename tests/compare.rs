@@ -372,6 +372,9 @@ fn censored_claims_report_the_median_not_the_mean() {
             "{line}"
         );
     }
+    // Its figure draws the medians, and says so.
+    let svg = std::fs::read_to_string(out.path().join("compare_claim_C3.svg")).unwrap();
+    assert!(svg.contains("median over seeds (censored values"), "{svg}");
     // An uncensored claim keeps its mean.
     let c1 = &rows[&("C1".to_string(), "agent.babble_samples=10".to_string())];
     assert_eq!(c1["n_censored"], "0");
@@ -586,6 +589,12 @@ fn plot_draws_a_one_axis_sweep() {
                 "{texts:?}"
             );
         }
+        // C3 is censored in this fixture: its medians are drawn, and the caption says so;
+        // the others keep their means and intervals.
+        let median = texts
+            .iter()
+            .any(|t| t.contains("median over seeds (censored values"));
+        assert_eq!(median, stem == "sweep_claim_C3", "{stem}: {texts:?}");
     }
 }
 

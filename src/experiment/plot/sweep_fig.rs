@@ -298,14 +298,17 @@ pub fn compare_figure(rows: &[&Row], stem: &str, dir: &Path) -> Result<Vec<PathB
         })
         .collect();
     let nan = |x: Option<f64>| x.unwrap_or(f64::NAN);
+    // A claim censored on some seed has no mean (a mean of bounds is no estimate): the figure
+    // draws every arm's median instead, without an interval, and says so.
+    let censored = rows.iter().any(|r| r.n_censored.unwrap_or(0) > 0);
     let points = rows
         .iter()
         .enumerate()
         .map(|(i, r)| Point {
             x: i as f64,
-            mean: nan(r.mean),
-            lo: nan(r.ci95_lo),
-            hi: nan(r.ci95_hi),
+            mean: nan(if censored { r.median } else { r.mean }),
+            lo: if censored { f64::NAN } else { nan(r.ci95_lo) },
+            hi: if censored { f64::NAN } else { nan(r.ci95_hi) },
             highlight: r.pairing == Pairing::Reference,
         })
         .collect();
@@ -349,7 +352,11 @@ pub fn compare_figure(rows: &[&Row], stem: &str, dir: &Path) -> Result<Vec<PathB
         yrange: Some((-0.05, 1.05)),
     });
     let fig = GridFigure {
-        caption: format!("compare: {what}, mean over seeds, 95% bootstrap CI"),
+        caption: if censored {
+            format!("compare: {what}, median over seeds (censored values: no mean, no interval)")
+        } else {
+            format!("compare: {what}, mean over seeds, 95% bootstrap CI")
+        },
         columns: vec![(value, pass)],
         key,
     };
@@ -459,6 +466,14 @@ pub fn plot_sweep(dir: &Path, opts: &SweepPlotOptions) -> Result<PlotReport> {
             Kind::Claim => format!("claim {name}"),
             Kind::Metric => name.clone(),
         };
+        // As in `compare`: a claim censored on some seed of some cell is drawn by its medians,
+        // without intervals (a mean of bounds is no estimate).
+        let censored = *kind == Kind::Claim
+            && cells.iter().any(|a| {
+                a.seeds
+                    .iter()
+                    .any(|s| s.ok && s.claims.get(name).is_some_and(|c| c.censored))
+            });
         let mut any = false;
         let mut columns = Vec::new();
         for combo in &combos {
@@ -479,8 +494,12 @@ pub fn plot_sweep(dir: &Path, opts: &SweepPlotOptions) -> Result<PlotReport> {
                     .into_iter()
                     .map(|v| v.1)
                     .collect();
-                let (lo, hi) = opts.bootstrap.mean_ci(&xs);
-                let mean = stats::mean(&xs);
+                let (lo, hi, mean) = if censored {
+                    (f64::NAN, f64::NAN, stats::median(&xs))
+                } else {
+                    let (lo, hi) = opts.bootstrap.mean_ci(&xs);
+                    (lo, hi, stats::mean(&xs))
+                };
                 any |= mean.is_finite();
                 points.push(Point {
                     x: *x,
@@ -549,12 +568,19 @@ pub fn plot_sweep(dir: &Path, opts: &SweepPlotOptions) -> Result<PlotReport> {
             continue;
         }
         let fig = GridFigure {
-            caption: format!(
-                "{what} vs {}: mean over seeds, 95% bootstrap CI ({} resamples, seed {})",
-                xkey.as_deref().unwrap_or("the sweep"),
-                opts.bootstrap.resamples,
-                opts.bootstrap.seed
-            ),
+            caption: if censored {
+                format!(
+                    "{what} vs {}: median over seeds (censored values: no mean, no interval)",
+                    xkey.as_deref().unwrap_or("the sweep"),
+                )
+            } else {
+                format!(
+                    "{what} vs {}: mean over seeds, 95% bootstrap CI ({} resamples, seed {})",
+                    xkey.as_deref().unwrap_or("the sweep"),
+                    opts.bootstrap.resamples,
+                    opts.bootstrap.seed
+                )
+            },
             columns,
             key: Vec::new(),
         };
