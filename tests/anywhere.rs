@@ -101,12 +101,10 @@ fn named_experiments_and_the_pr2_model_work_outside_the_repository() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(String::from_utf8_lossy(&out.stdout).contains("C3"));
+    // Recorded by its path in the shipped tree (the experiment root) and its contents.
     let (path, sha) = input_of(&work.join("runs"));
+    assert_eq!(path, "models/pr2_right_arm.xml");
     assert_eq!(sha, sensorimotor::util::sha256_file(&pr2()).unwrap());
-    assert!(
-        Path::new(&path).starts_with(sensorimotor::util::canonical_path(tree)),
-        "{path}"
-    );
 }
 
 #[test]
@@ -135,16 +133,17 @@ fn a_spec_files_paths_resolve_against_it_and_command_line_paths_against_the_work
             "{args:?}: {}",
             String::from_utf8_lossy(&o.stderr)
         );
-        input_of(&work.join(out)).0
+        input_of(&work.join(out))
     };
-    let read = run("runs1", &[]);
+    // Inputs inside the experiment root are recorded relative to it, others by absolute path.
+    let light = sensorimotor::util::sha256_file(&data("light_two_link.xml")).unwrap();
     assert_eq!(
-        Path::new(&read),
-        sensorimotor::util::canonical_path(&specs.join("arms/light.xml"))
+        run("runs1", &[]),
+        ("arms/light.xml".to_string(), light.clone())
     );
     // `--set arm.model=...` is a command-line path: relative to the working directory.
     std::fs::copy(data("light_two_link.xml"), work.join("here.xml")).unwrap();
-    let read = run("runs2", &["--set", "arm.model=here.xml"]);
+    let (read, _) = run("runs2", &["--set", "arm.model=here.xml"]);
     assert_eq!(
         Path::new(&read),
         sensorimotor::util::canonical_path(&work.join("here.xml"))
@@ -164,9 +163,13 @@ fn a_spec_files_paths_resolve_against_it_and_command_line_paths_against_the_work
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
+    // The repository is the root: its models/, not the working directory's (there is none).
     assert_eq!(
-        Path::new(&input_of(&work.join("runs3")).0),
-        sensorimotor::util::canonical_path(&pr2())
+        input_of(&work.join("runs3")),
+        (
+            "models/pr2_right_arm.xml".to_string(),
+            sensorimotor::util::sha256_file(&pr2()).unwrap()
+        )
     );
     assert!(
         !cache.exists(),

@@ -203,3 +203,99 @@ fn a_sweep_directory_of_an_older_layout_is_refused() {
     .unwrap_err();
     assert!(e.to_string().contains("earlier version"), "{e}");
 }
+
+/// A copy of the tree a sweep needs (`experiments/`, `models/`) at `dir`, real files (not links).
+fn copy_tree(dir: &Path) {
+    for sub in ["experiments", "models"] {
+        std::fs::create_dir_all(dir.join(sub)).unwrap();
+        for e in std::fs::read_dir(common::root().join(sub)).unwrap() {
+            let p = e.unwrap().path();
+            std::fs::copy(&p, dir.join(sub).join(p.file_name().unwrap())).unwrap();
+        }
+    }
+}
+
+/// `sweep optimisation` made cheap, shard `k` of 2, run in the tree at `dir` into `dir/sw`.
+fn shard_in(dir: &Path, k: usize) {
+    let shard = format!("{k}/2");
+    let out = bin()
+        .current_dir(dir)
+        .args([
+            "sweep",
+            "optimisation",
+            "--set",
+            "grid_points=21",
+            "--set",
+            "targets.count=1",
+            "--seeds",
+            "0..2",
+            "--shard",
+            &shard,
+            "--jobs",
+            "1",
+            "--quiet",
+            "--out",
+            "sw",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+#[test]
+fn shards_run_from_two_copies_of_the_tree_merge_and_a_copy_with_another_model_does_not() {
+    let d = tempfile::tempdir().unwrap();
+    let (a, b, c) = (d.path().join("a"), d.path().join("b"), d.path().join("c"));
+    for t in [&a, &b, &c] {
+        copy_tree(t);
+    }
+    // The third copy's model differs by one comment: another input.
+    let model = c.join("models/pr2_right_arm.xml");
+    let mut text = std::fs::read_to_string(&model).unwrap();
+    text.push_str("<!-- edited -->\n");
+    std::fs::write(&model, text).unwrap();
+    shard_in(&a, 1);
+    shard_in(&b, 2);
+    shard_in(&c, 2);
+    // The recorded input is the model by its path in the tree and its contents.
+    let meta = std::fs::read_to_string(a.join("sw/sweep.toml")).unwrap();
+    assert!(
+        meta.contains("path = \"models/pr2_right_arm.xml\"")
+            && !meta.contains(&*a.to_string_lossy()),
+        "{meta}"
+    );
+    let merge = |x: &Path, y: &Path, out: &str| {
+        bin()
+            .current_dir(d.path())
+            .arg("merge")
+            .arg(x.join("sw"))
+            .arg(y.join("sw"))
+            .args(["--out", out])
+            .output()
+            .unwrap()
+    };
+    let out = merge(&a, &b, "merged");
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let summary = std::fs::read_to_string(d.path().join("merged/summary.csv")).unwrap();
+    assert_eq!(
+        summary.lines().count(),
+        3,
+        "a header and both seeds: {summary}"
+    );
+    let out = merge(&a, &c, "refused");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("models/pr2_right_arm.xml"), "{err}");
+    assert!(!d.path().join("refused/summary.csv").exists());
+}

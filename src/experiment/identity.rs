@@ -4,9 +4,13 @@
 //! a directory that holds another sweep.
 //!
 //! The identity is the experiment's name, the resolved spec (its hash), `--model` (path), every
-//! file the study reads ([`super::study::Study::inputs`], with `--model` among them) by absolute
-//! path *and* SHA-256 of its contents, and the crate's version. What it cannot see: files those
-//! files include (an MJCF `<include>`), and code changes within one crate version.
+//! file the study reads ([`super::study::Study::inputs`], with `--model` among them) by its path
+//! *and* the SHA-256 of its contents, and the crate's version. A path inside the experiment root
+//! ([`super::spec::root_of`]: the repository for its `experiments/`) is recorded relative to
+//! it, so two byte-identical copies of a tree at different places (a cluster's node-local
+//! scratch folders) give one identity and their shards merge; a path outside it is absolute.
+//! What it cannot see: files those files include (an MJCF `<include>`), and code changes within
+//! one crate version.
 
 use std::path::{Path, PathBuf};
 
@@ -20,7 +24,9 @@ use super::{ExperimentError, Result};
 /// One file a result depends on.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct InputFile {
-    /// Absolute path (canonical).
+    /// Its path relative to the experiment root when it lies inside it, else absolute
+    /// (canonical either way; files written before identities were relative hold absolute
+    /// paths, which readers only display).
     pub path: String,
     /// SHA-256 of its contents (64 hex digits).
     pub sha256: String,
@@ -33,13 +39,23 @@ pub struct Identity {
     pub experiment: String,
     /// The resolved spec's hash ([`ResolvedSpec::hash`]).
     pub spec_hash: String,
-    /// `--model`, absolute, if given.
+    /// `--model`, if given: relative to the experiment root inside it, else absolute.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub model_override: Option<String>,
     /// The files the study reads, sorted by path.
     pub inputs: Vec<InputFile>,
     /// This crate's version.
     pub crate_version: String,
+}
+
+/// The canonical path `path` as an identity records it: relative to `root` (canonical too) when
+/// inside it, else absolute.
+fn as_recorded(path: &Path, root: &Path) -> String {
+    let root = crate::util::canonical_path(root);
+    match path.strip_prefix(&root) {
+        Ok(rel) if !rel.as_os_str().is_empty() => rel.display().to_string(),
+        _ => path.display().to_string(),
+    }
 }
 
 impl Identity {
@@ -61,11 +77,12 @@ impl Identity {
         let resolved = &prepared.resolved;
         let name = &resolved.spec.name;
         let seed = resolved.spec.seeds.first().copied().unwrap_or(0);
+        let root = prepared.root.as_deref().unwrap_or(cwd);
         let ctx = RunCtx {
             experiment: name,
             seed,
             model_override: model,
-            root: prepared.root.as_deref().unwrap_or(cwd),
+            root,
             cwd,
             cli_overrides: &resolved.overrides,
             // only the input files are asked for here; they do not depend on the baselines
@@ -80,7 +97,7 @@ impl Identity {
         for p in paths {
             let p = if p.is_absolute() { p } else { cwd.join(p) };
             let canon = crate::util::canonical_path(&p);
-            let path = canon.display().to_string();
+            let path = as_recorded(&canon, root);
             if inputs.iter().any(|i| i.path == path) {
                 continue;
             }
@@ -96,7 +113,7 @@ impl Identity {
         Ok(Identity {
             experiment: name.clone(),
             spec_hash: resolved.hash(),
-            model_override: model.map(|m| crate::util::canonical_path(m).display().to_string()),
+            model_override: model.map(|m| as_recorded(&crate::util::canonical_path(m), root)),
             inputs,
             crate_version: super::provenance::crate_version().to_string(),
         })
@@ -221,6 +238,29 @@ mod tests {
             }],
             crate_version: "0.1.0".into(),
         }
+    }
+
+    #[test]
+    fn a_path_inside_the_root_is_recorded_relative_to_it_one_outside_absolute() {
+        let d = tempfile::tempdir().unwrap();
+        let root = crate::util::canonical_path(d.path());
+        let inside = root.join("models/arm.xml");
+        assert_eq!(as_recorded(&inside, &root), "models/arm.xml");
+        assert_eq!(as_recorded(&inside, d.path()), "models/arm.xml");
+        let outside = Path::new("/elsewhere/arm.xml");
+        assert_eq!(as_recorded(outside, &root), "/elsewhere/arm.xml");
+        // The same file in two copies of a tree: one recorded path, one identity.
+        let at = |r: &Path| Identity {
+            inputs: vec![InputFile {
+                path: as_recorded(&r.join("models/arm.xml"), r),
+                sha256: "a".repeat(64),
+            }],
+            ..id(&"a".repeat(64))
+        };
+        assert_eq!(
+            at(Path::new("/scratch/a")).hash(),
+            at(Path::new("/scratch/b")).hash()
+        );
     }
 
     #[test]
