@@ -455,3 +455,73 @@ fn a_claim_on_an_unknown_metric_is_an_error_naming_the_closest() {
     // Nothing is published.
     assert!(run_dirs(&d.path().join("runs/fake")).is_empty());
 }
+
+#[test]
+fn a_label_names_the_run_directory_and_is_recorded() {
+    let d = tempfile::tempdir().unwrap();
+    let spec = Spec::load(&specs_dir().join("fake.toml")).unwrap();
+    let opts = |label: Option<&str>| RunOptions {
+        label: label.map(str::to_string),
+        seed: Some(0),
+        ..run_opts(d.path())
+    };
+    let r = runner::run_spec(&spec, &registry(Fake::default()), &opts(Some("tuned.1"))).unwrap();
+    let name = r.run_dir.file_name().unwrap().to_string_lossy().to_string();
+    let (stamp, rest) = name.split_once('-').unwrap();
+    assert!(
+        stamp.ends_with('Z') && rest.starts_with("tuned.1-s0-"),
+        "{name}"
+    );
+    assert_eq!(r.provenance.run_id, name);
+    assert_eq!(r.provenance.label.as_deref(), Some("tuned.1"));
+    let prov = std::fs::read_to_string(r.run_dir.join("provenance.toml")).unwrap();
+    assert!(prov.contains("label = \"tuned.1\""), "{prov}");
+    // Without one: no label in the name or the provenance.
+    let r = runner::run_spec(&spec, &registry(Fake::default()), &opts(None)).unwrap();
+    let name = r.run_dir.file_name().unwrap().to_string_lossy().to_string();
+    assert!(name.split_once('-').unwrap().1.starts_with("s0-"), "{name}");
+    assert!(r.provenance.label.is_none());
+    // A label a directory name cannot carry is refused before anything runs.
+    for bad in ["a/b", ".hidden", "", "-x", "a b"] {
+        let f = Fake::default();
+        let e = runner::run_spec(&spec, &registry(f.clone()), &opts(Some(bad))).unwrap_err();
+        assert!(matches!(e, ExperimentError::BadLabel { .. }), "{bad}: {e}");
+        assert_eq!(f.calls.load(Ordering::SeqCst), 0, "{bad}");
+    }
+}
+
+#[test]
+fn a_sweep_records_its_label_and_a_resume_under_another_is_refused() {
+    use sensorimotor::experiment::sweep::{self, SweepOptions};
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("sw");
+    let opts = |label: &str| SweepOptions {
+        label: Some(label.to_string()),
+        ..crate::common::gain_sweep_opts(&out)
+    };
+    let spec = crate::common::fake_spec();
+    sweep::sweep(&spec, &registry(Fake::default()), &opts("first")).unwrap();
+    let meta = std::fs::read_to_string(out.join("sweep.toml")).unwrap();
+    assert!(meta.contains("label = \"first\""), "{meta}");
+    let r = sweep::sweep(&spec, &registry(Fake::default()), &opts("first")).unwrap();
+    assert_eq!(r.ran, 0, "resumed");
+    let e = sweep::sweep(&spec, &registry(Fake::default()), &opts("second")).unwrap_err();
+    assert!(e.to_string().contains("label `first`, not `second`"), "{e}");
+    assert_eq!(
+        sweep::default_dir("fake", Some("first")),
+        Path::new("sweeps/fake-first")
+    );
+    assert_eq!(sweep::default_dir("fake", None), Path::new("sweeps/fake"));
+}
+
+#[test]
+fn a_bad_label_is_one_error_line_naming_it() {
+    let d = crate::common::scratch();
+    for cmd in ["run", "sweep"] {
+        crate::common::fails_with_one_line(
+            d.path(),
+            &[cmd, "learning", "--label", "a/b"],
+            &["--label `a/b`", "letters, digits"],
+        );
+    }
+}

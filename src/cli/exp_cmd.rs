@@ -61,6 +61,10 @@ pub struct RunArgs {
     /// seed with the time elapsed and left). Errors and the results are printed all the same.
     #[arg(long, short)]
     pub quiet: bool,
+    /// Name this run, e.g. `--label tuned-starts`: its directory becomes
+    /// `<time>-<NAME>-<seeds>-<hash>` and provenance.toml records it (ASCII letters, digits, _ . -).
+    #[arg(long, value_name = "NAME")]
+    pub label: Option<String>,
 }
 
 #[derive(Debug, Args)]
@@ -98,6 +102,10 @@ pub struct SweepArgs {
     /// (cell, seed) with the time elapsed and left). Errors and the results are printed all the same.
     #[arg(long, short)]
     pub quiet: bool,
+    /// Name this sweep, e.g. `--label tuned-starts`: sweep.toml records it, and the default
+    /// directory becomes `sweeps/<experiment>-<NAME>` (ASCII letters, digits, _ . -).
+    #[arg(long, value_name = "NAME")]
+    pub label: Option<String>,
 }
 
 #[derive(Debug, Args)]
@@ -259,6 +267,7 @@ pub fn run_run(a: RunArgs) -> anyhow::Result<ExitCode> {
         true_model: a.true_model,
         inputs: Default::default(),
         progress: progress(a.quiet),
+        label: a.label,
     };
     let mut out = std::io::stdout().lock();
     if a.print_spec {
@@ -281,6 +290,7 @@ pub fn run_sweep(a: SweepArgs) -> anyhow::Result<ExitCode> {
         shard: a.shard.as_deref().map(sweep::parse_shard).transpose()?,
         retry_failed: a.retry_failed,
         progress: progress(a.quiet),
+        label: a.label,
         model,
         base_dir: cwd(),
     };

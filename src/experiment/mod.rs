@@ -122,6 +122,12 @@ pub enum ExperimentError {
         /// What is wrong.
         reason: String,
     },
+    /// `--label` is not a name a directory can carry.
+    #[error("--label `{label}`: a label is 1 to {MAX_LABEL_CHARS} letters, digits, `_`, `.` or `-`, starting with a letter or digit (it becomes part of a directory name), e.g. `--label tuned-starts`")]
+    BadLabel {
+        /// The label as given.
+        label: String,
+    },
     /// `--shard` is not `K/N` with `1 <= K <= N`.
     #[error("--shard `{arg}`: expected K/N with 1 <= K <= N, e.g. `2/8`")]
     BadShard {
@@ -564,6 +570,27 @@ pub fn check_jobs(jobs: Option<usize>) -> Result<()> {
 }
 
 /// Checks a seed: at most [`crate::util::limits::MAX_SEED`] (2^63 - 1, what TOML can record).
+/// The longest `--label`: the label goes into directory names, with a time stamp and a hash.
+pub const MAX_LABEL_CHARS: usize = 64;
+
+/// `--label NAME` of `run` and `sweep`: 1 to [`MAX_LABEL_CHARS`] ASCII letters, digits, `_`,
+/// `.` or `-`, the first a letter or digit (no hidden `.` directories, nothing a shell or a path
+/// would read otherwise).
+pub fn check_label(label: &str) -> Result<()> {
+    let ok = (1..=MAX_LABEL_CHARS).contains(&label.len())
+        && label.starts_with(|c: char| c.is_ascii_alphanumeric())
+        && label
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '-'));
+    if ok {
+        Ok(())
+    } else {
+        Err(ExperimentError::BadLabel {
+            label: label.to_string(),
+        })
+    }
+}
+
 pub fn check_seed(what: &str, seed: u64) -> Result<()> {
     check_bound(
         what,

@@ -45,9 +45,13 @@ pub struct Provenance {
     /// written before it was recorded.
     #[serde(default)]
     pub identity: String,
-    /// The files the run read (the model), by absolute path and SHA-256.
+    /// The files the run read (the model), by path (relative to the experiment root inside
+    /// it) and SHA-256.
     #[serde(default)]
     pub inputs: Vec<super::identity::InputFile>,
+    /// `--label`, if given (the run id carries it too).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub label: Option<String>,
 }
 
 /// The MuJoCo version (`mj_versionString()`), in one place.

@@ -79,6 +79,9 @@ pub struct RunOptions {
     /// Progress on stderr: a bar on a terminal, a line per finished seed elsewhere, or nothing
     /// (`--quiet`).
     pub progress: ProgressMode,
+    /// `--label NAME`: the run id carries it after the time stamp
+    /// (`<stamp>-<label>-<seeds>-<hash>`) and `provenance.toml` records it.
+    pub label: Option<String>,
 }
 
 impl Default for RunOptions {
@@ -94,6 +97,7 @@ impl Default for RunOptions {
             true_model: None,
             inputs: InputFiles::new(),
             progress: ProgressMode::Auto,
+            label: None,
         }
     }
 }
@@ -396,8 +400,15 @@ pub fn run_prepared(prepared: &Prepared, opts: &RunOptions) -> Result<RunReport>
     let t0 = Instant::now();
     let hash = resolved.hash();
     let identity_hash = identity.hash();
+    let label = match &opts.label {
+        Some(l) => {
+            super::check_label(l)?;
+            format!("{l}-")
+        }
+        None => String::new(),
+    };
     let base_id = format!(
-        "{}-{}-{}",
+        "{}-{label}{}-{}",
         provenance::compact_stamp(start),
         run_dir::seeds_label(&seeds),
         &identity_hash[..8]
@@ -457,6 +468,7 @@ pub fn run_prepared(prepared: &Prepared, opts: &RunOptions) -> Result<RunReport>
             model_override: opts.model.as_ref().map(|p| p.display().to_string()),
             identity: identity_hash.clone(),
             inputs: identity.inputs.clone(),
+            label: opts.label.clone(),
         };
         let prov_path = partial.join("provenance.toml");
         write_file(&prov_path, to_toml("provenance.toml", &prov)?.as_bytes())?;
@@ -538,6 +550,9 @@ pub fn run_target(
     out: &mut dyn Write,
 ) -> Result<Outcome> {
     check_jobs(opts.jobs)?;
+    if let Some(l) = &opts.label {
+        super::check_label(l)?;
+    }
     let specs = specs_for_target(target, &opts.experiments_dir)?;
     let prepared = specs
         .iter()

@@ -79,6 +79,9 @@ pub struct SweepOptions {
     pub progress: ProgressMode,
     /// `--model other.xml`.
     pub model: Option<PathBuf>,
+    /// `--label NAME`: recorded in `sweep.toml`; the default directory is
+    /// `sweeps/<experiment>-<label>`.
+    pub label: Option<String>,
     /// The working directory: command-line paths (`--set`, the axes) resolve against it, and a
     /// spec's without a file; a spec file's own against its experiment root ([`spec::root_of`]).
     pub base_dir: PathBuf,
@@ -94,6 +97,7 @@ impl Default for SweepOptions {
             shard: None,
             retry_failed: false,
             progress: ProgressMode::Auto,
+            label: None,
             model: None,
             base_dir: std::env::current_dir().unwrap_or_else(|_| PathBuf::from(".")),
         }
@@ -145,6 +149,9 @@ pub struct SweepMeta {
     /// SHA-256, crate version.
     #[serde(default)]
     pub identity: Option<Identity>,
+    /// `--label`, if given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub label: Option<String>,
 }
 
 /// One cell of the grid, prepared (resolved and checked by its study).
@@ -235,6 +242,10 @@ fn claim_sweep_dir(dir: &Path, meta: &SweepMeta) -> Result<()> {
             ),
         }
     }
+    if old.label != meta.label {
+        let f = |l: &Option<String>| l.as_deref().map_or("none".into(), |l| format!("`{l}`"));
+        what.push(format!("label {}, not {}", f(&old.label), f(&meta.label)));
+    }
     if old.grid != meta.grid {
         what.push(format!("grid `{}`, not `{}`", old.grid, meta.grid));
     }
@@ -283,6 +294,9 @@ type Axes = Vec<(String, Vec<Value>)>;
 /// The sweep's axes and grid size, after checking `--jobs`, the seeds and the grid's bounds.
 fn check_sweep_args(opts: &SweepOptions) -> Result<(Axes, usize)> {
     check_jobs(opts.jobs)?;
+    if let Some(l) = &opts.label {
+        super::check_label(l)?;
+    }
     if opts.seeds.is_empty() {
         return Err(ExperimentError::BadSeeds {
             arg: String::new(),
@@ -441,7 +455,7 @@ pub fn sweep(spec: &Spec, registry: &Registry, opts: &SweepOptions) -> Result<Sw
     let dir = opts
         .out
         .clone()
-        .unwrap_or_else(|| PathBuf::from("sweeps").join(&spec.name));
+        .unwrap_or_else(|| default_dir(&spec.name, opts.label.as_deref()));
     let cells_dir = dir.join("cells");
     let total = cells.len() * n_seeds;
     let items: Vec<(usize, usize)> = (0..total)
@@ -463,6 +477,7 @@ pub fn sweep(spec: &Spec, registry: &Registry, opts: &SweepOptions) -> Result<Sw
         grid: canonical_grid(&axes),
         identity_hash: base_identity.hash(),
         identity: Some(base_identity.clone()),
+        label: opts.label.clone(),
     };
     claim_sweep_dir(&dir, &meta)?;
     std::fs::create_dir_all(&cells_dir)
@@ -582,6 +597,16 @@ fn finished(
         }
     }
     (done, todo)
+}
+
+/// A sweep's directory without `--out`: `sweeps/<experiment>`, or `sweeps/<experiment>-<label>`
+/// with `--label`.
+pub fn default_dir(experiment: &str, label: Option<&str>) -> PathBuf {
+    let name = match label {
+        Some(l) => format!("{experiment}-{l}"),
+        None => experiment.to_string(),
+    };
+    PathBuf::from("sweeps").join(name)
 }
 
 /// A (cell, seed) as progress names it: `agent.babble_samples=40 seed 1` (`seed 1` without axes).
