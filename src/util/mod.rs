@@ -178,13 +178,26 @@ pub fn temp_file_pid(name: &str) -> Option<u32> {
 /// Removes the temporary files that [`write_atomic`] calls of processes no longer running left
 /// in `dir` (a process killed between creating and renaming its temporary file). Returns how many.
 pub fn remove_stale_temp_files(dir: &Path) -> usize {
+    remove_stale_temp_files_of(dir, None)
+}
+
+/// [`remove_stale_temp_files`], restricted to the temporary files of target `name` when given
+/// (`.<name>.tmp.<pid>.<random>`).
+fn remove_stale_temp_files_of(dir: &Path, name: Option<&str>) -> usize {
     let Ok(rd) = std::fs::read_dir(dir) else {
         return 0;
     };
+    let prefix = name.map(|n| format!(".{n}.tmp."));
     let mut n = 0;
     for e in rd.flatten() {
-        let name = e.file_name();
-        let Some(pid) = name.to_str().and_then(temp_file_pid) else {
+        let file = e.file_name();
+        let Some(file) = file.to_str() else {
+            continue;
+        };
+        if prefix.as_deref().is_some_and(|p| !file.starts_with(p)) {
+            continue;
+        }
+        let Some(pid) = temp_file_pid(file) else {
             continue;
         };
         if !process_alive(pid) && std::fs::remove_file(e.path()).is_ok() {
@@ -231,6 +244,9 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     }
     std::fs::create_dir_all(dir)?;
     let stem = path.file_name().and_then(|s| s.to_str()).unwrap_or("out");
+    // A writer of this file killed before its rename left its temporary file: this write
+    // supersedes it, so it goes (only a dead process's, only this file's).
+    remove_stale_temp_files_of(dir, Some(stem));
     let prefix = format!(".{stem}.tmp.{}.", std::process::id());
     let mut builder = tempfile::Builder::new();
     builder.prefix(&prefix);
@@ -348,5 +364,25 @@ mod tests {
         std::fs::write(d.path().join(&mine), "").unwrap();
         assert_eq!(remove_stale_temp_files(d.path()), 1);
         assert!(d.path().join(mine).exists());
+    }
+
+    #[test]
+    fn an_atomic_write_removes_a_dead_writers_temp_file_of_the_same_target_only() {
+        let d = tempfile::tempdir().unwrap();
+        // pid 4194304 is above Linux's pid_max limit, so no process has it.
+        let dead_same = d.path().join(".model.json.tmp.4194304.ab12");
+        let dead_other = d.path().join(".other.json.tmp.4194304.ab12");
+        std::fs::write(&dead_same, "half").unwrap();
+        std::fs::write(&dead_other, "half").unwrap();
+        write_atomic(&d.path().join("model.json"), b"{}").unwrap();
+        assert!(
+            !dead_same.exists(),
+            "the dead writer's staging file of model.json stays"
+        );
+        assert!(
+            dead_other.exists(),
+            "another target's staging file was removed"
+        );
+        assert_eq!(std::fs::read(d.path().join("model.json")).unwrap(), b"{}");
     }
 }
