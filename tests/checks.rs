@@ -211,6 +211,14 @@ fn check_set_tries_a_change_and_an_improvement_is_never_a_regression() {
     opts.run.overrides = vec!["gain=1.0".into()];
     let e = check::check(&registry(Fake::default()), &opts, &mut Vec::new()).unwrap_err();
     assert!(e.to_string().contains("--set"), "{e}");
+    // A profile is a named set of defaults: `check --update --profile paper` writes that
+    // profile's baseline (nothing of the fake study is a profile key, so it equals the other).
+    let mut opts = check_opts(d.path(), true);
+    opts.run.overrides = sensorimotor::experiment::profile::Profile::Paper.overrides();
+    assert_eq!(
+        check::check(&registry(Fake::default()), &opts, &mut Vec::new()).unwrap(),
+        Outcome::Pass
+    );
     // A lower gain lowers `err` (lower is better): improvements, exit 0, the spec's difference
     // from the baseline's named, and the JSON and JUnit reports written.
     let mut opts = check_opts(d.path(), false);

@@ -57,6 +57,8 @@ mod plots;
 mod probe_util;
 /// Progress on stderr off a terminal (`run`, `sweep`, `check`) and `--quiet`.
 mod progress;
+/// `--profile paper`: the paper's method beside ours.
+mod profile;
 /// The references made cheap without changing them: the true model's memory, the secant
 /// search's exact costs, a typed reason for a reference that cannot run.
 mod references;

@@ -29,6 +29,11 @@ pub fn jobs(s: &str) -> Result<usize, String> {
     }
 }
 
+/// `--profile`: `ours` or `paper`.
+pub fn profile(s: &str) -> Result<sensorimotor::experiment::profile::Profile, String> {
+    s.trim().parse().map_err(|e| format!("{e}"))
+}
+
 /// `babble --samples`: a count in `1..=MAX_BABBLE_SAMPLES`.
 pub fn babble_samples(s: &str) -> Result<usize, String> {
     match s.trim().parse::<usize>() {

@@ -12,6 +12,7 @@ use sensorimotor::experiment::check::{self, CheckOptions};
 use sensorimotor::experiment::compare::{self, arms, CompareOptions};
 use sensorimotor::experiment::plot::{self, PlotOptions, SweepPlotOptions};
 use sensorimotor::experiment::progress::ProgressMode;
+use sensorimotor::experiment::profile::Profile;
 use sensorimotor::experiment::runner::{self, RunOptions};
 use sensorimotor::experiment::sweep::{self, SweepOptions};
 use sensorimotor::experiment::Registry;
@@ -36,6 +37,11 @@ pub struct RunArgs {
     /// relative to `[params]` (a leading `params.` is accepted); values are TOML literals.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
+    /// Defaults to start from: `ours` (the crate's) or `paper` (every setting where ours differs
+    /// from the paper's method set back to the paper's: README, "Where we differ"). Applied after
+    /// the spec's [params], before --set.
+    #[arg(long, default_value = "ours", value_parser = super::args::profile)]
+    pub profile: Profile,
     /// Run the study on another MJCF arm (random targets inside its joint ranges; a joint subset,
     /// `arm.env.joints`, applies when it names that arm's motor-driven joints).
     #[arg(long)]
@@ -74,6 +80,11 @@ pub struct SweepArgs {
     /// Grid axis: `--set agent.babble_samples=40,80` (repeatable; keys relative to `[params]`).
     #[arg(long = "set", value_name = "KEY=V1,V2,...")]
     pub set: Vec<String>,
+    /// Defaults to start from: `ours` (the crate's) or `paper` (every setting where ours differs
+    /// from the paper's method set back to the paper's: README, "Where we differ"). Applied after
+    /// the spec's [params], before --set.
+    #[arg(long, default_value = "ours", value_parser = super::args::profile)]
+    pub profile: Profile,
     /// Seeds, as a half-open range `0..8`, `0..=7`, or a list `1,2,5`.
     #[arg(long, default_value = "0..5", allow_hyphen_values = true)]
     pub seeds: String,
@@ -137,6 +148,12 @@ pub struct CheckArgs {
     /// applied to every checked experiment; not with --update).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
+    /// Defaults to start from: `ours` (the crate's) or `paper` (every setting where ours differs
+    /// from the paper's method set back to the paper's: README, "Where we differ"). Applied after
+    /// the spec's [params], before --set; with --update it writes that profile's baseline
+    /// (e.g. `--profile paper --baseline results/paper-profile`).
+    #[arg(long, default_value = "ours", value_parser = super::args::profile)]
+    pub profile: Profile,
     /// Also write the outcome as JSON (every compared value, its direction and status).
     #[arg(long, value_name = "FILE.json")]
     pub report: Option<PathBuf>,
@@ -247,6 +264,13 @@ fn cwd() -> PathBuf {
     std::env::current_dir().unwrap_or_else(|_| PathBuf::from("."))
 }
 
+/// The overrides of a run: the profile's entry first, so that every `--set` wins over it.
+fn with_profile(profile: Profile, set: Vec<String>) -> Vec<String> {
+    let mut all = profile.overrides();
+    all.extend(set);
+    all
+}
+
 pub fn run_list(a: ListArgs) -> anyhow::Result<ExitCode> {
     let mut out = std::io::stdout().lock();
     runner::list(&super::shipped::experiments_dir(a.experiments)?, &mut out)?;
@@ -260,7 +284,7 @@ pub fn run_run(a: RunArgs) -> anyhow::Result<ExitCode> {
         experiments_dir: super::shipped::experiments_dir_for(&a.target, a.experiments)?,
         out: a.out,
         seed: a.seed,
-        overrides: a.set,
+        overrides: with_profile(a.profile, a.set),
         model,
         base_dir: cwd(),
         jobs: a.jobs,
@@ -293,6 +317,7 @@ pub fn run_sweep(a: SweepArgs) -> anyhow::Result<ExitCode> {
         label: a.label,
         model,
         base_dir: cwd(),
+        profile: a.profile,
     };
     let mut out = std::io::stdout().lock();
     let experiments = super::shipped::experiments_dir_for(&a.target, a.experiments)?;
@@ -322,7 +347,7 @@ pub fn run_check(a: CheckArgs) -> anyhow::Result<ExitCode> {
             out: a.out,
             jobs: a.jobs,
             base_dir: cwd(),
-            overrides: a.set,
+            overrides: with_profile(a.profile, a.set),
             progress: progress(a.quiet),
             ..RunOptions::default()
         },

@@ -831,7 +831,12 @@ pub fn junit_xml(report: &CheckReport) -> String {
 pub fn check(registry: &Registry, opts: &CheckOptions, out: &mut dyn Write) -> Result<Outcome> {
     if opts.run.seed.is_some()
         || opts.run.model.is_some()
-        || (opts.update && !opts.run.overrides.is_empty())
+        || (opts.update
+            && opts
+                .run
+                .overrides
+                .iter()
+                .any(|a| !super::profile::Profile::is_profile_entry(a)))
     {
         return Err(ExperimentError::CheckTakesDefaults);
     }

@@ -32,6 +32,7 @@ pub mod inputs;
 pub mod overrides;
 pub mod plot;
 pub mod progress;
+pub mod profile;
 pub mod provenance;
 pub mod registry;
 pub mod run_dir;
@@ -101,6 +102,15 @@ pub enum ExperimentError {
         /// The deserialiser's error (names the valid keys or the expected type).
         #[source]
         source: TomlError,
+    },
+    /// A profile name (`--profile`, or an `@profile=` entry among the overrides) that is none of
+    /// the profiles.
+    #[error("unknown profile `{name}`: the profiles are {known}")]
+    UnknownProfile {
+        /// The name as given.
+        name: String,
+        /// The profiles, quoted and joined.
+        known: String,
     },
     /// `--set` is not of the form `key=value`.
     #[error("--set `{arg}`: expected KEY=VALUE (e.g. `--set agent.select.starts=5`)")]
@@ -247,7 +257,7 @@ pub enum ExperimentError {
         source: rayon::ThreadPoolBuildError,
     },
     /// `check` was given per-run options.
-    #[error("check runs the specs' seeds on their models: no --seed or --model; and `check --update` writes the specs' defaults: no --set (try a change with `check --set KEY=VALUE`, without --update)")]
+    #[error("check runs the specs' seeds on their models: no --seed or --model; and `check --update` writes the specs' defaults (under a `--profile`, if given): no --set (try a change with `check --set KEY=VALUE`, without --update)")]
     CheckTakesDefaults,
     /// The experiments directory does not exist (or is not a directory).
     #[error("the experiments folder {} does not exist: give the folder of the spec files with `--experiments DIR` (without the flag: `experiments/` in the working directory, else the experiments shipped in the binary)", dir.display())]

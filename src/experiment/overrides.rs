@@ -1,5 +1,6 @@
-//! The precedence `study defaults` < the spec's `[params]` < `--set key=value` (ripgrep's "last
-//! one wins"), on TOML values, done once for every study.
+//! The precedence `study defaults` < the spec's `[params]` < a profile (`--profile`, carried as
+//! an `@profile=<name>` entry, [`super::profile`]) < `--set key=value` (ripgrep's "last one
+//! wins"), on TOML values, done once for every study.
 //!
 //! `--set` keys are relative to `[params]`: `--set agent.select.starts=5` sets `params.agent.select.starts`
 //! (a leading `params.` is accepted and stripped). A `--set` key must already exist in the merged
@@ -8,18 +9,36 @@
 
 use toml::Value;
 
+use super::profile::{Profile, PROFILE_PREFIX};
 use super::registry::MovedKey;
 use super::{ExperimentError, Result};
 
-/// `defaults` < `file` < `overrides` (`key=value` arguments, applied in order).
+/// `defaults` < `file` < `overrides` (`key=value` arguments and `@profile=<name>` entries,
+/// applied in order).
 pub fn resolve(
     defaults: &toml::Table,
     file: &toml::Table,
     overrides: &[String],
 ) -> Result<toml::Table> {
+    resolve_with_inert(defaults, file, overrides, &|_| Vec::new())
+}
+
+/// [`resolve`], where a profile skips the keys that `inert` lists for the params it is applied
+/// to (keys of a part the study does not run, which the harness refuses to see changed).
+pub fn resolve_with_inert(
+    defaults: &toml::Table,
+    file: &toml::Table,
+    overrides: &[String],
+    inert: &dyn Fn(&toml::Table) -> Vec<String>,
+) -> Result<toml::Table> {
     let mut params = defaults.clone();
     merge_tables(&mut params, file);
     for arg in overrides {
+        if let Some(name) = arg.strip_prefix(PROFILE_PREFIX) {
+            let skip = inert(&params);
+            name.parse::<Profile>()?.apply(&mut params, &skip)?;
+            continue;
+        }
         let (key, value) = parse_override(arg)?;
         set_path(&mut params, &key, value)?;
     }
@@ -46,7 +65,7 @@ pub fn reject_moved(
     }
     // An inline table's keys are dotted keys below the one it sets.
     let mut keys = Vec::new();
-    for arg in overrides {
+    for arg in overrides.iter().filter(|a| !Profile::is_profile_entry(a)) {
         let (key, value) = parse_override(arg)?;
         dotted_keys(&key, &value, &mut keys);
     }
@@ -75,7 +94,7 @@ fn dotted_keys(key: &str, value: &Value, out: &mut Vec<String>) {
 }
 
 /// Whether the dotted `key` exists in `table`.
-fn has_path(table: &toml::Table, key: &str) -> bool {
+pub(crate) fn has_path(table: &toml::Table, key: &str) -> bool {
     get_path(table, key).is_some()
 }
 

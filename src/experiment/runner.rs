@@ -209,7 +209,7 @@ pub fn prepare(spec: &Spec, registry: &Registry, overrides: &[String]) -> Result
         None => format!("experiment `{}`", spec.name),
     };
     super::overrides::reject_moved(&spec.params, &origin, overrides, registry.moved_keys())?;
-    let resolved = spec.resolve(&defaults, overrides)?;
+    let resolved = spec.resolve_with_inert(&defaults, overrides, &|p| study.inert_keys(p))?;
     let prepared =
         study
             .prepare(&resolved.spec.params)

@@ -340,7 +340,18 @@ impl Spec {
     /// Resolves `[params]`: `defaults` < the spec's `[params]` < `overrides` (`--set` arguments,
     /// `key=value`, keys relative to `[params]`; see [`super::overrides`]).
     pub fn resolve(&self, defaults: &toml::Table, overrides: &[String]) -> Result<ResolvedSpec> {
-        let params = super::overrides::resolve(defaults, &self.params, overrides)?;
+        self.resolve_with_inert(defaults, overrides, &|_| Vec::new())
+    }
+
+    /// [`Spec::resolve`], with the keys a profile must leave alone ([`super::overrides::resolve_with_inert`]).
+    pub fn resolve_with_inert(
+        &self,
+        defaults: &toml::Table,
+        overrides: &[String],
+        inert: &dyn Fn(&toml::Table) -> Vec<String>,
+    ) -> Result<ResolvedSpec> {
+        let params =
+            super::overrides::resolve_with_inert(defaults, &self.params, overrides, inert)?;
         let mut spec = self.clone();
         spec.params = params;
         Ok(ResolvedSpec {

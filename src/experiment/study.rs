@@ -299,6 +299,9 @@ pub trait AnyStudy: Send + Sync {
     fn default_params(&self) -> Result<toml::Table, toml::ser::Error>;
     /// Deserialises and checks a resolved `[params]` table.
     fn prepare(&self, params: &toml::Table) -> Result<Arc<dyn PreparedStudy>, ParamsError>;
+    /// The keys that have no effect with these params ([`Study::inert`]); none when the table
+    /// does not deserialise ([`AnyStudy::prepare`] reports that).
+    fn inert_keys(&self, params: &toml::Table) -> Vec<String>;
 }
 
 /// A study with its checked params: what runs each seed.
@@ -516,6 +519,13 @@ impl<S: Study> AnyStudy for Erased<S> {
             study: Arc::clone(&self.0),
             params: checked,
         }))
+    }
+
+    fn inert_keys(&self, params: &toml::Table) -> Vec<String> {
+        match toml::Value::Table(params.clone()).try_into::<S::Params>() {
+            Ok(typed) => self.0.inert(&typed).into_iter().map(|i| i.key).collect(),
+            Err(_) => Vec::new(),
+        }
     }
 }
 

@@ -50,6 +50,7 @@ use super::claims::{self, SeedClaims};
 use super::identity::Identity;
 use super::inputs::InputFiles;
 use super::progress::{Progress, ProgressMode};
+use super::profile::Profile;
 use super::runner::{self, Outcome, Prepared, RunOptions};
 use super::spec::{self, Spec};
 use super::study::{self, RunCtx, RunOutput, SeedFailure};
@@ -85,6 +86,8 @@ pub struct SweepOptions {
     /// The working directory: command-line paths (`--set`, the axes) resolve against it, and a
     /// spec's without a file; a spec file's own against its experiment root ([`spec::root_of`]).
     pub base_dir: PathBuf,
+    /// The defaults every cell starts from (`--profile`; below the axes).
+    pub profile: Profile,
 }
 
 impl Default for SweepOptions {
@@ -100,6 +103,7 @@ impl Default for SweepOptions {
             label: None,
             model: None,
             base_dir: std::env::current_dir().unwrap_or_else(|_| PathBuf::from(".")),
+            profile: Profile::Ours,
         }
     }
 }
@@ -359,12 +363,17 @@ fn prepare_cells(
 ) -> Result<(runner::Prepared, Identity, Vec<GridCell>)> {
     let model = opts.model.as_deref();
     let identity_of = |p: &Prepared| Identity::of_read(p, model, &opts.base_dir, files);
-    let base = runner::prepare(spec, registry, &[])?;
+    let profile = opts.profile.overrides();
+    let base = runner::prepare(spec, registry, &profile)?;
     let base_identity = identity_of(&base)?;
     let mut cells = Vec::with_capacity(n_cells);
     let mut seen: BTreeMap<String, String> = BTreeMap::new();
     for values in grid(axes) {
-        let sets: Vec<String> = values.iter().map(|(k, v)| format!("{k}={v}")).collect();
+        let sets: Vec<String> = profile
+            .iter()
+            .cloned()
+            .chain(values.iter().map(|(k, v)| format!("{k}={v}")))
+            .collect();
         let prepared = runner::prepare(spec, registry, &sets)?;
         let key = cell_key(&values);
         let identity = identity_of(&prepared)?;
