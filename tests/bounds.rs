@@ -10,7 +10,7 @@ use crate::fake_study::Fake;
 fn non_finite_and_unbounded_params_fail_before_running_naming_key_and_bound() {
     let d = scratch();
     let cases: &[(&[&str], &[&str])] = &[
-        // the cases
+        // non-finite values and values past a bound
         (
             &["run", "learning", "--set", "targets.tolerance=inf"],
             &["params.targets.tolerance", "finite"],

@@ -120,7 +120,7 @@ fn merge_never_replaces_an_input_a_sweep_or_an_earlier_merge() {
         })
         .collect();
     let before = read_all(&shards[0]);
-    // Onto an input (the case), or inside one.
+    // Onto an input, or inside one.
     for out in [shards[0].clone(), shards[0].join("merged")] {
         let e = sweep::merge(&shards, &out).unwrap_err();
         assert!(matches!(e, ExperimentError::OutputIsInput { .. }), "{e}");

@@ -103,3 +103,41 @@ fn an_unknown_profile_is_refused_with_the_profiles_named() {
         &["--profile", "papers", "`ours`, `paper`"],
     );
 }
+
+#[test]
+fn the_committed_paper_profile_baseline_was_run_under_the_paper_profile() {
+    let dir = common::root().join("results/paper-profile");
+    let mut n = 0;
+    for e in std::fs::read_dir(&dir).unwrap().flatten() {
+        if !e.path().is_dir() || e.file_name().to_string_lossy().starts_with('.') {
+            continue;
+        }
+        n += 1;
+        let text = std::fs::read_to_string(e.path().join("spec.resolved.toml")).unwrap();
+        let spec: toml::Table = text.parse().unwrap();
+        let params = spec["params"].as_table().unwrap();
+        assert_eq!(
+            at(params, "agent.select.cost").as_str(),
+            Some("mean"),
+            "{e:?}"
+        );
+        assert_eq!(
+            at(params, "agent.select.extra_starts")
+                .as_array()
+                .map(Vec::len),
+            Some(0),
+            "{e:?}"
+        );
+        if params.get("arm").is_some() {
+            assert_eq!(
+                at(params, "arm.env.babble_draw").as_str(),
+                Some("uniform"),
+                "{e:?}"
+            );
+        }
+    }
+    assert!(
+        n >= 6,
+        "every experiment has a paper-profile baseline ({n} found)"
+    );
+}

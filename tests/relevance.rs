@@ -35,7 +35,7 @@ fn split(name: &str) -> (&str, &str) {
     name.split_once('.').unwrap()
 }
 
-/// C5a's rule, written out again from the words: own velocity and own torque each weigh
+/// C5a's rule, written out again from its claim's words: own velocity and own torque each weigh
 /// more than every input of another joint.
 fn governed(output: &str, weights: &[(String, f64)]) -> bool {
     let (_, joint) = split(output);

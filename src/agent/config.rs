@@ -43,19 +43,16 @@ pub struct AgentConfig {
     /// A replan within a move judges "no overshoot" by the move's direction of travel (from where
     /// the move started, [`NoOvershootFrom`](crate::plan::NoOvershootFrom)) instead of the
     /// replan's own start (default: false).
-    /// Measured (`planning_light`, seeds 0-19): it cuts the planned overshoot of seeds 4
-    /// and 8 (0.104 to 0.021 rad, 0.043 to 0.028) but leaves seeds 4 and 6 unsettled (C7c 11 and
-    /// 17 to never), so it is not the default.
+    /// It cuts the planned overshoot of some moves but leaves others unsettled (a replan that
+    /// may not cross the move's start cannot correct an early overshoot), so it is not the
+    /// default.
     pub replan_keeps_move_direction: bool,
     /// Each step along a plan is chosen under the plan's own no-overshoot constraint
     /// ([`super::step_not_past`]: the search's action unless the model predicts it past the
     /// target, else the cheapest admissible one) instead of freely toward the waypoint (ours;
-    /// default false: the paper follows the plan's waypoints). Measured (planning, planning_light,
-    /// seeds 0-9, the `stop` look-ahead): C7a 7/10 and 1/10 either way; it removes the recorded
-    /// overshoot of planning's seed 0 (0.0154 to 0.0039 rad) but that move then stalls (C7c 7 to
-    /// 21), so it is not the default. On the defaults since (the expected cost, planning's
-    /// `learn_resolution` 0.002): planning C7a 8/10 either way, planning_light 7/10 against 9/10
-    /// (`docs/results/2026-12-17-planning-resolution.md`).
+    /// default false: the paper follows the plan's waypoints). It removes overshoot where the
+    /// model predicts it, but a step the constraint holds back can stall the move short of its
+    /// waypoint, so it is not the default.
     pub plan_steps_not_past: bool,
     /// Overshoot tolerance of the planner's no-overshoot constraint (rad or m; default: 0.0).
     pub overshoot_tolerance: f64,
@@ -112,8 +109,7 @@ pub enum AfterPlan {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum LearnThreshold {
-    /// `model.tau_q` times each output's RMS over the babbling data (ours, the default until
-    /// 2026-12). The RMS of a light joint's outputs is inflated by its wandering while babbling, so
+    /// `model.tau_q` times each output's RMS over the babbling data (ours). The RMS of a light joint's outputs is inflated by its wandering while babbling, so
     /// its dead band can exceed what the task resolves: a joint resting 0.06 rad off its target,
     /// predicted on target, teaches the model nothing.
     Rms,

@@ -43,11 +43,9 @@ pub enum ExtraStart {
     /// per joint to reach it: on an arm whose light joints need a thousandth of their effort
     /// bound, 20 iterations do not. One Jacobian and an `n x n` solve; no constant of its own
     /// (the ridge [`GN_RIDGE`] only keeps the normal equations from exact singularity). Rprop
-    /// then refines it like any start, and the deepest minimum wins as before. Measured beside
-    /// the default on every control study (`docs/results/2026-12-17-gauss-newton-start.md`): the
-    /// simulator as the model settles the light seven-joint test arm with it (16 iterations to
-    /// 4), and the PR2's C3 passes on seeds 0-19 (17 of 20 without); not the default, because
-    /// planning_light's C7a passes on fewer seeds with it (7 of 10 against 9).
+    /// then refines it like any start, and the deepest minimum wins as before. The loop's
+    /// selection (`agent.select`) has it by default; the planner's selection and the
+    /// optimisation study do not (README, "Where we differ from the paper", gives both sides).
     GaussNewton,
 }
 
@@ -125,8 +123,8 @@ pub struct SelectConfig {
     /// steers inside the box the loop gives it.
     pub bounds: ActionBounds,
     /// What the search minimises (default: [`CostKind::Expected`], ours; the paper's is
-    /// [`CostKind::Mean`]), and so what [`Selection::cost`] and [`action_cost`] report. Measured
-    /// side by side over seeds 0-9 in `docs/results/2026-12-17-expected-cost.md`.
+    /// [`CostKind::Mean`]), and so what [`Selection::cost`] and [`action_cost`] report (README,
+    /// "Where we differ from the paper", gives both sides).
     pub cost: CostKind,
     /// Weight of each joint position in `W` (default: 1.0, [Paper] Sec. IV-A).
     pub position_weight: f64,
@@ -135,13 +133,13 @@ pub struct SelectConfig {
     /// Random starts of the search; the deepest minimum wins (default: 3, [Paper] Sec. IV-C).
     /// `0` is treated as 1.
     pub starts: usize,
-    /// Deterministic starts besides the random ones (default: `["zero", "previous"]`, ours; the
-    /// paper's is `[]`; `"gauss_newton"` is a third, see [`ExtraStart::GaussNewton`]). With them
-    /// the chosen action's predicted cost is never worse than what Rprop finds from letting go
-    /// or from repeating the last action, so the search cannot kick a joint that rests on its
-    /// target when all random starts end in worse local minima (with the paper's search alone,
-    /// even the simulator as the model settles no target of the PR2 learning study, see
-    /// `docs/results/2026-12-15-learning-light-joints.md`).
+    /// Deterministic starts besides the random ones (default here: `["zero", "previous"]`, ours;
+    /// the loop's `agent.select` adds `"gauss_newton"`, see [`ExtraStart::GaussNewton`]; the
+    /// paper's is `[]`). With them the chosen action's predicted cost is never worse than what
+    /// Rprop finds from letting go or from repeating the last action, so the search cannot kick
+    /// a joint that rests on its target when all random starts end in worse local minima (with
+    /// the paper's search alone, even the simulator as the model settles no target of the PR2
+    /// learning study).
     pub extra_starts: Vec<ExtraStart>,
     /// Iterations per start (overrides `rprop.max_iters` / `gd.max_iters`; default: 20,
     /// [Paper] Sec. IV-C).
@@ -156,10 +154,9 @@ pub struct SelectConfig {
     /// the step-halving of the remaining 19 iterations rarely recovers; 0.1 is [RB1993]'s own
     /// recommendation and still crosses the box within about ten growing steps. A start stops
     /// at `max_iters` or when the gradient vanishes, not on a value tolerance: the cost tends to
-    /// 0 while the arm holds a target, and an absolute value tolerance (1e-6, measured) stops
-    /// starts at several times the minimum (the plain ratio of the optimisation study,
-    /// `rprop_over_grid_worst`, measured 4.9x the grid minimum at a minimum of 2.6e-7 rad^2;
-    /// 1.65x without it). It costs about 7% more evaluations.
+    /// 0 while the arm holds a target, so any absolute value tolerance stops a start at a
+    /// multiple of a minimum that is itself below the tolerance (the optimisation study's
+    /// `rprop_over_grid_worst` shows it). It costs a few more evaluations.
     pub rprop: RpropConfig,
     /// Gradient descent's parameters (its `max_iters` and `record_path` are set from this struct;
     /// default: [`GradientDescentConfig::default`]).
@@ -167,7 +164,7 @@ pub struct SelectConfig {
     /// Run the starts on rayon's thread pool (default: false). The result is identical either way
     /// (each start is independent and the reports keep start order); only wall time differs: on
     /// an idle multi-core machine it divides the time by up to `starts`, on an oversubscribed one
-    /// it is slower than sequential (measured on the 2-core dev box under load: 7.4 ms vs 5.1 ms).
+    /// it is slower than sequential (the threads compete for the cores the seeds already use).
     pub parallel_starts: bool,
     /// Keep each start's path of `(action, cost)` in the [`Selection`] (Fig. 4; default: false).
     pub record_paths: bool,
@@ -1196,8 +1193,8 @@ mod tests {
             // The random starts are the same numbers with or without the extra start.
             assert_eq!(p.starts[0].initial_action, g.starts[0].initial_action);
         }
-        // Without it, 20 iterations from the other starts stop above the minimum on some seed
-        // (measured: 1.12 times it at worst), so the start is what reaches it.
+        // Without it, 20 iterations from the other starts stop above the minimum on some seed,
+        // so the start is what reaches it.
         assert!(worst_paper > 1.05, "worst ratio {worst_paper}");
     }
 

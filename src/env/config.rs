@@ -103,9 +103,8 @@ pub enum BabbleCenter {
     /// bisection on the simulator (ten trial periods per sample), plus the draw. A constant action
     /// held for a long period adds to the velocity a joint already has, so a light, lightly damped
     /// joint babbled around zero soon races from one end of its range to the other, while the
-    /// controller acts near rest; centred on the stop, the samples stay near rest. Measured
-    /// (learning, PR2, seeds 0-9, sensed draw, the `stop` look-ahead): C3 passes on 5 of 10 seeds,
-    /// 2 of 10 with `zero`.
+    /// controller acts near rest; centred on the stop, the samples stay near rest (README,
+    /// "Where we differ from the paper", gives both sides).
     #[default]
     Stop,
 }
@@ -115,7 +114,8 @@ pub enum BabbleCenter {
 #[serde(rename_all = "snake_case")]
 pub enum BabbleLookahead {
     /// One period of full effort against each joint's motion keeps every joint inside its
-    /// watched range (ours, the default until 2026-12-17).
+    /// watched range (ours; the paper's babbling has no look-ahead, and with the full brake this
+    /// is the closest to it).
     Stop,
     /// Ours, the default: the weakest brake of the braking ladder that keeps a moving joint inside
     /// (the ladder the next sample's fallback would climb, from the stopping brake up), held for
@@ -123,12 +123,10 @@ pub enum BabbleLookahead {
     /// any effort above a small one reaches within a period, `stop` accepts a draw after which
     /// only the full brake stays inside, and that brake, held for the period, stops the joint
     /// and drives it back across its range to the velocity limit; from there every later sample
-    /// is cut (the PR2's wrist flex: `docs/results/2026-12-17-controller-box.md`). `rest` refuses
-    /// such draws (redrawn, halved, like a draw that leaves the range). Costs up to the ladder's
-    /// length plus ten trial periods per accepted draw. Chosen from that mechanism (it has no
-    /// constant of its own); measured beside `stop` over seeds 0-9 on every control study
-    /// (same page): the wrist flex's cut share 0.85-1.00 to 0.05-0.20, C3 5/10 both (mean 12.4 to
-    /// 10.8), C6b 9/10 to 10/10, planning C7a 7/10 to 9/10, planning_light C7a 1/10 to 3/10.
+    /// is cut (the PR2's wrist flex is such a joint). `rest` refuses such draws (redrawn,
+    /// halved, like a draw that leaves the range). Costs up to the ladder's length plus ten trial
+    /// periods per accepted draw. Chosen from that mechanism (it has no constant of its own);
+    /// README, "Where we differ from the paper", gives both sides.
     #[default]
     Rest,
 }

@@ -53,9 +53,8 @@ pub struct NoisePrior {
     /// Also in warm refits (default: false: the prior shapes the cold fit only). Rprop follows
     /// only the gradient's signs, so where the likelihood is flat in `sn` (a tiny noise on
     /// noise-free data) even a weak prior sets the direction; a warm refit after Algorithm 2
-    /// replaced a sample then explains the changed sample as noise instead of learning it
-    /// (measured: test `algorithm2_replaces_a_sample_when_the_function_changes_under_a_nearby_query`
-    /// predicts 0.37 for a target of 1.17 with the prior in refits, 1.167 without).
+    /// replaced a sample then explains the changed sample as noise instead of learning it (test
+    /// `algorithm2_replaces_a_sample_when_the_function_changes_under_a_nearby_query`).
     pub in_refits: bool,
 }
 
@@ -124,9 +123,9 @@ pub struct GpFitConfig {
     /// velocities and torques often has its optimum and which Rprop does not reach from the
     /// data-scaled start (it would have to move `sf` and every `lambda_j` far along the ridge of
     /// equal `sf lambda_j`). 0 disables it; else finite and > 1 (default:
-    /// 1000). Measured on the arm data of `benches/sklearn_compare.py` (3 seeds): it wins on 42
-    /// of 150 fits and closes the LML gaps of 1.0 nat at N = 50 and 1.85 at N = 400 (where the
-    /// held-out RMSE ratio of that output drops from 1.34 to 0.76), for about 20% more evaluations.
+    /// 1000, three decades: far enough along the ridge to be in the linear regime, where the
+    /// kernel's curvature over the data's spread is negligible). `benches/sklearn_compare.py`
+    /// measures what it closes.
     pub linear_start: f64,
     /// The optimiser of the objective in log-hyperparameters, per start (default: iRprop+ with 200
     /// iterations, `step_init` 0.5 log-units, `tol_grad` 1e-4 nats per log-unit, `tol_value`
@@ -139,23 +138,19 @@ pub struct GpFitConfig {
     /// `[0.01, 0.05]`).
     pub polish_thresholds: Vec<f64>,
     /// Polish starts from the best optimum with its noise std `sn` multiplied by each factor,
-    /// each > 0 and != 1 (default: `[0.1, 10]`; empty: none). Measured on the arm data of
-    /// `benches/sklearn_compare.py`: the factor 0.1 closes a 15-nat gap at N = 100 (an output whose
-    /// curvature the data-scaled optimum left to the noise), 10 closes gaps of 1–4.3 nats at
-    /// N = 50–200.
+    /// each > 0 and != 1 (default: `[0.1, 10]`; empty: none): a decade either way, so an
+    /// optimum that left curvature to the noise (or noise to the curvature) is tried from the
+    /// other side of that trade.
     pub polish_noise_factors: Vec<f64>,
     /// Random starts of a cold fit beyond the data-scaled one (default: 0; see [`random_start`]),
     /// screened on a subsample (`screen_samples`, `screen_iters`): the best of them is refined on
-    /// the full data only if it beat the data-scaled optimum there. Measured on the arm data of
-    /// `benches/sklearn_compare.py` (3 seeds): 8 close the last LML gap at N = 20 (2.2 to 0.9
-    /// nats) and lower the worst held-out RMSE ratio at N = 50 from 4.7 to 3.0, for 2 to 3 times
-    /// the fit time; the polish starts alone close the other gaps but one of 1.0 nat at N = 50.
+    /// the full data only if it beat the data-scaled optimum there. They multiply the fit time,
+    /// so large fits do without them; small fits have their own count (`small_restarts`).
     pub restarts: usize,
     /// Random starts of a cold fit of at most `small_max_samples` samples (default: 8; such fits
     /// run `max(restarts, small_restarts)`). At N = 20 (the paper's babbling) a fit of one output
-    /// takes about a millisecond, so the restarts cost nothing that matters. Measured on the arm
-    /// data of `benches/sklearn_compare.py` (3 seeds, with the linear-regime start): they close
-    /// the last LML gap of more than 1 nat (2.2 to 0.9 nats at N = 20); 0 turns them off.
+    /// takes about a millisecond, so the restarts cost nothing that matters, and few samples
+    /// leave the likelihood the most local optima; 0 turns them off.
     pub small_restarts: usize,
     /// The largest N at which `small_restarts` apply (default: 50).
     pub small_max_samples: usize,
@@ -165,9 +160,8 @@ pub struct GpFitConfig {
     /// larger than `rprop.tol_value`, the starts stop there (they only have to find their basins)
     /// and the best is refined with `rprop`'s own tolerance, from its point with a tenth of the
     /// initial step (default: 0.01 = `rprop.tol_value`: every start runs to `rprop`'s tolerance,
-    /// nothing is refined). Measured on the arm data of `benches/sklearn_compare.py` (3 seeds,
-    /// restarts 0): 0.2 takes a third fewer evaluations but leaves LML gaps of 1.2 and 1.7 nats at
-    /// N = 100 and 200 that the default closes.
+    /// nothing is refined). A looser start tolerance saves evaluations but can leave a start
+    /// short of its basin's optimum, which the refinement does not recover.
     pub start_tol_value: f64,
     /// Rows of the subsample on which the random starts are screened (default: 40; strided, so
     /// the screening costs little at any N).

@@ -85,10 +85,9 @@ pub struct ForwardModelConfig {
     /// Every this many refits of an output, the refit considers its dropped inputs again (they
     /// restart at `lambda_j spread_j^2 = 0.01`), so a dropped input can come back when the data
     /// say so; 0 = never (default), which is the paper's procedure: each refit considers only the
-    /// inputs kept at the previous one ([Paper] Sec. IV-D). Ours, kept as an option (the default
-    /// was 10 until 2026-12): a timer re-tests whether or not anything changed; on the PR2 the
-    /// weak cross-joint inputs it brings back lower the `relevance` study's strict own-joint
-    /// fraction.
+    /// inputs kept at the previous one ([Paper] Sec. IV-D). Ours, kept as an option: a timer
+    /// re-tests whether or not anything changed; on the PR2 the weak cross-joint inputs it brings
+    /// back lower the `relevance` study's strict own-joint fraction.
     pub retest_every: usize,
     /// Re-test on change (ours; the paper leaves open how dropped inputs come back when the world
     /// changes): when Algorithm 2 replaces one of an output's samples (a poorly predicted
@@ -98,12 +97,10 @@ pub struct ForwardModelConfig {
     /// Default: 10, one move's budget of the reaching claims (C3, C6b: 10 iterations), so that the
     /// samples of the first move after a change (which explore the inputs the change may have
     /// made relevant, e.g. the position of a joint that now carries an uncompensated payload) are
-    /// all tested. Measured on the default specs, seeds 0-4 (2026-12-15): adaptation's C6b
-    /// (worst iterations to re-acquire, budget 10) is 16 with 0, 9 with 5, 10 or 20; relevance's
-    /// strict own-joint fraction is 0.4-0.6 with 0 and 0.1-0.3 with 1, 5, 10 or 20. The window
-    /// length barely matters because on the PR2 Algorithm 2 also replaces samples in a static
-    /// world (where the learned model is poor near samples it has, e.g. while holding a target):
-    /// on five joints, in 36-54 of 59 control iterations, so the window is open most of the time.
+    /// all tested (README, "Where we differ from the paper", gives both sides). The window's
+    /// length matters little on the PR2, because Algorithm 2 also replaces samples in a static
+    /// world (where the learned model is poor near samples it has, e.g. while holding a target),
+    /// so the window is open most of the time.
     pub retest_on_change: usize,
     /// Algorithm 2's prediction-error threshold `tau_q`, **relative to each output's RMS** over
     /// the initial training set (outputs have different units: `dq` vs `dqdot`): a sample is
@@ -116,8 +113,7 @@ pub struct ForwardModelConfig {
     /// Caps each output's GP noise std at its `tau_q_abs` threshold (default: true; only with
     /// `tau_q_abs`). A sample is learned because its error exceeds the threshold; a noise std
     /// above it lets the GP explain that error as noise instead, so the model never fits the
-    /// sample (measured on the light two-link arm: a joint resting 0.09 rad off its target for a
-    /// whole move, with sn = 0.09 rad; with the cap C3 passed on 10 of 10 seeds against 0).
+    /// sample (a joint can then rest off its target by the noise std for a whole move).
     pub noise_below_threshold: bool,
     /// Algorithm 2's closeness threshold `tau_k`, **relative to the signal variance** (a
     /// correlation in (0, 1)): a training sample is close to the new one when `k(x, X_i) / sf >

@@ -52,8 +52,8 @@ pub struct RrtStarConfig {
     pub rewire_tolerance: f64,
     /// Random starts of the action selection that extends the tree toward a sample (default: 1:
     /// the extension is an exploration heuristic, a good action suffices and the global minimum is
-    /// not needed; the loop's SteerToState keeps `select.starts`. Measured: one start instead of
-    /// three cuts the plan time by about 2.5x on the bench's 5-joint case).
+    /// not needed; the loop's SteerToState keeps `select.starts`. The plan time scales with the
+    /// starts, `benches/` has the 5-joint case).
     pub extend_starts: usize,
     /// Random starts of the action selection used for choose-parent, rewiring and the goal
     /// connection (default: 1).

@@ -69,7 +69,7 @@
 //!   computed"), the search stops at the first goal connection; the tree is not refined further.
 //! - In a dynamics tree with one-period edges, choose-parent and rewiring rarely succeed once the
 //!   state has more dimensions than the action: from another node, one action (n-D) reaches a 2n-D
-//!   state only by coincidence. Measured (tests/control.rs): a few parent changes and rewires in
+//!   state only by coincidence. In tests/control.rs: a few parent changes and rewires in
 //!   1-joint trees, almost none on 5 joints. They are kept (RRT* by the book, and cheap thanks to
 //!   the pruning above), but most of the path quality comes from the sampler and the connection.
 //! - Everything is sequential and uses only `rng`, so a seed gives the same tree bit for bit

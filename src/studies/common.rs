@@ -68,7 +68,7 @@ pub struct TargetsConfig {
     /// Number of seeded targets when `explicit` is empty (default: 4).
     pub count: usize,
     /// Size of each seeded step from the previous target, per joint (rad; default: 0.5, the
-    /// step of the reaching test). The sign is random; a step that would leave the
+    /// step of the learning study's reaching claim C3). The sign is random; a step that would leave the
     /// joint's usable range (less `margin`; the soft limits where its safety controller has them,
     /// see [`crate::env::JointInfo::usable_range`]) goes the other way. Continuous joints have no
     /// range.
@@ -78,7 +78,7 @@ pub struct TargetsConfig {
     /// Control iterations spent on each target (default: 15 = 7.5 s at 0.5 s).
     pub iterations: usize,
     /// A joint has reached its target when within this distance and staying there (rad;
-    /// default: 0.05, the reaching test).
+    /// default: 0.05, the reaching claim C3's tolerance).
     pub tolerance: f64,
 }
 

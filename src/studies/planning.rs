@@ -43,9 +43,8 @@ pub struct PlanningParams {
 /// of the 0.05 rad reaching tolerance; see [`AgentConfig::learn_resolution`]). Chosen from that
 /// rule, not by sweeping C7a. With the loop's 0.01 rad a light joint can rest 0.01-0.03 rad past
 /// its target for a whole move while every one-period prediction error stays under 0.01 rad, so
-/// the model never learns the rest it mispredicts (traced on planning_light's seed 2: the wrist
-/// flex rested 0.0128 rad past the target at zero effort, its predicted step 0.0074 rad off);
-/// measured side by side in `docs/results/2026-12-17-planning-resolution.md`.
+/// the model never learns the rest it mispredicts (README, "Where we differ from the paper",
+/// gives both resolutions side by side).
 pub const PLANNING_LEARN_RESOLUTION: f64 = 0.002;
 
 impl Default for PlanningParams {

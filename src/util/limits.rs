@@ -42,9 +42,8 @@ pub const MAX_CONTROL_PERIOD_S: f64 = 10.0;
 pub const MAX_BABBLE_SAMPLES: usize = 100_000;
 
 /// Largest training set of one GP (`agent.model.max_samples`, `fit --max-samples`): the exact
-/// GP's fit costs O(N^3) per likelihood evaluation and O(N^2) memory per output. Measured on
-/// this machine kind (one output, 6 inputs): N = 500 1.3 s, N = 1000 15 s; N = 2000 is minutes
-/// per output, and the 5000 rows ran for more than 25 minutes.
+/// GP's fit costs O(N^3) per likelihood evaluation and O(N^2) memory per output: at 2000 a fit
+/// of one output takes minutes (docs/FORMATS.md's bounds table gives the costs).
 pub const MAX_MODEL_SAMPLES: usize = 2_000;
 
 /// `fit`'s default sample budget (`--max-samples`): more rows than this are refused unless
