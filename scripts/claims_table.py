@@ -1,6 +1,10 @@
 #!/usr/bin/env python3
 """The README's claims table, generated from results/baseline/<experiment>/claims.json.
 
+Beside each claim, the same claim under `--profile paper` (every setting where our default
+differs from the paper's method set back to the paper's), from results/paper-profile/, written
+by `sensorimotor check --update --profile paper --baseline results/paper-profile`.
+
     python3 scripts/claims_table.py            rewrite the table in README.md
     python3 scripts/claims_table.py --check    exit 1 if README.md and the baseline disagree
     python3 scripts/claims_table.py --print    print the table (Markdown) to stdout
@@ -65,10 +69,18 @@ def claims(root):
     return out
 
 
-def table(rows):
+def paper_cell(exp, c, paper):
+    """The claim under the paper profile: its worst value and result."""
+    for pexp, pc in paper:
+        if pexp == exp and pc["id"] == c["id"]:
+            return f"{fmt(pc['value'])} {'pass' if pc['passed'] else '**FAIL**'}"
+    return "not measured"
+
+
+def table(rows, paper):
     lines = [
-        "| claim | what (as measured) | paper | experiment | value (worst over the seeds) | range | threshold | result | references (worst) |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| claim | what (as measured) | paper | experiment | value (worst over the seeds) | range | threshold | result | paper profile (worst, result) | references (worst) |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for exp, c in rows:
         rng = c.get("range") or [None, None]
@@ -79,7 +91,7 @@ def table(rows):
         )
         lines.append(
             f"| {c['id']} | {c['description']} | {c.get('paper', '')} | `{exp}` | {fmt(c['value'])} "
-            f"| {r} | {c['comparison']} {fmt(c['threshold'])} | {res} | {refs} |"
+            f"| {r} | {c['comparison']} {fmt(c['threshold'])} | {res} | {paper_cell(exp, c, paper)} | {refs} |"
         )
     return lines
 
@@ -97,6 +109,7 @@ def block(lines, begin, end, readme):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--baseline", default="results/baseline", type=pathlib.Path)
+    ap.add_argument("--paper-profile", default="results/paper-profile", type=pathlib.Path)
     ap.add_argument("--readme", default="README.md", type=pathlib.Path)
     mode = ap.add_mutually_exclusive_group()
     mode.add_argument("--check", action="store_true", help="exit 1 if README.md is out of date")
@@ -104,7 +117,7 @@ def main():
     args = ap.parse_args()
 
     rows = claims(args.baseline)
-    new = table(rows)
+    new = table(rows, claims(args.paper_profile))
     if args.print:
         print("\n".join(new))
         return 0

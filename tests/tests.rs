@@ -55,10 +55,10 @@ mod plan_following;
 mod plots;
 /// Running the binary as a hostile user would (the tests by class).
 mod probe_util;
-/// Progress on stderr off a terminal (`run`, `sweep`, `check`) and `--quiet`.
-mod progress;
 /// `--profile paper`: the paper's method beside ours.
 mod profile;
+/// Progress on stderr off a terminal (`run`, `sweep`, `check`) and `--quiet`.
+mod progress;
 /// The references made cheap without changing them: the true model's memory, the secant
 /// search's exact costs, a typed reason for a reference that cannot run.
 mod references;
