@@ -150,8 +150,8 @@ pub struct CheckArgs {
     pub set: Vec<String>,
     /// Defaults to start from: `ours` (the crate's) or `paper` (every setting where ours differs
     /// from the paper's method set back to the paper's: README, "Where we differ"). Applied after
-    /// the spec's [params], before --set; with --update it writes that profile's baseline
-    /// (e.g. `--profile paper --baseline results/paper-profile`).
+    /// the spec's [params], before --set; with --update it writes that profile's baseline (the
+    /// paper's is committed in results/paper-profile).
     #[arg(long, default_value = "ours", value_parser = super::args::profile)]
     pub profile: Profile,
     /// Also write the outcome as JSON (every compared value, its direction and status).
