@@ -388,7 +388,7 @@ pub fn write_csv(path: &Path, header: &[String], rows: &[Vec<f64>]) -> Result<()
         path: path.into(),
         message: e.to_string(),
     })?;
-    crate::util::write_atomic(path, &bytes).map_err(|source| DataError::Io {
+    crate::util::write_atomic_output(path, &bytes).map_err(|source| DataError::Io {
         path: path.into(),
         source,
     })

@@ -399,7 +399,7 @@ pub fn run_fit(a: FitArgs, given: &super::Given) -> anyhow::Result<ExitCode> {
     let json = serde_json::to_vec_pretty(&file)?;
     usable_model(&json, &x, &a.data)?;
     if let Some(out) = &a.out {
-        sensorimotor::util::write_atomic(out, &json)
+        sensorimotor::util::write_atomic_output(out, &json)
             .with_context(|| format!("writing {}", out.display()))?;
         println!("wrote {}", out.display());
     } else {

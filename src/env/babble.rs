@@ -72,9 +72,11 @@ impl Samples {
 
     /// Writes the CSV atomically (temporary file + rename).
     pub fn write_csv(&self, path: &Path) -> Result<(), EnvError> {
-        crate::util::write_atomic(path, self.to_csv_string().as_bytes()).map_err(|e| EnvError::Io {
-            path: path.display().to_string(),
-            reason: e.to_string(),
+        crate::util::write_atomic_output(path, self.to_csv_string().as_bytes()).map_err(|e| {
+            EnvError::Io {
+                path: path.display().to_string(),
+                reason: e.to_string(),
+            }
         })
     }
 }

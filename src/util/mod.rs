@@ -207,6 +207,23 @@ fn remove_stale_temp_files_of(dir: &Path, name: Option<&str>) -> usize {
     n
 }
 
+/// [`write_atomic`] for a file a user names (`fit --out`, `predict --out`, `babble --out`): a
+/// writer of this file killed before its rename left its temporary file, and this write
+/// supersedes it, so it goes first (only a dead process's, only this file's). It reads the
+/// directory once; writers of many files into one directory (a sweep's cells) clean up once for
+/// the directory instead ([`remove_stale_temp_files`]).
+pub fn write_atomic_output(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    if let (Some(dir), Some(name)) = (path.parent(), path.file_name().and_then(|s| s.to_str())) {
+        let dir = if dir.as_os_str().is_empty() {
+            Path::new(".")
+        } else {
+            dir
+        };
+        remove_stale_temp_files_of(dir, Some(name));
+    }
+    write_atomic(path, bytes)
+}
+
 /// Writes `bytes` to `path` atomically: into a temporary file in the same directory
 /// (`tempfile`'s `NamedTempFile`, named `.<name>.tmp.<pid>.<random>` so that
 /// [`remove_stale_temp_files`] can tell a dead writer's leftovers), flushed and synced, then
@@ -244,9 +261,6 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     }
     std::fs::create_dir_all(dir)?;
     let stem = path.file_name().and_then(|s| s.to_str()).unwrap_or("out");
-    // A writer of this file killed before its rename left its temporary file: this write
-    // supersedes it, so it goes (only a dead process's, only this file's).
-    remove_stale_temp_files_of(dir, Some(stem));
     let prefix = format!(".{stem}.tmp.{}.", std::process::id());
     let mut builder = tempfile::Builder::new();
     builder.prefix(&prefix);
@@ -367,14 +381,14 @@ mod tests {
     }
 
     #[test]
-    fn an_atomic_write_removes_a_dead_writers_temp_file_of_the_same_target_only() {
+    fn an_output_write_removes_a_dead_writers_temp_file_of_the_same_target_only() {
         let d = tempfile::tempdir().unwrap();
         // pid 4194304 is above Linux's pid_max limit, so no process has it.
         let dead_same = d.path().join(".model.json.tmp.4194304.ab12");
         let dead_other = d.path().join(".other.json.tmp.4194304.ab12");
         std::fs::write(&dead_same, "half").unwrap();
         std::fs::write(&dead_other, "half").unwrap();
-        write_atomic(&d.path().join("model.json"), b"{}").unwrap();
+        write_atomic_output(&d.path().join("model.json"), b"{}").unwrap();
         assert!(
             !dead_same.exists(),
             "the dead writer's staging file of model.json stays"
