@@ -1,5 +1,5 @@
 //! `check` against a baseline: passing unchanged, a moved metric, and failing closed on a
-//! missing, empty or unreadable baseline.
+//! missing, empty, truncated, edited or mixed baseline (never "0 regressions" from one).
 
 use sensorimotor::experiment::check;
 use sensorimotor::experiment::runner::Outcome;
@@ -78,6 +78,26 @@ fn check_passes_unchanged_and_detects_a_moved_metric() {
     assert!(String::from_utf8(out).unwrap().contains("REGRESSED"));
 }
 
+/// Rewrites a baseline CSV through `f` on its rows (the header is row 0).
+fn edit_csv(path: &std::path::Path, f: impl Fn(&mut Vec<Vec<String>>)) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut rows: Vec<Vec<String>> = text
+        .lines()
+        .map(|l| l.split(',').map(str::to_string).collect())
+        .collect();
+    f(&mut rows);
+    let out: String = rows.iter().map(|r| format!("{}\n", r.join(","))).collect();
+    std::fs::write(path, out).unwrap();
+}
+
+/// Rewrites a baseline's claims.json through `f`.
+fn edit_claims(path: &std::path::Path, f: impl Fn(&mut serde_json::Value)) {
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    f(&mut v);
+    std::fs::write(path, v.to_string()).unwrap();
+}
+
 #[test]
 fn check_fails_closed_on_a_missing_empty_or_unreadable_baseline_file() {
     let d = tempfile::tempdir().unwrap();
@@ -88,81 +108,184 @@ fn check_fails_closed_on_a_missing_empty_or_unreadable_baseline_file() {
         &mut out,
     )
     .unwrap();
-    let base = d.path().join("baseline").join("fake");
+    let root = d.path().join("baseline");
+    let base = root.join("fake");
+    assert!(
+        base.join(check::CHECKSUMS).is_file(),
+        "the update records checksums"
+    );
     let pristine = read_all(&base);
     let restore = || {
+        let _ = std::fs::remove_dir_all(&base);
+        std::fs::create_dir_all(&base).unwrap();
         for (p, b) in &pristine {
             std::fs::write(p, b).unwrap();
         }
     };
     type Damage<'a> = Box<dyn Fn() + 'a>;
-    let damage: Vec<(&str, Damage)> = vec![
+    // Each damage, and what the error says of it when the baseline has no SHA256SUMS (read by
+    // its structure and consistency alone); with SHA256SUMS every one is refused too.
+    let damage: Vec<(&str, &str, Damage)> = vec![
         (
             "claims.json missing",
+            "claims.json: is missing",
             Box::new(|| std::fs::remove_file(base.join("claims.json")).unwrap()),
         ),
         (
             "claims.json empty",
+            "claims.json: is empty",
             Box::new(|| std::fs::write(base.join("claims.json"), "").unwrap()),
         ),
         (
             "claims.json lists no claims",
+            "lacks claim(s) C1, C4",
             Box::new(|| std::fs::write(base.join("claims.json"), "[]").unwrap()),
         ),
         (
             "claims.json not JSON",
+            "is not a claims.json written by `run`",
             Box::new(|| std::fs::write(base.join("claims.json"), "{oops").unwrap()),
         ),
         (
-            "claims.json whose `passed` contradicts its value",
+            "claims.json truncated",
+            "is not a claims.json written by `run`",
             Box::new(|| {
                 let p = base.join("claims.json");
-                let t = std::fs::read_to_string(&p).unwrap();
-                let v: serde_json::Value = serde_json::from_str(&t).unwrap();
-                let mut v = v;
-                v[0]["per_seed"][0]["passed"] = false.into();
-                std::fs::write(&p, v.to_string()).unwrap();
+                let t = std::fs::read(&p).unwrap();
+                std::fs::write(&p, &t[..t.len() / 2]).unwrap();
+            }),
+        ),
+        (
+            "claims.json whose `passed` contradicts its value",
+            "claims.json: claim C1",
+            Box::new(|| {
+                edit_claims(&base.join("claims.json"), |v| {
+                    v[0]["per_seed"][0]["passed"] = false.into()
+                })
             }),
         ),
         (
             "claims.json listing a seed twice",
+            "twice",
             Box::new(|| {
-                let p = base.join("claims.json");
-                let mut v: serde_json::Value =
-                    serde_json::from_str(&std::fs::read_to_string(&p).unwrap()).unwrap();
-                let first = v[0]["per_seed"][0].clone();
-                v[0]["per_seed"].as_array_mut().unwrap().push(first);
-                std::fs::write(&p, v.to_string()).unwrap();
+                edit_claims(&base.join("claims.json"), |v| {
+                    let first = v[0]["per_seed"][0].clone();
+                    v[0]["per_seed"].as_array_mut().unwrap().push(first);
+                })
+            }),
+        ),
+        (
+            "claims.json missing a seed",
+            "has claim C4 on seeds [0, 1, 2, 3], but",
+            Box::new(|| {
+                edit_claims(&base.join("claims.json"), |v| {
+                    v[1]["per_seed"].as_array_mut().unwrap().pop();
+                })
             }),
         ),
         (
             "metrics.csv empty",
+            "metrics.csv: is empty",
             Box::new(|| std::fs::write(base.join("metrics.csv"), "").unwrap()),
         ),
         (
             "metrics.csv header only",
+            "has a header but no rows",
             Box::new(|| std::fs::write(base.join("metrics.csv"), "seed,err\n").unwrap()),
         ),
         (
             "metrics.csv without seeds",
+            "has no `seed` column",
             Box::new(|| std::fs::write(base.join("metrics.csv"), "err\n0.1\n").unwrap()),
         ),
         (
             "metrics.csv garbage cell",
-            Box::new(|| std::fs::write(base.join("metrics.csv"), "seed,err\n0,abc\n").unwrap()),
+            "`abc` is not a number",
+            Box::new(|| {
+                edit_csv(&base.join("metrics.csv"), |r| {
+                    let last = r[1].len() - 1;
+                    r[1][last] = "abc".into()
+                })
+            }),
+        ),
+        (
+            "metrics.csv cut after a row",
+            "metrics.csv: has rows for seeds [0, 1, 2, 3], but",
+            Box::new(|| edit_csv(&base.join("metrics.csv"), |r| drop(r.pop()))),
+        ),
+        (
+            "metrics.csv cut inside a row",
+            "is not CSV",
+            Box::new(|| {
+                edit_csv(&base.join("metrics.csv"), |r| {
+                    let last = r.last_mut().unwrap();
+                    last.truncate(1);
+                })
+            }),
+        ),
+        (
+            "metrics.csv with a seed of another run",
+            "has rows for seeds [0, 1, 2, 3, 7], but",
+            Box::new(|| edit_csv(&base.join("metrics.csv"), |r| r[5][0] = "7".into())),
         ),
         (
             "provenance.toml missing",
+            "provenance.toml: is missing",
             Box::new(|| std::fs::remove_file(base.join("provenance.toml")).unwrap()),
         ),
         (
+            "provenance.toml cut short",
+            "is not a run's provenance.toml",
+            Box::new(|| {
+                let p = base.join("provenance.toml");
+                let t = std::fs::read_to_string(&p).unwrap();
+                std::fs::write(&p, t.lines().take(3).collect::<Vec<_>>().join("\n")).unwrap();
+            }),
+        ),
+        (
+            "provenance.toml of another experiment",
+            "was written for experiment `learning`, not `fake`",
+            Box::new(|| {
+                let p = base.join("provenance.toml");
+                let t = std::fs::read_to_string(&p).unwrap();
+                std::fs::write(
+                    &p,
+                    t.replace("experiment = \"fake\"", "experiment = \"learning\""),
+                )
+                .unwrap();
+            }),
+        ),
+        (
             "spec.resolved.toml empty",
+            "spec.resolved.toml: is empty",
             Box::new(|| std::fs::write(base.join("spec.resolved.toml"), " \n").unwrap()),
         ),
+        (
+            "spec.resolved.toml of another experiment",
+            "was written for experiment `other`, not `fake`",
+            Box::new(|| {
+                let p = base.join("spec.resolved.toml");
+                let t = std::fs::read_to_string(&p).unwrap();
+                std::fs::write(&p, t.replace("name = \"fake\"", "name = \"other\"")).unwrap();
+            }),
+        ),
+        (
+            "spec.resolved.toml with a value edited",
+            "records spec_hash",
+            Box::new(|| {
+                let p = base.join("spec.resolved.toml");
+                let t = std::fs::read_to_string(&p).unwrap();
+                assert!(t.contains("gain = 2.0"), "{t}");
+                std::fs::write(&p, t.replace("gain = 2.0", "gain = 3.0")).unwrap();
+            }),
+        ),
+        (
+            "the experiment's folder missing",
+            "no baseline for experiment `fake`",
+            Box::new(|| std::fs::remove_dir_all(&base).unwrap()),
+        ),
     ];
-    for (what, f) in damage {
-        restore();
-        f();
+    let run = |what: &str| -> String {
         let mut out = Vec::new();
         let r = check::check(
             &registry(Fake::default()),
@@ -176,11 +299,33 @@ fn check_fails_closed_on_a_missing_empty_or_unreadable_baseline_file() {
         assert!(
             matches!(
                 e,
-                ExperimentError::BadBaseline { .. }
-                    | ExperimentError::BadJson { .. }
-                    | ExperimentError::InconsistentClaims { .. }
+                ExperimentError::BadBaseline { .. } | ExperimentError::NoBaseline { .. }
             ),
             "{what}: {e}"
+        );
+        let msg = e.to_string();
+        assert!(
+            msg.contains("check --update"),
+            "{what}: names the fix: {msg}"
+        );
+        msg
+    };
+    for (what, without_sums, f) in &damage {
+        restore();
+        f();
+        let msg = run(what);
+        if base.is_dir() && !what.contains("missing") && !what.contains("empty") {
+            // The file as damaged no longer matches its checksum, whatever else is wrong.
+            assert!(msg.contains("does not match its SHA-256"), "{what}: {msg}");
+        }
+        restore();
+        std::fs::remove_file(base.join(check::CHECKSUMS)).unwrap();
+        f();
+        let msg = run(what);
+        assert!(
+            msg.contains(without_sums),
+            "{what} (no {}): {msg}",
+            check::CHECKSUMS
         );
     }
     restore();
@@ -193,6 +338,77 @@ fn check_fails_closed_on_a_missing_empty_or_unreadable_baseline_file() {
         )
         .unwrap(),
         Outcome::Pass
+    );
+    assert!(
+        !String::from_utf8(out).unwrap().contains("note:"),
+        "a checksummed baseline gets no note"
+    );
+}
+
+#[test]
+fn a_value_edited_in_a_checksummed_baseline_is_refused_and_without_checksums_it_is_said() {
+    let d = tempfile::tempdir().unwrap();
+    let mut out = Vec::new();
+    check::check(
+        &registry(Fake::default()),
+        &check_opts(d.path(), true),
+        &mut out,
+    )
+    .unwrap();
+    let base = d.path().join("baseline/fake");
+    let sums = std::fs::read_to_string(base.join(check::CHECKSUMS)).unwrap();
+    for f in check::BASELINE_FILES {
+        assert!(sums.contains(&format!("  {f}\n")), "{sums}");
+    }
+    // A NaN where a number was, in a checksummed baseline: an error naming the file.
+    let m = base.join("metrics.csv");
+    let pristine = std::fs::read(&m).unwrap();
+    edit_csv(&m, |r| {
+        let last = r[1].len() - 1;
+        r[1][last] = "NaN".into()
+    });
+    let e = check::check(
+        &registry(Fake::default()),
+        &check_opts(d.path(), false),
+        &mut Vec::new(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("metrics.csv")
+            && e.contains("does not match its SHA-256")
+            && e.contains("check --update"),
+        "{e}"
+    );
+    // Line ends converted by a checkout (CRLF) are the same bytes to the checksum.
+    let crlf: Vec<u8> = String::from_utf8(pristine.clone())
+        .unwrap()
+        .replace('\n', "\r\n")
+        .into_bytes();
+    std::fs::write(&m, crlf).unwrap();
+    let mut out = Vec::new();
+    let o = check::check(
+        &registry(Fake::default()),
+        &check_opts(d.path(), false),
+        &mut out,
+    )
+    .unwrap();
+    assert_eq!(o, Outcome::Pass, "{}", String::from_utf8_lossy(&out));
+    // Without SHA256SUMS (a baseline from before it): compared, with a note that says so.
+    std::fs::write(&m, &pristine).unwrap();
+    std::fs::remove_file(base.join(check::CHECKSUMS)).unwrap();
+    let mut out = Vec::new();
+    let o = check::check(
+        &registry(Fake::default()),
+        &check_opts(d.path(), false),
+        &mut out,
+    )
+    .unwrap();
+    let text = String::from_utf8(out).unwrap();
+    assert_eq!(o, Outcome::Pass, "{text}");
+    assert!(
+        text.contains("has no SHA256SUMS") && text.contains("check --update"),
+        "{text}"
     );
 }
 
@@ -302,6 +518,22 @@ fn the_committed_baseline_is_consistent_and_every_metric_has_a_declared_directio
         }
         sensorimotor::experiment::claims::read_json(&d.join("claims.json"))
             .unwrap_or_else(|e| panic!("{}: {e}", d.display()));
+    }
+    // Every committed baseline (ours and the paper profile's) passes the reader's checks.
+    for folder in ["results/baseline", "results/paper-profile"] {
+        let base = crate::common::root().join(folder);
+        for e in std::fs::read_dir(&base).unwrap() {
+            let d = e.unwrap().path();
+            if !d.is_dir() {
+                continue;
+            }
+            let name = d.file_name().unwrap().to_str().unwrap().to_string();
+            let spec = sensorimotor::experiment::spec::Spec::load(
+                &crate::common::root().join(format!("experiments/{name}.toml")),
+            )
+            .unwrap();
+            check::read_baseline(&base, &spec).unwrap_or_else(|e| panic!("{folder}/{name}: {e}"));
+        }
     }
     // Spot checks of the table: an error is lower-better, a pass fraction higher-better, the
     // greedy controller (what C7 compares against) and references have no side, wall-clock

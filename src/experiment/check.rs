@@ -375,10 +375,112 @@ fn baseline_file(path: &Path) -> Result<String> {
     Ok(text)
 }
 
-/// Reads `<dir>/<experiment>/`: every file of [`BASELINE_FILES`] must be there and non-empty,
-/// `metrics.csv` must hold a row per seed with numbers (or empty cells) only, and `claims.json`
-/// must list every claim the spec declares. Anything else is an error: `check` fails closed.
-fn load_baseline(dir: &Path, spec: &Spec) -> Result<(SeedMetrics, Vec<ClaimResult>)> {
+/// The checksum list `check --update` writes beside an experiment's baseline files, in
+/// `sha256sum`'s format (`<hex>  <file>` per line): a file changed after the update (truncated
+/// by a copy, a value edited by hand) is refused instead of compared.
+pub const CHECKSUMS: &str = "SHA256SUMS";
+
+/// The SHA-256 of a baseline file as [`CHECKSUMS`] records it: of its bytes with CRLF line ends
+/// read as LF, so a checkout that converts line ends still matches.
+fn baseline_digest(bytes: &[u8]) -> String {
+    let mut lf = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    while i < bytes.len() {
+        if bytes[i] == b'\r' && bytes.get(i + 1) == Some(&b'\n') {
+            i += 1;
+            continue;
+        }
+        lf.push(bytes[i]);
+        i += 1;
+    }
+    crate::util::sha256_hex(&lf)
+}
+
+/// The text of [`CHECKSUMS`] for these (file name, bytes).
+fn checksum_list(files: &[(&str, &[u8])]) -> String {
+    files
+        .iter()
+        .map(|(name, bytes)| format!("{}  {name}\n", baseline_digest(bytes)))
+        .collect()
+}
+
+/// Verifies the files of `<experiment dir>` against its [`CHECKSUMS`]: `Ok(false)` when the
+/// baseline has none (one written before `check --update` recorded them), `Ok(true)` when every
+/// file of [`BASELINE_FILES`] is listed and matches.
+fn verify_checksums(d: &Path) -> Result<bool> {
+    let path = d.join(CHECKSUMS);
+    if !path.exists() {
+        return Ok(false);
+    }
+    let bad = |reason: String| ExperimentError::BadBaseline {
+        path: path.clone(),
+        reason,
+    };
+    let text = baseline_file(&path)?;
+    let mut listed = BTreeMap::new();
+    for (i, line) in text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty())
+    {
+        let (hex, name) = line
+            .split_once("  ")
+            .filter(|(h, _)| h.len() == 64 && h.bytes().all(|b| b.is_ascii_hexdigit()))
+            .ok_or_else(|| {
+                bad(format!(
+                    "line {} is not `<64 hex digits>  <file>`: `{line}`",
+                    i + 1
+                ))
+            })?;
+        if !BASELINE_FILES.contains(&name) {
+            return Err(bad(format!(
+                "line {} lists `{name}`, not a baseline file ({})",
+                i + 1,
+                BASELINE_FILES.join(", ")
+            )));
+        }
+        listed.insert(name.to_string(), hex.to_ascii_lowercase());
+    }
+    for f in BASELINE_FILES {
+        let want = listed
+            .get(f)
+            .ok_or_else(|| bad(format!("lists no checksum of `{f}`")))?;
+        let fp = d.join(f);
+        let bytes = std::fs::read(&fp).map_err(|e| ExperimentError::io("reading", &fp, e))?;
+        if baseline_digest(&bytes) != *want {
+            return Err(ExperimentError::BadBaseline {
+                path: fp,
+                reason: format!(
+                    "does not match its SHA-256 in {}: it changed after `check --update` wrote it (truncated, edited or replaced), so its values are not the baseline's",
+                    path.display()
+                ),
+            });
+        }
+    }
+    Ok(true)
+}
+
+/// A baseline as `check` reads it: one experiment's values per seed, claims and provenance.
+#[derive(Debug, Clone)]
+pub struct Baseline {
+    /// Metrics per seed (`metrics.csv`).
+    pub metrics: SeedMetrics,
+    /// Claims (`claims.json`).
+    pub claims: Vec<ClaimResult>,
+    /// `provenance.toml`.
+    pub provenance: super::provenance::Provenance,
+    /// Whether [`CHECKSUMS`] vouched for the files (false: a baseline without it, checked by
+    /// its structure and consistency only).
+    pub checksummed: bool,
+}
+
+/// Reads and verifies `<dir>/<spec's name>/`: every file of [`BASELINE_FILES`] must be there and
+/// non-empty and match [`CHECKSUMS`] (where the baseline has it); `provenance.toml` and
+/// `spec.resolved.toml` must be this experiment's (its name, its study); `metrics.csv` must hold
+/// one row of numbers (or empty cells) per seed the provenance lists, and `claims.json` every
+/// claim the spec declares, consistent, on those seeds. Anything else is an error: `check`
+/// fails closed and never reads a damaged baseline as "0 regressions".
+pub fn read_baseline(dir: &Path, spec: &Spec) -> Result<Baseline> {
     let experiment = &spec.name;
     let d = dir.join(experiment);
     if !d.is_dir() {
@@ -390,11 +492,71 @@ fn load_baseline(dir: &Path, spec: &Spec) -> Result<(SeedMetrics, Vec<ClaimResul
     for f in BASELINE_FILES {
         baseline_file(&d.join(f))?;
     }
-    let m = d.join("metrics.csv");
+    let checksummed = verify_checksums(&d)?;
     let bad = |path: &Path, reason: String| ExperimentError::BadBaseline {
         path: path.to_path_buf(),
         reason,
     };
+    let ppath = d.join("provenance.toml");
+    let provenance: super::provenance::Provenance = toml::from_str(&baseline_file(&ppath)?)
+        .map_err(|e| {
+            bad(
+                &ppath,
+                format!("is not a run's provenance.toml: {}", e.message().trim()),
+            )
+        })?;
+    let of_another = |path: &Path, what: &str, theirs: &str, ours: &str| {
+        bad(
+            path,
+            format!("was written for {what} `{theirs}`, not `{ours}` (the baseline of another experiment copied here?)"),
+        )
+    };
+    if provenance.experiment != *experiment {
+        return Err(of_another(
+            &ppath,
+            "experiment",
+            &provenance.experiment,
+            experiment,
+        ));
+    }
+    let spath = d.join("spec.resolved.toml");
+    let resolved: toml::Table = baseline_file(&spath)?
+        .parse()
+        .map_err(|e: toml::de::Error| {
+            bad(&spath, format!("is not TOML: {}", e.message().trim()))
+        })?;
+    for (key, ours) in [("name", experiment), ("study", &spec.study)] {
+        match resolved.get(key).and_then(toml::Value::as_str) {
+            Some(theirs) if theirs == ours.as_str() => {}
+            Some(theirs) => {
+                return Err(of_another(
+                    &spath,
+                    if key == "name" { "experiment" } else { "study" },
+                    theirs,
+                    ours,
+                ))
+            }
+            None => return Err(bad(&spath, format!("has no `{key}` (a truncated file?)"))),
+        }
+    }
+    // The provenance records the hash of the resolved spec the run wrote: a spec file cut
+    // short, or edited, no longer has it.
+    let spec_hash = Spec::from_toml_str(&baseline_file(&spath)?, None)
+        .map(|s| crate::util::short_hash(s.to_toml_string().as_bytes()))
+        .map_err(|e| bad(&spath, format!("is not a resolved spec: {e}")))?;
+    if spec_hash != provenance.spec_hash {
+        return Err(bad(
+            &spath,
+            format!(
+                "hashes to {spec_hash}, but {} records spec_hash = {} for the spec it ran (cut short or edited after the run?)",
+                ppath.display(),
+                provenance.spec_hash
+            ),
+        ));
+    }
+    let mut seeds = provenance.seeds.clone();
+    seeds.sort_unstable();
+    let m = d.join("metrics.csv");
     let csv = Csv::parse(&baseline_file(&m)?).map_err(|e| bad(&m, format!("is not CSV: {e}")))?;
     let seed_col = csv
         .index("seed")
@@ -431,22 +593,54 @@ fn load_baseline(dir: &Path, spec: &Spec) -> Result<(SeedMetrics, Vec<ClaimResul
             return Err(bad(&m, format!("lists seed {seed} twice")));
         }
     }
+    let on_seeds = |path: &Path, what: &str, have: Vec<u64>| {
+        if have == seeds {
+            Ok(())
+        } else {
+            Err(bad(
+                path,
+                format!(
+                    "{what} seeds {have:?}, but {} lists {seeds:?} (a truncated or mixed copy?)",
+                    ppath.display()
+                ),
+            ))
+        }
+    };
+    on_seeds(&m, "has rows for", metrics.keys().copied().collect())?;
     let cpath = d.join("claims.json");
-    baseline_file(&cpath)?;
-    let claims = super::claims::read_json(&cpath)?;
-    let missing: Vec<&String> = spec
+    let claims: Vec<ClaimResult> = serde_json::from_str(&baseline_file(&cpath)?).map_err(|e| {
+        bad(
+            &cpath,
+            format!("is not a claims.json written by `run`: {e}"),
+        )
+    })?;
+    super::claims::check_consistent(&claims).map_err(|reason| bad(&cpath, reason))?;
+    for c in &claims {
+        let mut have: Vec<u64> = c.per_seed.iter().map(|p| p.seed).collect();
+        have.sort_unstable();
+        on_seeds(&cpath, &format!("has claim {} on", c.id), have)?;
+    }
+    let missing: Vec<&str> = spec
         .claims
         .keys()
         .filter(|id| !claims.iter().any(|c| &c.id == *id))
+        .map(String::as_str)
         .collect();
     if !missing.is_empty() {
-        let ids: Vec<&str> = missing.iter().map(|s| s.as_str()).collect();
         return Err(bad(
             &cpath,
-            format!("lacks claim(s) {} that the spec declares", ids.join(", ")),
+            format!(
+                "lacks claim(s) {} that the spec declares",
+                missing.join(", ")
+            ),
         ));
     }
-    Ok((metrics, claims))
+    Ok(Baseline {
+        metrics,
+        claims,
+        provenance,
+        checksummed,
+    })
 }
 
 /// Where `check --update` stages the new baseline (inside the baseline directory).
@@ -463,11 +657,15 @@ fn stage_baseline(runs: &[RunReport], baseline: &Path) -> Result<PathBuf> {
     }
     for run in runs {
         let d = st.join(&run.experiment);
+        let mut files = Vec::new();
         for f in BASELINE_FILES {
             let src = run.run_dir.join(f);
             let bytes = std::fs::read(&src).map_err(|e| ExperimentError::io("reading", &src, e))?;
             write_file(&d.join(f), &bytes)?;
+            files.push((f, bytes));
         }
+        let list: Vec<(&str, &[u8])> = files.iter().map(|(f, b)| (*f, b.as_slice())).collect();
+        write_file(&d.join(CHECKSUMS), checksum_list(&list).as_bytes())?;
     }
     let list: String = runs.iter().map(|r| format!("{}\n", r.experiment)).collect();
     write_file(&st.join(STAGED_LIST), list.as_bytes())?;
@@ -879,7 +1077,7 @@ pub fn check(registry: &Registry, opts: &CheckOptions, out: &mut dyn Write) -> R
             });
         }
         for s in &specs {
-            load_baseline(&opts.baseline, s)?;
+            read_baseline(&opts.baseline, s)?;
         }
     }
     // Prepare every spec before anything runs: a bad spec stops the check up front.
@@ -907,35 +1105,42 @@ pub fn check(registry: &Registry, opts: &CheckOptions, out: &mut dyn Write) -> R
             report.run_dir.display()
         )
         .map_err(ExperimentError::Output)?;
-        let (bm, bc) = load_baseline(&opts.baseline, s)?;
+        let base = read_baseline(&opts.baseline, s)?;
+        let (bm, bc) = (&base.metrics, &base.claims);
         let nm: BTreeMap<u64, BTreeMap<String, f64>> = report.metrics.iter().cloned().collect();
         let base_seeds: Vec<u64> = bm.keys().copied().collect();
         let now_seeds: Vec<u64> = nm.keys().copied().collect();
+        if !base.checksummed {
+            writeln!(
+                out,
+                "note: {}: the baseline has no {CHECKSUMS}, so only its structure was verified (a value edited by hand would be compared as the baseline's); `sensorimotor check --update` records the checksums",
+                s.name
+            )
+            .map_err(ExperimentError::Output)?;
+        }
         // The baseline's inputs (the model file, by SHA-256), where its provenance records them:
         // a changed model explains moved metrics.
-        let prov = opts.baseline.join(&s.name).join("provenance.toml");
-        if let Ok(base_prov) = toml::from_str::<super::provenance::Provenance>(&read_file(&prov)?) {
-            let now = &report.provenance.inputs;
-            // By content: the same file in another checkout has another absolute path.
-            let shas = |v: &[super::identity::InputFile]| {
-                v.iter().map(|i| i.sha256.clone()).collect::<Vec<_>>()
+        let base_inputs = &base.provenance.inputs;
+        let now = &report.provenance.inputs;
+        // By content: the same file in another checkout has another absolute path.
+        let shas = |v: &[super::identity::InputFile]| {
+            v.iter().map(|i| i.sha256.clone()).collect::<Vec<_>>()
+        };
+        if !base_inputs.is_empty() && shas(base_inputs) != shas(now) {
+            let f = |v: &[super::identity::InputFile]| {
+                v.iter()
+                    .map(|i| format!("{} ({})", i.path, &i.sha256[..12.min(i.sha256.len())]))
+                    .collect::<Vec<_>>()
+                    .join(", ")
             };
-            if !base_prov.inputs.is_empty() && shas(&base_prov.inputs) != shas(now) {
-                let f = |v: &[super::identity::InputFile]| {
-                    v.iter()
-                        .map(|i| format!("{} ({})", i.path, &i.sha256[..12.min(i.sha256.len())]))
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                };
-                writeln!(
-                    out,
-                    "note: {}: the baseline was computed on {}, this run on {}",
-                    s.name,
-                    f(&base_prov.inputs),
-                    f(now)
-                )
-                .map_err(ExperimentError::Output)?;
-            }
+            writeln!(
+                out,
+                "note: {}: the baseline was computed on {}, this run on {}",
+                s.name,
+                f(base_inputs),
+                f(now)
+            )
+            .map_err(ExperimentError::Output)?;
         }
         if base_seeds != now_seeds {
             writeln!(
@@ -962,7 +1167,7 @@ pub fn check(registry: &Registry, opts: &CheckOptions, out: &mut dyn Write) -> R
             )
             .map_err(ExperimentError::Output)?;
         }
-        all_rows.extend(compare(&s.name, &s.check, &bm, &bc, &nm, &report.claims));
+        all_rows.extend(compare(&s.name, &s.check, bm, bc, &nm, &report.claims));
         experiments.push(ExperimentReport {
             name: s.name.clone(),
             run_dir: report.run_dir.clone(),
