@@ -53,6 +53,8 @@ mod overwrite;
 mod plan_following;
 /// `plot`: every figure as SVG and PNG.
 mod plots;
+/// `merge` never reports a grid complete that it cannot know.
+mod probe35_merge;
 /// Running the binary as a hostile user would (the tests by class).
 mod probe_util;
 /// `--profile paper`: the paper's method beside ours.

@@ -429,6 +429,29 @@ pub enum ExperimentError {
         /// What differs.
         what: String,
     },
+    /// A shard's `sweep.toml` cannot be read as one.
+    #[error("merge: {}: {reason}; it is not a sweep.toml that `sweep` wrote, so the grid it declares is unknown: rerun that shard's sweep", path.display())]
+    BadShardMeta {
+        /// The `sweep.toml`.
+        path: PathBuf,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A shard holds a result for a (cell, seed) that the grid its `sweep.toml` declares does
+    /// not have.
+    #[error("merge: {}: cell `{cell}` seed {seed} is not an item of the grid the shards declare ({grid}; seeds {seeds}): a cell file of another sweep? remove it, or merge it with its own sweep's shards", path.display())]
+    MergeOutsideGrid {
+        /// The cell file.
+        path: PathBuf,
+        /// The cell key.
+        cell: String,
+        /// The seed.
+        seed: u64,
+        /// The declared grid.
+        grid: String,
+        /// The declared seeds.
+        seeds: String,
+    },
     /// Merging shards found two different results for the same cell and seed.
     #[error("merge conflict: cell {cell} seed {seed} differs between {} and {} (were the shards run from different code or specs?)", first.display(), second.display())]
     MergeConflict {
