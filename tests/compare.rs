@@ -398,23 +398,28 @@ fn censored_claims_report_the_median_not_the_mean() {
     );
 }
 
+/// `comparison.csv` as (metric, arm) → column → cell.
+type Rows = BTreeMap<(String, String), BTreeMap<String, String>>;
+
+/// `compare DIR --metric tracking_err_mean_rad --out TMP`, which must succeed: the output folder
+/// and its `comparison.csv`.
+fn compare_tracking_error(dir: &Path) -> (tempfile::TempDir, Rows) {
+    let out = tempfile::tempdir().unwrap();
+    bin()
+        .args(["compare", &s(dir), "--metric", "tracking_err_mean_rad"])
+        .args(["--out", &s(out.path())])
+        .assert()
+        .success();
+    let rows = comparison(out.path());
+    (out, rows)
+}
+
 #[test]
 fn aggregate_compare_and_plot_give_one_interval() {
     // One method (the expanded percentile bootstrap at its default resamples and seed) for a
     // cell's interval wherever it is read: aggregate.csv, aggregate_long.csv and compare.
     let f = fixture();
-    let out = tempfile::tempdir().unwrap();
-    bin()
-        .args([
-            "compare",
-            &s(&f.one_axis),
-            "--metric",
-            "tracking_err_mean_rad",
-        ])
-        .args(["--out", &s(out.path())])
-        .assert()
-        .success();
-    let rows = comparison(out.path());
+    let (_out, rows) = compare_tracking_error(&f.one_axis);
     let long = Csv::read(&f.one_axis.join("aggregate_long.csv")).unwrap();
     let wide = Csv::read(&f.one_axis.join("aggregate.csv")).unwrap();
     let col = |name: &str| long.index(name).unwrap();
@@ -545,6 +550,28 @@ fn svg_texts(svg: &str) -> Vec<String> {
         .collect()
 }
 
+/// Every text of an SVG joined by spaces (a caption or key wrapped over lines reads as one).
+fn svg_prose(svg: &str) -> String {
+    svg_texts(svg).join(" ")
+}
+
+/// Summary markers (radius 5: a cell's or arm's mean or median, a pass rate, a difference) and
+/// seed marks drawn as circles (radius 3: a seed's uncensored value) in an SVG.
+fn marks(svg: &str) -> (usize, usize) {
+    (
+        svg.matches(r#"r="5""#).count(),
+        svg.matches(r#"r="3""#).count(),
+    )
+}
+
+/// Seeds of the cell whose `param_<key>` is `value` with a finite value of `column`.
+fn finite_seeds(dir: &Path, key: &str, value: &str, column: &str) -> usize {
+    summary_values(dir, key, value, column)
+        .values()
+        .filter(|v| v.is_finite())
+        .count()
+}
+
 #[test]
 fn plot_draws_a_one_axis_sweep() {
     let f = fixture();
@@ -555,11 +582,15 @@ fn plot_draws_a_one_axis_sweep() {
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    for stem in [
-        "sweep_claim_C1",
-        "sweep_claim_C2",
-        "sweep_claim_C3",
-        "sweep_tracking_err_mean_rad",
+    for (stem, column, quantity) in [
+        ("sweep_claim_C1", "claim_C1", "babbling + first fit [s]"),
+        ("sweep_claim_C2", "claim_C2", "decision time p99 / period"),
+        ("sweep_claim_C3", "claim_C3", "worst settle iterations"),
+        (
+            "sweep_tracking_err_mean_rad",
+            "tracking_err_mean_rad",
+            "tracking_err_mean_rad",
+        ),
     ] {
         assert!(
             out.path().join(format!("{stem}.png")).is_file(),
@@ -567,34 +598,45 @@ fn plot_draws_a_one_axis_sweep() {
         );
         let svg = std::fs::read_to_string(out.path().join(format!("{stem}.svg"))).unwrap();
         let texts = svg_texts(&svg);
+        let prose = svg_prose(&svg);
         assert!(
             texts.iter().any(|t| t == "agent.babble_samples"),
             "x label: {texts:?}"
         );
+        // The y axis names the quantity (the claim's `quantity`, a metric's name), not the id.
+        assert!(texts.iter().any(|t| t == quantity), "y label: {texts:?}");
         for tick in ["10", "20"] {
             assert!(texts.iter().any(|t| t == tick), "tick {tick}: {texts:?}");
         }
-        // One point per cell; a claim has its pass rate below (one more point per cell).
-        let points = svg.matches("<circle").count();
-        let per_cell = if stem.starts_with("sweep_claim") {
-            2
+        // One summary per cell (a claim: its pass rate below, one more per cell) and every
+        // seed's value beside it: a circle, or a cross when censored.
+        let claim = stem.starts_with("sweep_claim");
+        let (summaries, seeds) = marks(&svg);
+        assert_eq!(summaries, if claim { 4 } else { 2 }, "{stem}");
+        let censored = if stem == "sweep_claim_C3" {
+            censored_seeds(&f.one_axis, "agent.babble_samples", "10", "C3")
+                + censored_seeds(&f.one_axis, "agent.babble_samples", "20", "C3")
         } else {
-            1
+            0
         };
-        assert_eq!(points, 2 * per_cell, "{stem}");
-        if stem.starts_with("sweep_claim") {
+        let finite = finite_seeds(&f.one_axis, "agent.babble_samples", "10", column)
+            + finite_seeds(&f.one_axis, "agent.babble_samples", "20", column);
+        assert_eq!(finite, 20, "{stem}: every seed measured it");
+        assert_eq!(seeds, finite - censored, "{stem}: seed circles");
+        if claim {
             assert!(texts.iter().any(|t| t == "pass rate"), "{texts:?}");
-            assert!(
-                texts.iter().any(|t| t.contains("dashed: threshold")),
-                "{texts:?}"
-            );
+            assert!(prose.contains("95% Wilson score interval"), "{prose}");
+            assert!(prose.contains("dashed red line: the threshold"), "{prose}");
         }
         // C3 is censored in this fixture: its medians are drawn, and the caption says so;
         // the others keep their means and intervals.
-        let median = texts
-            .iter()
-            .any(|t| t.contains("median over seeds (censored values"));
-        assert_eq!(median, stem == "sweep_claim_C3", "{stem}: {texts:?}");
+        let median = prose.contains("median over seeds (censored values");
+        assert_eq!(median, stem == "sweep_claim_C3", "{stem}: {prose}");
+        assert_eq!(
+            prose.contains("crosses: censored seeds"),
+            stem == "sweep_claim_C3",
+            "{prose}"
+        );
     }
 }
 
@@ -620,9 +662,68 @@ fn plot_draws_a_two_axis_sweep_as_small_multiples() {
             .count(),
         2
     );
-    assert_eq!(svg.matches("<circle").count(), 4);
+    assert_eq!(marks(&svg).0, 4);
     let c3 = std::fs::read_to_string(out.path().join("sweep_claim_C3.svg")).unwrap();
-    assert_eq!(c3.matches("<circle").count(), 8);
+    assert_eq!(marks(&c3).0, 8);
+    // The two value panels share their y axis: the same tick labels, at the same heights.
+    let ticks = |svg: &str| -> Vec<Vec<(String, String)>> {
+        // Per panel (split at the panels' titles), the y tick labels (right-anchored texts)
+        // with their y positions.
+        svg.split("agent.select.starts=")
+            .skip(1)
+            .map(|panel| {
+                panel
+                    .split("<text")
+                    .skip(1)
+                    .filter(|t| t.contains(r#"text-anchor="end""#))
+                    .filter_map(|t| {
+                        let y = t.split(r#"y=""#).nth(1)?.split('"').next()?.to_string();
+                        let body = &t[t.find('>')? + 1..];
+                        Some((y, body[..body.find("</text>")?].trim().to_string()))
+                    })
+                    .collect()
+            })
+            .collect()
+    };
+    let panels = ticks(&svg);
+    assert!(panels.len() >= 2 && !panels[0].is_empty(), "{panels:?}");
+    let labels = |p: &Vec<(String, String)>| p.iter().map(|t| t.1.clone()).collect::<Vec<_>>();
+    assert_eq!(labels(&panels[0]), labels(&panels[1]), "shared y axis");
+}
+
+#[test]
+fn compare_draws_the_paired_difference_it_tests() {
+    let f = fixture();
+    let (out, rows) = compare_tracking_error(&f.one_axis);
+    let arm = "agent.babble_samples=20".to_string();
+    let svg =
+        std::fs::read_to_string(out.path().join("compare_tracking_err_mean_rad.svg")).unwrap();
+    let prose = svg_prose(&svg);
+    assert!(
+        prose.contains("tracking_err_mean_rad: difference arm − reference"),
+        "{prose}"
+    );
+    // Its p-values are the table's.
+    let row = &rows[&("tracking_err_mean_rad".to_string(), arm.clone())];
+    let p = sensorimotor::experiment::claims::fmt_value(num(row, "p_wilcoxon"));
+    assert!(
+        prose.contains(&format!("paired: Wilcoxon p = {p}")),
+        "{p}: {prose}"
+    );
+    // Two arms and one difference; every seed of both arms and each of the ten pairs.
+    assert_eq!(marks(&svg), (3, 30));
+    // A claim: value, pass rate (with Wilson intervals) and difference.
+    let c1 = std::fs::read_to_string(out.path().join("compare_claim_C1.svg")).unwrap();
+    assert_eq!(marks(&c1).0, 5);
+    let row = &rows[&("C1".to_string(), arm)];
+    assert!(
+        svg_prose(&c1).contains(&format!(
+            "Holm {}",
+            sensorimotor::experiment::claims::fmt_value(num(row, "p_wilcoxon_holm"))
+        )),
+        "{}",
+        svg_prose(&c1)
+    );
 }
 
 /// Runs `sensorimotor <args>` and expects exit 2 with one line on stderr containing `needle`.

@@ -129,6 +129,11 @@ fn targets_the_arm_cannot_reach_fail_before_anything_runs() {
             &["--set", "targets.margin=100"],
             &["params.targets.margin", "no room"],
         ),
+        // a slide joint's tolerance on an arm of hinges would be ignored
+        (
+            &["--set", "targets.tolerance_m=0.01"],
+            &["params.targets.tolerance_m", "slide joints", "has none"],
+        ),
         // PID gains for a joint the arm does not control would be ignored
         (
             &[

@@ -415,7 +415,7 @@ fn figure_units_follow_the_joint_kinds_of_the_runs_model() {
     );
     write(
         &run.join("spec.resolved.toml"),
-        "[params.targets]\ntolerance = 0.07\n",
+        "[params.targets]\ntolerance = 0.07\ntolerance_m = 0.03\n",
     );
     write(
         &run.join("seed-3/trajectory.csv"),
@@ -430,6 +430,7 @@ fn figure_units_follow_the_joint_kinds_of_the_runs_model() {
         "tau [N]",
         "seed 3",
         "target ± 0.07 rad",
+        "target ± 0.03 m",
         "settled",
     ] {
         assert!(svg.contains(needle), "fig3.svg lacks {needle:?}");

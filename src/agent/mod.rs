@@ -40,7 +40,7 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::control::{select_action_checked, ActionBounds, SelectConfig};
 use crate::dynamics::Dynamics;
-use crate::env::{Arm, JointBabble, TrueModel, MIN_ACTION_SPREAD};
+use crate::env::{Arm, JointBabble, Tolerance, TrueModel, MIN_ACTION_SPREAD};
 use crate::model::{ForwardModel, UpdateReport};
 use crate::plan::RrtStarConfig;
 use crate::util::Checked;
@@ -443,7 +443,7 @@ impl Agent {
         &mut self,
         target_q: &[f64],
         iterations: usize,
-        tolerance: f64,
+        tolerance: impl Into<Tolerance>,
     ) -> crate::Result<MoveOutcome> {
         self.check_target(target_q)?;
         let first = self.records.len();
@@ -452,7 +452,7 @@ impl Agent {
         for _ in 0..iterations {
             self.iterate(&goal, target_q, (Phase::Control, false), 0.0, None)?;
         }
-        Ok(self.outcome(first, &start_q, target_q, tolerance, 0, None))
+        Ok(self.outcome(first, &start_q, target_q, tolerance.into(), 0, None))
     }
 
     /// Mean commanded torque over the last `k` records, per joint.

@@ -1,8 +1,9 @@
 //! What a move to one target came to ([`MoveOutcome`]): iterations, settling and overshoot.
 
+use crate::env::Tolerance;
 use crate::plan::Plan;
 
-use super::{Agent, Record};
+use super::Agent;
 
 /// What happened while moving to one target.
 #[derive(Debug, Clone)]
@@ -31,12 +32,14 @@ impl Agent {
         first: usize,
         start_q: &[f64],
         target_q: &[f64],
-        tolerance: f64,
+        tolerance: Tolerance,
         plans: usize,
         first_plan: Option<Plan>,
     ) -> MoveOutcome {
         let recs = &self.records[first..];
-        let (settled_after, overshoot) = settle_and_overshoot(recs, start_q, target_q, tolerance);
+        let tolerance = tolerance.per_joint(self.arm.joints());
+        let qs: Vec<&[f64]> = recs.iter().map(|r| r.q.as_slice()).collect();
+        let (settled_after, overshoot) = settle_and_overshoot(&qs, start_q, target_q, &tolerance);
         MoveOutcome {
             first_record: first,
             iterations: recs.len(),
@@ -48,35 +51,58 @@ impl Agent {
     }
 }
 
-/// Iterations until all joints are within `tolerance` of the target and stay there, and the
-/// largest overshoot past the target in the direction of travel.
+/// Iterations until all joints are within their `tolerance` (one per joint) of the target and
+/// stay there, and the largest overshoot past the target in the direction of travel, over the
+/// positions `qs` of a move's iterations.
 pub fn settle_and_overshoot(
-    recs: &[Record],
+    qs: &[&[f64]],
     start_q: &[f64],
     target_q: &[f64],
-    tolerance: f64,
+    tolerance: &[f64],
 ) -> (Option<usize>, f64) {
-    let within = |r: &Record| {
-        r.q.iter()
+    let within = |q: &[f64]| {
+        q.iter()
             .zip(target_q)
-            .all(|(q, t)| (q - t).abs() <= tolerance)
+            .zip(tolerance)
+            .all(|((q, t), tol)| (q - t).abs() <= *tol)
     };
     let mut settled = None;
-    for k in (0..recs.len()).rev() {
-        if within(&recs[k]) {
+    for k in (0..qs.len()).rev() {
+        if within(qs[k]) {
             settled = Some(k + 1);
         } else {
             break;
         }
     }
     let mut overshoot = 0.0f64;
-    for r in recs {
+    for q in qs {
         for j in 0..target_q.len() {
             let dir = (target_q[j] - start_q[j]).signum();
             if dir != 0.0 {
-                overshoot = overshoot.max(dir * (r.q[j] - target_q[j]));
+                overshoot = overshoot.max(dir * (q[j] - target_q[j]));
             }
         }
     }
     (settled, overshoot)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_joint_settles_within_the_tolerance_of_its_kind() {
+        // A hinge (0.05 rad) and a slide (0.02 m) joint moving to (1, 0.5): the slide is 0.03 m
+        // off until the third iteration, which a single 0.05 tolerance would call settled.
+        let qs: [&[f64]; 4] = [&[0.5, 0.2], &[0.97, 0.47], &[0.99, 0.49], &[1.0, 0.5]];
+        let tol = crate::env::Tolerance { rad: 0.05, m: 0.02 };
+        let kinds = [crate::env::JointKind::Hinge, crate::env::JointKind::Slide];
+        let per: Vec<f64> = kinds.iter().map(|k| tol.of(*k)).collect();
+        assert_eq!(per, vec![0.05, 0.02]);
+        let (settled, overshoot) = settle_and_overshoot(&qs, &[0.0, 0.0], &[1.0, 0.5], &per);
+        assert_eq!(settled, Some(3));
+        assert_eq!(overshoot, 0.0);
+        let (uniform, _) = settle_and_overshoot(&qs, &[0.0, 0.0], &[1.0, 0.5], &[0.05, 0.05]);
+        assert_eq!(uniform, Some(2));
+    }
 }

@@ -4,6 +4,7 @@
 use std::time::Instant;
 
 use crate::dynamics::Dynamics;
+use crate::env::Tolerance;
 use crate::plan::{
     in_goal, plan_checked, Constraint, JointRanges, NoOvershootFrom, Plan, VelocityLimit,
 };
@@ -66,7 +67,7 @@ impl Agent {
         &mut self,
         target_q: &[f64],
         iterations: usize,
-        tolerance: f64,
+        tolerance: impl Into<Tolerance>,
     ) -> crate::Result<MoveOutcome> {
         self.check_target(target_q)?;
         let n = self.n_joints();
@@ -140,6 +141,13 @@ impl Agent {
                 done += 1;
             }
         }
-        Ok(self.outcome(first, &start_q, target_q, tolerance, plans, first_plan))
+        Ok(self.outcome(
+            first,
+            &start_q,
+            target_q,
+            tolerance.into(),
+            plans,
+            first_plan,
+        ))
     }
 }

@@ -25,6 +25,38 @@ pub enum JointKind {
     Slide,
 }
 
+/// How close a joint must come to its target to have reached it, by joint kind: a hinge in
+/// radians, a slide in metres.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tolerance {
+    /// Hinge joints (rad).
+    pub rad: f64,
+    /// Slide joints (m).
+    pub m: f64,
+}
+
+impl Tolerance {
+    /// The tolerance of a joint of this kind.
+    pub fn of(&self, kind: JointKind) -> f64 {
+        match kind {
+            JointKind::Hinge => self.rad,
+            JointKind::Slide => self.m,
+        }
+    }
+
+    /// One tolerance per joint.
+    pub fn per_joint(&self, joints: &[JointInfo]) -> Vec<f64> {
+        joints.iter().map(|j| self.of(j.kind)).collect()
+    }
+}
+
+/// The same number for either kind (an arm of one kind of joint).
+impl From<f64> for Tolerance {
+    fn from(v: f64) -> Self {
+        Tolerance { rad: v, m: v }
+    }
+}
+
 /// One controlled joint: a hinge or slide joint driven by a motor actuator.
 #[derive(Debug, Clone, PartialEq)]
 pub struct JointInfo {

@@ -18,7 +18,7 @@ mod report;
 mod safety;
 mod true_model;
 
-pub use arm::{Arm, JointInfo, JointKind, PAYLOAD_MAX_KG};
+pub use arm::{Arm, JointInfo, JointKind, Tolerance, PAYLOAD_MAX_KG};
 pub use babble::{
     JointBabble, Samples, MIN_ACTION_SPREAD, RANGE_START_SLACK, SENSED_FLOOR, SENSED_GROW,
     SENSED_SHRINK,

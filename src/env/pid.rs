@@ -15,7 +15,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::arm::Arm;
+use super::arm::{Arm, Tolerance};
 use super::EnvError;
 
 /// Prefix of the model's `<numeric>` elements that carry a joint's PID gains.
@@ -107,8 +107,9 @@ impl Arm {
         target: &[f64],
         gains: &[PidGains],
         periods: usize,
-        tolerance: f64,
+        tolerance: impl Into<Tolerance>,
     ) -> Result<PidOutcome, EnvError> {
+        let tolerance = tolerance.into().per_joint(self.joints());
         let n = self.n_joints();
         if target.len() != n || gains.len() != n {
             return Err(EnvError::Length {
@@ -146,7 +147,7 @@ impl Arm {
         let watch = |q: &[f64], obs: usize, last_out: &mut Option<f64>, overshoot: &mut f64| {
             for i in 0..n {
                 let e = target[i] - q[i];
-                if e.abs() > tolerance {
+                if e.abs() > tolerance[i] {
                     *last_out = Some(obs as f64 * dt);
                 }
                 let dir = (target[i] - start[i]).signum();

@@ -90,6 +90,22 @@ pub struct ClaimSpec {
     /// claim the study measures under this id: any spec can put a threshold on any metric.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub metric: Option<String>,
+    /// What the value is, short and with its unit ("worst settle iterations", "overshoot
+    /// [rad]"): the y-axis label of the sweep and `compare` figures (default: the metric's
+    /// name for a claim on a metric, else the claim id).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub quantity: Option<String>,
+}
+
+impl ClaimSpec {
+    /// The axis label of the claim `id`'s value.
+    pub fn quantity_of(&self, id: &str) -> String {
+        match (&self.quantity, &self.metric) {
+            (Some(q), _) => q.clone(),
+            (None, Some(m)) => m.clone(),
+            (None, None) => format!("claim {id} value"),
+        }
+    }
 }
 
 /// The claims whose `metric` names no metric in `written` (the metrics the study wrote): per
@@ -538,6 +554,7 @@ mod tests {
                 comparison: cmp,
                 paper: None,
                 metric: None,
+                quantity: None,
             },
         );
         m

@@ -245,7 +245,7 @@ impl Sequence {
         let mut agent = Agent::start(arm, cfg.clone(), ctx.seed)?;
         let targets = common::make_targets(&agent.arm, &p.run.targets, ctx.seed);
         let (a, b) = (&targets[0], &targets[1]);
-        let tol = p.run.targets.tolerance;
+        let tol = p.run.targets.tolerance();
         let it = p.run.targets.iterations;
         // Before: A, B, hold B.
         agent.go_to(a, it, tol)?;

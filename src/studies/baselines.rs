@@ -186,7 +186,7 @@ impl PidRun {
         arm.babble(p.agent.babble_samples, ctx.seed)?;
         let mut moves = Vec::with_capacity(targets.len());
         for t in targets {
-            moves.push(arm.run_pid(t, &gains, p.targets.iterations, p.targets.tolerance)?);
+            moves.push(arm.run_pid(t, &gains, p.targets.iterations, p.targets.tolerance())?);
         }
         Ok(Ok(PidRun {
             moves,

@@ -77,10 +77,17 @@ pub struct TargetsConfig {
     pub margin: f64,
     /// Control iterations spent on each target (default: 15 = 7.5 s at 0.5 s).
     pub iterations: usize,
-    /// A joint has reached its target when within this distance and staying there (rad;
+    /// A hinge joint has reached its target when within this distance and staying there (rad;
     /// default: 0.05, the reaching claim C3's tolerance).
     pub tolerance: f64,
+    /// The same for a slide joint (m; default: 0.02, what a 0.05 rad error moves a point 0.4 m
+    /// from the joint's axis, the PR2's upper arm and forearm lengths). An error on an arm
+    /// without slide joints when set.
+    pub tolerance_m: f64,
 }
+
+/// [`TargetsConfig::tolerance_m`]'s default.
+pub const DEFAULT_TOLERANCE_M: f64 = 0.02;
 
 impl Default for TargetsConfig {
     fn default() -> Self {
@@ -91,6 +98,7 @@ impl Default for TargetsConfig {
             margin: 0.15,
             iterations: 15,
             tolerance: 0.05,
+            tolerance_m: DEFAULT_TOLERANCE_M,
         }
     }
 }
@@ -146,6 +154,12 @@ impl Validate for TargetsConfig {
                 format!("= {}: must be finite and > 0 (rad)", t.tolerance),
             ));
         }
+        if !(t.tolerance_m.is_finite() && t.tolerance_m > 0.0) {
+            return Err(SettingError::rule(
+                "tolerance_m",
+                format!("= {}: must be finite and > 0 (m)", t.tolerance_m),
+            ));
+        }
         if !(t.step.is_finite() && t.step > 0.0) {
             return Err(SettingError::rule(
                 "step",
@@ -181,6 +195,14 @@ impl Validate for TargetsConfig {
 }
 
 impl TargetsConfig {
+    /// The settle tolerance by joint kind (`tolerance` for hinges, `tolerance_m` for slides).
+    pub fn tolerance(&self) -> crate::env::Tolerance {
+        crate::env::Tolerance {
+            rad: self.tolerance,
+            m: self.tolerance_m,
+        }
+    }
+
     /// The keys (relative to this section) that have no effect with these settings: with
     /// explicit targets, those that shape the seeded ones.
     pub fn inert(&self) -> Vec<crate::error::Inert> {
@@ -447,6 +469,19 @@ pub fn initial_pose(arm: &Arm) -> Vec<f64> {
 pub fn check_targets(arm: &Arm, cfg: &TargetsConfig, key: &str) -> Result<(), StudyError> {
     let joints = arm.joints();
     let unfit = |k: String, reason: String| Err(StudyError::Unfit { key: k, reason });
+    if cfg.tolerance_m != DEFAULT_TOLERANCE_M
+        && !joints
+            .iter()
+            .any(|j| j.kind == crate::env::JointKind::Slide)
+    {
+        return unfit(
+            format!("{key}.tolerance_m"),
+            format!(
+                "= {} m applies to slide joints and the arm has none (its joints are hinges, whose tolerance is `{key}.tolerance`, rad): remove it",
+                cfg.tolerance_m
+            ),
+        );
+    }
     if cfg.explicit.is_empty() {
         for j in joints {
             if let Some((lo, hi)) = j.usable_range {

@@ -55,7 +55,13 @@ struct Reach {
 }
 
 impl Reach {
-    fn run(agent: &mut Agent, targets: &[Vec<f64>], it: usize, tol: f64) -> crate::Result<Reach> {
+    fn run(
+        agent: &mut Agent,
+        targets: &[Vec<f64>],
+        it: usize,
+        tol: crate::env::Tolerance,
+    ) -> crate::Result<Reach> {
+        let tols = tol.per_joint(agent.arm.joints());
         let n = agent.n_joints();
         let mut r = Reach {
             settled: Vec::new(),
@@ -77,7 +83,7 @@ impl Reach {
                 let tail_ok = recs
                     .iter()
                     .rev()
-                    .take_while(|x| (x.q[j] - t[j]).abs() <= tol)
+                    .take_while(|x| (x.q[j] - t[j]).abs() <= tols[j])
                     .count();
                 if tail_ok > 0 && recs.len() - tail_ok < it.max(1) {
                     *c += 1;
@@ -157,7 +163,7 @@ impl Study for Learning {
     fn run(&self, p: &LearningReady, ctx: &RunCtx) -> Result<RunOutput, StudyError> {
         common::flush_env_notes();
         let (run, b) = (&p.run, &p.baselines);
-        let (it, tol) = (run.targets.iterations, run.targets.tolerance);
+        let (it, tol) = (run.targets.iterations, run.targets.tolerance());
         let arm = common::load_arm(ctx, &run.arm)?;
         let period = arm.control_period();
         let mut agent = Agent::start(arm, run.agent.clone(), ctx.seed)?;
@@ -213,7 +219,7 @@ impl Study for Learning {
         out.claim_params.insert(
             "C3".into(),
             BTreeMap::from([
-                ("tolerance".into(), tol),
+                ("tolerance".into(), tol.rad),
                 ("iterations".into(), it as f64),
                 ("period_s".into(), period),
             ]),

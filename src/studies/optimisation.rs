@@ -202,7 +202,7 @@ impl Study for Optimisation {
                 }
                 q.add(k, it, grid_min, r.cost, d.cost);
                 // Move on with the Rprop action, as the loop does (one greedy iteration).
-                agent.go_to(t, 1, p.run.targets.tolerance)?;
+                agent.go_to(t, 1, p.run.targets.tolerance())?;
             }
         }
         let mut out = q.finish(&joints);

@@ -256,13 +256,13 @@ impl Comparison {
             let targets = common::make_targets(&agent.arm, &p.targets, ctx.seed);
             for (i, t) in targets.iter().enumerate() {
                 if i < pr.warmup_targets {
-                    agent.go_to(t, p.targets.iterations, p.targets.tolerance)?;
+                    agent.go_to(t, p.targets.iterations, p.targets.tolerance())?;
                     continue;
                 }
                 let m = if planned {
-                    agent.go_to_planned(t, p.targets.iterations, p.targets.tolerance)?
+                    agent.go_to_planned(t, p.targets.iterations, p.targets.tolerance())?
                 } else {
-                    agent.go_to(t, p.targets.iterations, p.targets.tolerance)?
+                    agent.go_to(t, p.targets.iterations, p.targets.tolerance())?
                 };
                 overshoot[k] = overshoot[k].max(m.overshoot);
                 worst_settle[k] =

@@ -107,7 +107,7 @@ impl Study for Relevance {
         let mut out = common::loop_inert(&p.agent, Default::default(), &p.targets);
         let all = &p.all_joints_targets;
         if all.count == 0 && all.explicit.is_empty() {
-            for k in ["step", "margin", "iterations", "tolerance"] {
+            for k in ["step", "margin", "iterations", "tolerance", "tolerance_m"] {
                 out.push(crate::error::Inert::by(
                     format!("all_joints_targets.{k}"),
                     "all_joints_targets.count",
@@ -222,7 +222,7 @@ impl Study for Relevance {
         let mut ti = 0usize;
         while agent.iterations() < last_snap.max(p.targets.iterations * targets.len()) {
             let t = &targets[(ti / p.targets.iterations) % targets.len()];
-            agent.go_to(t, 1, p.targets.tolerance)?;
+            agent.go_to(t, 1, p.targets.tolerance())?;
             ti += 1;
             if snaps.contains(&agent.iterations()) {
                 common::ard_rows(&agent, agent.iterations(), &mut ard);
@@ -429,7 +429,7 @@ fn track(
     let targets = common::make_targets(&a.arm, targets_cfg, ctx.seed);
     let (mut iae, mut worst_settle) = (0.0, 0);
     for t in &targets {
-        let m = a.go_to(t, targets_cfg.iterations, targets_cfg.tolerance)?;
+        let m = a.go_to(t, targets_cfg.iterations, targets_cfg.tolerance())?;
         worst_settle = worst_settle.max(m.settled_after.unwrap_or(targets_cfg.iterations + 1));
         for r in &a.records[m.first_record..] {
             iae +=

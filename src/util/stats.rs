@@ -212,6 +212,21 @@ fn resampled_mean(v: &[f64], rng: &mut ChaCha8Rng) -> f64 {
     s / n as f64
 }
 
+/// Wilson's 95% score interval of a proportion, `k` successes in `n` trials (Wilson 1927): unlike
+/// the normal approximation it stays inside [0, 1] and is not empty at `k = 0` or `k = n`, which
+/// is where a pass rate over a handful of seeds mostly lies. NaN for `n = 0`.
+pub fn wilson_interval(k: usize, n: usize) -> (f64, f64) {
+    if n == 0 {
+        return (f64::NAN, f64::NAN);
+    }
+    const Z: f64 = 1.959_963_984_540_054;
+    let (nf, p) = (n as f64, k.min(n) as f64 / n as f64);
+    let z2 = Z * Z;
+    let centre = (p + z2 / (2.0 * nf)) / (1.0 + z2 / nf);
+    let half = Z / (1.0 + z2 / nf) * (p * (1.0 - p) / nf + z2 / (4.0 * nf * nf)).sqrt();
+    ((centre - half).max(0.0), (centre + half).min(1.0))
+}
+
 /// An exact two-sided sign test of the paired differences.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SignTest {
@@ -488,6 +503,24 @@ mod tests {
         let p = sign_test(&many).p;
         let b = Binomial::new(0.5, 200).unwrap();
         assert!((p - 2.0 * b.cdf(67)).abs() < 1e-12, "{p}");
+    }
+
+    #[test]
+    fn wilson_intervals_match_the_tables() {
+        // Reference values (Newcombe 1998, Table I): 0/10 -> [0, 0.2775], 10/10 -> [0.7225, 1],
+        // 81/263 -> [0.2553, 0.3662].
+        for (k, n, lo, hi) in [
+            (0, 10, 0.0, 0.2775),
+            (10, 10, 0.7225, 1.0),
+            (81, 263, 0.2553, 0.3662),
+        ] {
+            let (a, b) = wilson_interval(k, n);
+            assert!(
+                (a - lo).abs() < 1e-4 && (b - hi).abs() < 1e-4,
+                "{k}/{n}: {a} {b}"
+            );
+        }
+        assert!(wilson_interval(0, 0).0.is_nan());
     }
 
     #[test]

@@ -198,6 +198,11 @@ pub fn compare(args: &[String], opts: &CompareOptions) -> Result<CompareReport> 
     for a in args {
         arms.extend(arms::load(a)?);
     }
+    compare_arms(arms, opts)
+}
+
+/// [`compare`] on arms already read.
+pub fn compare_arms(mut arms: Vec<Arm>, opts: &CompareOptions) -> Result<CompareReport> {
     if arms.len() < 2 {
         return Err(ExperimentError::CompareRefused {
             reason: format!(
@@ -430,7 +435,7 @@ pub fn values(arm: &Arm, name: &str, kind: Kind) -> Vec<(u64, f64)> {
 }
 
 /// The seeds on which the arm's value of a claim is censored (none for a metric).
-fn censored_seeds(arm: &Arm, name: &str, kind: Kind) -> BTreeSet<u64> {
+pub fn censored_seeds(arm: &Arm, name: &str, kind: Kind) -> BTreeSet<u64> {
     if kind == Kind::Metric {
         return BTreeSet::new();
     }

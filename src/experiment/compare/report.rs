@@ -477,7 +477,7 @@ pub(super) fn write_all(r: &CompareReport, dir: &Path) -> Result<Vec<PathBuf>> {
     let json_bytes = to_json("comparison.json", &json)?;
     let mut written = Vec::new();
     for (stem, rows) in &figures {
-        written.extend(plot::compare_figure(rows, stem, dir)?);
+        written.extend(plot::compare_figure(rows, &r.arms, stem, dir)?);
     }
     for (name, bytes) in [
         (CSV, &csv_bytes),

@@ -39,7 +39,7 @@ impl Figure for Fig7<'_> {
                 (self.without, "without relevance"),
             ]
             .map(|(t, what)| {
-                let mut p = t.position_panel(i, self.info, i == 0);
+                let mut p = t.position_panel(i, self.info, t.legend_at(i, self.info));
                 p.title = format!("{}: {what}", t.joints[i]);
                 p.shade = t.babble_spans();
                 p.shade_color = grey;

@@ -13,7 +13,7 @@ use plotters::prelude::*;
 
 use super::style::*;
 use super::PlotReport;
-use crate::experiment::claims::{fmt_value, ClaimSpec};
+use crate::experiment::claims::{fill_description, fmt_value, ClaimSpec};
 use crate::experiment::compare::{self, arms, Arm, Kind, Pairing, Row};
 use crate::experiment::{ExperimentError, Result};
 use crate::util::stats::{self, Bootstrap};
@@ -34,8 +34,17 @@ pub struct SweepPlotOptions {
     pub bootstrap: Bootstrap,
 }
 
-/// One point: its x position, mean and interval (NaN: not drawn).
-#[derive(Debug, Clone, Copy)]
+/// One seed's value at a point (drawn small, beside the point's summary).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct SeedMark {
+    y: f64,
+    /// The value is the measure's "never" bound (drawn as a cross).
+    censored: bool,
+}
+
+/// One point: its x position, summary (mean or median) and interval (NaN: not drawn), and the
+/// seeds' values behind it.
+#[derive(Debug, Clone, PartialEq)]
 struct Point {
     x: f64,
     mean: f64,
@@ -43,6 +52,16 @@ struct Point {
     hi: f64,
     /// Drawn in the highlight colour (a comparison's reference arm).
     highlight: bool,
+    seeds: Vec<SeedMark>,
+}
+
+impl Point {
+    fn finite_values(&self) -> impl Iterator<Item = f64> + '_ {
+        [self.mean, self.lo, self.hi]
+            .into_iter()
+            .chain(self.seeds.iter().map(|s| s.y))
+            .filter(|v| v.is_finite())
+    }
 }
 
 /// An x axis whose ticks are exactly the points' positions (sweep values, or arm indices),
@@ -68,7 +87,102 @@ impl Ranged for TickAxis {
     }
 }
 
-/// A panel of points with interval bars.
+/// Values spanning at least this many decades get a log axis: on a linear axis the lower
+/// values of a 100-fold range share the bottom 1% of the panel (two or three pixel rows).
+pub const LOG_AXIS_DECADES: f64 = 2.0;
+
+/// A panel's y range, and whether it is logarithmic.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct YScale {
+    lo: f64,
+    hi: f64,
+    log: bool,
+}
+
+impl YScale {
+    /// The scale of `values` (every summary, interval end, seed value and threshold a panel
+    /// draws): log10 when all are positive and span [`LOG_AXIS_DECADES`] or more, linear
+    /// otherwise; padded by 5% of the span (of the exponents' span on a log axis).
+    fn of(values: impl Iterator<Item = f64>) -> YScale {
+        let v: Vec<f64> = values.filter(|v| v.is_finite()).collect();
+        let (min, max) = v
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+                (a.min(x), b.max(x))
+            });
+        if min > 0.0 && (max / min).log10() >= LOG_AXIS_DECADES {
+            let (l0, l1) = pad((min.log10(), max.log10()));
+            let (l0, l1) = (l0.clamp(-300.0, 300.0), l1.clamp(-300.0, 300.0));
+            return YScale {
+                lo: 10f64.powf(l0),
+                hi: 10f64.powf(l1),
+                log: true,
+            };
+        }
+        let (lo, hi) = pad(range(v.iter()));
+        YScale { lo, hi, log: false }
+    }
+
+    fn fixed(lo: f64, hi: f64) -> YScale {
+        YScale { lo, hi, log: false }
+    }
+}
+
+/// The y axis of a [`YScale`]: linear (plotters' own ticks) or log10 (ticks at powers of ten,
+/// every k-th when there are many, with 2x and 5x between when there are few).
+struct YAxis(YScale);
+
+impl YAxis {
+    fn log_ticks(&self) -> Vec<f64> {
+        let (l0, l1) = (self.0.lo.log10(), self.0.hi.log10());
+        let (a, b) = (l0.ceil() as i32, l1.floor() as i32);
+        let decades = (b - a + 1).max(0) as usize;
+        let every = decades.div_ceil(8).max(1);
+        let mut t: Vec<f64> = (a..=b).step_by(every).map(|k| 10f64.powi(k)).collect();
+        if decades < 3 {
+            for k in (a - 1)..=b {
+                for m in [2.0, 5.0] {
+                    let v = m * 10f64.powi(k);
+                    if v >= self.0.lo && v <= self.0.hi {
+                        t.push(v);
+                    }
+                }
+            }
+            t.sort_by(f64::total_cmp);
+        }
+        t
+    }
+}
+
+impl Ranged for YAxis {
+    type FormatOption = DefaultFormatting;
+    type ValueType = f64;
+    fn map(&self, v: &f64, limit: (i32, i32)) -> i32 {
+        let s = &self.0;
+        let t = if s.log {
+            let v = v.max(s.lo * 1e-3);
+            (v.log10() - s.lo.log10()) / (s.hi.log10() - s.lo.log10())
+        } else {
+            (v - s.lo) / (s.hi - s.lo)
+        };
+        // Far outside the range, a value sits just off the panel (a NaN or infinite position
+        // would be cast to one end of i32).
+        let t = if t.is_nan() { 0.0 } else { t.clamp(-1.0, 2.0) };
+        limit.0 + (t * (limit.1 - limit.0) as f64).round() as i32
+    }
+    fn key_points<H: KeyPointHint>(&self, hint: H) -> Vec<f64> {
+        if self.0.log {
+            self.log_ticks()
+        } else {
+            plotters::coord::types::RangedCoordf64::from(self.0.lo..self.0.hi).key_points(hint)
+        }
+    }
+    fn range(&self) -> std::ops::Range<f64> {
+        self.0.lo..self.0.hi
+    }
+}
+
+/// A panel of points with interval bars and their seeds.
 struct IntervalPanel {
     title: String,
     xlabel: String,
@@ -76,57 +190,153 @@ struct IntervalPanel {
     /// Tick positions and their labels (every point's x, labelled by its value or arm).
     ticks: Vec<(f64, String)>,
     points: Vec<Point>,
-    /// A dashed horizontal line (a claim's threshold), with its legend text.
-    threshold: Option<(f64, String)>,
-    /// Fixed y range (the pass rate's [0, 1]).
-    yrange: Option<(f64, f64)>,
+    /// A dashed red horizontal line (a claim's threshold).
+    threshold: Option<f64>,
+    /// A dashed grey horizontal line (a difference's zero).
+    zero_line: bool,
+    /// The y axis; None: [`YScale::of`] its own points.
+    yscale: Option<YScale>,
 }
+
+impl IntervalPanel {
+    fn values(&self) -> impl Iterator<Item = f64> + '_ {
+        self.points
+            .iter()
+            .flat_map(|p| p.finite_values())
+            .chain(self.threshold)
+            .chain(self.zero_line.then_some(0.0))
+    }
+    fn scale(&self) -> YScale {
+        self.yscale.unwrap_or_else(|| YScale::of(self.values()))
+    }
+}
+
+/// Greedy word wrap to lines of at most `width` characters (a longer word is split).
+fn wrap(text: &str, width: usize) -> Vec<String> {
+    let width = width.max(8);
+    let mut lines: Vec<String> = Vec::new();
+    let mut cur = String::new();
+    for word in text.split_whitespace() {
+        let mut word: Vec<char> = word.chars().collect();
+        while word.len() > width {
+            if !cur.is_empty() {
+                lines.push(std::mem::take(&mut cur));
+            }
+            lines.push(word.drain(..width).collect());
+        }
+        let word: String = word.into_iter().collect();
+        if !cur.is_empty() && cur.chars().count() + 1 + word.chars().count() > width {
+            lines.push(std::mem::take(&mut cur));
+        }
+        if !cur.is_empty() {
+            cur.push(' ');
+        }
+        cur.push_str(&word);
+    }
+    if !cur.is_empty() {
+        lines.push(cur);
+    }
+    lines
+}
+
+/// Characters of a `size`-pixel sans-serif line that fit in `px` pixels (an average advance of
+/// half an em, a little wider than DejaVu Sans' and Liberation Sans' lower case).
+fn chars_in(px: u32, size: u32) -> usize {
+    (px as f64 / (0.5 * size as f64)).floor() as usize
+}
+
+/// A log axis's tick label: `1e-6` for a power of ten beyond 1e-3..1e4, `2e-6` for its
+/// multiples, plain decimals inside.
+fn log_tick(v: f64) -> String {
+    if v <= 0.0 || !v.is_finite() {
+        return fmt_value(v);
+    }
+    let k = v.log10().floor();
+    let m = (v / 10f64.powf(k)).round();
+    if (-3.0..=4.0).contains(&k) {
+        fmt_value(m * 10f64.powf(k))
+    } else {
+        format!("{m}e{k}")
+    }
+}
+
+/// Text lines drawn from the top left of `area`, `size` pixels high, `gap` pixels apart.
+fn draw_lines<DB: DrawingBackend<ErrorType: 'static>>(
+    area: &DrawingArea<DB, Shift>,
+    lines: &[String],
+    (x, size, gap): (i32, u32, u32),
+) -> R {
+    for (i, line) in lines.iter().enumerate() {
+        area.draw(&Text::new(
+            line.clone(),
+            (x, 4 + (i as u32 * gap) as i32),
+            (FONT, size),
+        ))
+        .s()?;
+    }
+    Ok(())
+}
+
+/// Pixel size of a panel title's font.
+const TITLE: u32 = 15;
+/// Summary marker radius, and a seed mark's (the figures' tests tell them apart by it).
+const POINT_R: i32 = 5;
+const SEED_R: i32 = 3;
 
 fn draw_interval_panel<DB: DrawingBackend<ErrorType: 'static>>(
     area: &DrawingArea<DB, Shift>,
     p: &IntervalPanel,
 ) -> R {
+    let (w, _) = area.dim_in_pixel();
+    let scale = p.scale();
+    let title = if scale.log {
+        format!("{} (log y axis)", p.title)
+    } else {
+        p.title.clone()
+    };
+    let title = wrap(&title, chars_in(w.saturating_sub(16), TITLE));
+    let (head, area) = area.split_vertically(8 + title.len() as u32 * (TITLE + 3));
+    draw_lines(&head, &title, (8, TITLE, TITLE + 3))?;
     let xs: Vec<f64> = p.ticks.iter().map(|t| t.0).collect();
     let (mut x0, mut x1) = range(xs.iter());
     if xs.len() > 1 {
         // Half a step of room on either side of the outer points.
         let step = (x1 - x0) / (xs.len() as f64 + 0.1);
-        x0 -= 0.3 * step;
+        x0 -= 0.4 * step;
         x1 += 0.3 * step;
     }
     let (x0, x1) = bounded((x0, x1));
-    let (y0, y1) = bounded(p.yrange.unwrap_or_else(|| {
-        pad(range(
-            p.points
-                .iter()
-                .flat_map(|q| [q.mean, q.lo, q.hi])
-                .chain(p.threshold.iter().map(|t| t.0))
-                .collect::<Vec<_>>()
-                .iter(),
-        ))
-    }));
+    let scale = if scale.log {
+        scale
+    } else {
+        let (lo, hi) = bounded((scale.lo, scale.hi));
+        YScale::fixed(lo, hi)
+    };
     let labels: BTreeMap<u64, String> = p
         .ticks
         .iter()
         .map(|(x, l)| (x.to_bits(), l.clone()))
         .collect();
     let fmt = |x: &f64| labels.get(&x.to_bits()).cloned().unwrap_or_default();
-    let title = match &p.threshold {
-        Some((_, t)) => format!("{} ({t})", p.title),
-        None => p.title.clone(),
+    let linear = tick_label(scale.lo, scale.hi);
+    let yfmt = |y: &f64| {
+        if scale.log {
+            log_tick(*y)
+        } else {
+            linear(y)
+        }
     };
-    let mut chart = ChartBuilder::on(area)
-        .caption(&title, (FONT, 15))
+    let mut chart = ChartBuilder::on(&area)
         .margin(8)
         .x_label_area_size(44)
-        .y_label_area_size(64)
+        .y_label_area_size(70)
         .build_cartesian_2d(
             TickAxis {
                 lo: x0,
                 hi: x1,
                 ticks: xs.clone(),
             },
-            y0..y1,
+            YAxis(scale),
         )
         .s()?;
     chart
@@ -134,23 +344,70 @@ fn draw_interval_panel<DB: DrawingBackend<ErrorType: 'static>>(
         .x_desc(p.xlabel.as_str())
         .y_desc(p.ylabel.as_str())
         .x_label_formatter(&fmt)
+        .y_label_formatter(&yfmt)
         .label_style((FONT, 12))
         .draw()
         .s()?;
-    if let Some((t, _)) = &p.threshold {
+    if let Some(t) = p.threshold {
         let red = RGBColor(200, 30, 30);
         chart
             .draw_series(DashedLineSeries::new(
-                vec![(x0, *t), (x1, *t)],
+                vec![(x0, t), (x1, t)],
                 8,
                 5,
                 red.stroke_width(2),
             ))
             .s()?;
     }
+    if p.zero_line {
+        chart
+            .draw_series(DashedLineSeries::new(
+                vec![(x0, 0.0), (x1, 0.0)],
+                6,
+                4,
+                RGBColor(90, 90, 90).stroke_width(1),
+            ))
+            .s()?;
+    }
     let cap = (x1 - x0) * 0.012;
+    // Seeds spread over a sixth of the spacing between points, left of the summary.
+    let spacing = if xs.len() > 1 {
+        (x1 - x0) / xs.len() as f64
+    } else {
+        x1 - x0
+    };
     for q in &p.points {
         let c = if q.highlight { pick(1) } else { pick(0) };
+        let n = q.seeds.len();
+        for (i, s) in q.seeds.iter().enumerate() {
+            if !s.y.is_finite() {
+                continue;
+            }
+            let off = if n > 1 {
+                (i as f64 / (n - 1) as f64 - 0.5) * spacing * 0.16
+            } else {
+                0.0
+            };
+            let at = (q.x - 0.16 * spacing + off, s.y);
+            let grey = RGBColor(110, 110, 110);
+            if s.censored {
+                chart
+                    .draw_series(std::iter::once(Cross::new(
+                        at,
+                        SEED_R,
+                        grey.stroke_width(1),
+                    )))
+                    .s()?;
+            } else {
+                chart
+                    .draw_series(std::iter::once(Circle::new(
+                        at,
+                        SEED_R,
+                        grey.stroke_width(1),
+                    )))
+                    .s()?;
+            }
+        }
         if q.lo.is_finite() && q.hi.is_finite() {
             let style = c.stroke_width(2);
             for seg in [
@@ -165,7 +422,11 @@ fn draw_interval_panel<DB: DrawingBackend<ErrorType: 'static>>(
         }
         if q.mean.is_finite() {
             chart
-                .draw_series(std::iter::once(Circle::new((q.x, q.mean), 5, c.filled())))
+                .draw_series(std::iter::once(Circle::new(
+                    (q.x, q.mean),
+                    POINT_R,
+                    c.filled(),
+                )))
                 .s()?;
         }
     }
@@ -178,16 +439,20 @@ fn pad((lo, hi): (f64, f64)) -> (f64, f64) {
     bounded((lo - d, hi + d))
 }
 
-/// One figure: a grid of columns, each a value panel and (claims) a pass-rate panel below it.
+/// One figure: a grid of columns, each a stack of panels (a value panel, a pass-rate panel
+/// under it for a claim, a paired difference under that in `compare`).
 struct GridFigure {
     caption: String,
-    columns: Vec<(IntervalPanel, Option<IntervalPanel>)>,
-    /// Lines of text under the panels (what the numbered ticks stand for).
+    columns: Vec<Vec<IntervalPanel>>,
+    /// Lines of text under the panels (what the marks and numbered ticks stand for).
     key: Vec<String>,
 }
 
-/// Height of one line of [`GridFigure::key`], pixels.
+/// Pixel size of the key's font and of one key line.
+const KEY_FONT: u32 = 13;
 const KEY_LINE: u32 = 18;
+/// Pixel size of the figure caption's font.
+const CAPTION: u32 = 16;
 
 impl GridFigure {
     fn grid(&self) -> (usize, usize) {
@@ -196,52 +461,49 @@ impl GridFigure {
         (cols, n.div_ceil(cols))
     }
     fn rows_per_cell(&self) -> usize {
-        if self.columns.iter().any(|c| c.1.is_some()) {
-            2
-        } else {
-            1
-        }
+        self.columns.iter().map(Vec::len).max().unwrap_or(1).max(1)
+    }
+    fn width(&self) -> u32 {
+        (self.grid().0 as u32 * 440).max(760)
+    }
+    fn caption_lines(&self) -> Vec<String> {
+        wrap(&self.caption, chars_in(self.width() - 40, CAPTION))
+    }
+    fn key_lines(&self) -> Vec<String> {
+        let n = chars_in(self.width() - 90, KEY_FONT);
+        self.key.iter().flat_map(|l| wrap(l, n)).collect()
     }
 }
 
 impl Figure for GridFigure {
     fn size(&self) -> (u32, u32) {
-        let (cols, rows) = self.grid();
-        let w = (cols as u32 * 440).max(760);
-        let h = 50 + rows as u32 * self.rows_per_cell() as u32 * 300;
-        let key = if self.key.is_empty() {
-            0
-        } else {
-            12 + KEY_LINE * self.key.len() as u32
-        };
-        (w, h + key)
+        let (_, rows) = self.grid();
+        let head = 12 + self.caption_lines().len() as u32 * (CAPTION + 4);
+        let h = rows as u32 * self.rows_per_cell() as u32 * 300;
+        let key = self.key_lines().len() as u32;
+        let key = if key == 0 { 0 } else { 12 + KEY_LINE * key };
+        (self.width(), head + h + key)
     }
     fn draw<DB: DrawingBackend<ErrorType: 'static>>(&self, root: &DrawingArea<DB, Shift>) -> R {
-        let root = root.titled(&self.caption, (FONT, 16)).s()?;
-        let root = if self.key.is_empty() {
+        let caption = self.caption_lines();
+        let (head, root) = root.split_vertically(12 + caption.len() as u32 * (CAPTION + 4));
+        draw_lines(&head, &caption, (20, CAPTION, CAPTION + 4))?;
+        let key = self.key_lines();
+        let root = if key.is_empty() {
             root
         } else {
             let h = root.dim_in_pixel().1;
-            let (top, bottom) = root.split_vertically(h - 12 - KEY_LINE * self.key.len() as u32);
-            for (i, line) in self.key.iter().enumerate() {
-                bottom
-                    .draw(&Text::new(
-                        line.clone(),
-                        (72, (i as u32 * KEY_LINE) as i32),
-                        (FONT, 13),
-                    ))
-                    .s()?;
-            }
+            let (top, bottom) = root.split_vertically(h - 12 - KEY_LINE * key.len() as u32);
+            draw_lines(&bottom, &key, (72, KEY_FONT, KEY_LINE))?;
             top
         };
         let (cols, rows) = self.grid();
         let per = self.rows_per_cell();
         let cells = root.split_evenly((rows * per, cols));
-        for (i, (value, pass)) in self.columns.iter().enumerate() {
+        for (i, stack) in self.columns.iter().enumerate() {
             let (r, c) = (i / cols, i % cols);
-            draw_interval_panel(&cells[(r * per) * cols + c], value)?;
-            if let Some(p) = pass {
-                draw_interval_panel(&cells[(r * per + 1) * cols + c], p)?;
+            for (k, panel) in stack.iter().enumerate() {
+                draw_interval_panel(&cells[(r * per + k) * cols + c], panel)?;
             }
         }
         Ok(())
@@ -261,41 +523,89 @@ fn safe(name: &str) -> String {
         .collect()
 }
 
-fn threshold_of(spec: Option<&ClaimSpec>) -> Option<(f64, String)> {
-    spec.map(|s| {
-        (
-            s.threshold,
-            format!(
-                "dashed: threshold, passes if {} {}",
-                s.comparison.as_str(),
-                fmt_value(s.threshold)
-            ),
+/// A claim's key lines: its description (placeholders the figure cannot fill shown by their
+/// setting's name) and its threshold rule.
+fn claim_key(id: &str, spec: &ClaimSpec) -> Vec<String> {
+    let (text, unknown) = fill_description(&spec.description, spec.threshold, &BTreeMap::new());
+    let text = unknown.iter().fold(text, |t, name| {
+        t.replace(&format!("{{{name}}}"), &format!("`{name}`"))
+    });
+    vec![
+        format!("{id}: {text}"),
+        format!(
+            "dashed red line: the threshold, a seed passes if value {} {}",
+            spec.comparison.as_str(),
+            fmt_value(spec.threshold)
+        ),
+    ]
+}
+
+/// The key line of the marks.
+fn marks_key(censored: bool, what: &str) -> String {
+    if censored {
+        format!(
+            "large dot: median over seeds ({what} is censored on some seed: no mean, no interval); \
+             small circles: seeds; crosses: censored seeds (the measure's \"never\" value)"
         )
-    })
+    } else {
+        format!("large dot and bar: mean over seeds and its 95% bootstrap interval; small circles: seeds ({what})")
+    }
+}
+
+/// The pass-rate point of `passed` of `n` seeds at `x`, with its Wilson interval.
+fn pass_point(x: f64, passed: usize, n: usize, highlight: bool) -> Point {
+    let (lo, hi) = stats::wilson_interval(passed, n);
+    Point {
+        x,
+        mean: if n == 0 {
+            f64::NAN
+        } else {
+            passed as f64 / n as f64
+        },
+        lo,
+        hi,
+        highlight,
+        seeds: Vec::new(),
+    }
+}
+
+const PASS_KEY: &str = "pass rate: seeds passed / seeds run, bar: its 95% Wilson score interval";
+
+/// One arm's seeds as marks of a claim or metric.
+fn seed_marks(arm: &Arm, name: &str, kind: Kind) -> Vec<SeedMark> {
+    let censored = compare::censored_seeds(arm, name, kind);
+    compare::values(arm, name, kind)
+        .into_iter()
+        .map(|(seed, y)| SeedMark {
+            y,
+            censored: censored.contains(&seed),
+        })
+        .collect()
 }
 
 /// `compare --out`: one figure of a claim or metric across the arms (`stem.svg`, `stem.png`
-/// in `dir`), the reference arm highlighted, the arms numbered and named in a key.
-pub fn compare_figure(rows: &[&Row], stem: &str, dir: &Path) -> Result<Vec<PathBuf>> {
+/// in `dir`): the value per arm with its seeds, the reference arm highlighted; a claim's pass
+/// rate; and the difference each arm minus the reference that `compare` tested (paired: per
+/// seed, with the pairs' differences drawn), the arms numbered and named in a key with their
+/// p-values.
+pub fn compare_figure(rows: &[&Row], arms: &[Arm], stem: &str, dir: &Path) -> Result<Vec<PathBuf>> {
     super::ensure_font()?;
-    let Some(first) = rows.first() else {
+    let Some(fig) = compare_grid(rows, arms) else {
         return Ok(Vec::new());
     };
+    render(&fig, stem, dir)
+}
+
+fn compare_grid(rows: &[&Row], arms: &[Arm]) -> Option<GridFigure> {
+    let first = rows.first()?;
+    let arm_of = |r: &Row| arms.iter().find(|a| a.label == r.arm);
+    let reference = rows
+        .iter()
+        .find(|r| r.pairing == Pairing::Reference)
+        .and_then(|r| arm_of(r));
     // Arms are numbered on the axis (labels are long) and named in the key under the panels.
     let ticks: Vec<(f64, String)> = (0..rows.len())
         .map(|i| (i as f64, (i + 1).to_string()))
-        .collect();
-    let key: Vec<String> = rows
-        .iter()
-        .enumerate()
-        .map(|(i, r)| {
-            let reference = if r.pairing == Pairing::Reference {
-                " (reference)"
-            } else {
-                ""
-            };
-            format!("{}: {}{reference}", i + 1, r.arm)
-        })
         .collect();
     let nan = |x: Option<f64>| x.unwrap_or(f64::NAN);
     // A claim censored on some seed has no mean (a mean of bounds is no estimate): the figure
@@ -310,57 +620,163 @@ pub fn compare_figure(rows: &[&Row], stem: &str, dir: &Path) -> Result<Vec<PathB
             lo: if censored { f64::NAN } else { nan(r.ci95_lo) },
             hi: if censored { f64::NAN } else { nan(r.ci95_hi) },
             highlight: r.pairing == Pairing::Reference,
+            seeds: arm_of(r)
+                .map(|a| seed_marks(a, &r.metric, r.kind))
+                .unwrap_or_default(),
         })
         .collect();
-    let threshold = match (first.threshold, &first.comparison) {
-        (Some(t), Some(c)) => Some((
-            t,
-            format!("dashed: threshold, passes if {c} {}", fmt_value(t)),
-        )),
-        _ => None,
+    let spec = arms.iter().find_map(|a| a.claim_specs.get(&first.metric));
+    let quantity = match (first.kind, spec) {
+        (Kind::Claim, Some(s)) => s.quantity_of(&first.metric),
+        (Kind::Claim, None) => format!("claim {} value", first.metric),
+        (Kind::Metric, _) => first.metric.clone(),
     };
     let what = match first.kind {
         Kind::Claim => format!("claim {}", first.metric),
         Kind::Metric => first.metric.clone(),
     };
-    let value = IntervalPanel {
+    let xlabel = "arm (key below)".to_string();
+    let mut stack = vec![IntervalPanel {
         title: what.clone(),
-        xlabel: "arm (key below)".into(),
-        ylabel: what.clone(),
+        xlabel: xlabel.clone(),
+        ylabel: quantity.clone(),
         ticks: ticks.clone(),
         points,
-        threshold,
-        yrange: None,
-    };
-    let pass = (first.kind == Kind::Claim).then(|| IntervalPanel {
-        title: format!("{what}: pass rate over seeds"),
-        xlabel: "arm (key below)".into(),
-        ylabel: "pass rate".into(),
-        ticks,
-        points: rows
-            .iter()
-            .enumerate()
-            .map(|(i, r)| Point {
-                x: i as f64,
-                mean: nan(r.pass_rate),
-                lo: f64::NAN,
-                hi: f64::NAN,
-                highlight: r.pairing == Pairing::Reference,
-            })
-            .collect(),
-        threshold: None,
-        yrange: Some((-0.05, 1.05)),
-    });
-    let fig = GridFigure {
+        threshold: first.threshold.filter(|_| first.comparison.is_some()),
+        zero_line: false,
+        yscale: None,
+    }];
+    if first.kind == Kind::Claim {
+        stack.push(IntervalPanel {
+            title: format!("{what}: pass rate over seeds"),
+            xlabel: xlabel.clone(),
+            ylabel: "pass rate".into(),
+            ticks: ticks.clone(),
+            points: rows
+                .iter()
+                .enumerate()
+                .map(|(i, r)| {
+                    pass_point(
+                        i as f64,
+                        r.passed.unwrap_or(0),
+                        r.n_seeds,
+                        r.pairing == Pairing::Reference,
+                    )
+                })
+                .collect(),
+            threshold: None,
+            zero_line: false,
+            yscale: Some(YScale::fixed(-0.05, 1.05)),
+        });
+    }
+    // The difference each arm minus the reference: paired, its seeds are the pairs'
+    // differences; a censored pair has no mean difference (the rank tests remain), so its
+    // pairs' median is drawn without an interval.
+    let mut diffs = Vec::new();
+    let mut key_p = Vec::new();
+    for (i, r) in rows.iter().enumerate() {
+        if r.pairing == Pairing::Reference {
+            continue;
+        }
+        let pairs: Vec<SeedMark> = match (r.pairing, arm_of(r), reference) {
+            (Pairing::Paired, Some(a), Some(b)) => paired_marks(a, b, &r.metric, r.kind),
+            _ => Vec::new(),
+        };
+        let ys: Vec<f64> = pairs.iter().map(|m| m.y).collect();
+        let (mean, lo, hi) = match r.diff_mean {
+            Some(d) => (d, nan(r.diff_ci95_lo), nan(r.diff_ci95_hi)),
+            None => (stats::median(&ys), f64::NAN, f64::NAN),
+        };
+        diffs.push(Point {
+            x: i as f64,
+            mean,
+            lo,
+            hi,
+            highlight: false,
+            seeds: pairs,
+        });
+        let p = |v: Option<f64>| v.map(fmt_value).unwrap_or_else(|| "n/a".into());
+        key_p.push(format!(
+            "{}: {} − reference, {}: Wilcoxon p = {}{}, sign-test p = {}",
+            i + 1,
+            r.arm,
+            r.pairing.as_str(),
+            p(r.p_wilcoxon),
+            r.p_wilcoxon_holm
+                .map(|h| format!(" (Holm {})", fmt_value(h)))
+                .unwrap_or_default(),
+            p(r.p_sign),
+        ));
+    }
+    if !diffs.is_empty() {
+        stack.push(IntervalPanel {
+            title: format!("{what}: difference arm − reference"),
+            xlabel,
+            ylabel: format!("Δ {quantity}"),
+            ticks,
+            points: diffs,
+            threshold: None,
+            zero_line: true,
+            yscale: None,
+        });
+    }
+    let mut key: Vec<String> = rows
+        .iter()
+        .enumerate()
+        .map(|(i, r)| {
+            let reference = if r.pairing == Pairing::Reference {
+                " (reference, highlighted)"
+            } else {
+                ""
+            };
+            format!("{}: {}{reference}", i + 1, r.arm)
+        })
+        .collect();
+    if let (Kind::Claim, Some(s)) = (first.kind, spec) {
+        key.extend(claim_key(&first.metric, s));
+    }
+    key.push(marks_key(censored, &what));
+    if first.kind == Kind::Claim {
+        key.push(PASS_KEY.into());
+    }
+    if !key_p.is_empty() {
+        key.push(
+            "difference: mean of the paired (or unpaired) differences and its 95% bootstrap \
+             interval, dashed grey: zero; small marks: each seed's difference"
+                .into(),
+        );
+        key.extend(key_p);
+    }
+    Some(GridFigure {
         caption: if censored {
             format!("compare: {what}, median over seeds (censored values: no mean, no interval)")
         } else {
             format!("compare: {what}, mean over seeds, 95% bootstrap CI")
         },
-        columns: vec![(value, pass)],
+        columns: vec![stack],
         key,
-    };
-    render(&fig, stem, dir)
+    })
+}
+
+/// The paired differences `arm − reference` over the seeds both measured (censored when either
+/// value is).
+fn paired_marks(arm: &Arm, reference: &Arm, name: &str, kind: Kind) -> Vec<SeedMark> {
+    let b: BTreeMap<u64, SeedMark> = compare::values(reference, name, kind)
+        .into_iter()
+        .zip(seed_marks(reference, name, kind))
+        .map(|((seed, _), m)| (seed, m))
+        .collect();
+    compare::values(arm, name, kind)
+        .into_iter()
+        .zip(seed_marks(arm, name, kind))
+        .filter_map(|((seed, _), m)| {
+            let r = b.get(&seed)?;
+            (m.y.is_finite() && r.y.is_finite()).then_some(SeedMark {
+                y: m.y - r.y,
+                censored: m.censored || r.censored,
+            })
+        })
+        .collect()
 }
 
 /// The values of one axis in grid order, and whether they are all numbers (then they are the
@@ -388,6 +804,216 @@ fn axis_positions(cells: &[Arm], key: &str) -> Vec<(String, f64)> {
     }
 }
 
+/// How a sweep's cells are laid out: the x axis and one panel per combination of the other
+/// axes' values.
+struct Layout {
+    /// The x axis's key (None: a sweep without axes).
+    xkey: Option<String>,
+    /// Its values and their x positions.
+    xpos: Vec<(String, f64)>,
+    /// The axes of the small multiples, one combination of their values per panel.
+    combos: Vec<Vec<(String, String)>>,
+    /// The other axes (those with more than one value).
+    rest: Vec<String>,
+}
+
+impl Layout {
+    fn of(cells: &[Arm]) -> Layout {
+        let keys: Vec<String> = {
+            let mut k: Vec<String> = cells
+                .iter()
+                .flat_map(|a| a.params.keys().cloned())
+                .collect();
+            k.sort();
+            k.dedup();
+            k
+        };
+        // x: the axis with the most values (the first in key order among equals); the others
+        // make the small multiples.
+        let xkey: Option<String> = keys
+            .iter()
+            .rev()
+            .max_by_key(|k| axis_positions(cells, k).len())
+            .cloned();
+        // Axes of one value (fixed settings) make no panels.
+        let rest: Vec<String> = keys
+            .iter()
+            .filter(|k| Some(*k) != xkey.as_ref() && axis_positions(cells, k).len() > 1)
+            .cloned()
+            .collect();
+        let xpos = match &xkey {
+            Some(k) => axis_positions(cells, k),
+            None => vec![("(no axis)".into(), 0.0)],
+        };
+        let mut combos: Vec<Vec<(String, String)>> = Vec::new();
+        for a in cells {
+            let c: Vec<(String, String)> = rest
+                .iter()
+                .map(|k| (k.clone(), a.params.get(k).cloned().unwrap_or_default()))
+                .collect();
+            if !combos.contains(&c) {
+                combos.push(c);
+            }
+        }
+        Layout {
+            xkey,
+            xpos,
+            combos,
+            rest,
+        }
+    }
+}
+
+/// The figure of one claim or metric of a sweep (None when no cell measured it): per panel the
+/// cells' summaries with their seeds, the value panels on one shared y axis; a claim's pass
+/// rates with Wilson intervals under them.
+fn sweep_grid(
+    cells: &[Arm],
+    name: &str,
+    kind: Kind,
+    layout: &Layout,
+    bootstrap: &Bootstrap,
+) -> Option<GridFigure> {
+    let spec = cells.iter().find_map(|a| a.claim_specs.get(name));
+    let what = match kind {
+        Kind::Claim => format!("claim {name}"),
+        Kind::Metric => name.to_string(),
+    };
+    let quantity = match (kind, spec) {
+        (Kind::Claim, Some(s)) => s.quantity_of(name),
+        (Kind::Claim, None) => format!("claim {name} value"),
+        (Kind::Metric, _) => name.to_string(),
+    };
+    // As in `compare`: a claim censored on some seed of some cell is drawn by its medians,
+    // without intervals (a mean of bounds is no estimate).
+    let censored = kind == Kind::Claim
+        && cells.iter().any(|a| {
+            a.seeds
+                .iter()
+                .any(|s| s.ok && s.claims.get(name).is_some_and(|c| c.censored))
+        });
+    let xlabel = layout.xkey.clone().unwrap_or_else(|| "(no axis)".into());
+    let ticks: Vec<(f64, String)> = layout.xpos.iter().map(|(v, x)| (*x, v.clone())).collect();
+    let mut any = false;
+    let mut columns = Vec::new();
+    for combo in &layout.combos {
+        let in_combo: Vec<&Arm> = cells
+            .iter()
+            .filter(|a| combo.iter().all(|(k, v)| a.params.get(k) == Some(v)))
+            .collect();
+        let mut points = Vec::new();
+        let mut passes = Vec::new();
+        for (val, x) in &layout.xpos {
+            let Some(a) = in_combo.iter().find(|a| {
+                layout
+                    .xkey
+                    .as_ref()
+                    .is_none_or(|k| a.params.get(k) == Some(val))
+            }) else {
+                continue;
+            };
+            let xs: Vec<f64> = compare::values(a, name, kind)
+                .into_iter()
+                .map(|v| v.1)
+                .collect();
+            let (lo, hi, mean) = if censored {
+                (f64::NAN, f64::NAN, stats::median(&xs))
+            } else {
+                let (lo, hi) = bootstrap.mean_ci(&xs);
+                (lo, hi, stats::mean(&xs))
+            };
+            any |= mean.is_finite();
+            points.push(Point {
+                x: *x,
+                mean,
+                lo,
+                hi,
+                highlight: false,
+                seeds: seed_marks(a, name, kind),
+            });
+            if kind == Kind::Claim {
+                let passed = a
+                    .seeds
+                    .iter()
+                    .filter(|s| s.ok && s.claims.get(name).is_some_and(|c| c.passed))
+                    .count();
+                passes.push(pass_point(*x, passed, a.seeds.len(), false));
+            }
+        }
+        let title = if combo.is_empty() {
+            what.clone()
+        } else {
+            combo
+                .iter()
+                .map(|(k, v)| format!("{k}={v}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let mut stack = vec![IntervalPanel {
+            title: title.clone(),
+            xlabel: xlabel.clone(),
+            ylabel: quantity.clone(),
+            ticks: ticks.clone(),
+            points,
+            threshold: if kind == Kind::Claim {
+                spec.map(|s| s.threshold)
+            } else {
+                None
+            },
+            zero_line: false,
+            yscale: None,
+        }];
+        if kind == Kind::Claim {
+            stack.push(IntervalPanel {
+                title: if combo.is_empty() {
+                    "pass rate over seeds".to_string()
+                } else {
+                    format!("{title}: pass rate")
+                },
+                xlabel: xlabel.clone(),
+                ylabel: "pass rate".into(),
+                ticks: ticks.clone(),
+                points: passes,
+                threshold: None,
+                zero_line: false,
+                yscale: Some(YScale::fixed(-0.05, 1.05)),
+            });
+        }
+        columns.push(stack);
+    }
+    if !any {
+        return None;
+    }
+    // Small multiples share their value axis, so panels compare at a glance.
+    let shared = YScale::of(columns.iter().flat_map(|c| c[0].values()));
+    for c in &mut columns {
+        c[0].yscale = Some(shared);
+    }
+    let mut key = Vec::new();
+    if let (Kind::Claim, Some(s)) = (kind, spec) {
+        key.extend(claim_key(name, s));
+    }
+    key.push(marks_key(censored, &what));
+    if kind == Kind::Claim {
+        key.push(PASS_KEY.into());
+    }
+    let against = layout.xkey.as_deref().unwrap_or("the sweep");
+    Some(GridFigure {
+        caption: if censored {
+            format!(
+                "{what} vs {against}: median over seeds (censored values: no mean, no interval)"
+            )
+        } else {
+            format!(
+                "{what} vs {against}: mean over seeds, 95% bootstrap CI ({} resamples, seed {})",
+                bootstrap.resamples, bootstrap.seed
+            )
+        },
+        columns,
+        key,
+    })
+}
+
 /// `sensorimotor plot SWEEP_DIR`: per claim and per `--metric` metric, `sweep_<name>.svg` and
 /// `.png` (claims: `sweep_claim_<id>`) in `SWEEP_DIR/figures` (or `--out`). A quantity no cell
 /// measured (no finite value) is skipped, never drawn empty.
@@ -408,185 +1034,197 @@ pub fn plot_sweep(dir: &Path, opts: &SweepPlotOptions) -> Result<PlotReport> {
         ..Default::default()
     };
     super::ensure_font()?;
-    let keys: Vec<String> = {
-        let mut k: Vec<String> = cells
-            .iter()
-            .flat_map(|a| a.params.keys().cloned())
-            .collect();
-        k.sort();
-        k.dedup();
-        k
-    };
-    // x: the axis with the most values (the first in key order among equals); the others
-    // make the small multiples.
-    let xkey: Option<String> = keys
-        .iter()
-        .rev()
-        .max_by_key(|k| axis_positions(&cells, k).len())
-        .cloned();
-    // Axes of one value (fixed settings) make no panels.
-    let rest: Vec<String> = keys
-        .iter()
-        .filter(|k| Some(*k) != xkey.as_ref() && axis_positions(&cells, k).len() > 1)
-        .cloned()
-        .collect();
-    let xpos: Vec<(String, f64)> = match &xkey {
-        Some(k) => axis_positions(&cells, k),
-        None => vec![("(no axis)".into(), 0.0)],
-    };
-    // Panels: one per combination of the other axes' values, in grid order.
-    let mut combos: Vec<Vec<(String, String)>> = Vec::new();
-    for a in &cells {
-        let c: Vec<(String, String)> = rest
-            .iter()
-            .map(|k| (k.clone(), a.params.get(k).cloned().unwrap_or_default()))
-            .collect();
-        if !combos.contains(&c) {
-            combos.push(c);
-        }
-    }
-    if combos.len() > MAX_PANELS {
+    let mut layout = Layout::of(&cells);
+    if layout.combos.len() > MAX_PANELS {
         rep.skipped.push((
             "panels".into(),
             format!(
                 "{} combinations of {}; drawn: the first {MAX_PANELS}",
-                combos.len(),
-                rest.join(", ")
+                layout.combos.len(),
+                layout.rest.join(", ")
             ),
         ));
-        combos.truncate(MAX_PANELS);
+        layout.combos.truncate(MAX_PANELS);
     }
     for (name, kind) in &quantities {
         let stem = match kind {
             Kind::Claim => format!("sweep_claim_{}", safe(name)),
             Kind::Metric => format!("sweep_{}", safe(name)),
         };
-        let spec = cells.iter().find_map(|a| a.claim_specs.get(name));
-        let what = match kind {
-            Kind::Claim => format!("claim {name}"),
-            Kind::Metric => name.clone(),
-        };
-        // As in `compare`: a claim censored on some seed of some cell is drawn by its medians,
-        // without intervals (a mean of bounds is no estimate).
-        let censored = *kind == Kind::Claim
-            && cells.iter().any(|a| {
-                a.seeds
-                    .iter()
-                    .any(|s| s.ok && s.claims.get(name).is_some_and(|c| c.censored))
-            });
-        let mut any = false;
-        let mut columns = Vec::new();
-        for combo in &combos {
-            let in_combo: Vec<&Arm> = cells
-                .iter()
-                .filter(|a| combo.iter().all(|(k, v)| a.params.get(k) == Some(v)))
-                .collect();
-            let mut points = Vec::new();
-            let mut passes = Vec::new();
-            for (val, x) in &xpos {
-                let Some(a) = in_combo
-                    .iter()
-                    .find(|a| xkey.as_ref().is_none_or(|k| a.params.get(k) == Some(val)))
-                else {
-                    continue;
-                };
-                let xs: Vec<f64> = compare::values(a, name, *kind)
-                    .into_iter()
-                    .map(|v| v.1)
-                    .collect();
-                let (lo, hi, mean) = if censored {
-                    (f64::NAN, f64::NAN, stats::median(&xs))
-                } else {
-                    let (lo, hi) = opts.bootstrap.mean_ci(&xs);
-                    (lo, hi, stats::mean(&xs))
-                };
-                any |= mean.is_finite();
-                points.push(Point {
-                    x: *x,
-                    mean,
-                    lo,
-                    hi,
-                    highlight: false,
-                });
-                if *kind == Kind::Claim {
-                    let passed = a
-                        .seeds
-                        .iter()
-                        .filter(|s| s.ok && s.claims.get(name).is_some_and(|c| c.passed))
-                        .count();
-                    passes.push(Point {
-                        x: *x,
-                        mean: passed as f64 / a.seeds.len().max(1) as f64,
-                        lo: f64::NAN,
-                        hi: f64::NAN,
-                        highlight: false,
-                    });
-                }
-            }
-            let title = if combo.is_empty() {
-                what.clone()
-            } else {
-                combo
-                    .iter()
-                    .map(|(k, v)| format!("{k}={v}"))
-                    .collect::<Vec<_>>()
-                    .join(", ")
+        let Some(fig) = sweep_grid(&cells, name, *kind, &layout, &opts.bootstrap) else {
+            let what = match kind {
+                Kind::Claim => format!("claim {name}"),
+                Kind::Metric => name.clone(),
             };
-            let xlabel = xkey.clone().unwrap_or_else(|| "(no axis)".into());
-            let ticks: Vec<(f64, String)> = xpos.iter().map(|(v, x)| (*x, v.clone())).collect();
-            let value = IntervalPanel {
-                title: title.clone(),
-                xlabel: xlabel.clone(),
-                ylabel: what.clone(),
-                ticks: ticks.clone(),
-                points,
-                threshold: if *kind == Kind::Claim {
-                    threshold_of(spec)
-                } else {
-                    None
-                },
-                yrange: None,
-            };
-            let pass = (*kind == Kind::Claim).then(|| IntervalPanel {
-                title: if combo.is_empty() {
-                    "pass rate over seeds".to_string()
-                } else {
-                    format!("{title}: pass rate")
-                },
-                xlabel,
-                ylabel: "pass rate".into(),
-                ticks,
-                points: passes,
-                threshold: None,
-                yrange: Some((-0.05, 1.05)),
-            });
-            columns.push((value, pass));
-        }
-        if !any {
             rep.skipped
                 .push((stem, format!("no cell measured {what} (no finite value)")));
             continue;
-        }
-        let fig = GridFigure {
-            caption: if censored {
-                format!(
-                    "{what} vs {}: median over seeds (censored values: no mean, no interval)",
-                    xkey.as_deref().unwrap_or("the sweep"),
-                )
-            } else {
-                format!(
-                    "{what} vs {}: mean over seeds, 95% bootstrap CI ({} resamples, seed {})",
-                    xkey.as_deref().unwrap_or("the sweep"),
-                    opts.bootstrap.resamples,
-                    opts.bootstrap.seed
-                )
-            },
-            columns,
-            key: Vec::new(),
         };
         let files = render(&fig, &stem, &out)?;
         rep.drawn.push(stem);
         rep.files.extend(files);
     }
     Ok(rep)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::experiment::compare::arms::{ArmKind, SeedClaim, SeedResult};
+    use crate::experiment::Comparison;
+
+    /// A cell of a sweep over `k` with claim `C` (passes at `<= 1`) and metric `m` per seed.
+    fn cell(k: &str, v: &str, values: &[f64]) -> Arm {
+        let spec = ClaimSpec {
+            description: "value within {tolerance} of it (budget {threshold})".into(),
+            threshold: 1.0,
+            comparison: Comparison::Le,
+            paper: None,
+            metric: None,
+            quantity: Some("error [rad]".into()),
+        };
+        Arm {
+            label: format!("{k}={v}"),
+            kind: ArmKind::Cell,
+            source: PathBuf::from("s"),
+            experiment: "e".into(),
+            cell: format!("{k}={v}"),
+            params: [(k.to_string(), v.to_string())].into(),
+            seeds: values
+                .iter()
+                .enumerate()
+                .map(|(i, &y)| SeedResult {
+                    seed: i as u64,
+                    ok: true,
+                    metrics: [("m".to_string(), y)].into(),
+                    claims: [(
+                        "C".to_string(),
+                        SeedClaim {
+                            value: y,
+                            passed: y <= 1.0,
+                            censored: false,
+                        },
+                    )]
+                    .into(),
+                })
+                .collect(),
+            claim_specs: [("C".to_string(), spec)].into(),
+            inputs: Vec::new(),
+            crate_version: String::new(),
+        }
+    }
+
+    #[test]
+    fn a_range_over_two_decades_is_drawn_on_a_log_axis() {
+        let s = YScale::of([1e-6, 0.02, 0.6].into_iter());
+        assert!(s.log && s.lo < 1e-6 && s.hi > 0.6, "{s:?}");
+        let ticks = YAxis(s).log_ticks();
+        assert!(ticks.contains(&1e-6) && ticks.contains(&0.1), "{ticks:?}");
+        assert_eq!(log_tick(1e-6), "1e-6");
+        assert_eq!(log_tick(0.01), "0.01");
+        assert_eq!(log_tick(2e5), "2e5");
+        // Under two decades, or any value at or below zero: linear.
+        assert!(!YScale::of([0.01, 0.99].into_iter()).log);
+        assert!(!YScale::of([0.0, 1e-6, 0.6].into_iter()).log);
+        assert!(!YScale::of([-1.0, 100.0].into_iter()).log);
+        // Non-finite values are ignored; none at all is a unit range.
+        assert!(YScale::of([f64::NAN, 1e-9, 1.0, f64::INFINITY].into_iter()).log);
+        let empty = YScale::of(std::iter::empty());
+        assert!(!empty.log && empty.lo < empty.hi);
+        // Extreme exponents stay drawable.
+        let s = YScale::of([1e-320, 1e300].into_iter());
+        assert!(s.lo > 0.0 && s.hi.is_finite(), "{s:?}");
+        assert!(!YAxis(s).log_ticks().is_empty() && YAxis(s).log_ticks().len() <= 9);
+    }
+
+    #[test]
+    fn long_titles_wrap_to_the_width_without_losing_a_word() {
+        let t = "claim C4a vs agent.select.starts: mean over seeds, 95% bootstrap CI (10000 resamples, seed 0) with_an_unbreakable_word_longer_than_any_line_at_all";
+        let lines = wrap(t, 30);
+        assert!(
+            lines.len() > 3 && lines.iter().all(|l| l.chars().count() <= 30),
+            "{lines:?}"
+        );
+        assert_eq!(lines.concat().replace(' ', ""), t.replace(' ', ""));
+        let fig = GridFigure {
+            caption: t.repeat(3),
+            columns: Vec::new(),
+            key: vec![t.into()],
+        };
+        let n = chars_in(fig.width() - 40, CAPTION);
+        assert!(fig.caption_lines().iter().all(|l| l.chars().count() <= n));
+        assert!(fig.key_lines().len() >= 2);
+    }
+
+    #[test]
+    fn sweep_panels_share_their_value_axis_and_show_seeds_and_wilson_intervals() {
+        // Two panels (b = 0, 1) of two x values each, one of them ten times the other's range.
+        let cells = vec![
+            cell_ab("1", "0", &[0.1, 0.2, 0.3]),
+            cell_ab("2", "0", &[0.2, 0.3, 0.4]),
+            cell_ab("1", "1", &[1.0, 2.0, 3.0]),
+            cell_ab("2", "1", &[2.0, 3.0, 4.0]),
+        ];
+        let layout = Layout::of(&cells);
+        assert_eq!(layout.combos.len(), 2);
+        let fig = sweep_grid(&cells, "C", Kind::Claim, &layout, &Bootstrap::default()).unwrap();
+        assert_eq!(fig.columns.len(), 2);
+        let (a, b) = (fig.columns[0][0].scale(), fig.columns[1][0].scale());
+        assert_eq!(a, b, "shared y axis");
+        assert!(a.lo <= 0.1 && a.hi >= 4.0);
+        // The y label is the claim's quantity; each point carries its three seeds.
+        assert_eq!(fig.columns[0][0].ylabel, "error [rad]");
+        assert!(fig.columns[1][0].points.iter().all(|p| p.seeds.len() == 3));
+        assert_eq!(fig.columns[1][0].points[0].seeds[2].y, 3.0);
+        // Pass rates: 1/3 passes at (x=1, b=1) (1.0 <= 1): Wilson's interval around it.
+        let pass = &fig.columns[1][1].points[0];
+        assert!((pass.mean - 1.0 / 3.0).abs() < 1e-12);
+        assert_eq!((pass.lo, pass.hi), stats::wilson_interval(1, 3));
+        // The key says what the placeholders stand for and what the marks are.
+        let key = fig.key.join("\n");
+        assert!(
+            key.contains("C: value within `tolerance` of it (budget 1)"),
+            "{key}"
+        );
+        assert!(
+            key.contains("Wilson") && key.contains("small circles: seeds"),
+            "{key}"
+        );
+    }
+
+    fn cell_ab(a: &str, b: &str, values: &[f64]) -> Arm {
+        let mut c = cell("a", a, values);
+        c.params.insert("b".into(), b.into());
+        c.label = format!("a={a},b={b}");
+        c
+    }
+
+    #[test]
+    fn compare_draws_each_pairs_difference_around_zero() {
+        let arms = vec![
+            cell("k", "1", &[1.0, 2.0, 3.0]),
+            cell("k", "2", &[1.5, 2.0, 4.0]),
+        ];
+        let opts = compare::CompareOptions {
+            against: Some("k=1".into()),
+            metrics: vec!["m".into()],
+            ..Default::default()
+        };
+        let r = compare::compare_arms(arms.clone(), &opts).unwrap();
+        let rows: Vec<&Row> = r.rows.iter().filter(|row| row.metric == "m").collect();
+        let fig = compare_grid(&rows, &arms).unwrap();
+        let stack = &fig.columns[0];
+        assert_eq!(stack.len(), 2, "a metric: value and difference");
+        let diff = &stack[1];
+        assert!(diff.zero_line && diff.threshold.is_none());
+        assert_eq!(diff.points.len(), 1);
+        let ys: Vec<f64> = diff.points[0].seeds.iter().map(|s| s.y).collect();
+        assert_eq!(ys, vec![0.5, 0.0, 1.0]);
+        assert!((diff.points[0].mean - 0.5).abs() < 1e-12);
+        assert!(
+            fig.key.iter().any(|l| l.contains("paired: Wilcoxon p = ")),
+            "{:?}",
+            fig.key
+        );
+    }
 }

@@ -50,12 +50,17 @@ impl Traj {
         })
     }
 
-    /// Joint `i`'s position panel: `q` solid, its target dashed, the reaching tolerance as a
-    /// band around the target (hinge joints: the tolerance is in rad), and a mark where the
-    /// joint settled on each target.
+    /// Whether joint `i`'s position panel carries the legend: the first joint, and the first of
+    /// another kind (its tolerance band has another unit).
+    pub(super) fn legend_at(&self, i: usize, info: &RunInfo) -> bool {
+        i == 0 || info.tolerance(&self.joints[i]).1 != info.tolerance(&self.joints[i - 1]).1
+    }
+
+    /// Joint `i`'s position panel: `q` solid, its target dashed, the reaching tolerance of its
+    /// kind as a band around the target, and a mark where the joint settled on each target.
     pub(super) fn position_panel(&self, i: usize, info: &RunInfo, legend: bool) -> Panel {
         let j = &self.joints[i];
-        let tol = info.tolerance();
+        let (tol, unit) = info.tolerance(j);
         let mut p = Panel {
             title: j.clone(),
             ylabel: format!("q [{}]", info.position_unit([j])),
@@ -78,20 +83,21 @@ impl Traj {
             legend,
             ..Panel::default()
         };
-        if info.is_hinge(j) {
-            p.bands.push(Band {
-                label: format!("target ± {} rad", crate::experiment::claims::fmt_value(tol)),
-                x: self.time.clone(),
-                lo: self.target[i].iter().map(|t| t - tol).collect(),
-                hi: self.target[i].iter().map(|t| t + tol).collect(),
-                color: RGBColor(60, 170, 60).mix(0.25),
-            });
-            p.marks.push(Marks {
-                label: "settled".into(),
-                at: self.settled(i, tol),
-                color: RGBColor(200, 30, 30),
-            });
-        }
+        p.bands.push(Band {
+            label: format!(
+                "target ± {} {unit}",
+                crate::experiment::claims::fmt_value(tol)
+            ),
+            x: self.time.clone(),
+            lo: self.target[i].iter().map(|t| t - tol).collect(),
+            hi: self.target[i].iter().map(|t| t + tol).collect(),
+            color: RGBColor(60, 170, 60).mix(0.25),
+        });
+        p.marks.push(Marks {
+            label: "settled".into(),
+            at: self.settled(i, tol),
+            color: RGBColor(200, 30, 30),
+        });
         p
     }
 
@@ -159,9 +165,12 @@ pub(super) fn draw_joint_rows<DB: DrawingBackend<ErrorType: 'static>>(
     for i in 0..t.joints.len() {
         let last = i + 1 == t.joints.len();
         let xlabel = if last { "time [s]" } else { "" };
-        for (c, mut p) in [t.position_panel(i, info, i == 0), t.effort_panel(i, info)]
-            .into_iter()
-            .enumerate()
+        for (c, mut p) in [
+            t.position_panel(i, info, t.legend_at(i, info)),
+            t.effort_panel(i, info),
+        ]
+        .into_iter()
+        .enumerate()
         {
             p.xlabel = xlabel.into();
             p.shade = shade.to_vec();

@@ -11,6 +11,8 @@ use crate::mujoco::{JointType, Model, ObjType};
 
 /// The reaching tolerance when the run names none (`targets.tolerance`'s default, rad).
 const DEFAULT_TOLERANCE: f64 = 0.05;
+/// The same for slide joints (`targets.tolerance_m`'s default, m).
+const DEFAULT_TOLERANCE_M: f64 = 0.02;
 
 #[derive(Debug, Clone, Default)]
 pub(super) struct RunInfo {
@@ -20,6 +22,8 @@ pub(super) struct RunInfo {
     pub(super) seed: Option<u64>,
     /// `params.targets.tolerance` of the run's resolved spec.
     tolerance: Option<f64>,
+    /// `params.targets.tolerance_m`.
+    tolerance_m: Option<f64>,
 }
 
 impl RunInfo {
@@ -39,12 +43,15 @@ impl RunInfo {
                 .and_then(|p| std::fs::read_to_string(p).ok())
                 .and_then(|s| s.parse::<toml::Table>().ok())
         };
-        let tolerance = toml_of("spec.resolved.toml").and_then(|t| {
-            t.get("params")?
+        let spec = toml_of("spec.resolved.toml");
+        let target_setting = |key: &str| {
+            spec.as_ref()?
+                .get("params")?
                 .get("targets")?
-                .get("tolerance")?
+                .get(key)?
                 .as_float()
-        });
+        };
+        let (tolerance, tolerance_m) = (target_setting("tolerance"), target_setting("tolerance_m"));
         let mut kinds = BTreeMap::new();
         let inputs = toml_of("provenance.toml")
             .and_then(|t| t.get("inputs").and_then(|i| i.as_array()).cloned())
@@ -71,6 +78,7 @@ impl RunInfo {
             kinds,
             seed,
             tolerance,
+            tolerance_m,
         }
     }
 
@@ -128,14 +136,13 @@ impl RunInfo {
         }
     }
 
-    /// The reaching tolerance (rad) of the run's spec.
-    pub(super) fn tolerance(&self) -> f64 {
-        self.tolerance.unwrap_or(DEFAULT_TOLERANCE)
-    }
-
-    /// Whether `joint` is a hinge (the tolerance is in rad and applies to it).
-    pub(super) fn is_hinge(&self, joint: &str) -> bool {
-        self.kinds.get(joint).is_none_or(|k| *k == JointKind::Hinge)
+    /// The reaching tolerance of `joint` in the run's spec and its unit: `targets.tolerance`
+    /// (rad) for a hinge or a joint of unknown kind, `targets.tolerance_m` (m) for a slide.
+    pub(super) fn tolerance(&self, joint: &str) -> (f64, &'static str) {
+        match self.kinds.get(joint) {
+            Some(JointKind::Slide) => (self.tolerance_m.unwrap_or(DEFAULT_TOLERANCE_M), "m"),
+            _ => (self.tolerance.unwrap_or(DEFAULT_TOLERANCE), "rad"),
+        }
     }
 
     /// " (seed N)" when the seed is known, else "".
@@ -164,7 +171,7 @@ mod tests {
         assert_eq!(r.effort_unit(&n(&["s"])), "N");
         assert_eq!(r.velocity_unit(&n(&["a", "s"])), "rad/s or m/s");
         assert_eq!(r.position_unit(&n(&["unknown"])), "rad or m");
-        assert!(r.is_hinge("a") && !r.is_hinge("s"));
-        assert_eq!(r.tolerance(), 0.05);
+        assert_eq!(r.tolerance("a"), (0.05, "rad"));
+        assert_eq!(r.tolerance("s"), (0.02, "m"));
     }
 }
