@@ -161,3 +161,166 @@ fn check_prints_a_line_per_seed_and_none_when_quiet() {
     assert!(lines.is_empty(), "{lines:?}");
     assert!(stdout.contains("opt2: claims 2/2 pass"), "{stdout}");
 }
+
+/// Runs the binary in `dir` with `SENSORIMOTOR_PROGRESS_S` set (or not); returns (exit code,
+/// stdout, stderr). The cheap runs below fail C3 (two iterations per target): exit 1 is theirs.
+fn run_with_interval(
+    dir: &Path,
+    args: &[&str],
+    interval: Option<&str>,
+) -> (Option<i32>, String, String) {
+    let mut cmd = bin();
+    cmd.current_dir(dir).args(args);
+    match interval {
+        Some(s) => cmd.env("SENSORIMOTOR_PROGRESS_S", s),
+        None => cmd.env_remove("SENSORIMOTOR_PROGRESS_S"),
+    };
+    let out = cmd.output().unwrap();
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stdout).to_string(),
+        String::from_utf8_lossy(&out.stderr).to_string(),
+    )
+}
+
+/// The stderr lines of a seed's work (`<experiment>: <item>: <step> (<time> into it)`).
+fn work_lines(stderr: &str) -> Vec<&str> {
+    stderr
+        .lines()
+        .filter(|l| l.ends_with(" into it)"))
+        .collect()
+}
+
+#[test]
+fn a_seed_reports_its_babbling_iterations_and_planner_within_its_work_and_not_when_quiet() {
+    let d = scratch();
+    let p = d.path();
+    let learning = [
+        "run",
+        "learning",
+        "--seed",
+        "0",
+        "--true-model",
+        "false",
+        "--set",
+        "agent.babble_samples=5",
+        "--set",
+        "targets.count=2",
+        "--set",
+        "targets.iterations=2",
+        "--out",
+        "r",
+    ];
+    // Every step shown (interval 0): babbling sample by sample, the first fit, each target's
+    // iterations, all before the seed's own line.
+    let (code, out, err) = run_with_interval(p, &learning, Some("0"));
+    assert!(matches!(code, Some(0 | 1)), "{out}{err}");
+    let lines = work_lines(&err);
+    for want in [
+        "learning: seed 0: babbling, sample 1/5 (",
+        "learning: seed 0: babbling, sample 5/5 (",
+        "learning: seed 0: fitting the forward model on 5 samples (",
+        "learning: seed 0: target 1, iteration 1/2 (",
+        "learning: seed 0: target 2, iteration 2/2 (",
+    ] {
+        assert!(lines.iter().any(|l| l.starts_with(want)), "{want}: {err}");
+    }
+    let done = err
+        .find("learning: seed 0 done (")
+        .expect("the seed's line");
+    assert!(err.find("target 2, iteration 2/2").unwrap() < done, "{err}");
+    // At the default interval (10 s) a short seed prints none of them.
+    let (code, _, err) = run_with_interval(p, &learning, None);
+    assert!(matches!(code, Some(0 | 1)), "{err}");
+    assert!(work_lines(&err).is_empty(), "{err}");
+    assert!(err.contains("learning: seed 0 done ("), "{err}");
+    // --quiet: none, whatever the interval.
+    let mut quiet = learning.to_vec();
+    quiet.push("--quiet");
+    let (code, out, err) = run_with_interval(p, &quiet, Some("0"));
+    assert!(matches!(code, Some(0 | 1)), "{out}{err}");
+    assert!(
+        work_lines(&err).is_empty() && !err.contains(" done ("),
+        "{err}"
+    );
+    assert!(out.contains("C3"), "the results stay: {out}");
+    // The planner reports its iterations; a sweep's items report theirs under their name.
+    let planning = [
+        "run",
+        "planning_light",
+        "--seed",
+        "0",
+        "--true-model",
+        "false",
+        "--set",
+        "agent.babble_samples=5",
+        "--set",
+        "targets.count=2",
+        "--set",
+        "targets.iterations=2",
+        "--set",
+        "agent.planner.max_iterations=20",
+        "--out",
+        "r",
+    ];
+    let (code, out, err) = run_with_interval(p, &planning, Some("0"));
+    assert!(matches!(code, Some(0 | 1)), "{out}{err}");
+    assert!(
+        work_lines(&err)
+            .iter()
+            .any(|l| l.starts_with("planning_light: seed 0: planning, RRT* iteration 1/20 (")),
+        "{err}"
+    );
+    let sweep = [
+        "sweep",
+        "learning",
+        "--seeds",
+        "0..1",
+        "--set",
+        "agent.babble_samples=4,5",
+        "--set",
+        "targets.count=1",
+        "--set",
+        "targets.iterations=2",
+        "--out",
+        "sw",
+    ];
+    let (code, out, err) = run_with_interval(p, &sweep, Some("0"));
+    assert!(matches!(code, Some(0 | 1)), "{out}{err}");
+    assert!(
+        work_lines(&err)
+            .iter()
+            .any(|l| l.starts_with("learning: agent.babble_samples=4,targets.count=1,targets.iterations=2 seed 0: babbling, sample 4/4 (")),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_bad_progress_interval_is_said_once_and_the_default_used() {
+    let d = scratch();
+    let args = [
+        "run",
+        "learning",
+        "--seed",
+        "0",
+        "--true-model",
+        "false",
+        "--set",
+        "agent.babble_samples=5",
+        "--set",
+        "targets.count=1",
+        "--set",
+        "targets.iterations=2",
+        "--out",
+        "r",
+    ];
+    let (code, _, err) = run_with_interval(d.path(), &args, Some("soon"));
+    assert!(matches!(code, Some(0 | 1)), "{err}");
+    assert_eq!(
+        err.matches("note: SENSORIMOTOR_PROGRESS_S=`soon` is not a number of seconds >= 0")
+            .count(),
+        1,
+        "{err}"
+    );
+    assert!(work_lines(&err).is_empty(), "{err}");
+}

@@ -43,6 +43,7 @@ use crate::dynamics::Dynamics;
 use crate::env::{Arm, JointBabble, Tolerance, TrueModel, MIN_ACTION_SPREAD};
 use crate::model::{ForwardModel, UpdateReport};
 use crate::plan::RrtStarConfig;
+use crate::util::work::Work;
 use crate::util::Checked;
 
 /// The learning agent wrapped around a simulated arm.
@@ -79,6 +80,9 @@ pub struct Agent {
     schedule: Vec<(f64, f64)>,
     bounds: Vec<(f64, f64)>,
     iterations: usize,
+    /// The move under way, for progress: its number (from 1), its first record and its
+    /// iterations.
+    current_move: (usize, usize, usize),
 }
 
 /// The model the loop acts on. One per agent, built once: the variants' sizes do not matter.
@@ -121,6 +125,9 @@ impl Agent {
             .zip(&samples.a)
             .map(|(s, a)| s.iter().chain(a.iter()).copied().collect())
             .collect();
+        if cfg.dynamics == DynamicsKind::Gp {
+            arm.report_work(Work::Fit { samples: x.len() });
+        }
         let start = Instant::now();
         let acting = match cfg.dynamics {
             DynamicsKind::Gp => Acting::Learned(ForwardModel::fit(
@@ -192,6 +199,7 @@ impl Agent {
             schedule: Vec::new(),
             bounds,
             iterations: 0,
+            current_move: (0, 0, 0),
         })
     }
 
@@ -282,6 +290,12 @@ impl Agent {
         plan_s: f64,
         plan_origin: Option<&[f64]>,
     ) -> crate::Result<()> {
+        let (number, first, budget) = self.current_move;
+        self.arm.report_work(Work::Iteration {
+            target: number,
+            iteration: self.records.len() - first + 1,
+            iterations: budget,
+        });
         self.apply_schedule()?;
         let n = self.arm.n_joints();
         let s = self.arm.state();
@@ -447,12 +461,19 @@ impl Agent {
     ) -> crate::Result<MoveOutcome> {
         self.check_target(target_q)?;
         let first = self.records.len();
+        self.begin_move(first, iterations);
         let start_q = self.arm.state()[..self.n_joints()].to_vec();
         let goal = goal_state(target_q);
         for _ in 0..iterations {
             self.iterate(&goal, target_q, (Phase::Control, false), 0.0, None)?;
         }
         Ok(self.outcome(first, &start_q, target_q, tolerance.into(), 0, None))
+    }
+
+    /// A move to a new target starts at record `first` with `iterations` to spend (for the
+    /// progress its iterations report).
+    fn begin_move(&mut self, first: usize, iterations: usize) {
+        self.current_move = (self.current_move.0 + 1, first, iterations);
     }
 
     /// Mean commanded torque over the last `k` records, per joint.

@@ -6,7 +6,7 @@ use std::time::Instant;
 use crate::dynamics::Dynamics;
 use crate::env::Tolerance;
 use crate::plan::{
-    in_goal, plan_checked, Constraint, JointRanges, NoOvershootFrom, Plan, VelocityLimit,
+    in_goal, plan_checked_reporting, Constraint, JointRanges, NoOvershootFrom, Plan, VelocityLimit,
 };
 
 use super::{goal_state, Acting, AfterPlan, Agent, MoveOutcome, Phase};
@@ -32,7 +32,7 @@ impl Agent {
             Acting::Learned(m) => m,
             Acting::Simulator(t) => t,
         };
-        Ok(plan_checked(
+        Ok(plan_checked_reporting(
             model,
             &s,
             &goal,
@@ -40,6 +40,7 @@ impl Agent {
             &constraints,
             &self.planner,
             &mut self.rng,
+            self.arm.work_reporter(),
         )?)
     }
 
@@ -72,6 +73,7 @@ impl Agent {
         self.check_target(target_q)?;
         let n = self.n_joints();
         let first = self.records.len();
+        self.begin_move(first, iterations);
         let start_q = self.arm.state()[..n].to_vec();
         let goal = goal_state(target_q);
         let mut done = 0usize;

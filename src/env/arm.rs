@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 use super::safety::{clamp_effort, resolve_safety, stable_default_gain};
 use super::{ArmConfig, EnvError, JointSafety};
 use crate::mujoco::{Data, DataState, JointType, Model, ObjType};
+use crate::util::work::{Work, WorkReporter};
 
 /// Largest payload [`Arm::set_payload`] accepts (kg). The PR2's gripper grasps up to 1.7 kg
 /// (Servo Magazine, Sept. 2010); 2 kg leaves headroom for stress tests.
@@ -109,6 +110,8 @@ pub struct Arm {
     last_limited: Vec<bool>,
     jac: Vec<f64>,
     qfrc: Vec<f64>,
+    /// Where babbling and the agent on this arm report their progress (none: not reported).
+    work: Option<WorkReporter>,
 }
 
 impl std::fmt::Debug for Arm {
@@ -319,6 +322,7 @@ impl Arm {
             last_limited: vec![false; n],
             jac: vec![0.0; 3 * nv],
             qfrc: vec![0.0; nv],
+            work: None,
         };
         arm.reset_home();
         arm.cap_default_gains(&default_safety)?;
@@ -342,6 +346,23 @@ impl Arm {
         }
         self.reset_home();
         Ok(())
+    }
+
+    /// Sets where babbling and the agent on this arm report their progress.
+    pub fn set_work_reporter(&mut self, work: Option<WorkReporter>) {
+        self.work = work;
+    }
+
+    /// Where the work on this arm is reported, if anywhere.
+    pub fn work_reporter(&self) -> Option<&WorkReporter> {
+        self.work.as_ref()
+    }
+
+    /// Reports a step of the work on this arm (nothing without a reporter).
+    pub fn report_work(&self, w: Work) {
+        if let Some(r) = &self.work {
+            r.report(&w);
+        }
     }
 
     /// The configuration.
@@ -717,6 +738,8 @@ impl Arm {
             last_limited: self.last_limited.clone(),
             jac: self.jac.clone(),
             qfrc: self.qfrc.clone(),
+            // A scratch copy's work is part of its owner's.
+            work: None,
         })
     }
 

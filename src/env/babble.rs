@@ -411,7 +411,11 @@ impl Arm {
             ..Samples::default()
         };
         let mut fallbacks = vec![0usize; nj];
-        for _ in 0..n {
+        for k in 0..n {
+            self.report_work(crate::util::work::Work::Babble {
+                sample: k + 1,
+                total: n,
+            });
             let s0 = self.state();
             let full_watch: Vec<Option<(f64, f64)>> = self
                 .joints()

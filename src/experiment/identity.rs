@@ -88,6 +88,7 @@ impl Identity {
             // only the input files are asked for here; they do not depend on the baselines
             true_model: false,
             inputs: None,
+            work: None,
         };
         let mut paths: Vec<PathBuf> = prepared.study.inputs(&ctx);
         if let Some(m) = model {

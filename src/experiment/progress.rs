@@ -3,10 +3,73 @@
 //! one plain line per finished seed or sweep item with the time elapsed and an estimate of the
 //! time left; nothing at all when the command is quiet. Errors and results are not progress:
 //! they are printed whatever is chosen here.
+//!
+//! Inside a seed, the work that can run long (babbling, the first fit, each control iteration,
+//! the planner's iterations) reports through a [`WorkReporter`] the harness hands the seed: off
+//! a terminal a line at most every [`WORK_LINE_INTERVAL_S`] seconds per seed (so a seed that
+//! runs for minutes shows where it is, and a short one prints nothing more), on a terminal the
+//! bar's message.
 
 use std::io::IsTerminal;
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
+
+use crate::util::work::{Work, WorkReporter};
+
+/// Seconds between two lines of one seed's work off a terminal; the environment variable
+/// `SENSORIMOTOR_PROGRESS_S` sets another (`0`: every step).
+pub const WORK_LINE_INTERVAL_S: f64 = 10.0;
+
+/// Seconds between two updates of the bar's message by a seed's work.
+const WORK_BAR_INTERVAL_S: f64 = 0.1;
+
+/// The interval of the lines of a seed's work: `SENSORIMOTOR_PROGRESS_S` if set to a number
+/// of seconds >= 0, else [`WORK_LINE_INTERVAL_S`] (with a note, once, when it is set to
+/// something else).
+fn work_line_interval() -> Duration {
+    static NOTE: std::sync::Once = std::sync::Once::new();
+    match std::env::var("SENSORIMOTOR_PROGRESS_S") {
+        Err(_) => Duration::from_secs_f64(WORK_LINE_INTERVAL_S),
+        Ok(v) => match v.trim().parse::<f64>() {
+            Ok(s) if s.is_finite() && s >= 0.0 => Duration::from_secs_f64(s),
+            _ => {
+                NOTE.call_once(|| {
+                    eprintln!(
+                        "note: SENSORIMOTOR_PROGRESS_S=`{v}` is not a number of seconds >= 0; progress lines come every {WORK_LINE_INTERVAL_S} s"
+                    )
+                });
+                Duration::from_secs_f64(WORK_LINE_INTERVAL_S)
+            }
+        },
+    }
+}
+
+/// A reporter calling `show` with each step of the work and the time since the first, at most
+/// once per `every`.
+fn throttled(
+    every: Duration,
+    show: impl Fn(&Work, Duration) + Send + Sync + 'static,
+) -> WorkReporter {
+    let start = Instant::now();
+    let last = Mutex::new(start);
+    WorkReporter::new(move |w| {
+        let now = Instant::now();
+        let mut last = last.lock().unwrap_or_else(|e| e.into_inner());
+        if now.duration_since(*last) >= every {
+            *last = now;
+            show(w, now.duration_since(start));
+        }
+    })
+}
+
+/// One line of a seed's work:
+/// `learning: seed 3: target 2, iteration 7/15 (1 min 05 s into it)`.
+fn work_line(prefix: &str, what: &str, w: &Work, elapsed: Duration) -> String {
+    format!(
+        "{prefix}: {what}: {w} ({} into it)",
+        fmt_duration(elapsed.as_secs_f64())
+    )
+}
 
 /// How a command reports progress (`--quiet` is [`ProgressMode::Quiet`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -91,6 +154,27 @@ impl Progress {
                 )
             ),
             Kind::Off => {}
+        }
+    }
+
+    /// Where the seed or item `what` (`seed 3`) reports its work: a line at most every
+    /// [`work_line_interval`] off a terminal, the bar's message on one; none when quiet.
+    pub(crate) fn work_reporter(&self, what: String) -> Option<WorkReporter> {
+        match &self.kind {
+            Kind::Off => None,
+            Kind::Bar(pb) => {
+                let pb = pb.clone();
+                Some(throttled(
+                    Duration::from_secs_f64(WORK_BAR_INTERVAL_S),
+                    move |w, _| pb.set_message(format!("{what}: {w}")),
+                ))
+            }
+            Kind::Lines => {
+                let prefix = self.prefix.clone();
+                Some(throttled(work_line_interval(), move |w, elapsed| {
+                    eprintln!("{}", work_line(&prefix, &what, w, elapsed))
+                }))
+            }
         }
     }
 
@@ -183,6 +267,60 @@ mod tests {
             last,
             "learning: seed 4 FAILED (5/5 seeds, 5 min 00 s elapsed)"
         );
+    }
+
+    #[test]
+    fn a_work_line_names_the_seed_the_step_and_the_time_into_it() {
+        let w = Work::Iteration {
+            target: 2,
+            iteration: 7,
+            iterations: 15,
+        };
+        assert_eq!(
+            work_line("learning", "seed 3", &w, Duration::from_secs(65)),
+            "learning: seed 3: target 2, iteration 7/15 (1 min 05 s into it)"
+        );
+        let b = Work::Babble {
+            sample: 120,
+            total: 2000,
+        };
+        assert_eq!(
+            work_line("x", "seed 0", &b, Duration::from_secs_f64(1.25)),
+            "x: seed 0: babbling, sample 120/2000 (1.2 s into it)"
+        );
+    }
+
+    #[test]
+    fn work_is_shown_at_most_once_per_interval() {
+        use std::sync::atomic::{AtomicUsize, Ordering};
+        use std::sync::Arc;
+        let shown = Arc::new(AtomicUsize::new(0));
+        let s = Arc::clone(&shown);
+        let r = throttled(Duration::from_secs(3600), move |_, _| {
+            s.fetch_add(1, Ordering::SeqCst);
+        });
+        for k in 0..1000 {
+            r.report(&Work::Babble {
+                sample: k + 1,
+                total: 1000,
+            });
+        }
+        assert_eq!(
+            shown.load(Ordering::SeqCst),
+            0,
+            "nothing within the interval"
+        );
+        let s = Arc::clone(&shown);
+        let every = throttled(Duration::ZERO, move |_, _| {
+            s.fetch_add(1, Ordering::SeqCst);
+        });
+        for k in 0..5 {
+            every.report(&Work::Plan {
+                iteration: k,
+                of: 5,
+            });
+        }
+        assert_eq!(shown.load(Ordering::SeqCst), 5);
     }
 
     #[test]

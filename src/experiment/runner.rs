@@ -247,6 +247,7 @@ pub(crate) fn ctx<'a>(prepared: &'a Prepared, seed: u64, opts: &'a RunOptions) -
         cli_overrides: &prepared.resolved.overrides,
         true_model: opts.true_model.unwrap_or(true),
         inputs: Some(&opts.inputs),
+        work: None,
     }
 }
 
@@ -268,7 +269,12 @@ fn run_seeds(
         seeds
             .par_iter()
             .map(|&s| {
-                let r = study::run_seed(prepared.study.as_ref(), &ctx(prepared, s, opts));
+                let work = pb.work_reporter(format!("seed {s}"));
+                let c = RunCtx {
+                    work: work.as_ref(),
+                    ..ctx(prepared, s, opts)
+                };
+                let r = study::run_seed(prepared.study.as_ref(), &c);
                 pb.item_done(&format!("seed {s}"), r.is_err());
                 (s, r)
             })

@@ -99,6 +99,10 @@ pub struct RunCtx<'a> {
     /// The run's input files, read once ([`super::inputs::InputFiles`]): a study reads its
     /// inputs through [`RunCtx::read_input`], so every seed uses the bytes the run hashed.
     pub inputs: Option<&'a super::inputs::InputFiles>,
+    /// Where the seed's long work (babbling, each control iteration, the planner) reports its
+    /// progress: the arm a study loads ([`crate::studies`]' `load_arm`) carries it. None: not
+    /// reported.
+    pub work: Option<&'a crate::util::work::WorkReporter>,
 }
 
 impl<'a> RunCtx<'a> {
@@ -114,6 +118,7 @@ impl<'a> RunCtx<'a> {
             cli_overrides: &[],
             true_model: false,
             inputs: None,
+            work: None,
         }
     }
 

@@ -15,7 +15,7 @@ pub mod tree;
 
 pub use config::RrtStarConfig;
 pub use constraints::{Constraint, JointRanges, NoOvershoot, NoOvershootFrom, VelocityLimit};
-pub use rrt_star::{in_goal, plan, plan_checked, Metric};
+pub use rrt_star::{in_goal, plan, plan_checked, plan_checked_reporting, Metric};
 pub use sampler::{EllipsoidSampler, SamplerParams};
 pub use tree::{Plan, PlanStats, TreeNode};
 

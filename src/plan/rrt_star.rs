@@ -84,6 +84,7 @@ use super::tree::{Plan, PlanStats, TreeNode};
 use super::PlanError;
 use crate::control::{select_action_checked, SelectConfig};
 use crate::dynamics::Dynamics;
+use crate::util::work::{Work, WorkReporter};
 use crate::util::{Checked, Validate};
 
 /// The planner's metric: `d(x, y) = sqrt(sum_i w_i (x_i - y_i)^2)`, `w` the steering weights.
@@ -395,6 +396,21 @@ pub fn plan_checked<D: Dynamics + ?Sized>(
     cfg: &Checked<RrtStarConfig>,
     rng: &mut impl Rng,
 ) -> Result<Plan, PlanError> {
+    plan_checked_reporting(model, start, goal, bounds, constraints, cfg, rng, None)
+}
+
+/// [`plan_checked`], reporting each iteration to `work` ([`Work::Plan`]).
+#[allow(clippy::too_many_arguments)]
+pub fn plan_checked_reporting<D: Dynamics + ?Sized>(
+    model: &D,
+    start: &[f64],
+    goal: &[f64],
+    bounds: &[(f64, f64)],
+    constraints: &[Box<dyn Constraint>],
+    cfg: &Checked<RrtStarConfig>,
+    rng: &mut impl Rng,
+    work: Option<&WorkReporter>,
+) -> Result<Plan, PlanError> {
     let cfg: &RrtStarConfig = cfg;
     check_inputs(model, start, goal, bounds, constraints)?;
     let steering = cfg.steering()?;
@@ -417,6 +433,12 @@ pub fn plan_checked<D: Dynamics + ?Sized>(
         && p.stats.iterations < cfg.max_iterations
     {
         p.stats.iterations += 1;
+        if let Some(w) = work {
+            w.report(&Work::Plan {
+                iteration: p.stats.iterations,
+                of: cfg.max_iterations,
+            });
+        }
         // 1. Sample (reject constraint violations).
         if !p.sample(&mut sampler, rng, &mut x_rand) {
             continue;

@@ -418,6 +418,7 @@ pub fn load_arm(ctx: &RunCtx, setup: &ArmSetup) -> crate::Result<Arm> {
         }
     }
     let mut arm = Arm::from_text_at(&path, &xml, cfg)?;
+    arm.set_work_reporter(ctx.work.cloned());
     let q0 = if setup.initial_q.is_empty() || ctx.model_override.is_some() {
         initial_pose(&arm)
     } else {

@@ -1,12 +1,13 @@
 //! Small helpers shared by every module: atomic file writes, checked values ([`Checked`]), the
 //! bounds on work-scaling numbers ([`limits`]), statistics ([`stats`]: means, intervals, paired
 //! tests, and the one rule for non-finite values), terminal tables ([`text_table`]), content
-//! hashes and same-file tests.
+//! hashes and same-file tests, and the reporter of a seed's long work ([`work`]).
 
 mod checked;
 pub mod limits;
 pub mod stats;
 mod text_table;
+pub mod work;
 
 pub use checked::{Checked, Validate};
 pub use text_table::text_table;

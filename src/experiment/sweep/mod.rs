@@ -409,6 +409,7 @@ fn reject_axes_under_model(cells: &[GridCell], model: &Path, base_dir: &Path) ->
             cli_overrides: &c.prepared.resolved.overrides,
             true_model: false,
             inputs: None,
+            work: None,
         };
         let mut paths: Vec<PathBuf> = c
             .prepared
@@ -530,7 +531,8 @@ pub fn sweep(spec: &Spec, registry: &Registry, opts: &SweepOptions) -> Result<Sw
     let new: Vec<Result<(usize, CellRecord)>> = runner::pool(opts.jobs)?.install(|| {
         todo.par_iter()
             .map(|t| {
-                let rec = run_cell(&spec.name, &cells[t.cell], t, &run_opts);
+                let work = pb.work_reporter(item_name(&cells[t.cell].key, t.seed));
+                let rec = run_cell(&spec.name, &cells[t.cell], t, &run_opts, work.as_ref());
                 let failed = rec.status != CellStatus::Ok;
                 if failed {
                     let f = failed_now.fetch_add(1, Ordering::Relaxed) + 1;
@@ -628,13 +630,20 @@ fn item_name(cell: &str, seed: u64) -> String {
 }
 
 /// Runs one (cell, seed) and records it: its metrics and claims, or its failure.
-fn run_cell(experiment: &str, cell: &GridCell, t: &Todo, opts: &RunOptions) -> CellRecord {
+fn run_cell(
+    experiment: &str,
+    cell: &GridCell,
+    t: &Todo,
+    opts: &RunOptions,
+    work: Option<&crate::util::work::WorkReporter>,
+) -> CellRecord {
     let t0 = Instant::now();
     let prepared = &cell.prepared;
-    let out = study::run_seed(
-        prepared.study.as_ref(),
-        &runner::ctx(prepared, t.seed, opts),
-    );
+    let ctx = RunCtx {
+        work,
+        ..runner::ctx(prepared, t.seed, opts)
+    };
+    let out = study::run_seed(prepared.study.as_ref(), &ctx);
     let claim_specs = &prepared.resolved.spec.claims;
     let (status, error, metrics, claims) = match out {
         Ok(o) => {
