@@ -329,6 +329,15 @@ fn check_fails_closed_on_a_missing_empty_or_unreadable_baseline_file() {
         );
     }
     restore();
+    // --baseline naming one experiment's folder instead of the folder of experiments.
+    let mut one = check_opts(d.path(), false);
+    one.baseline = base.clone();
+    let e = check::check(&registry(Fake::default()), &one, &mut Vec::new()).unwrap_err();
+    assert!(
+        e.to_string().contains("give its parent")
+            && e.to_string().contains(&format!("--baseline {}", root.display())),
+        "{e}"
+    );
     let mut out = Vec::new();
     assert_eq!(
         check::check(

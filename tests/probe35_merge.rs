@@ -211,3 +211,34 @@ fn a_result_outside_the_declared_grid_or_a_damaged_sweep_toml_is_an_error() {
         "{e}"
     );
 }
+
+#[test]
+fn an_input_that_is_no_sweep_directory_or_holds_nothing_is_an_error_naming_it() {
+    let d = tempfile::tempdir().unwrap();
+    let p = d.path();
+    let missing = p.join("nope");
+    let e = sweep::merge(std::slice::from_ref(&missing), &p.join("m")).unwrap_err();
+    assert!(
+        matches!(e, ExperimentError::NotAShard { ref input, .. } if *input == missing)
+            && e.to_string().contains("does not exist"),
+        "{e}"
+    );
+    std::fs::create_dir_all(p.join("other")).unwrap();
+    let file = p.join("other/notes.txt");
+    std::fs::write(&file, "x").unwrap();
+    let e = sweep::merge(std::slice::from_ref(&file), &p.join("m")).unwrap_err();
+    assert!(e.to_string().contains("has no cells/ folder"), "{e}");
+    let empty = p.join("empty");
+    std::fs::create_dir_all(empty.join("cells")).unwrap();
+    let e = sweep::merge(std::slice::from_ref(&empty), &p.join("m")).unwrap_err();
+    assert!(e.to_string().contains("nothing to merge"), "{e}");
+    assert!(!p.join("m").exists(), "nothing is written");
+    // A shard that has not started (a sweep.toml, no cell yet) is no error: its items are
+    // missing.
+    let s = shards(p);
+    for f in cell_files(&s[2]) {
+        std::fs::remove_file(f).unwrap();
+    }
+    let r = sweep::merge(&s, &p.join("m")).unwrap();
+    assert_eq!(r.missing.unwrap().len(), 4);
+}

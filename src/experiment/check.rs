@@ -483,6 +483,15 @@ pub struct Baseline {
 pub fn read_baseline(dir: &Path, spec: &Spec) -> Result<Baseline> {
     let experiment = &spec.name;
     let d = dir.join(experiment);
+    if !d.is_dir() && dir.join("claims.json").is_file() {
+        return Err(ExperimentError::BadBaseline {
+            path: dir.to_path_buf(),
+            reason: format!(
+                "holds one experiment's baseline files (claims.json), but --baseline names the folder that holds a folder per experiment: give its parent, `--baseline {}`",
+                dir.parent().unwrap_or(Path::new(".")).display()
+            ),
+        });
+    }
     if !d.is_dir() {
         return Err(ExperimentError::NoBaseline {
             experiment: experiment.to_string(),

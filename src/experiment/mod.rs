@@ -429,6 +429,14 @@ pub enum ExperimentError {
         /// What differs.
         what: String,
     },
+    /// A `merge` input is no sweep directory.
+    #[error("merge: {}: {reason}; give the directories `sweep --out` wrote (one per `--shard`)", input.display())]
+    NotAShard {
+        /// The input as given.
+        input: PathBuf,
+        /// What it is instead.
+        reason: &'static str,
+    },
     /// A shard's `sweep.toml` cannot be read as one.
     #[error("merge: {}: {reason}; it is not a sweep.toml that `sweep` wrote, so the grid it declares is unknown: rerun that shard's sweep", path.display())]
     BadShardMeta {

@@ -237,6 +237,18 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeReport> {
     let mut files: BTreeMap<(String, u64), PathBuf> = BTreeMap::new();
     for input in inputs {
         let d = shard_dir(input);
+        if !d.join("cells").is_dir() {
+            return Err(ExperimentError::NotAShard {
+                input: input.clone(),
+                reason: if !input.exists() {
+                    "does not exist"
+                } else if d.join("sweep.toml").is_file() {
+                    "has a sweep.toml but no cells/ folder (its cell files were removed?)"
+                } else {
+                    "has no cells/ folder of cell files"
+                },
+            });
+        }
         let meta_path = d.join("sweep.toml");
         if meta_path.exists() {
             let text = read_file(&meta_path)?;
@@ -401,6 +413,12 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeReport> {
             .filter(|k| !by_item.contains_key(k))
             .collect()
     });
+    if by_item.is_empty() && missing.is_none() {
+        return Err(ExperimentError::NotAShard {
+            input: inputs.first().cloned().unwrap_or_default(),
+            reason: "holds no readable cell file, and no input has a sweep.toml: nothing to merge",
+        });
+    }
     let expected = sweep.as_ref().map(|(m, _)| m.total_items);
     let records: Vec<CellRecord> = by_item.into_values().map(|(r, _)| r).collect();
     let cells_dir = out.join("cells");
