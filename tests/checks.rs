@@ -335,7 +335,8 @@ fn check_fails_closed_on_a_missing_empty_or_unreadable_baseline_file() {
     let e = check::check(&registry(Fake::default()), &one, &mut Vec::new()).unwrap_err();
     assert!(
         e.to_string().contains("give its parent")
-            && e.to_string().contains(&format!("--baseline {}", root.display())),
+            && e.to_string()
+                .contains(&format!("--baseline {}", root.display())),
         "{e}"
     );
     let mut out = Vec::new();
