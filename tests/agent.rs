@@ -479,7 +479,7 @@ fn assert_c2_c3_on_every_seed(arm: &str, rows: &[(u64, bool, bool, String)]) {
 /// The learning study settles every new target within its budget (C3, 10 iterations) on a light
 /// planar two-link arm of about 0.005 kg m^2 per link and 0.05 N m s/rad (motors of +-0.5 N m,
 /// so 0.15 N m already drives a joint to the 3 rad/s limit), on every default seed, with C1 and
-/// C2 passing too; C2 and C3 on seeds 0-9 (measured: worst 3-7 iterations).
+/// C2 passing too; C2 and C3 on seeds 0-9.
 #[test]
 fn learning_settles_on_a_light_two_link_arm() {
     let c = learning_claims_on("light_two_link.xml");
@@ -491,9 +491,9 @@ fn learning_settles_on_a_light_two_link_arm() {
 }
 
 /// The same on a 7-joint arm (3-joint shoulder, elbow, forearm roll, 2-joint wrist; 0.02-2.2
-/// kg m^2, 0.3-8 N m s/rad). Measured over seeds 0-9 with the default babbling (sensed amplitude,
-/// centred on the stopping brake): C3 worst 4-7 iterations, 10 of 10 (8 of 10 with the uniform
-/// draw centred on zero and all-joint redraws).
+/// kg m^2, 0.3-8 N m s/rad), over seeds 0-9 with the default babbling (sensed amplitude,
+/// centred on the stopping brake); the figures per seed are on
+/// `docs/results/2026-12-17-babbling.md`.
 #[test]
 fn learning_settles_on_a_seven_joint_arm() {
     let c = learning_claims_on("seven_joint.xml");

@@ -250,8 +250,8 @@ fn fit_honours_its_sample_budget_and_reports_progress_on_large_data() {
 }
 
 /// `scripts/heldout_error.py` on a babble of the damped two-link arm: one table row per output,
-/// the held-out error falling from 5 to 20 training rows on the shoulder's `dq` (measured 1.94
-/// to 0.06), and a file that is not a babble CSV refused with exit 2.
+/// the held-out error falling from 5 to 20 training rows on the shoulder's `dq`, and a file
+/// that is not a babble CSV refused with exit 2.
 #[test]
 fn the_heldout_error_script_scores_a_babble() {
     let dir = tempfile::tempdir().unwrap();

@@ -160,8 +160,8 @@ fn the_gauss_newton_start_reaches_in_20_iterations_what_the_default_search_needs
     let (d, g, l) = (pick(&default), pick(&gn), pick(&long));
     // The same random starts, one more start.
     assert_eq!(d.starts[0].initial_action, g.starts[0].initial_action);
-    // Measured: 20 iterations per start stop 43% above what 200 reach; with the Gauss-Newton
-    // start, 1.2% above it.
+    // 20 iterations per start stop well above what 200 reach; the Gauss-Newton start brings
+    // them close (docs/results/2026-12-17-gauss-newton-start.md).
     assert!(
         d.cost > 1.2 * l.cost,
         "default {} against 200 iterations' {}",

@@ -41,6 +41,8 @@ mod fit_flags;
 mod gp;
 /// A result's identity: never reused on another model, input, experiment or layout.
 mod identity;
+/// No comment in `src/` or `tests/` reports a measurement or a date (they go to docs/results/).
+mod lab_notes;
 /// A result that means nothing is refused, not reported.
 mod meaningful;
 /// Messages that name the flag or key, the value and the fix.
