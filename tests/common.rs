@@ -196,3 +196,15 @@ pub fn output_with_closed_stdout(mut cmd: std::process::Command) -> std::process
     drop(child.stdout.take());
     child.wait_with_output().unwrap()
 }
+
+/// Every `.rs` file under `dir`.
+pub fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            rust_files(&p, out);
+        } else if p.extension().is_some_and(|x| x == "rs") {
+            out.push(p);
+        }
+    }
+}

@@ -4,21 +4,7 @@
 //! the machine changes, so none is allowed; a link to a dated results page is, and so is an
 //! RFC 3339 timestamp written as an example of a format.
 
-use std::path::{Path, PathBuf};
-
-use super::common::root;
-
-/// Every `.rs` file under `dir`.
-fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
-    for e in std::fs::read_dir(dir).unwrap() {
-        let p = e.unwrap().path();
-        if p.is_dir() {
-            rust_files(&p, out);
-        } else if p.extension().is_some_and(|x| x == "rs") {
-            out.push(p);
-        }
-    }
-}
+use super::common::{root, rust_files};
 
 /// Whether `line` holds a date `YYYY-MM` (a year of this century) that is neither part of a
 /// `docs/results/` page's name nor an RFC 3339 timestamp (`...T19:50:00Z`).

@@ -43,6 +43,8 @@ mod gp;
 mod identity;
 /// No comment in `src/` or `tests/` reports a measurement or a date (they go to docs/results/).
 mod lab_notes;
+/// The crate's layers (a written table) and no circles between files.
+mod layers;
 /// A result that means nothing is refused, not reported.
 mod meaningful;
 /// Messages that name the flag or key, the value and the fix.

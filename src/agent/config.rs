@@ -4,9 +4,10 @@
 use serde::{Deserialize, Serialize};
 
 use crate::control::{ExtraStart, SelectConfig};
-use crate::error::{Inert, SettingError};
+use crate::error::SettingError;
 use crate::model::ForwardModelConfig;
 use crate::plan::RrtStarConfig;
+use crate::util::Inert;
 use crate::util::Validate;
 
 /// Settings of the loop. Defaults are the paper's (Sec. IV-A).

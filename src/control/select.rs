@@ -271,8 +271,8 @@ impl SelectConfig {
     /// optimisers' own `max_iters` and `record_path` (every start runs `max_iters` iterations and
     /// records its path by `record_paths`), and, unless the caller runs both optimisers
     /// (`both_optimisers`), the section of the optimiser `optimizer` does not choose.
-    pub fn inert(&self, both_optimisers: bool) -> Vec<crate::error::Inert> {
-        use crate::error::Inert;
+    pub fn inert(&self, both_optimisers: bool) -> Vec<crate::util::Inert> {
+        use crate::util::Inert;
         let mut out = Vec::new();
         for section in ["rprop", "gd"] {
             out.push(Inert::by(

@@ -54,11 +54,6 @@ pub struct Provenance {
     pub label: Option<String>,
 }
 
-/// The MuJoCo version (`mj_versionString()`), in one place.
-pub fn mujoco_version() -> String {
-    crate::mujoco::version_string().unwrap_or_else(|e| format!("unknown ({e})"))
-}
-
 /// The crate version (`CARGO_PKG_VERSION`).
 pub fn crate_version() -> &'static str {
     env!("CARGO_PKG_VERSION")

@@ -24,12 +24,25 @@ pub struct Registry {
     studies: Vec<Arc<dyn AnyStudy>>,
     names: Vec<String>,
     moved: Vec<MovedKey>,
+    engine: Option<String>,
 }
 
 impl Registry {
     /// An empty registry.
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// The registry whose studies run on the simulator `engine` (its version string, recorded as
+    /// `mujoco_version` in each run's `provenance.toml`): the harness knows no simulator.
+    pub fn with_engine(mut self, engine: impl Into<String>) -> Self {
+        self.engine = Some(engine.into());
+        self
+    }
+
+    /// The simulator's version string ("none" for studies that declared none).
+    pub fn engine(&self) -> &str {
+        self.engine.as_deref().unwrap_or("none")
     }
 
     /// The registry with `study` added under [`Study::NAME`] (a name given twice: the last one

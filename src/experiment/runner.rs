@@ -177,6 +177,9 @@ pub struct Prepared {
     /// The experiment root of the spec's file ([`spec::root_of`]); `None` for a spec without
     /// one (its paths resolve against the working directory).
     pub root: Option<PathBuf>,
+    /// The simulator's name and version the registry's studies run on
+    /// ([`Registry::with_engine`]), for `provenance.toml`.
+    pub engine: String,
 }
 
 impl std::fmt::Debug for Prepared {
@@ -219,6 +222,7 @@ pub fn prepare(spec: &Spec, registry: &Registry, overrides: &[String]) -> Result
                 source: e.cause,
             })?;
     Ok(Prepared {
+        engine: registry.engine().to_string(),
         root: spec.source.as_deref().map(spec::root_of),
         resolved,
         study: prepared,
@@ -459,7 +463,7 @@ pub fn run_prepared(prepared: &Prepared, opts: &RunOptions) -> Result<RunReport>
             seeds: seeds.clone(),
             git_revision,
             git_dirty,
-            mujoco_version: provenance::mujoco_version(),
+            mujoco_version: prepared.engine.clone(),
             crate_version: provenance::crate_version().to_string(),
             host: provenance::host(),
             start_time: provenance::rfc3339(start),

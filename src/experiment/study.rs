@@ -277,7 +277,7 @@ pub trait Study: Send + Sync + 'static {
     /// each with what governs it: a key another key overrides, or one these params never read.
     /// The harness rejects a value there that differs from the study's default, naming the key
     /// and what governs it, so no setting is silently ignored. Default: none.
-    fn inert(&self, _params: &Self::Params) -> Vec<crate::error::Inert> {
+    fn inert(&self, _params: &Self::Params) -> Vec<crate::util::Inert> {
         Vec::new()
     }
     /// Checks the params against the run's inputs before any seed runs (e.g. explicit targets

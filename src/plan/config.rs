@@ -241,8 +241,8 @@ impl RrtStarConfig {
     /// `select.starts` and `select.record_paths` (every selection of the planner takes its starts
     /// from `extend_starts` or `rewire_starts` and records no paths), and what
     /// [`SelectConfig::inert`] lists under `select`.
-    pub fn inert(&self) -> Vec<crate::error::Inert> {
-        use crate::error::Inert;
+    pub fn inert(&self) -> Vec<crate::util::Inert> {
+        use crate::util::Inert;
         let mut out = vec![
             Inert::by(
                 "select.starts",

@@ -78,7 +78,7 @@ impl Study for Adaptation {
     type Params = AdaptationParams;
     type Ready = AdaptationRun;
 
-    fn inert(&self, p: &AdaptationParams) -> Vec<crate::error::Inert> {
+    fn inert(&self, p: &AdaptationParams) -> Vec<crate::util::Inert> {
         common::control_inert(
             &p.agent,
             Default::default(),

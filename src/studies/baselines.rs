@@ -61,8 +61,8 @@ impl Default for Baselines {
 impl Baselines {
     /// The keys (relative to this section) that have no effect with these settings, in a study
     /// that runs the PID baseline when `runs_pid` (the adaptation study does not).
-    pub fn inert(&self, runs_pid: bool) -> Vec<crate::error::Inert> {
-        use crate::error::Inert;
+    pub fn inert(&self, runs_pid: bool) -> Vec<crate::util::Inert> {
+        use crate::util::Inert;
         if !runs_pid {
             let why = "this study runs no PID baseline";
             return vec![Inert::unused("pid", why), Inert::unused("pid_gains", why)];

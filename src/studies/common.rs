@@ -205,14 +205,14 @@ impl TargetsConfig {
 
     /// The keys (relative to this section) that have no effect with these settings: with
     /// explicit targets, those that shape the seeded ones.
-    pub fn inert(&self) -> Vec<crate::error::Inert> {
+    pub fn inert(&self) -> Vec<crate::util::Inert> {
         if self.explicit.is_empty() {
             return Vec::new();
         }
         ["count", "step", "margin"]
             .into_iter()
             .map(|k| {
-                crate::error::Inert::by(
+                crate::util::Inert::by(
                     k,
                     "explicit",
                     "the targets are the explicit ones, not seeded steps",
@@ -308,9 +308,9 @@ pub fn loop_inert(
     agent: &AgentConfig,
     uses: crate::agent::LoopUse,
     targets: &TargetsConfig,
-) -> Vec<crate::error::Inert> {
-    let mut out = crate::error::Inert::all_under(agent.inert(uses), "agent");
-    out.extend(crate::error::Inert::all_under(targets.inert(), "targets"));
+) -> Vec<crate::util::Inert> {
+    let mut out = crate::util::Inert::all_under(agent.inert(uses), "agent");
+    out.extend(crate::util::Inert::all_under(targets.inert(), "targets"));
     out
 }
 
@@ -323,13 +323,13 @@ pub fn control_inert(
     targets: &TargetsConfig,
     baselines: &super::baselines::Baselines,
     runs_pid: bool,
-) -> Vec<crate::error::Inert> {
+) -> Vec<crate::util::Inert> {
     let uses = crate::agent::LoopUse {
         true_model_baseline: baselines.true_model,
         ..uses
     };
     let mut out = loop_inert(agent, uses, targets);
-    out.extend(crate::error::Inert::all_under(
+    out.extend(crate::util::Inert::all_under(
         baselines.inert(runs_pid),
         "baselines",
     ));

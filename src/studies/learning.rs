@@ -139,7 +139,7 @@ impl Study for Learning {
     type Params = LearningParams;
     type Ready = LearningReady;
 
-    fn inert(&self, p: &LearningParams) -> Vec<crate::error::Inert> {
+    fn inert(&self, p: &LearningParams) -> Vec<crate::util::Inert> {
         common::control_inert(&p.agent, Default::default(), &p.targets, &p.baselines, true)
     }
 

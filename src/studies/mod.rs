@@ -62,6 +62,7 @@ pub fn names() -> &'static [&'static str] {
 /// `registry` with the paper's studies added, in [`names`] order.
 pub fn register(registry: Registry) -> Registry {
     registry
+        .with_engine(crate::mujoco::version_string().unwrap_or_else(|e| format!("unknown ({e})")))
         .with(Learning)
         .with(Optimisation)
         .with(Relevance)

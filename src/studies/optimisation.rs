@@ -89,7 +89,7 @@ impl Study for Optimisation {
     type Params = OptimisationParams;
     type Ready = OptimisationRun;
 
-    fn inert(&self, p: &OptimisationParams) -> Vec<crate::error::Inert> {
+    fn inert(&self, p: &OptimisationParams) -> Vec<crate::util::Inert> {
         let uses = crate::agent::LoopUse {
             both_optimisers: true,
             ..Default::default()

@@ -85,7 +85,7 @@ impl Study for Planning {
     type Params = PlanningParams;
     type Ready = PlanningRun;
 
-    fn inert(&self, p: &PlanningParams) -> Vec<crate::error::Inert> {
+    fn inert(&self, p: &PlanningParams) -> Vec<crate::util::Inert> {
         let uses = crate::agent::LoopUse {
             plans: true,
             ..Default::default()

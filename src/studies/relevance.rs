@@ -103,19 +103,19 @@ impl Study for Relevance {
     type Params = RelevanceParams;
     type Ready = RelevanceRun;
 
-    fn inert(&self, p: &RelevanceParams) -> Vec<crate::error::Inert> {
+    fn inert(&self, p: &RelevanceParams) -> Vec<crate::util::Inert> {
         let mut out = common::loop_inert(&p.agent, Default::default(), &p.targets);
         let all = &p.all_joints_targets;
         if all.count == 0 && all.explicit.is_empty() {
             for k in ["step", "margin", "iterations", "tolerance", "tolerance_m"] {
-                out.push(crate::error::Inert::by(
+                out.push(crate::util::Inert::by(
                     format!("all_joints_targets.{k}"),
                     "all_joints_targets.count",
                     "= 0: parts (c, d) are skipped",
                 ));
             }
         } else {
-            out.extend(crate::error::Inert::all_under(
+            out.extend(crate::util::Inert::all_under(
                 all.inert(),
                 "all_joints_targets",
             ));

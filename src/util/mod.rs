@@ -4,12 +4,14 @@
 //! hashes and same-file tests, and the reporter of a seed's long work ([`work`]).
 
 mod checked;
+mod inert;
 pub mod limits;
 pub mod stats;
 mod text_table;
 pub mod work;
 
 pub use checked::{Checked, Validate};
+pub use inert::Inert;
 pub use text_table::text_table;
 
 use std::io::Write;
