@@ -329,6 +329,21 @@ fn check_fails_closed_on_a_missing_empty_or_unreadable_baseline_file() {
         );
     }
     restore();
+    // --baseline naming a file: refused before anything runs, also by an update.
+    let file = d.path().join("a-file");
+    std::fs::write(&file, "x").unwrap();
+    for update in [false, true] {
+        let mut opts = check_opts(d.path(), update);
+        opts.baseline = file.clone();
+        let fake = Fake::default();
+        let e = check::check(&registry(fake.clone()), &opts, &mut Vec::new()).unwrap_err();
+        assert!(e.to_string().contains("is not a folder"), "{e}");
+        assert_eq!(
+            fake.calls.load(std::sync::atomic::Ordering::SeqCst),
+            0,
+            "nothing ran"
+        );
+    }
     // --baseline naming one experiment's folder instead of the folder of experiments.
     let mut one = check_opts(d.path(), false);
     one.baseline = base.clone();

@@ -1073,6 +1073,12 @@ pub fn check(registry: &Registry, opts: &CheckOptions, out: &mut dyn Write) -> R
             .collect::<Result<_>>()?
     };
     spec::refuse_duplicate_names(&specs)?;
+    if opts.baseline.exists() && !opts.baseline.is_dir() {
+        return Err(ExperimentError::BadBaseline {
+            path: opts.baseline.clone(),
+            reason: "is not a folder: --baseline names the folder that holds a folder per experiment (checked before anything runs, so an update cannot fail after it)".into(),
+        });
+    }
     // Fail before running anything if a baseline is missing, empty or unreadable, or an
     // interrupted update left it half-written; an update first finishes or undoes that one.
     if opts.update {
