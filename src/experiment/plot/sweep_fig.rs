@@ -283,20 +283,31 @@ const TITLE: u32 = 15;
 const POINT_R: i32 = 5;
 const SEED_R: i32 = 3;
 
-fn draw_interval_panel<DB: DrawingBackend<ErrorType: 'static>>(
+/// The panel's title, wrapped to its width (and saying so when its y axis is logarithmic),
+/// drawn at the top of `area`; returns the area under it.
+fn draw_title<DB: DrawingBackend<ErrorType: 'static>>(
     area: &DrawingArea<DB, Shift>,
     p: &IntervalPanel,
-) -> R {
+    log: bool,
+) -> Result<DrawingArea<DB, Shift>, DrawError> {
     let (w, _) = area.dim_in_pixel();
-    let scale = p.scale();
-    let title = if scale.log {
+    let title = if log {
         format!("{} (log y axis)", p.title)
     } else {
         p.title.clone()
     };
     let title = wrap(&title, chars_in(w.saturating_sub(16), TITLE));
-    let (head, area) = area.split_vertically(8 + title.len() as u32 * (TITLE + 3));
+    let (head, rest) = area.split_vertically(8 + title.len() as u32 * (TITLE + 3));
     draw_lines(&head, &title, (8, TITLE, TITLE + 3))?;
+    Ok(rest)
+}
+
+fn draw_interval_panel<DB: DrawingBackend<ErrorType: 'static>>(
+    area: &DrawingArea<DB, Shift>,
+    p: &IntervalPanel,
+) -> R {
+    let scale = p.scale();
+    let area = draw_title(area, p, scale.log)?;
     let xs: Vec<f64> = p.ticks.iter().map(|t| t.0).collect();
     let (mut x0, mut x1) = range(xs.iter());
     if xs.len() > 1 {
@@ -349,25 +360,12 @@ fn draw_interval_panel<DB: DrawingBackend<ErrorType: 'static>>(
         .draw()
         .s()?;
     if let Some(t) = p.threshold {
-        let red = RGBColor(200, 30, 30);
-        chart
-            .draw_series(DashedLineSeries::new(
-                vec![(x0, t), (x1, t)],
-                8,
-                5,
-                red.stroke_width(2),
-            ))
-            .s()?;
+        let red = RGBColor(200, 30, 30).stroke_width(2);
+        draw_hline(&mut chart, t, (x0, x1), (8, 5, red))?;
     }
     if p.zero_line {
-        chart
-            .draw_series(DashedLineSeries::new(
-                vec![(x0, 0.0), (x1, 0.0)],
-                6,
-                4,
-                RGBColor(90, 90, 90).stroke_width(1),
-            ))
-            .s()?;
+        let grey = RGBColor(90, 90, 90).stroke_width(1);
+        draw_hline(&mut chart, 0.0, (x0, x1), (6, 4, grey))?;
     }
     let cap = (x1 - x0) * 0.012;
     // Seeds spread over a sixth of the spacing between points, left of the summary.
@@ -377,58 +375,82 @@ fn draw_interval_panel<DB: DrawingBackend<ErrorType: 'static>>(
         x1 - x0
     };
     for q in &p.points {
-        let c = if q.highlight { pick(1) } else { pick(0) };
-        let n = q.seeds.len();
-        for (i, s) in q.seeds.iter().enumerate() {
-            if !s.y.is_finite() {
-                continue;
-            }
-            let off = if n > 1 {
-                (i as f64 / (n - 1) as f64 - 0.5) * spacing * 0.16
-            } else {
-                0.0
-            };
-            let at = (q.x - 0.16 * spacing + off, s.y);
-            let grey = RGBColor(110, 110, 110);
-            if s.censored {
-                chart
-                    .draw_series(std::iter::once(Cross::new(
-                        at,
-                        SEED_R,
-                        grey.stroke_width(1),
-                    )))
-                    .s()?;
-            } else {
-                chart
-                    .draw_series(std::iter::once(Circle::new(
-                        at,
-                        SEED_R,
-                        grey.stroke_width(1),
-                    )))
-                    .s()?;
-            }
+        draw_point(&mut chart, q, spacing, cap)?;
+    }
+    Ok(())
+}
+
+type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<TickAxis, YAxis>>;
+
+/// A dashed horizontal line at `y` across `x0..x1`.
+fn draw_hline<DB: DrawingBackend<ErrorType: 'static>>(
+    chart: &mut Chart<'_, DB>,
+    y: f64,
+    (x0, x1): (f64, f64),
+    (dash, gap, style): (u32, u32, ShapeStyle),
+) -> R {
+    chart
+        .draw_series(DashedLineSeries::new(
+            vec![(x0, y), (x1, y)],
+            dash,
+            gap,
+            style,
+        ))
+        .s()?;
+    Ok(())
+}
+
+/// One point: its seeds (circles, crosses where censored) left of it, its interval bar with
+/// caps `cap` wide, and its summary marker.
+fn draw_point<DB: DrawingBackend<ErrorType: 'static>>(
+    chart: &mut Chart<'_, DB>,
+    q: &Point,
+    spacing: f64,
+    cap: f64,
+) -> R {
+    let c = if q.highlight { pick(1) } else { pick(0) };
+    let n = q.seeds.len();
+    let grey = RGBColor(110, 110, 110).stroke_width(1);
+    for (i, s) in q.seeds.iter().enumerate() {
+        if !s.y.is_finite() {
+            continue;
         }
-        if q.lo.is_finite() && q.hi.is_finite() {
-            let style = c.stroke_width(2);
-            for seg in [
-                vec![(q.x, q.lo), (q.x, q.hi)],
-                vec![(q.x - cap, q.lo), (q.x + cap, q.lo)],
-                vec![(q.x - cap, q.hi), (q.x + cap, q.hi)],
-            ] {
-                chart
-                    .draw_series(std::iter::once(PathElement::new(seg, style)))
-                    .s()?;
-            }
-        }
-        if q.mean.is_finite() {
+        let off = if n > 1 {
+            (i as f64 / (n - 1) as f64 - 0.5) * spacing * 0.16
+        } else {
+            0.0
+        };
+        let at = (q.x - 0.16 * spacing + off, s.y);
+        if s.censored {
             chart
-                .draw_series(std::iter::once(Circle::new(
-                    (q.x, q.mean),
-                    POINT_R,
-                    c.filled(),
-                )))
+                .draw_series(std::iter::once(Cross::new(at, SEED_R, grey)))
+                .s()?;
+        } else {
+            chart
+                .draw_series(std::iter::once(Circle::new(at, SEED_R, grey)))
                 .s()?;
         }
+    }
+    if q.lo.is_finite() && q.hi.is_finite() {
+        let style = c.stroke_width(2);
+        for seg in [
+            vec![(q.x, q.lo), (q.x, q.hi)],
+            vec![(q.x - cap, q.lo), (q.x + cap, q.lo)],
+            vec![(q.x - cap, q.hi), (q.x + cap, q.hi)],
+        ] {
+            chart
+                .draw_series(std::iter::once(PathElement::new(seg, style)))
+                .s()?;
+        }
+    }
+    if q.mean.is_finite() {
+        chart
+            .draw_series(std::iter::once(Circle::new(
+                (q.x, q.mean),
+                POINT_R,
+                c.filled(),
+            )))
+            .s()?;
     }
     Ok(())
 }
@@ -656,12 +678,8 @@ fn compare_grid(rows: &[&Row], arms: &[Arm]) -> Option<GridFigure> {
                 .iter()
                 .enumerate()
                 .map(|(i, r)| {
-                    pass_point(
-                        i as f64,
-                        r.passed.unwrap_or(0),
-                        r.n_seeds,
-                        r.pairing == Pairing::Reference,
-                    )
+                    let reference = r.pairing == Pairing::Reference;
+                    pass_point(i as f64, r.passed.unwrap_or(0), r.n_seeds, reference)
                 })
                 .collect(),
             threshold: None,
@@ -669,9 +687,84 @@ fn compare_grid(rows: &[&Row], arms: &[Arm]) -> Option<GridFigure> {
             yscale: Some(YScale::fixed(-0.05, 1.05)),
         });
     }
-    // The difference each arm minus the reference: paired, its seeds are the pairs'
-    // differences; a censored pair has no mean difference (the rank tests remain), so its
-    // pairs' median is drawn without an interval.
+    let (diffs, key_p) = differences(rows, arm_of, reference);
+    if !diffs.is_empty() {
+        stack.push(IntervalPanel {
+            title: format!("{what}: difference arm − reference"),
+            xlabel,
+            ylabel: format!("Δ {quantity}"),
+            ticks,
+            points: diffs,
+            threshold: None,
+            zero_line: true,
+            yscale: None,
+        });
+    }
+    let key = compare_key(rows, spec, censored, key_p);
+    Some(GridFigure {
+        caption: if censored {
+            format!("compare: {what}, median over seeds (censored values: no mean, no interval)")
+        } else {
+            format!("compare: {what}, mean over seeds, 95% bootstrap CI")
+        },
+        columns: vec![stack],
+        key,
+    })
+}
+
+/// The key of a `compare` figure: the arms by number, the claim's words, what the marks are,
+/// and each difference's p-values (`key_p`).
+fn compare_key(
+    rows: &[&Row],
+    spec: Option<&ClaimSpec>,
+    censored: bool,
+    key_p: Vec<String>,
+) -> Vec<String> {
+    let first = rows[0];
+    let what = match first.kind {
+        Kind::Claim => format!("claim {}", first.metric),
+        Kind::Metric => first.metric.clone(),
+    };
+    let mut key: Vec<String> = rows
+        .iter()
+        .enumerate()
+        .map(|(i, r)| {
+            let reference = if r.pairing == Pairing::Reference {
+                " (reference, highlighted)"
+            } else {
+                ""
+            };
+            format!("{}: {}{reference}", i + 1, r.arm)
+        })
+        .collect();
+    if let (Kind::Claim, Some(s)) = (first.kind, spec) {
+        key.extend(claim_key(&first.metric, s));
+    }
+    key.push(marks_key(censored, &what));
+    if first.kind == Kind::Claim {
+        key.push(PASS_KEY.into());
+    }
+    if !key_p.is_empty() {
+        key.push(
+            "difference: mean of the paired (or unpaired) differences and its 95% bootstrap \
+             interval, dashed grey: zero; small marks: each seed's difference"
+                .into(),
+        );
+        key.extend(key_p);
+    }
+    key
+}
+
+/// The difference each arm minus the reference, one point per arm (the reference's place
+/// left empty), and a key line per arm with its p-values: paired, a point's seeds are the
+/// pairs' differences; a censored pair has no mean difference (the rank tests remain), so its
+/// pairs' median is drawn without an interval.
+fn differences<'a>(
+    rows: &[&Row],
+    arm_of: impl Fn(&Row) -> Option<&'a Arm>,
+    reference: Option<&Arm>,
+) -> (Vec<Point>, Vec<String>) {
+    let nan = |x: Option<f64>| x.unwrap_or(f64::NAN);
     let mut diffs = Vec::new();
     let mut key_p = Vec::new();
     for (i, r) in rows.iter().enumerate() {
@@ -708,54 +801,7 @@ fn compare_grid(rows: &[&Row], arms: &[Arm]) -> Option<GridFigure> {
             p(r.p_sign),
         ));
     }
-    if !diffs.is_empty() {
-        stack.push(IntervalPanel {
-            title: format!("{what}: difference arm − reference"),
-            xlabel,
-            ylabel: format!("Δ {quantity}"),
-            ticks,
-            points: diffs,
-            threshold: None,
-            zero_line: true,
-            yscale: None,
-        });
-    }
-    let mut key: Vec<String> = rows
-        .iter()
-        .enumerate()
-        .map(|(i, r)| {
-            let reference = if r.pairing == Pairing::Reference {
-                " (reference, highlighted)"
-            } else {
-                ""
-            };
-            format!("{}: {}{reference}", i + 1, r.arm)
-        })
-        .collect();
-    if let (Kind::Claim, Some(s)) = (first.kind, spec) {
-        key.extend(claim_key(&first.metric, s));
-    }
-    key.push(marks_key(censored, &what));
-    if first.kind == Kind::Claim {
-        key.push(PASS_KEY.into());
-    }
-    if !key_p.is_empty() {
-        key.push(
-            "difference: mean of the paired (or unpaired) differences and its 95% bootstrap \
-             interval, dashed grey: zero; small marks: each seed's difference"
-                .into(),
-        );
-        key.extend(key_p);
-    }
-    Some(GridFigure {
-        caption: if censored {
-            format!("compare: {what}, median over seeds (censored values: no mean, no interval)")
-        } else {
-            format!("compare: {what}, mean over seeds, 95% bootstrap CI")
-        },
-        columns: vec![stack],
-        key,
-    })
+    (diffs, key_p)
 }
 
 /// The paired differences `arm − reference` over the seeds both measured (censored when either
@@ -864,6 +910,87 @@ impl Layout {
     }
 }
 
+/// One panel's points of a sweep (one per x value the combination has a cell at) and, for a
+/// claim, their pass rates; and whether any point has a finite summary.
+fn combo_points(
+    in_combo: &[&Arm],
+    layout: &Layout,
+    (name, kind): (&str, Kind),
+    censored: bool,
+    bootstrap: &Bootstrap,
+) -> (Vec<Point>, Vec<Point>, bool) {
+    let mut any = false;
+    let mut points = Vec::new();
+    let mut passes = Vec::new();
+    for (val, x) in &layout.xpos {
+        let Some(a) = in_combo.iter().find(|a| {
+            layout
+                .xkey
+                .as_ref()
+                .is_none_or(|k| a.params.get(k) == Some(val))
+        }) else {
+            continue;
+        };
+        let xs: Vec<f64> = compare::values(a, name, kind)
+            .into_iter()
+            .map(|v| v.1)
+            .collect();
+        let (lo, hi, mean) = if censored {
+            (f64::NAN, f64::NAN, stats::median(&xs))
+        } else {
+            let (lo, hi) = bootstrap.mean_ci(&xs);
+            (lo, hi, stats::mean(&xs))
+        };
+        any |= mean.is_finite();
+        points.push(Point {
+            x: *x,
+            mean,
+            lo,
+            hi,
+            highlight: false,
+            seeds: seed_marks(a, name, kind),
+        });
+        if kind == Kind::Claim {
+            let passed = a
+                .seeds
+                .iter()
+                .filter(|s| s.ok && s.claims.get(name).is_some_and(|c| c.passed))
+                .count();
+            passes.push(pass_point(*x, passed, a.seeds.len(), false));
+        }
+    }
+    (points, passes, any)
+}
+
+/// A sweep figure's caption: what is drawn against which axis, and how it is summarised.
+fn sweep_caption(what: &str, against: &str, censored: bool, bootstrap: &Bootstrap) -> String {
+    if censored {
+        format!("{what} vs {against}: median over seeds (censored values: no mean, no interval)")
+    } else {
+        format!(
+            "{what} vs {against}: mean over seeds, 95% bootstrap CI ({} resamples, seed {})",
+            bootstrap.resamples, bootstrap.seed
+        )
+    }
+}
+
+/// A sweep figure's key: the claim's words and threshold, the marks, the pass rates' interval.
+fn sweep_key(name: &str, kind: Kind, spec: Option<&ClaimSpec>, censored: bool) -> Vec<String> {
+    let what = match kind {
+        Kind::Claim => format!("claim {name}"),
+        Kind::Metric => name.to_string(),
+    };
+    let mut key = Vec::new();
+    if let (Kind::Claim, Some(s)) = (kind, spec) {
+        key.extend(claim_key(name, s));
+    }
+    key.push(marks_key(censored, &what));
+    if kind == Kind::Claim {
+        key.push(PASS_KEY.into());
+    }
+    key
+}
+
 /// The figure of one claim or metric of a sweep (None when no cell measured it): per panel the
 /// cells' summaries with their seeds, the value panels on one shared y axis; a claim's pass
 /// rates with Wilson intervals under them.
@@ -901,45 +1028,9 @@ fn sweep_grid(
             .iter()
             .filter(|a| combo.iter().all(|(k, v)| a.params.get(k) == Some(v)))
             .collect();
-        let mut points = Vec::new();
-        let mut passes = Vec::new();
-        for (val, x) in &layout.xpos {
-            let Some(a) = in_combo.iter().find(|a| {
-                layout
-                    .xkey
-                    .as_ref()
-                    .is_none_or(|k| a.params.get(k) == Some(val))
-            }) else {
-                continue;
-            };
-            let xs: Vec<f64> = compare::values(a, name, kind)
-                .into_iter()
-                .map(|v| v.1)
-                .collect();
-            let (lo, hi, mean) = if censored {
-                (f64::NAN, f64::NAN, stats::median(&xs))
-            } else {
-                let (lo, hi) = bootstrap.mean_ci(&xs);
-                (lo, hi, stats::mean(&xs))
-            };
-            any |= mean.is_finite();
-            points.push(Point {
-                x: *x,
-                mean,
-                lo,
-                hi,
-                highlight: false,
-                seeds: seed_marks(a, name, kind),
-            });
-            if kind == Kind::Claim {
-                let passed = a
-                    .seeds
-                    .iter()
-                    .filter(|s| s.ok && s.claims.get(name).is_some_and(|c| c.passed))
-                    .count();
-                passes.push(pass_point(*x, passed, a.seeds.len(), false));
-            }
-        }
+        let (points, passes, measured) =
+            combo_points(&in_combo, layout, (name, kind), censored, bootstrap);
+        any |= measured;
         let title = if combo.is_empty() {
             what.clone()
         } else {
@@ -989,28 +1080,11 @@ fn sweep_grid(
     for c in &mut columns {
         c[0].yscale = Some(shared);
     }
-    let mut key = Vec::new();
-    if let (Kind::Claim, Some(s)) = (kind, spec) {
-        key.extend(claim_key(name, s));
-    }
-    key.push(marks_key(censored, &what));
-    if kind == Kind::Claim {
-        key.push(PASS_KEY.into());
-    }
     let against = layout.xkey.as_deref().unwrap_or("the sweep");
     Some(GridFigure {
-        caption: if censored {
-            format!(
-                "{what} vs {against}: median over seeds (censored values: no mean, no interval)"
-            )
-        } else {
-            format!(
-                "{what} vs {against}: mean over seeds, 95% bootstrap CI ({} resamples, seed {})",
-                bootstrap.resamples, bootstrap.seed
-            )
-        },
+        caption: sweep_caption(&what, against, censored, bootstrap),
+        key: sweep_key(name, kind, spec, censored),
         columns,
-        key,
     })
 }
 
