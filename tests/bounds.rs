@@ -16,6 +16,14 @@ fn non_finite_and_unbounded_params_fail_before_running_naming_key_and_bound() {
             &["params.targets.tolerance", "finite"],
         ),
         (
+            &["run", "learning", "--set", "targets.tolerance_m=inf"],
+            &["params.targets.tolerance_m", "finite"],
+        ),
+        (
+            &["run", "learning", "--set", "targets.tolerance_m=-0.01"],
+            &["params.targets.tolerance_m", "> 0 (m)"],
+        ),
+        (
             &["run", "learning", "--set", "targets.step=inf"],
             &["params.targets.step", "finite"],
         ),
