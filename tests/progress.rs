@@ -324,3 +324,33 @@ fn a_bad_progress_interval_is_said_once_and_the_default_used() {
     );
     assert!(work_lines(&err).is_empty(), "{err}");
 }
+
+#[test]
+fn babble_reports_its_samples_as_it_goes() {
+    let d = scratch();
+    let model = crate::common::pr2().display().to_string();
+    let args = [
+        "babble",
+        "--model",
+        &model,
+        "--samples",
+        "3",
+        "--out",
+        "b.csv",
+    ];
+    let (code, out, err) = run_with_interval(d.path(), &args, Some("0"));
+    assert_eq!(code, Some(0), "{out}{err}");
+    for k in 1..=3 {
+        let want = format!("babble: babbling, sample {k}/3 (");
+        assert!(
+            work_lines(&err).iter().any(|l| l.starts_with(&want)),
+            "{want}: {err}"
+        );
+    }
+    let (code, _, err) = run_with_interval(d.path(), &args, None);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(
+        work_lines(&err).is_empty(),
+        "a short babble prints none: {err}"
+    );
+}

@@ -162,6 +162,10 @@ pub fn run_babble(a: BabbleArgs) -> anyhow::Result<ExitCode> {
     if a.payload_kg != 0.0 {
         arm.set_payload(a.payload_kg)?;
     }
+    // Long babbling (up to MAX_BABBLE_SAMPLES periods) says where it is.
+    arm.set_work_reporter(Some(
+        sensorimotor::experiment::progress::command_work_reporter("babble"),
+    ));
     let samples = arm.babble(a.samples, a.seed)?;
     samples
         .write_csv(&a.out)

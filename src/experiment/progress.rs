@@ -63,12 +63,27 @@ fn throttled(
 }
 
 /// One line of a seed's work:
-/// `learning: seed 3: target 2, iteration 7/15 (1 min 05 s into it)`.
+/// `learning: seed 3: target 2, iteration 7/15 (1 min 05 s into it)` (`babble: babbling, ...`
+/// when `what` is empty).
 fn work_line(prefix: &str, what: &str, w: &Work, elapsed: Duration) -> String {
+    let what = if what.is_empty() {
+        String::new()
+    } else {
+        format!("{what}: ")
+    };
     format!(
-        "{prefix}: {what}: {w} ({} into it)",
+        "{prefix}: {what}{w} ({} into it)",
         fmt_duration(elapsed.as_secs_f64())
     )
+}
+
+/// The reporter of a command's own long work outside a run (`babble`, which draws no bar):
+/// a line on stderr at most every [`work_line_interval`], named by `prefix`.
+pub fn command_work_reporter(prefix: &str) -> WorkReporter {
+    let prefix = prefix.to_string();
+    throttled(work_line_interval(), move |w, elapsed| {
+        eprintln!("{}", work_line(&prefix, "", w, elapsed))
+    })
 }
 
 /// How a command reports progress (`--quiet` is [`ProgressMode::Quiet`]).

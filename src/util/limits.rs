@@ -37,8 +37,8 @@ pub const MAX_BOOTSTRAP_RESAMPLES: usize = 1_000_000;
 pub const MAX_CONTROL_PERIOD_S: f64 = 10.0;
 
 /// Most motor-babbling samples (`babble --samples`, `agent.babble_samples`): one control period
-/// of simulation each (about 6 ms of wall time at the PR2's 0.5 s and 1 ms: 100 000 samples are
-/// about 10 minutes).
+/// of simulation each, and its redraws (docs/FORMATS.md's bounds table gives the cost at the
+/// bound).
 pub const MAX_BABBLE_SAMPLES: usize = 100_000;
 
 /// Largest training set of one GP (`agent.model.max_samples`, `fit --max-samples`): the exact
