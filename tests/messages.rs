@@ -312,3 +312,40 @@ fn a_setting_is_named_by_its_own_key_and_control_characters_are_escaped() {
     );
     assert!(!line.contains('\u{1b}'), "{line:?}");
 }
+
+#[test]
+fn a_set_given_twice_says_which_value_is_dropped() {
+    let d = scratch();
+    let (code, out, err) = run_in(
+        d.path(),
+        &[
+            "run",
+            "learning",
+            "--print-spec",
+            "--set",
+            "agent.select.starts=3",
+            "--set",
+            "params.agent.select.starts=4",
+        ],
+    );
+    assert_eq!(code, Some(0), "{err}");
+    assert!(
+        err.contains("`--set agent.select.starts=3` is dropped")
+            && err.contains("the last one wins"),
+        "{err}"
+    );
+    let select = out.split("[params.agent.select]").nth(1).unwrap();
+    assert!(select.contains("\nstarts = 4\n"), "{select}");
+    // One --set per key: no note.
+    let (_, _, err) = run_in(
+        d.path(),
+        &[
+            "run",
+            "learning",
+            "--print-spec",
+            "--set",
+            "agent.select.starts=4",
+        ],
+    );
+    assert!(!err.contains("dropped"), "{err}");
+}

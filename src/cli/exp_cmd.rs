@@ -264,8 +264,21 @@ fn cwd() -> PathBuf {
     std::env::current_dir().unwrap_or_else(|_| PathBuf::from("."))
 }
 
-/// The overrides of a run: the profile's entry first, so that every `--set` wins over it.
+/// The overrides of a run: the profile's entry first, so that every `--set` wins over it. A key
+/// given twice keeps its last value (ripgrep's rule, so a script can append to a command), and
+/// the note on stderr says which value was dropped.
 fn with_profile(profile: Profile, set: Vec<String>) -> Vec<String> {
+    for (i, arg) in set.iter().enumerate() {
+        let Ok((key, _)) = sensorimotor::experiment::overrides::parse_override(arg) else {
+            continue;
+        };
+        let later = set[i + 1..].iter().find(|b| {
+            sensorimotor::experiment::overrides::parse_override(b).is_ok_and(|(k, _)| k == key)
+        });
+        if let Some(later) = later {
+            eprintln!("note: `--set {arg}` is dropped: `--set {later}` sets `{key}` again and the last one wins");
+        }
+    }
     let mut all = profile.overrides();
     all.extend(set);
     all
