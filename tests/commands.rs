@@ -24,6 +24,22 @@ fn binary_list_shows_experiments_and_claims() {
 }
 
 #[test]
+fn list_fills_the_threshold_and_names_the_other_placeholders() {
+    let out = common::bin()
+        .args(["list", "--experiments"])
+        .arg(common::root().join("experiments"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    let s = String::from_utf8_lossy(&out.stdout);
+    assert!(!s.contains('{') && !s.contains('}'), "a raw placeholder: {s}");
+    assert!(
+        s.contains("take under 12 s") && s.contains("within `tolerance` rad"),
+        "{s}"
+    );
+}
+
+#[test]
 fn a_report_that_cannot_be_written_is_an_error_and_a_closed_pipe_is_not() {
     let list = || {
         let mut c = std::process::Command::new(assert_cmd::cargo::cargo_bin("sensorimotor"));

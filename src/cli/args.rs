@@ -39,7 +39,7 @@ pub fn babble_samples(s: &str) -> Result<usize, String> {
     match s.trim().parse::<usize>() {
         Ok(v) if (1..=limits::MAX_BABBLE_SAMPLES).contains(&v) => Ok(v),
         _ => Err(format!(
-            "a sample count is a whole number in 1..={0} (MAX_BABBLE_SAMPLES = {0}: each sample is one control period of simulation, about 6 ms of wall time at the PR2's 0.5 s; babble in several files with other --seed values)",
+            "a sample count is a whole number in 1..={0} (MAX_BABBLE_SAMPLES = {0}: each sample is one control period of simulation, see the bounds table of docs/FORMATS.md for its cost; babble in several files with other --seed values)",
             limits::MAX_BABBLE_SAMPLES
         )),
     }

@@ -141,7 +141,7 @@ pub fn run_babble(a: BabbleArgs) -> anyhow::Result<ExitCode> {
     let max = sensorimotor::util::limits::MAX_BABBLE_SAMPLES;
     if a.samples > max {
         anyhow::bail!(
-            "--samples {} is above MAX_BABBLE_SAMPLES = {max}: each sample is one control period of simulation (about 6 ms of wall time at the PR2's 0.5 s); babble in several files with other --seed values",
+            "--samples {} is above MAX_BABBLE_SAMPLES = {max}: each sample is one control period of simulation (its cost: the bounds table of docs/FORMATS.md); babble in several files with other --seed values",
             a.samples
         );
     }

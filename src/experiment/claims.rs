@@ -98,6 +98,15 @@ pub struct ClaimSpec {
 }
 
 impl ClaimSpec {
+    /// The claim's words where no run's settings are at hand (`list`, a figure of many runs):
+    /// `{threshold}` filled, every other placeholder shown as its setting's name (`tolerance`).
+    pub fn words(&self) -> String {
+        let (text, unknown) = fill_description(&self.description, self.threshold, &BTreeMap::new());
+        unknown.iter().fold(text, |t, name| {
+            t.replace(&format!("{{{name}}}"), &format!("`{name}`"))
+        })
+    }
+
     /// The axis label of the claim `id`'s value.
     pub fn quantity_of(&self, id: &str) -> String {
         match (&self.quantity, &self.metric) {

@@ -156,7 +156,7 @@ pub fn list(dir: &Path, out: &mut dyn Write) -> Result<()> {
             writeln!(
                 out,
                 "    {id:<4} {}  (value {} {}){paper}",
-                c.description,
+                c.words(),
                 c.comparison.as_str(),
                 claims::fmt_value(c.threshold)
             )

@@ -13,7 +13,7 @@ use plotters::prelude::*;
 
 use super::style::*;
 use super::PlotReport;
-use crate::experiment::claims::{fill_description, fmt_value, ClaimSpec};
+use crate::experiment::claims::{fmt_value, ClaimSpec};
 use crate::experiment::compare::{self, arms, Arm, Kind, Pairing, Row};
 use crate::experiment::{ExperimentError, Result};
 use crate::util::stats::{self, Bootstrap};
@@ -548,12 +548,8 @@ fn safe(name: &str) -> String {
 /// A claim's key lines: its description (placeholders the figure cannot fill shown by their
 /// setting's name) and its threshold rule.
 fn claim_key(id: &str, spec: &ClaimSpec) -> Vec<String> {
-    let (text, unknown) = fill_description(&spec.description, spec.threshold, &BTreeMap::new());
-    let text = unknown.iter().fold(text, |t, name| {
-        t.replace(&format!("{{{name}}}"), &format!("`{name}`"))
-    });
     vec![
-        format!("{id}: {text}"),
+        format!("{id}: {}", spec.words()),
         format!(
             "dashed red line: the threshold, a seed passes if value {} {}",
             spec.comparison.as_str(),
