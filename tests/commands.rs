@@ -32,7 +32,10 @@ fn list_fills_the_threshold_and_names_the_other_placeholders() {
         .unwrap();
     assert_eq!(out.status.code(), Some(0));
     let s = String::from_utf8_lossy(&out.stdout);
-    assert!(!s.contains('{') && !s.contains('}'), "a raw placeholder: {s}");
+    assert!(
+        !s.contains('{') && !s.contains('}'),
+        "a raw placeholder: {s}"
+    );
     assert!(
         s.contains("take under 12 s") && s.contains("within `tolerance` rad"),
         "{s}"
