@@ -492,8 +492,8 @@ fn learning_settles_on_a_light_two_link_arm() {
 
 /// The same on a 7-joint arm (3-joint shoulder, elbow, forearm roll, 2-joint wrist; 0.02-2.2
 /// kg m^2, 0.3-8 N m s/rad), over seeds 0-9 with the default babbling (sensed amplitude,
-/// centred on the stopping brake); the figures per seed are on
-/// `docs/results/2026-12-17-babbling.md`.
+/// centred on the stopping brake); the figures per seed are on the babbling page of
+/// `docs/results/`.
 #[test]
 fn learning_settles_on_a_seven_joint_arm() {
     let c = learning_claims_on("seven_joint.xml");

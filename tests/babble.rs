@@ -155,7 +155,7 @@ fn a_joint_babbling_did_not_move_is_reported_with_its_reason() {
 /// with the default look-ahead a full-amplitude draw leaves it where only the full brake keeps it
 /// inside, and that brake, held for the period, drives it to the velocity limit, so nearly every
 /// later sample is cut and its amplitude ends at the floor. The `rest` look-ahead refuses such
-/// draws, so far fewer of the wrist's samples are cut (`docs/results/2026-12-17-babbling.md`).
+/// draws, so far fewer of the wrist's samples are cut (the babbling page of `docs/results/`).
 #[test]
 fn the_rest_lookahead_keeps_the_pr2_wrist_flex_from_swinging_at_its_velocity_limit() {
     let flex = |lookahead: BabbleLookahead, seed: u64| {

@@ -161,7 +161,7 @@ fn the_gauss_newton_start_reaches_in_20_iterations_what_the_default_search_needs
     // The same random starts, one more start.
     assert_eq!(d.starts[0].initial_action, g.starts[0].initial_action);
     // 20 iterations per start stop well above what 200 reach; the Gauss-Newton start brings
-    // them close (docs/results/2026-12-17-gauss-newton-start.md).
+    // them close (the Gauss-Newton start's page of docs/results/).
     assert!(
         d.cost > 1.2 * l.cost,
         "default {} against 200 iterations' {}",
