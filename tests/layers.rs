@@ -190,15 +190,11 @@ fn every_import_stays_in_its_layer_and_no_files_form_a_circle() {
         .iter()
         .map(|(f, m)| (f.to_string(), m.to_string()))
         .collect();
-    let new: Vec<_> = crossings.difference(&known).collect();
-    let gone: Vec<_> = known.difference(&crossings).collect();
-    assert!(
-        new.is_empty(),
-        "imports across layers (file, module): {new:?}; see LAYERS"
-    );
-    assert!(
-        gone.is_empty(),
-        "KNOWN lists crossings that are gone: {gone:?}; remove them"
+    ratchet(
+        &crossings,
+        &known,
+        "imports across layers (file, module); see LAYERS",
+        "KNOWN",
     );
     // Circles: two sibling files that reach each other.
     let reach = |a: &PathBuf, b: &PathBuf| {
@@ -231,15 +227,27 @@ fn every_import_stays_in_its_layer_and_no_files_form_a_circle() {
         .iter()
         .map(|c| c.iter().map(|s| s.to_string()).collect())
         .collect();
-    let new: Vec<_> = circles.difference(&known_circles).collect();
-    let gone: Vec<_> = known_circles.difference(&circles).collect();
-    assert!(
-        new.is_empty(),
-        "files that name each other in a circle: {new:?}"
+    ratchet(
+        &circles,
+        &known_circles,
+        "files that name each other in a circle",
+        "KNOWN_CIRCLES",
     );
+}
+
+/// `found` equals the `list` of known cases: nothing new (`what`), nothing listed that is gone.
+fn ratchet<T: Ord + std::fmt::Debug>(
+    found: &BTreeSet<T>,
+    known: &BTreeSet<T>,
+    what: &str,
+    list: &str,
+) {
+    let new: Vec<_> = found.difference(known).collect();
+    let gone: Vec<_> = known.difference(found).collect();
+    assert!(new.is_empty(), "{what}: {new:?}");
     assert!(
         gone.is_empty(),
-        "KNOWN_CIRCLES lists circles that are gone: {gone:?}"
+        "{list} lists cases that are gone: {gone:?}; remove them"
     );
 }
 
